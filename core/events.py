@@ -12,7 +12,7 @@ from typing import Literal
 
 import numpy as np
 
-from core.energy import total_energy, utility
+from core.energy import total_energy
 from core.params import UavParams
 from core.scenario import Scenario
 
@@ -20,10 +20,13 @@ Partner = Literal["CHP", "NOP"]
 
 # ---------------------------------------------------------------------------------------------- history
 
-HISTORY_FIELDS = ("epoch", "round", "partner", "flight_length", "greedy_flight_length", "best_flight_length",
-                  "epsilon", "loss")
-"""Per-epoch columns. ``partner``: 0 = CHP epoch, 1 = NOP epoch. Lengths in metres (what the UAV flies),
-``epsilon`` = greedy probability of the partner that trained, ``loss`` = its last TD loss (nan if none)."""
+HISTORY_FIELDS = ("epoch", "round", "partner", "tour_length", "greedy_tour_length", "best_tour_length",
+                  "epsilon", "loss", "wall_s")
+"""Per-epoch columns. ``partner``: 0 = CHP epoch, 1 = NOP epoch. Lengths are horizontal tour lengths in the
+instance's unit (the flight adds climb and descent, see ``Scenario.flight_length``): the epoch's training
+route, the partner's greedy route, the best route so far. ``epsilon`` = greedy probability of the partner
+that trained, ``loss`` = its last TD loss (nan before the first learning step), ``wall_s`` = seconds since
+the game started."""
 
 
 class History:
@@ -103,11 +106,11 @@ class Snapshot:
     """(K,) the CHP's current (greedy) sink node of each cluster."""
     order: np.ndarray
     """(K,) the NOP's current (greedy) visiting order."""
-    flight_length: float
-    """Length (m) of the current route heads/order, with climb and descent."""
+    tour_length: float
+    """Horizontal length of the current route (heads visited in order)."""
     best_heads: np.ndarray
     best_order: np.ndarray
-    best_flight_length: float
+    best_tour_length: float
     chp_utility: float
     """CHP's utility at the end of its last phase (1/J)."""
     nop_utility: float
@@ -125,24 +128,31 @@ class Snapshot:
     history: HistoryView
     error: str | None = None
     """Set when the training thread stopped on an exception."""
+    notice: str | None = None
+    """Set when the last command was refused (bad value); the game goes on unchanged."""
     central_heads: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
-    def energy(self, flight_length_m: float | np.ndarray) -> float | np.ndarray:
-        """E_total (J) of a route of the given length under the snapshot's UAV parameters."""
-        return total_energy(flight_length_m, self.scenario.cluster_data_volume(self.uav.data_volume_bits),
-                            self.uav)
+    def energy(self, tour_length: float | np.ndarray) -> float | np.ndarray:
+        """E_total (J) of routes with these horizontal lengths, under the snapshot's UAV and height.
+
+        Vectorised: pass ``history.column("best_tour_length")`` to get the energy history.
+        """
+        return route_energy(self.scenario, self.uav, tour_length)
 
     @property
     def energy_j(self) -> float:
-        return float(self.energy(self.flight_length))
+        return float(self.energy(self.tour_length))
 
     @property
     def best_energy_j(self) -> float:
-        return float(self.energy(self.best_flight_length))
+        return float(self.energy(self.best_tour_length))
 
-    def utility(self, flight_length_m: float) -> float:
-        return float(utility(flight_length_m, self.scenario.cluster_data_volume(self.uav.data_volume_bits),
-                             self.uav))
+
+def route_energy(scenario: Scenario, uav: UavParams, tour_length: float | np.ndarray) -> float | np.ndarray:
+    """E_total (J), eq (1), of routes of horizontal length ``tour_length`` in ``scenario`` (adds 2h climb)."""
+    climb = 2.0 * scenario.flight_height_m if scenario.has_base else 0.0
+    return total_energy(np.asarray(tour_length, dtype=float) + climb,
+                        scenario.cluster_data_volume(uav.data_volume_bits), uav)
 
 
 # ---------------------------------------------------------------------------------------------- commands

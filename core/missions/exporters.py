@@ -1,0 +1,399 @@
+"""Export a solved route for flight software and GIS: a QGroundControl .plan, GeoJSON, a waypoint CSV.
+
+A *result* is the JSON document the headless solver writes (``python -m core solve ... --out result.json``):
+
+    instance, algo, seed        what was solved, and how
+    heads                       K node ids (``Scenario.node_ids``), one per cluster in the scenario's order
+    cluster_ids                 the K cluster ids, in that order
+    tour                        the heads' node ids in visiting order; closed implicitly. With a base station
+                                the UAV starts and ends at the base, which is not listed
+    tour_length, flight_length_m, energy_j, wall_s, epochs, equilibrium
+    uav                         the ``UavParams`` fields
+    scenario                    the Scenario's ``to_dict()`` document (null for an explicit-distance instance)
+
+``load_result`` checks it; ``route_from_result`` turns it into the flown ``MissionRoute``; ``to_qgc_plan``,
+``to_geojson`` and ``to_waypoints_csv`` build the three exports from it and ``write_export`` writes one
+atomically. Lengths, energy and hold times in the exports are recomputed from the scenario with the energy
+model (eqs 1-7), so they always describe the geometry written beside them.
+
+The start of the route is the base station; a scenario without one (a GTSPLIB cycle) starts at the first
+sink of the tour. The hold time at sink i is its cluster's data-collection time c_i^data / r_trans (eq 6).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.atomic import write_text_atomic
+from core.energy import total_energy
+from core.missions import geo
+from core.missions.importers import METRIC_CRS
+from core.params import UavParams
+from core.scenario import Scenario, ScenarioError
+
+EXPORT_FORMATS = ("plan", "geojson", "csv")
+FORMAT_SUFFIXES = {".plan": "plan", ".geojson": "geojson", ".json": "geojson", ".csv": "csv"}
+
+MAV_CMD_NAV_WAYPOINT = 16
+MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_TAKEOFF = 22
+MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+MAV_AUTOPILOT_PX4 = 12
+MAV_TYPE_QUADROTOR = 2
+QGC_ALTITUDE_RELATIVE = 1
+"""QGC's AltitudeMode 1: altitude relative to the launch (home) position."""
+
+
+class ExportError(ValueError):
+    """A result cannot be exported (malformed, or the format needs what the scenario lacks)."""
+
+
+@dataclass(frozen=True)
+class MissionRoute:
+    """The route the UAV flies, in visiting order.
+
+    Attributes:
+        start_xy: (2,) take-off and landing point (m): the base station, or the first sink without one.
+        has_base: whether ``start_xy`` is a base station (else the route is a cycle through the sinks).
+        clusters: (K,) cluster index of each visited sink, in visiting order.
+        nodes: (K,) node index (into ``Scenario.positions``) of each sink, in visiting order.
+        sink_xy: (K, 2) sink positions in visiting order (m).
+        hold_s: (K,) hover time at each sink: the cluster's c_i^data / r_trans (s).
+        data_volume_bits: (K,) data collected at each sink (bits).
+        height_m: h, the flight height (m).
+        tour_length_m: horizontal length of the closed route (m).
+        flight_length_m: tour length plus climb and descent 2h at the base (m).
+        energy_j: E_total of eq (1) for this route (J).
+    """
+
+    start_xy: np.ndarray
+    has_base: bool
+    clusters: np.ndarray
+    nodes: np.ndarray
+    sink_xy: np.ndarray
+    hold_s: np.ndarray
+    data_volume_bits: np.ndarray
+    height_m: float
+    tour_length_m: float
+    flight_length_m: float
+    energy_j: float
+
+
+# --------------------------------------------------------------------------------------------- loading
+
+
+def _fail(source: str, message: str) -> ExportError:
+    return ExportError(f"{source}: {message}")
+
+
+def _node_id_list(result: dict, key: str, k: int, source: str) -> list[int]:
+    value = result.get(key)
+    if (not isinstance(value, list) or len(value) != k
+            or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        raise _fail(source, f"'{key}' must be a list of K={k} integer node ids, got {json.dumps(value)[:60]}")
+    return value
+
+
+def check_result(result: Any, scenario: Scenario, source: str = "result") -> tuple[np.ndarray, np.ndarray]:
+    """(heads, order) of a result against its scenario: node indices (K,) and the visiting order (K,).
+
+    Raises ``ExportError`` naming the first inconsistency (a head outside its cluster, a tour that is not a
+    permutation of the heads, cluster ids that differ from the scenario's).
+    """
+    if not isinstance(result, dict):
+        raise _fail(source, "a result must be a JSON object")
+    k = scenario.num_clusters
+    if "cluster_ids" in result and result["cluster_ids"] is not None:
+        if result["cluster_ids"] != [int(c) for c in scenario.cluster_ids]:
+            raise _fail(source, "'cluster_ids' differ from the clusters of its scenario")
+    index = {int(node_id): i for i, node_id in enumerate(scenario.node_ids)}
+    heads_ids = _node_id_list(result, "heads", k, source)
+    heads = np.empty(k, dtype=np.int64)
+    for c, node_id in enumerate(heads_ids):
+        if node_id not in index:
+            raise _fail(source, f"head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor of "
+                                "the scenario")
+        if scenario.cluster[index[node_id]] != c:
+            raise _fail(source, f"head {node_id} is not in cluster {int(scenario.cluster_ids[c])} (heads follow "
+                                "the scenario's cluster order)")
+        heads[c] = index[node_id]
+    tour = _node_id_list(result, "tour", k, source)
+    position = {node_id: c for c, node_id in enumerate(heads_ids)}
+    seen: set[int] = set()
+    order = np.empty(k, dtype=np.int64)
+    for i, node_id in enumerate(tour):
+        if node_id not in position:
+            raise _fail(source, f"tour visits node {node_id}, which is not one of the heads")
+        if node_id in seen:
+            raise _fail(source, f"tour visits node {node_id} twice")
+        seen.add(node_id)
+        order[i] = position[node_id]
+    return heads, order
+
+
+def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
+    """Read and check a solver result: (the document, its Scenario, its UavParams).
+
+    Raises ``ExportError`` in one line: unreadable, not JSON, missing keys, no scenario (an explicit-distance
+    instance has no coordinates to export), bad UAV parameters, heads or tour inconsistent with the scenario.
+    """
+    p = Path(path)
+    source = str(p)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise _fail(source, f"cannot read ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise _fail(source, "not UTF-8 text") from None
+    try:
+        result = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise _fail(source, f"not valid JSON (line {e.lineno}: {e.msg})") from None
+    except RecursionError:
+        raise _fail(source, "not valid JSON (nested too deeply)") from None
+    if not isinstance(result, dict):
+        raise _fail(source, "a result must be a JSON object")
+    missing = [key for key in ("algo", "heads", "tour", "uav", "scenario") if key not in result]
+    if missing:
+        raise _fail(source, f"not a solver result: no '{missing[0]}'")
+    if not isinstance(result["algo"], str):
+        raise _fail(source, f"'algo' must be a string, got {json.dumps(result['algo'])[:40]}")
+    if result["scenario"] is None:
+        raise _fail(source, "the result has no scenario (an explicit-distance instance): there are no "
+                            "coordinates to export")
+    try:
+        scenario = Scenario.from_dict(result["scenario"], source=f"{source} scenario")
+    except ScenarioError as e:
+        raise ExportError(str(e)) from None
+    uav = uav_from_dict(result["uav"], source)
+    check_result(result, scenario, source)
+    return result, scenario, uav
+
+
+def uav_from_dict(doc: Any, source: str = "result") -> UavParams:
+    """``UavParams`` from the result's ``uav`` object (missing fields take their defaults)."""
+    if not isinstance(doc, dict):
+        raise _fail(source, "'uav' must be an object of UavParams fields")
+    known = {f.name for f in dataclasses.fields(UavParams)}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise _fail(source, f"uav has an unknown field '{unknown[0]}'")
+    try:
+        return UavParams(**doc)
+    except (TypeError, ValueError) as e:
+        raise _fail(source, f"uav: {e}") from None
+
+
+def route_from_result(result: dict, scenario: Scenario, uav: UavParams) -> MissionRoute:
+    """The flown route of a (checked) result, with hold times, lengths and energy from the model."""
+    heads, order = check_result(result, scenario)
+    if scenario.distance == "explicit":
+        raise ExportError("an explicit-distance instance has no coordinates to export")
+    volumes = scenario.cluster_data_volume(uav.data_volume_bits)
+    nodes = heads[order]
+    start = scenario.base_station if scenario.has_base else scenario.positions[nodes[0]]
+    flight = scenario.flight_length(heads, order)
+    return MissionRoute(
+        start_xy=np.array(start, dtype=float),
+        has_base=scenario.has_base,
+        clusters=order.copy(),
+        nodes=nodes,
+        sink_xy=scenario.positions[nodes].copy(),
+        hold_s=volumes[order] / uav.transmission_rate_bps,
+        data_volume_bits=volumes[order].copy(),
+        height_m=float(scenario.flight_height_m),
+        tour_length_m=scenario.tour_length(heads, order),
+        flight_length_m=flight,
+        energy_j=float(total_energy(flight, volumes, uav)),
+    )
+
+
+# --------------------------------------------------------------------------------------------- formats
+
+
+def _require_origin(scenario: Scenario) -> tuple[float, float]:
+    if scenario.origin_latlon is None:
+        raise ExportError("a .plan needs a geo-referenced scenario (origin lat/lon); this one is metric-only - "
+                          "export csv or geojson instead")
+    return geo.check_origin(scenario.origin_latlon)
+
+
+def _latlon(xy: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
+    """(M, 2) lat, lon (degrees) of (M, 2) local points."""
+    lat, lon = geo.to_latlon(xy[:, 0], xy[:, 1], origin)
+    return np.column_stack([lat, lon])
+
+
+def _plan_item(seq: int, command: int, params: list, height: float) -> dict[str, Any]:
+    return {"AMSLAltAboveTerrain": None, "Altitude": height, "AltitudeMode": QGC_ALTITUDE_RELATIVE,
+            "autoContinue": True, "command": command, "doJumpId": seq, "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
+            "params": params, "type": "SimpleItem"}
+
+
+def to_qgc_plan(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, Any]:
+    """A QGroundControl .plan document (JSON) flying the route at height h.
+
+    Items, all ``SimpleItem`` in frame 3 (MAV_FRAME_GLOBAL_RELATIVE_ALT, altitude above the launch point):
+    NAV_TAKEOFF (22) at the start to h; one NAV_WAYPOINT (16) per sink in visiting order with params[0] = the
+    hold time c_i^data / r_trans (s); NAV_RETURN_TO_LAUNCH (20). ``plannedHomePosition`` is the start with
+    altitude 0: the file does not know the ground's height above sea level, and every item is relative to
+    home. Cruise and hover speed: v_UAV. Firmware PX4, vehicle a quadrotor.
+
+    Raises ``ExportError`` for a metric-only scenario (no ``origin_latlon``).
+    """
+    origin = _require_origin(scenario)
+    route = route_from_result(result, scenario, uav)
+    h = route.height_m
+    (home_lat, home_lon), = _latlon(route.start_xy[None, :], origin).tolist()
+    items = [_plan_item(1, MAV_CMD_NAV_TAKEOFF, [0, 0, 0, None, home_lat, home_lon, h], h)]
+    for (lat, lon), hold in zip(_latlon(route.sink_xy, origin).tolist(), route.hold_s.tolist()):
+        items.append(_plan_item(len(items) + 1, MAV_CMD_NAV_WAYPOINT, [hold, 0, 0, None, lat, lon, h], h))
+    items.append(_plan_item(len(items) + 1, MAV_CMD_NAV_RETURN_TO_LAUNCH, [0, 0, 0, 0, 0, 0, 0], h))
+    return {
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "QGroundControl",
+        "mission": {
+            "version": 2,
+            "firmwareType": MAV_AUTOPILOT_PX4,
+            "vehicleType": MAV_TYPE_QUADROTOR,
+            "cruiseSpeed": uav.speed_mps,
+            "hoverSpeed": uav.speed_mps,
+            "globalPlanAltitudeMode": QGC_ALTITUDE_RELATIVE,
+            "plannedHomePosition": [home_lat, home_lon, 0],
+            "items": items,
+        },
+        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "rallyPoints": {"points": [], "version": 2},
+    }
+
+
+def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, Any]:
+    """A GeoJSON FeatureCollection of the route, its sinks, the base station and every sensor.
+
+    Features carry a ``kind`` property: ``route`` (LineString start -> sinks -> start; algo, energy_j,
+    tour_length_m, flight_length_m, height_m), ``sink`` (cluster id, order index from 0, node_id, hold_s,
+    data_volume_bits), ``base`` (only with a base station) and ``sensor`` (id, cluster; data_volume_bits: the
+    cluster's volume split evenly over its sensors, so that re-importing sums it back). A geo-referenced
+    scenario gives RFC 7946 coordinates [lon, lat]; a metric-only one gives [x, y] in metres and the
+    collection says so with a top-level ``"crs": "local metric, metres"`` member (which the importer reads).
+    ``core.missions.importers.import_sensors`` reads the file back: sensors, clusters, volumes and base.
+    """
+    route = route_from_result(result, scenario, uav)
+    origin = None if scenario.origin_latlon is None else geo.check_origin(scenario.origin_latlon)
+
+    def coords(xy: np.ndarray) -> list[list[float]]:
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        if origin is None:
+            return xy.tolist()
+        return _latlon(xy, origin)[:, ::-1].tolist()  # [lon, lat]
+
+    line = np.vstack([route.start_xy, route.sink_xy, route.start_xy])
+    features: list[dict[str, Any]] = [{
+        "type": "Feature",
+        "geometry": {"type": "LineString", "coordinates": coords(line)},
+        "properties": {"kind": "route", "algo": result.get("algo"), "energy_j": route.energy_j,
+                       "tour_length_m": route.tour_length_m, "flight_length_m": route.flight_length_m,
+                       "height_m": route.height_m},
+    }]
+    for i, (xy, c, node, hold, volume) in enumerate(zip(route.sink_xy, route.clusters.tolist(),
+                                                        route.nodes.tolist(), route.hold_s.tolist(),
+                                                        route.data_volume_bits.tolist())):
+        features.append({
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": coords(xy)[0]},
+            "properties": {"kind": "sink", "cluster": int(scenario.cluster_ids[c]), "order": i,
+                           "node_id": int(scenario.node_ids[node]), "hold_s": hold, "data_volume_bits": volume},
+        })
+    if scenario.has_base:
+        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": coords(route.start_xy)[0]},
+                         "properties": {"kind": "base"}})
+    share = scenario.cluster_data_volume(uav.data_volume_bits) / scenario.cluster_sizes
+    for xy, node_id, c in zip(coords(scenario.positions), scenario.node_ids.tolist(), scenario.cluster.tolist()):
+        features.append({
+            "type": "Feature",
+            "geometry": {"type": "Point", "coordinates": xy},
+            "properties": {"kind": "sensor", "id": node_id, "cluster": int(scenario.cluster_ids[c]),
+                           "data_volume_bits": float(share[c])},
+        })
+    doc: dict[str, Any] = {"type": "FeatureCollection"}
+    if origin is None:
+        doc["crs"] = METRIC_CRS
+    doc["features"] = features
+    return doc
+
+
+WAYPOINT_COLUMNS = ("seq", "kind", "cluster", "node_id", "x_m", "y_m", "lat", "lon", "alt_m", "hold_s")
+"""Columns of ``to_waypoints_csv``; ``lat`` and ``lon`` only for a geo-referenced scenario."""
+
+
+def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
+    """The route as CSV text, one row per waypoint in flying order.
+
+    Columns: seq (from 0), kind (``base`` or ``sink``), cluster (id; empty for the base), node_id (empty for
+    the base), x_m, y_m, lat, lon (degrees; these two only when the scenario is geo-referenced), alt_m (0 at
+    the base, h at a sink), hold_s (0 at the base). With a base station the first and the last row are the
+    base; without one the rows are the sinks of the cycle, which closes back to the first.
+    """
+    route = route_from_result(result, scenario, uav)
+    origin = None if scenario.origin_latlon is None else geo.check_origin(scenario.origin_latlon)
+    columns = [c for c in WAYPOINT_COLUMNS if origin is not None or c not in ("lat", "lon")]
+    rows: list[dict[str, Any]] = []
+
+    def add(kind: str, xy: np.ndarray, cluster: Any, node_id: Any, alt: float, hold: float) -> None:
+        row = {"seq": len(rows), "kind": kind, "cluster": cluster, "node_id": node_id, "x_m": float(xy[0]),
+               "y_m": float(xy[1]), "alt_m": alt, "hold_s": hold}
+        if origin is not None:
+            (row["lat"], row["lon"]), = _latlon(np.asarray(xy, dtype=float)[None, :], origin).tolist()
+        rows.append(row)
+
+    if route.has_base:
+        add("base", route.start_xy, "", "", 0.0, 0.0)
+    for xy, c, node, hold in zip(route.sink_xy, route.clusters.tolist(), route.nodes.tolist(),
+                                 route.hold_s.tolist()):
+        add("sink", xy, int(scenario.cluster_ids[c]), int(scenario.node_ids[node]), route.height_m, hold)
+    if route.has_base:
+        add("base", route.start_xy, "", "", 0.0, 0.0)
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return out.getvalue()
+
+
+def format_for(path: str | Path, fmt: str | None = None) -> str:
+    """The export format: ``fmt`` if given, else from the output's suffix (.plan, .geojson/.json, .csv)."""
+    if fmt is not None:
+        if fmt not in EXPORT_FORMATS:
+            raise ExportError(f"format must be one of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
+        return fmt
+    suffix = Path(path).suffix.lower()
+    if suffix not in FORMAT_SUFFIXES:
+        raise ExportError(f"cannot tell the format from '{Path(path).name}'; give --format "
+                          f"{'|'.join(EXPORT_FORMATS)}")
+    return FORMAT_SUFFIXES[suffix]
+
+
+def render(fmt: str, result: dict, scenario: Scenario, uav: UavParams) -> str:
+    """The text of one export: ``fmt`` in ``EXPORT_FORMATS``."""
+    if fmt == "plan":
+        return json.dumps(to_qgc_plan(result, scenario, uav), indent=4, allow_nan=False) + "\n"
+    if fmt == "geojson":
+        return json.dumps(to_geojson(result, scenario, uav), indent=1, allow_nan=False) + "\n"
+    if fmt == "csv":
+        return to_waypoints_csv(result, scenario, uav)
+    raise ExportError(f"format must be one of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
+
+
+def write_export(path: str | Path, fmt: str, result: dict, scenario: Scenario, uav: UavParams) -> None:
+    """Write one export atomically (temp file + rename): a reader sees the old file or the whole new one."""
+    text = render(fmt, result, scenario, uav)  # everything is checked before the file is touched
+    write_text_atomic(path, text)
