@@ -1,4 +1,4 @@
-"""The local tangent-plane projection of core.missions.geo: exact round trip, distances, stated error bound."""
+"""The local tangent-plane projection of core.missions.geo: exact round trip, distances, error bound."""
 
 from __future__ import annotations
 

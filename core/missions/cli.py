@@ -32,18 +32,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``import`` and ``export`` sub-commands."""
     p = subparsers.add_parser(
         "import", help="read sensor positions (CSV or GeoJSON) into a scenario JSON",
-        description="Read sensor positions (CSV with x,y or lat,lon columns, or a GeoJSON FeatureCollection of "
-                    "Points) into a scenario JSON. Without a cluster column the sensors are grouped by k-means.")
+        description="Read sensor positions (CSV with x,y or lat,lon columns, or a GeoJSON FeatureCollection "
+                    "of Points) into a scenario JSON. Without a cluster column the sensors are grouped by "
+                    "k-means.")
     p.add_argument("file", type=Path, help="sensor file: .csv or .geojson")
     p.add_argument("--out", type=Path, required=True, help="scenario JSON to write")
     p.add_argument("--clusters", type=int, default=None, metavar="K",
                    help="number of clusters to form by k-means (needed when the file has no cluster column)")
-    p.add_argument("--balanced", action="store_true", help="k-means with cluster sizes differing by at most 1")
+    p.add_argument("--balanced", action="store_true",
+                   help="k-means with cluster sizes differing by at most 1")
     p.add_argument("--seed", type=int, default=0, help="seed of the k-means initialisation (default 0)")
-    p.add_argument("--height", type=float, default=100.0, metavar="H", help="flight height h in m (default 100)")
+    p.add_argument("--height", type=float, default=100.0, metavar="H",
+                   help="flight height h in m (default 100)")
     p.add_argument("--base", type=_xy, default=None, metavar="X,Y",
-                   help="base station in metres in the scenario frame, east and north of the origin for lat/lon input "
-                        "(default: the sensors' centroid; write --base=-5,3 when X is negative)")
+                   help="base station in metres in the scenario frame, east and north of the origin for "
+                        "lat/lon input (default: the sensors' centroid; write --base=-5,3 for a negative X)")
     p.set_defaults(handler=run_import)
 
     e = subparsers.add_parser(
@@ -65,8 +68,8 @@ def run_import(args: argparse.Namespace) -> int:
         where = "metric-only (no lat/lon origin)"
     else:
         where = f"geo-referenced at origin {scenario.origin_latlon[0]:.6f}, {scenario.origin_latlon[1]:.6f}"
-    print(f"{scenario.num_sensors} sensors, {scenario.num_clusters} clusters (sizes {sizes.min()}-{sizes.max()}), "
-          f"{where}; wrote {args.out}")
+    print(f"{scenario.num_sensors} sensors, {scenario.num_clusters} clusters "
+          f"(sizes {sizes.min()}-{sizes.max()}), {where}; wrote {args.out}")
     return 0
 
 

@@ -33,7 +33,7 @@ def kmeans_plus_plus(points: np.ndarray, k: int, rng: np.random.Generator) -> np
 
 
 def _fill_empty(labels: np.ndarray, d2: np.ndarray, k: int) -> None:
-    """Give every empty cluster one point, in place: the point farthest from its centre in a cluster of > 1."""
+    """Give every empty cluster a point, in place: the farthest from its centre among clusters of > 1."""
     while True:
         sizes = np.bincount(labels, minlength=k)
         empty = np.flatnonzero(sizes == 0)
@@ -119,7 +119,8 @@ def capacitated_assignment(distances: np.ndarray) -> np.ndarray:
     return labels
 
 
-def balanced_kmeans(points: np.ndarray, k: int, rng: np.random.Generator, *, max_iter: int = 50) -> np.ndarray:
+def balanced_kmeans(points: np.ndarray, k: int, rng: np.random.Generator, *,
+                    max_iter: int = 50) -> np.ndarray:
     """(N,) labels of K clusters whose sizes differ by at most one.
 
     Rule: start from ``kmeans``' centres; repeat { assign the points by ``capacitated_assignment`` (floor or

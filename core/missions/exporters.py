@@ -119,11 +119,11 @@ def check_result(result: Any, scenario: Scenario, source: str = "result") -> tup
     heads = np.empty(k, dtype=np.int64)
     for c, node_id in enumerate(heads_ids):
         if node_id not in index:
-            raise _fail(source, f"head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor of "
-                                "the scenario")
+            raise _fail(source, f"head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor "
+                                "of the scenario")
         if scenario.cluster[index[node_id]] != c:
-            raise _fail(source, f"head {node_id} is not in cluster {int(scenario.cluster_ids[c])} (heads follow "
-                                "the scenario's cluster order)")
+            raise _fail(source, f"head {node_id} is not in cluster {int(scenario.cluster_ids[c])} "
+                                "(heads follow the scenario's cluster order)")
         heads[c] = index[node_id]
     tour = _node_id_list(result, "tour", k, source)
     position = {node_id: c for c, node_id in enumerate(heads_ids)}
@@ -221,8 +221,8 @@ def route_from_result(result: dict, scenario: Scenario, uav: UavParams) -> Missi
 
 def _require_origin(scenario: Scenario) -> tuple[float, float]:
     if scenario.origin_latlon is None:
-        raise ExportError("a .plan needs a geo-referenced scenario (origin lat/lon); this one is metric-only - "
-                          "export csv or geojson instead")
+        raise ExportError("a .plan needs a geo-referenced scenario (origin lat/lon); this one is metric-only "
+                          "- export csv or geojson instead")
     return geo.check_origin(scenario.origin_latlon)
 
 
@@ -281,8 +281,9 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
 
     Features carry a ``kind`` property: ``route`` (LineString start -> sinks -> start; algo, energy_j,
     tour_length_m, flight_length_m, height_m), ``sink`` (cluster id, order index from 0, node_id, hold_s,
-    data_volume_bits), ``base`` (only with a base station) and ``sensor`` (id, cluster; data_volume_bits: the
-    cluster's volume split evenly over its sensors, so that re-importing sums it back). A geo-referenced
+    data_volume_bits), ``base`` (only with a base station) and ``sensor`` (id, cluster; and, when the
+    scenario has its own volumes, data_volume_bits: the cluster's volume split evenly over its sensors, so
+    that re-importing sums it back). A geo-referenced
     scenario gives RFC 7946 coordinates [lon, lat]; a metric-only one gives [x, y] in metres and the
     collection says so with a top-level ``"crs": "local metric, metres"`` member (which the importer reads).
     ``core.missions.importers.import_sensors`` reads the file back: sensors, clusters, volumes and base.
@@ -311,19 +312,21 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
             "type": "Feature",
             "geometry": {"type": "Point", "coordinates": coords(xy)[0]},
             "properties": {"kind": "sink", "cluster": int(scenario.cluster_ids[c]), "order": i,
-                           "node_id": int(scenario.node_ids[node]), "hold_s": hold, "data_volume_bits": volume},
+                           "node_id": int(scenario.node_ids[node]), "hold_s": hold,
+                           "data_volume_bits": volume},
         })
     if scenario.has_base:
-        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": coords(route.start_xy)[0]},
+        features.append({"type": "Feature",
+                         "geometry": {"type": "Point", "coordinates": coords(route.start_xy)[0]},
                          "properties": {"kind": "base"}})
-    share = scenario.cluster_data_volume(uav.data_volume_bits) / scenario.cluster_sizes
-    for xy, node_id, c in zip(coords(scenario.positions), scenario.node_ids.tolist(), scenario.cluster.tolist()):
-        features.append({
-            "type": "Feature",
-            "geometry": {"type": "Point", "coordinates": xy},
-            "properties": {"kind": "sensor", "id": node_id, "cluster": int(scenario.cluster_ids[c]),
-                           "data_volume_bits": float(share[c])},
-        })
+    share = None if scenario.data_volume_bits is None else scenario.data_volume_bits / scenario.cluster_sizes
+    sensors = zip(coords(scenario.positions), scenario.node_ids.tolist(), scenario.cluster.tolist())
+    for xy, node_id, c in sensors:
+        props = {"kind": "sensor", "id": node_id, "cluster": int(scenario.cluster_ids[c])}
+        if share is not None:
+            props["data_volume_bits"] = float(share[c])
+        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": xy},
+                         "properties": props})
     doc: dict[str, Any] = {"type": "FeatureCollection"}
     if origin is None:
         doc["crs"] = METRIC_CRS

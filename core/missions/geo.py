@@ -47,7 +47,7 @@ Origin = tuple[float, float]
 
 
 def check_origin(origin: Origin) -> tuple[float, float]:
-    """``origin`` as two floats (lat, lon) in degrees; ``ValueError`` unless -90 <= lat <= 90, -180 <= lon <= 180."""
+    """``origin`` as floats (lat, lon) in degrees; ``ValueError`` unless in [-90, 90] x [-180, 180]."""
     try:
         lat0, lon0 = (float(v) for v in origin)
     except (TypeError, ValueError):

@@ -34,9 +34,10 @@ import csv
 import io
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +63,7 @@ class SensorImportError(ScenarioError):
 
 @dataclass
 class _Table:
-    """What a file holds, checked cell by cell but not yet a Scenario. ``where[i]`` is 'line 7' / 'feature 4'."""
+    """What a file holds, checked cell by cell, not yet a Scenario. ``where[i]``: 'line 7' or 'feature 4'."""
 
     geographic: bool
     coords: list[tuple[float, float]] = field(default_factory=list)  # (x, y) or (lat, lon)
@@ -78,11 +79,12 @@ class _Table:
 
 
 def _number(raw: Any, label: str) -> float:
-    """A finite float from a CSV cell (str) or a JSON value; ``ValueError`` with the message to show.
+    """A finite float from a CSV cell (str) or a JSON number; ``ValueError`` with the message to show.
 
-    ``label`` names the value in messages: "column 'x'", "property 'cluster'", "latitude".
+    ``label`` names the value in messages: "column 'x'" (a CSV cell: text), anything else (a JSON value,
+    which must be a number: "1.5" in quotes is refused).
     """
-    if isinstance(raw, str):
+    if isinstance(raw, str) and label.startswith("column "):
         text = raw.strip()
         if not text:
             raise ValueError(f"{label} is empty")
@@ -106,10 +108,11 @@ def _number(raw: Any, label: str) -> float:
 
 def _integer(raw: Any, label: str) -> int:
     """An integer (written 12 or 12.0) in the int64 range, from a CSV cell or a JSON value."""
-    if isinstance(raw, str) and not raw.strip():
+    text = isinstance(raw, str) and label.startswith("column ")
+    if text and not raw.strip():
         raise ValueError(f"{label} is empty")
     value: int | None = raw if isinstance(raw, int) and not isinstance(raw, bool) else None
-    if value is None and isinstance(raw, str):
+    if value is None and text:
         try:
             value = int(raw.strip())
         except ValueError:
@@ -120,7 +123,7 @@ def _integer(raw: Any, label: str) -> int:
         except ValueError:
             f = math.nan
         if not f.is_integer():
-            shown = repr(raw) if isinstance(raw, str) else json.dumps(raw)[:40]
+            shown = repr(raw) if text else json.dumps(raw)[:40]
             raise ValueError(f"{label} is not an integer: {shown}")
         value = int(f)
     if not -_INT64 <= value < _INT64:
@@ -161,16 +164,17 @@ def _decode(path: Path) -> str:
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
-        raise SensorImportError(f"{path}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start})") from None
+        raise SensorImportError(f"{path}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
+                                f"{e.start})") from None
     if not text.strip():
         raise SensorImportError(f"{path}: file is empty")
     return text
 
 
 def _read_csv(path: Path, text: str) -> _Table:
-    first_line = text.lstrip("\r\n").splitlines()[0] if text.strip() else ""
+    first_line = next((line for line in text.splitlines() if line.strip()), "")
     delimiter = next((d for d in (",", ";", "\t") if d in first_line), ",")
-    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter)
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter, strict=True)
     header: list[str] | None = None
     columns: dict[str, int] = {}
     table: _Table | None = None
@@ -192,16 +196,19 @@ def _read_csv(path: Path, text: str) -> _Table:
                 table = _table_for(path, columns)
                 continue
             if len(row) != len(header):
-                raise SensorImportError(f"{path} line {line}: {len(row)} fields, the header has {len(header)}")
+                raise SensorImportError(f"{path} line {line}: {len(row)} fields, the header has "
+                                        f"{len(header)}")
             where = f"line {line}"
             names = ("lat", "lon") if table.geographic else ("x", "y")
             labels = (f"column '{names[0]}'", f"column '{names[1]}'")
             try:
-                pair = _coordinate_pair(row[columns[names[0]]], row[columns[names[1]]], table.geographic, labels)
-                sensor_id = _integer(row[columns["id"]], "column 'id'") if "id" in columns else None
-                cluster = _integer(row[columns["cluster"]], "column 'cluster'") if "cluster" in columns else None
-                volume = (_volume(row[columns["data_volume_bits"]], "column 'data_volume_bits'")
-                          if "data_volume_bits" in columns else None)
+                pair = _coordinate_pair(row[columns[names[0]]], row[columns[names[1]]], table.geographic,
+                                        labels)
+                cell = {key: row[i] for key, i in columns.items()}
+                sensor_id = _integer(cell["id"], "column 'id'") if "id" in cell else None
+                cluster = _integer(cell["cluster"], "column 'cluster'") if "cluster" in cell else None
+                volume = (_volume(cell["data_volume_bits"], "column 'data_volume_bits'")
+                          if "data_volume_bits" in cell else None)
             except ValueError as e:
                 raise SensorImportError(f"{path} {where}: {e}") from None
             _append(table, pair, where, sensor_id, cluster, volume)
@@ -220,7 +227,8 @@ def _table_for(path: Path, columns: dict[str, int]) -> _Table:
     if metric and geographic:
         raise SensorImportError(f"{path}: give either x,y (metres) or lat,lon (degrees), not both")
     if not metric and not geographic:
-        raise SensorImportError(f"{path}: missing columns: need x,y (metres) or lat,lon (degrees) in the header")
+        raise SensorImportError(f"{path}: missing columns: need x,y (metres) or lat,lon (degrees) in the "
+                                "header")
     for name in ("lat", "lon") if geographic else ("x", "y"):
         if name not in columns:
             raise SensorImportError(f"{path}: missing column '{name}'")
@@ -254,8 +262,9 @@ def _read_geojson(path: Path, text: str) -> _Table:
     elif isinstance(crs, dict) and any(tag in json.dumps(crs) for tag in ("CRS84", "4326")):
         geographic = True  # a GeoJSON-2008 crs naming WGS84 lon/lat
     else:
-        raise SensorImportError(f"{path}: unsupported crs {json.dumps(crs)[:60]}; coordinates must be WGS84 "
-                                f"[lon, lat] (RFC 7946) or the local metric frame (\"crs\": \"{METRIC_CRS}\")")
+        raise SensorImportError(f"{path}: unsupported crs {json.dumps(crs)[:60]}; coordinates must be "
+                                f"WGS84 [lon, lat] (RFC 7946) or the local metric frame "
+                                f"(\"crs\": \"{METRIC_CRS}\")")
     features = doc.get("features")
     if not isinstance(features, list):
         raise SensorImportError(f"{path}: 'features' must be a list")
@@ -323,8 +332,9 @@ def read_format(path: str | Path) -> str:
     return "geojson" if _decode(p).lstrip().startswith("{") else "csv"
 
 
-def import_sensors(path: str | Path, *, num_clusters: int | None = None, seed: int = 0, balanced: bool = False,
-                   base_station: Sequence[float] | None = None, flight_height_m: float = 100.0) -> Scenario:
+def import_sensors(path: str | Path, *, num_clusters: int | None = None, seed: int = 0,
+                   balanced: bool = False, base_station: Sequence[float] | None = None,
+                   flight_height_m: float = 100.0) -> Scenario:
     """A Scenario from a CSV or GeoJSON file of sensor positions (formats: see the module docstring).
 
     Args:
@@ -344,8 +354,8 @@ def import_sensors(path: str | Path, *, num_clusters: int | None = None, seed: i
     fmt = read_format(p)
     text = _decode(p)
     table = _read_csv(p, text) if fmt == "csv" else _read_geojson(p, text)
-    return _build(p, table, num_clusters=num_clusters, seed=seed, balanced=balanced, base_station=base_station,
-                  flight_height_m=flight_height_m)
+    return _build(p, table, num_clusters=num_clusters, seed=seed, balanced=balanced,
+                  base_station=base_station, flight_height_m=flight_height_m)
 
 
 def _plural(where: str) -> str:
@@ -375,8 +385,8 @@ def _build(p: Path, table: _Table, *, num_clusters: int | None, seed: int, balan
         seen: dict[int, str] = {}
         for sensor_id, where in zip(table.ids, table.where):
             if sensor_id in seen:
-                raise SensorImportError(f"{p}: duplicate sensor id {sensor_id} ({_plural(seen[sensor_id])} and "
-                                        f"{where.partition(' ')[2]})")
+                raise SensorImportError(f"{p}: duplicate sensor id {sensor_id} "
+                                        f"({_plural(seen[sensor_id])} and {where.partition(' ')[2]})")
             seen[sensor_id] = where
     else:
         ids = np.arange(n, dtype=np.int64)
@@ -405,14 +415,15 @@ def _build(p: Path, table: _Table, *, num_clusters: int | None, seed: int, balan
 
     # clusters
     rng = np.random.default_rng(seed)
-    if num_clusters is not None and (not isinstance(num_clusters, (int, np.integer)) or isinstance(num_clusters, bool)):
+    if num_clusters is not None and (isinstance(num_clusters, bool)
+                                     or not isinstance(num_clusters, (int, np.integer))):
         raise SensorImportError(f"{p}: num_clusters must be an integer, got {num_clusters!r}")
     if _all_or_none(p, table, table.clusters, "cluster"):
         cluster_ids = np.array(sorted(set(table.clusters)), dtype=np.int64)
         k = len(cluster_ids)
         if k < 2:
-            raise SensorImportError(f"{p}: every sensor is in cluster {int(cluster_ids[0])}; a scenario needs at "
-                                    "least 2 clusters")
+            raise SensorImportError(f"{p}: every sensor is in cluster {int(cluster_ids[0])}; a scenario "
+                                    "needs at least 2 clusters")
         if num_clusters is not None and num_clusters != k:
             raise SensorImportError(f"{p}: the file defines {k} clusters but num_clusters={num_clusters} was "
                                     "asked for (drop one of the two)")
@@ -423,8 +434,8 @@ def _build(p: Path, table: _Table, *, num_clusters: int | None, seed: int, balan
         labels = np.array([index[c] for c in table.clusters], dtype=np.int64)
     else:
         if num_clusters is None:
-            raise SensorImportError(f"{p}: the file gives no clusters; give num_clusters (--clusters K) to form "
-                                    "them by k-means")
+            raise SensorImportError(f"{p}: the file gives no clusters; give num_clusters (--clusters K) to "
+                                    "form them by k-means")
         k = int(num_clusters)
         if k < 2:
             raise SensorImportError(f"{p}: num_clusters must be >= 2, got {k}")
