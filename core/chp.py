@@ -22,6 +22,9 @@ from core.schedule import AnnealedEpsilon
 class ClusterHeadProcessor:
     """K deep Q-learners (DQN or Dueling) stepping together; one forward pass serves all K choosers."""
 
+    LEARNING_STARTS = 32
+    """Joint transitions in memory before the first learning step (minibatches are drawn with replacement)."""
+
     def __init__(self, scenario: Scenario, params: AgentParams, epsilon: AnnealedEpsilon,
                  rng: np.random.Generator, double_q: bool = False) -> None:
         self.scenario = scenario
@@ -113,14 +116,16 @@ class ClusterHeadProcessor:
     # ------------------------------------------------------------------ acting and learning
 
     def _encode(self, state: np.ndarray) -> torch.Tensor:
-        """(B, K) local positions -> (K, B, n_max (K + 1)) inputs: local one-hot, then global one-hot."""
+        """(B, K) local positions -> (K, B, K + 1) indices of the ones in each chooser's input.
+
+        The input of chooser i is [local one-hot S_Li (n_max) | global one-hot S_G (K n_max)]; index 0 of the
+        last axis is the local one, indices 1..K the global ones (the same for every chooser).
+        """
         b, k, n = len(state), self.k, self.n_max
-        x = torch.zeros(k, b, n * (k + 1))
-        s = torch.from_numpy(state)
-        rows = torch.arange(b)
-        x[torch.arange(k)[:, None], rows[None, :], s.T] = 1.0
-        x[:, rows[:, None], n + torch.arange(k)[None, :] * n + s] = 1.0
-        return x
+        s = torch.from_numpy(np.ascontiguousarray(state))
+        global_idx = n + torch.arange(k)[None, :] * n + s  # (B, K)
+        local_idx = s.T[:, :, None]  # (K, B, 1)
+        return torch.cat([local_idx, global_idx[None].expand(k, b, k)], dim=2)
 
     def greedy(self, state: np.ndarray | None = None) -> np.ndarray:
         """(K,) greedy local choices of every chooser in ``state`` (default: the current state)."""
@@ -142,7 +147,7 @@ class ClusterHeadProcessor:
                 action[i] = self.rng.integers(self.sizes[i])
             self.memory.add(state=self.state, action=action)
             self.env_steps += self.k
-            if len(self.memory) >= min(self.params.batch_size, self.params.memory_capacity):
+            if len(self.memory) >= min(self.LEARNING_STARTS, self.params.memory_capacity):
                 self.learn()
             self.epsilon.advance(self.k)  # epsilon_dis applies per chooser decision (see Model notes)
         self.state = action

@@ -117,7 +117,7 @@ class StackelbergGame:
             env = NavigationOrderEnv(scenario.head_distances(self.heads), scenario.has_base,
                                      self.params.nop_reward, self._power_ratio())
             self.nop = NavigationOrderProcessor(env, self.nop_params, self.eps_nop, self.rng,
-                                                self.params.double_q, self.params.nop_train_every)
+                                                self.params.double_q)
         self.history = History()
         self.best_heads, self.best_order = self.heads.copy(), self.order.copy()
         self.best_length = scenario.tour_length(self.heads, self.order)
@@ -237,6 +237,8 @@ class StackelbergGame:
             self.phase = "CHP"
             self.chp.set_order(self.order)
             self.eps_chp.restart(self.round)
+            # The phase's answer is never worse than what it was handed (a best response includes "stay").
+            self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
         else:
             self._begin_nop()
 
@@ -246,6 +248,7 @@ class StackelbergGame:
         self._phase_epochs = 0
         self.nop.env.set_distances(self.scenario.head_distances(self.heads))
         self.eps_nop.restart(self.round)
+        self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
 
     def _consider(self, heads: np.ndarray, order: np.ndarray, length: float) -> None:
         if self._phase_best is None or length < self._phase_best[0]:
@@ -275,20 +278,23 @@ class StackelbergGame:
             self._begin_nop()
 
     def _nop_epoch(self) -> None:
+        """``nop_parallel_tours`` NOP epochs at once: that many tours flown in lockstep, then the greedy one."""
         s = self.scenario
-        order = self.nop.run_episode(train=True)
-        greedy = self.nop.run_episode(train=False)
-        length = s.tour_length(self.heads, order)
-        greedy_length = s.tour_length(self.heads, greedy)
-        self._consider(self.heads, order, length)
-        self._consider(self.heads, greedy, greedy_length)
-        self.order = greedy
-        self.nop_epochs += 1
-        self._phase_epochs += 1
-        self._record(1, length, greedy_length, self.eps_nop.value, self.nop.last_loss)
         last_round = self.round == self.params.rounds - 1
         quota = self.params.nop_epochs - self.nop_epochs_per_round * self.round if last_round \
             else self.nop_epochs_per_round
+        n = max(1, min(self.params.nop_parallel_tours, quota - self._phase_epochs))
+        orders = self.nop.run_episodes(n, train=True)
+        greedy = self.nop.greedy_order()
+        greedy_length = s.tour_length(self.heads, greedy)
+        self._consider(self.heads, greedy, greedy_length)
+        for order in orders:
+            length = s.tour_length(self.heads, order)
+            self._consider(self.heads, order, length)
+            self.nop_epochs += 1
+            self._phase_epochs += 1
+            self._record(1, length, greedy_length, self.eps_nop.value, self.nop.last_loss)
+        self.order = greedy
         if self._phase_epochs >= quota:
             self._end_round()
 

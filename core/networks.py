@@ -52,7 +52,19 @@ class BatchedQNetwork(nn.Module):
         return w, b
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = torch.relu(torch.baddbmm(self.b1, x, self.w1))
+        """``x``: dense inputs (G, B, in_dim), or the indices (G, B, M) of the ones of a multi-hot input.
+
+        The index form computes the first layer as a sum of M weight rows (``embedding_bag``), which for
+        the CHP's one-hot states is the same product at a fraction of the cost.
+        """
+        if x.dtype == torch.long:
+            g, b, m = x.shape
+            in_dim = self.w1.shape[1]
+            flat_idx = (x + (torch.arange(g) * in_dim)[:, None, None]).reshape(g * b, m)
+            first = nn.functional.embedding_bag(flat_idx, self.w1.reshape(g * in_dim, -1), mode="sum")
+            h = torch.relu(first.reshape(g, b, -1) + self.b1)
+        else:
+            h = torch.relu(torch.baddbmm(self.b1, x, self.w1))
         h = torch.relu(torch.baddbmm(self.b2, h, self.w2))
         out = torch.baddbmm(self.b3, h, self.w3)
         if not self.dueling:

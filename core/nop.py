@@ -114,15 +114,16 @@ class NavigationOrderEnv(gym.Env):
 
 
 class NavigationOrderProcessor:
-    """The NOP's learner: a (Dueling) DQN with replay and a target network, ε-greedy on the env.
+    """The NOP's learner: a (Dueling) DQN with replay and a target network, ε-greedy on the tour MDP.
 
-    The replay stores (position, next cluster, visited-before, last-move flag); rewards are recomputed from
-    the current sink distances when a batch is drawn, so transitions stay valid after the CHP moves a sink
-    or the user changes the UAV.
+    ``run_episodes(n)`` flies n tours in lockstep (one batched forward per move for all n) and takes one
+    learning step per move. The replay stores (position, next cluster, visited-before, last-move flag);
+    rewards are recomputed from the current sink distances when a batch is drawn, so transitions stay
+    valid after the CHP moves a sink or the user changes the UAV.
     """
 
     def __init__(self, env: NavigationOrderEnv, params: AgentParams, epsilon: AnnealedEpsilon,
-                 rng: np.random.Generator, double_q: bool = False, train_every: int = 2) -> None:
+                 rng: np.random.Generator, double_q: bool = False, train_every: int = 1) -> None:
         self.env = env
         self.params = params
         self.epsilon = epsilon
@@ -134,58 +135,68 @@ class NavigationOrderProcessor:
         self.online = QNetwork(2 * k + 1, k, params.hidden, params.dueling)
         self.target = QNetwork(2 * k + 1, k, params.hidden, params.dueling)
         self.target.load_state_dict(self.online.state_dict())
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate)
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate, foreach=True)
         self.memory = ReplayBuffer(params.memory_capacity, {
             "pos": ((), np.int64), "action": ((), np.int64), "visited": ((k,), bool), "last": ((), bool)})
         self.learn_steps = 0
         self.env_steps = 0
+        self._moves = 0
         self.last_loss = float("nan")
 
     # ------------------------------------------------------------------ acting
 
-    def _q(self, obs: np.ndarray) -> torch.Tensor:
-        with torch.no_grad():
-            return self.online(torch.from_numpy(obs).unsqueeze(0))[0]
-
-    def act(self, obs: np.ndarray, mask: np.ndarray, greedy: bool) -> int:
-        if not greedy:
-            return int(self.rng.choice(np.flatnonzero(mask)))
-        return int(masked_argmax(self._q(obs), torch.from_numpy(mask.astype(bool))))
-
-    def run_episode(self, train: bool = True) -> np.ndarray:
-        """One tour. ``train``: ε-greedy, stores transitions and learns; else fully greedy, no learning.
-
-        Returns the visiting order (K,), cluster indices (with no base station it starts with cluster 0).
-        """
-        env = self.env
-        obs, info = env.reset()
-        order = [] if env.has_base else [0]
-        done = False
-        while not done:
-            mask = info["action_mask"].astype(bool)
-            greedy = (not train) or self.rng.random() < self.epsilon.value
-            a = self.act(obs, mask, greedy)
-            pos = env.position_index()
-            visited = ~mask
-            obs, _, done, _, info = env.step(a)
-            order.append(a)
-            if train:
-                self.memory.add(pos=pos, action=a, visited=visited, last=done)
-                self.env_steps += 1
-                if self.env_steps % self.train_every == 0 and len(self.memory) >= self.params.batch_size:
-                    self.learn()
-        if train:
-            self.epsilon.advance(1)  # epsilon_dis applies per NOP epoch (see Model notes)
-        return np.asarray(order, dtype=np.int64)
-
-    # ------------------------------------------------------------------ learning
-
     def _encode(self, pos: np.ndarray, visited: np.ndarray) -> torch.Tensor:
+        """(B,) positions (K = start) and (B, K) visited masks -> (B, 2K+1) observations."""
         b = len(pos)
         x = np.zeros((b, 2 * self.k + 1), dtype=np.float32)
         x[np.arange(b), pos] = 1.0
         x[:, self.k + 1:] = visited
         return torch.from_numpy(x)
+
+    def run_episodes(self, n: int = 1, train: bool = True) -> np.ndarray:
+        """Fly ``n`` tours in lockstep. ``train``: ε-greedy, store and learn; else greedy, no learning.
+
+        Returns (n, K) visiting orders (cluster indices; with no base station each starts with cluster 0).
+        """
+        env, k = self.env, self.k
+        pos = np.full(n, k if env.has_base else 0, dtype=np.int64)
+        visited = np.zeros((n, k), dtype=bool)
+        if not env.has_base:
+            visited[:, 0] = True
+        moves = k - int(visited[0].sum())
+        orders = np.zeros((n, k), dtype=np.int64)
+        col = k - moves
+        rows = np.arange(n)
+        for t in range(moves):
+            mask = torch.from_numpy(~visited)
+            with torch.no_grad():
+                action = masked_argmax(self.online(self._encode(pos, visited)), mask).numpy()
+            if train:
+                explore = self.rng.random(n) >= self.epsilon.value
+                if explore.any():
+                    scores = torch.from_numpy(self.rng.random((int(explore.sum()), k)))
+                    action[explore] = masked_argmax(scores, mask[torch.from_numpy(explore)]).numpy()
+                last = t == moves - 1
+                self.memory.add_batch(pos=pos, action=action, visited=visited,
+                                      last=np.full(n, last))
+                self.env_steps += n
+            orders[:, col + t] = action
+            visited = visited.copy()
+            visited[rows, action] = True
+            pos = action
+            if train:
+                self._moves += 1
+                if self._moves % self.train_every == 0 and len(self.memory) >= self.params.batch_size:
+                    self.learn()
+        if train:
+            self.epsilon.advance(n)  # epsilon_dis applies per NOP epoch = per tour (see Model notes)
+        return orders
+
+    def greedy_order(self) -> np.ndarray:
+        """(K,) the order the current network flies with no exploration."""
+        return self.run_episodes(1, train=False)[0]
+
+    # ------------------------------------------------------------------ learning
 
     def learn(self) -> float:
         """One TD step on a replay minibatch: y = r + γ max_{a' unvisited} Q_target(s', a')."""
@@ -193,8 +204,7 @@ class NavigationOrderProcessor:
         batch = self.memory.sample(p.batch_size, self.rng)
         pos, act, visited, last = batch["pos"], batch["action"], batch["visited"], batch["last"]
         env = self.env
-        d = env.distances[pos, act]
-        r = leg_reward(d, env.reward_mode, env.scale, env.power_ratio)
+        r = leg_reward(env.distances[pos, act], env.reward_mode, env.scale, env.power_ratio)
         r = r + np.where(last, leg_reward(env.distances[act, self.k], env.reward_mode, env.scale,
                                           env.power_ratio), 0.0)
         next_visited = visited.copy()

@@ -157,7 +157,7 @@ def chp_defaults(dueling: bool = False) -> AgentParams:
 def nop_defaults(dueling: bool = False) -> AgentParams:
     """Table 1, NOP column: LR 0.004 (DQN) / 0.01 (Dueling), BS 512, MC 3000, NI 500, gamma 0.9, 1.00014."""
     return AgentParams(learning_rate=0.01 if dueling else 0.004, batch_size=512, memory_capacity=3000,
-                       epsilon_growth=1.00014, dueling=dueling, hidden=128)
+                       epsilon_growth=1.00014, dueling=dueling, hidden=64)
 
 
 @dataclass(frozen=True)
@@ -174,8 +174,8 @@ class GameParams:
     """The CHP has converged when its greedy utility changed by < tolerance over this many epochs."""
     tolerance: float = 1e-3
     """Relative utility change below which a partner counts as unchanged (Nash test, CHP convergence)."""
-    nop_train_every: int = 2
-    """NOP environment steps between two learning steps."""
+    nop_parallel_tours: int = 16
+    """NOP tours flown in lockstep (one batched forward and one learning step per move for all of them)."""
     nop_reward: str = "negative_distance"
     """NOP reward: 'negative_distance' (-d / mean leg) or 'paper' (eq 12: P_flight / d)."""
     double_q: bool = False
@@ -186,7 +186,7 @@ class GameParams:
         _positive_int("rounds", self.rounds)
         _positive_int("chp_max_epochs", self.chp_max_epochs)
         _positive_int("chp_patience", self.chp_patience)
-        _positive_int("nop_train_every", self.nop_train_every)
+        _positive_int("nop_parallel_tours", self.nop_parallel_tours)
         _check(isinstance(self.tolerance, (int, float)) and 0 <= self.tolerance < 1, "tolerance", self.tolerance,
                "in [0, 1)")
         _check(self.nop_reward in ("negative_distance", "paper"), "nop_reward", self.nop_reward,

@@ -27,6 +27,15 @@ class ReplayBuffer:
         self._next = (i + 1) % self.capacity
         self._size = min(self._size + 1, self.capacity)
 
+    def add_batch(self, **rows) -> None:
+        """Add len(rows[name]) transitions at once."""
+        n = len(next(iter(rows.values())))
+        idx = (self._next + np.arange(n)) % self.capacity
+        for name, col in self._cols.items():
+            col[idx] = rows[name]
+        self._next = int((self._next + n) % self.capacity)
+        self._size = min(self._size + n, self.capacity)
+
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
         """``batch_size`` rows drawn uniformly with replacement."""
         idx = rng.integers(0, self._size, size=batch_size)
