@@ -1,0 +1,212 @@
+"""The headless solver: ``python -m core solve INSTANCE --algo ... --seed N --out result.json``.
+
+``load_instance`` turns "paper", a scenario JSON or a GTSPLIB file into a ``Scenario``; ``solve`` runs one
+algorithm on it and returns the result document (the JSON the CLI writes, the experiments collect and the
+exporters read).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.atomic import write_text_atomic
+from core.events import Snapshot, route_energy
+from core.params import GameParams, UavParams, chp_defaults, nop_defaults
+from core.scenario import Scenario, ScenarioError, paper_scenario
+
+RL_ALGORITHMS = ("gf-dqn", "gf-dueling", "dqn", "dueling")
+ALGORITHM_CHOICES = (*RL_ALGORITHMS, "reference")
+
+
+def load_instance(instance: str, seed: int = 0) -> Scenario:
+    """``"paper"`` (the generated default scenario for ``seed``), a ``.gtsp`` file or a scenario JSON file."""
+    if instance == "paper":
+        return paper_scenario(seed)
+    path = Path(instance)
+    if not path.exists():
+        raise ScenarioError(f"{instance}: no such file (give 'paper', a scenario .json or a GTSPLIB .gtsp)")
+    if path.is_dir():
+        raise ScenarioError(f"{instance}: is a folder, not an instance file")
+    if path.suffix.lower() == ".gtsp":
+        from core.gtsplib import read_gtsp
+
+        return read_gtsp(path)
+    return Scenario.load(path)
+
+
+def torch_threads(n: int) -> None:
+    """Small networks run fastest on one thread; experiments run one process per core."""
+    import torch
+
+    torch.set_num_threads(n)
+
+
+def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", epochs: int | None = None,
+          time_limit_s: float | None = None, uav: UavParams | None = None, game: GameParams | None = None,
+          lr_nop: float | None = None, lr_chp: float | None = None, progress=None,
+          keep_history: bool = False) -> dict[str, Any]:
+    """Run ``algo`` on ``scenario`` and return the result document.
+
+    Args:
+        epochs: NOP epoch budget (default Table 1's 4000).
+        time_limit_s: wall-clock limit; for ``reference`` the PyVRP search time (default 10 s).
+        progress: optional listener called with every ``Snapshot`` (a progress bar).
+        keep_history: include the per-epoch history columns in the document.
+    """
+    uav = uav or UavParams()
+    t0 = time.perf_counter()
+    if algo == "reference":
+        from core.reference import solve_reference
+
+        ref = solve_reference(scenario, time_limit_s=time_limit_s or 10.0, seed=seed)
+        heads, order, tour_length = ref.heads, ref.order, ref.tour_length
+        extra: dict[str, Any] = {"epochs": 0, "equilibrium": False}
+    elif algo in RL_ALGORITHMS:
+        from core.game import ALGORITHMS, StackelbergGame
+
+        game = game or GameParams()
+        if epochs is not None:
+            game = dataclasses.replace(game, nop_epochs=epochs)
+        dueling = ALGORITHMS[algo][1]
+        chp = chp_defaults(dueling)
+        nop = nop_defaults(dueling)
+        if lr_nop is not None:
+            nop = dataclasses.replace(nop, learning_rate=lr_nop)
+        if lr_chp is not None:
+            chp = dataclasses.replace(chp, learning_rate=lr_chp)
+        g = StackelbergGame(scenario, algo, seed, uav=uav, game=game, chp=chp, nop=nop)
+        if progress is not None:
+            g.subscribe(progress)
+        res = g.run(time_limit_s=time_limit_s)
+        heads, order, tour_length = res.heads, res.order, res.tour_length
+        extra = {"epochs": res.epochs, "chp_epochs": res.chp_epochs, "nop_epochs": res.nop_epochs,
+                 "rounds": res.rounds, "equilibrium": bool(res.equilibrium), "env_steps": res.env_steps,
+                 "train_wall_s": res.wall_s, "learning_rate_nop": nop.learning_rate,
+                 "learning_rate_chp": chp.learning_rate if ALGORITHMS[algo][0] else None}
+        if keep_history:
+            extra["history"] = res.history.as_dict()
+    else:
+        raise ValueError(f"algo must be one of {ALGORITHM_CHOICES}, got {algo!r}")
+    wall = time.perf_counter() - t0
+    ids = scenario.node_ids
+    tour = [int(ids[h]) for h in np.asarray(heads)[np.asarray(order)]]
+    doc = {
+        "instance": instance or scenario.name,
+        "algo": algo,
+        "seed": seed,
+        "heads": [int(ids[h]) for h in heads],
+        "cluster_ids": [int(c) for c in scenario.cluster_ids],
+        "order": [int(scenario.cluster_ids[c]) for c in order],
+        "tour": tour,
+        "tour_length": float(tour_length),
+        "flight_length_m": float(scenario.flight_length(heads, order)),
+        "energy_j": float(route_energy(scenario, uav, tour_length)),
+        "wall_s": wall,
+        **extra,
+        "uav": dataclasses.asdict(uav),
+        "scenario": None if scenario.distance == "explicit" else scenario.to_dict(),
+    }
+    doc.setdefault("epochs", 0)
+    return doc
+
+
+class ProgressBar:
+    """A tqdm bar over NOP epochs, fed by game snapshots (a listener)."""
+
+    def __init__(self, total: int, label: str) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=total, desc=label, unit="epoch", file=sys.stderr, dynamic_ncols=True)
+        self._last = 0
+
+    def __call__(self, snap: Snapshot) -> None:
+        if snap.nop_epochs > self._last:
+            self._bar.update(snap.nop_epochs - self._last)
+            self._last = snap.nop_epochs
+        self._bar.set_postfix_str(f"round {snap.round} {snap.partner} best {snap.best_energy_j:,.0f} J",
+                                  refresh=False)
+
+    def close(self) -> None:
+        self._bar.close()
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (v > 0 and np.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
+    return v
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("solve", help="solve one instance with one algorithm",
+                       description="Solve one instance and write the result JSON.")
+    p.add_argument("instance", help="'paper' (the generated paper scenario for --seed), a scenario .json, or a "
+                                    "GTSPLIB .gtsp file")
+    p.add_argument("--algo", required=True, choices=ALGORITHM_CHOICES,
+                   help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
+                        "(the paper's baselines); reference: PyVRP near-optimal route")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--epochs", type=_positive_int, default=None, help="NOP epoch budget (default 4000, Table 1)")
+    p.add_argument("--rounds", type=_positive_int, default=None, help="game rounds (default 5)")
+    p.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
+                   help="wall-clock limit in seconds (reference: PyVRP search time, default 10)")
+    p.add_argument("--lr-nop", type=_positive_float, default=None, help="NOP learning rate (default Table 1)")
+    p.add_argument("--lr-chp", type=_positive_float, default=None, help="CHP learning rate (default 0.001)")
+    p.add_argument("--nop-reward", choices=("negative_distance", "paper"), default=None,
+                   help="NOP reward: -d / mean leg (default) or eq (12) P_flight / d")
+    p.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument("--history", action="store_true", help="include the per-epoch history in the result")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", default=None, help="result JSON path (default: print a summary only)")
+    p.set_defaults(handler=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    scenario = load_instance(args.instance, args.seed)
+    torch_threads(args.threads)
+    game = GameParams()
+    changes = {}
+    if args.rounds is not None:
+        changes["rounds"] = args.rounds
+    if args.nop_reward is not None:
+        changes["nop_reward"] = args.nop_reward
+    if changes:
+        game = dataclasses.replace(game, **changes)
+    bar = None
+    if args.algo != "reference" and not args.quiet and sys.stderr.isatty():
+        bar = ProgressBar(args.epochs or game.nop_epochs, args.algo)
+    try:
+        doc = solve(scenario, args.algo, args.seed, instance=args.instance, epochs=args.epochs,
+                    time_limit_s=args.time_limit, game=game, lr_nop=args.lr_nop, lr_chp=args.lr_chp,
+                    progress=bar, keep_history=args.history)
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.out:
+        write_text_atomic(args.out, json.dumps(doc, indent=1))
+    eq = " (Nash equilibrium)" if doc.get("equilibrium") else ""
+    print(f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
+          f"energy {doc['energy_j']:,.0f} J, {doc['epochs']} epochs{eq}, {doc['wall_s']:.1f} s"
+          + (f" -> {args.out}" if args.out else ""))
+    return 0
