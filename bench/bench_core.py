@@ -1,0 +1,132 @@
+"""Core benchmark: speed, memory and route quality of the game with Table 1's budget.
+
+    python bench/bench_core.py --part paper     # 5 paper-scale seeds: wall, steps/s, peak RSS, gap, baseline
+    python bench/bench_core.py --part gtsplib   # shared GTSPLIB instances of 76-200 nodes: gap to the optimum
+    python bench/bench_core.py --part unseen    # new WSN-like instances (20-30 clusters, equal / mixed sizes)
+
+Every run uses the default settings (no per-instance tuning), one torch thread, runs one after another.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from core.gtsplib import KNOWN_OPTIMA, read_gtsp  # noqa: E402
+from core.reference import solve_reference  # noqa: E402
+from core.scenario import Scenario, paper_scenario  # noqa: E402
+from core.solve import solve, torch_threads  # noqa: E402
+
+INSTANCES = Path(__file__).resolve().parents[2] / "shared" / "instances"
+
+
+def peak_rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def wsn_instance(seed: int, clusters: int, mixed: bool) -> Scenario:
+    """A WSN-like instance the method was never tuned on: 7 km x 2 km scaled with K, sizes equal or 4-16."""
+    rng = np.random.default_rng(10_000 + seed)
+    sizes = rng.integers(4, 17, size=clusters) if mixed else np.full(clusters, 10)
+    width, depth, spread = 7000.0 * clusters / 20, 2000.0, rng.uniform(100, 300)
+    centres = np.column_stack([rng.uniform(spread, width - spread, clusters), rng.uniform(spread, depth - spread,
+                                                                                       clusters)])
+    cluster = np.repeat(np.arange(clusters), sizes)
+    pos = centres[cluster] + rng.normal(0, spread, size=(len(cluster), 2))
+    return Scenario(positions=pos, cluster=cluster, node_ids=np.arange(len(cluster)), cluster_ids=np.arange(clusters),
+                    base_station=np.array([0.0, depth / 2]), flight_height_m=100.0,
+                    name=f"wsn-{clusters}{'-mixed' if mixed else ''}-s{seed}")
+
+
+def row(*cells) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def part_paper(seeds: int, ref_time: float, algo: str) -> None:
+    print(row("seed", f"{algo} wall s", "steps/s", "epochs", "equilibrium", f"{algo} energy J", "reference J",
+              "gap %", "Dueling (central) J", "G-F <= baseline"))
+    print(row(*["---"] * 10))
+    gaps, walls, rates = [], [], []
+    for seed in range(seeds):
+        s = paper_scenario(seed)
+        gf = solve(s, algo, seed)
+        base = solve(s, "dueling", seed)
+        ref_doc = solve(s, "reference", seed, time_limit_s=ref_time)
+        gap = (gf["tour_length"] / ref_doc["tour_length"] - 1) * 100
+        rate = gf["env_steps"] / gf["train_wall_s"]
+        gaps.append(gap)
+        walls.append(gf["wall_s"])
+        rates.append(rate)
+        print(row(seed, f"{gf['wall_s']:.1f}", f"{rate:,.0f}", gf["epochs"], gf["equilibrium"], f"{gf['energy_j']:,.0f}",
+                  f"{ref_doc['energy_j']:,.0f}", f"{gap:.2f}", f"{base['energy_j']:,.0f}",
+                  gf["energy_j"] <= base["energy_j"]), flush=True)
+    print(f"\nmedian over {seeds} seeds: wall {statistics.median(walls):.1f} s, {statistics.median(rates):,.0f} env "
+          f"steps/s, gap {statistics.median(gaps):.2f} %; peak RSS {peak_rss_mib():.0f} MiB")
+
+
+def part_gtsplib(ref_time: float, algo: str, lo: int, hi: int) -> None:
+    print(row("instance", "nodes", "sets", "optimum", algo, "gap %", "wall s", "PyVRP", "PyVRP gap %"))
+    print(row(*["---"] * 9))
+    gaps, ref_gaps = [], []
+    for path in sorted(INSTANCES.glob("*.gtsp"), key=lambda p: int("".join(filter(str.isdigit, p.stem[2:])) or 0)):
+        s = read_gtsp(path)
+        if not lo <= s.num_sensors <= hi:
+            continue
+        opt = KNOWN_OPTIMA[s.name]
+        gf = solve(s, algo, 0)
+        ref = solve_reference(s, time_limit_s=ref_time, seed=0)
+        gap = (gf["tour_length"] / opt - 1) * 100
+        ref_gap = (ref.tour_length / opt - 1) * 100
+        gaps.append(gap)
+        ref_gaps.append(ref_gap)
+        print(row(s.name, s.num_sensors, s.num_clusters, opt, f"{gf['tour_length']:.0f}", f"{gap:.2f}",
+                  f"{gf['wall_s']:.1f}", f"{ref.tour_length:.0f}", f"{ref_gap:.2f}"), flush=True)
+    print(f"\nmedian gap {algo} {statistics.median(gaps):.2f} %, PyVRP {statistics.median(ref_gaps):.2f} %")
+
+
+def part_unseen(ref_time: float, algo: str, seeds: int) -> None:
+    print(row("instance", "clusters", "sensors", algo, "reference", "gap %", "wall s"))
+    print(row(*["---"] * 7))
+    gaps = []
+    for seed in range(seeds):
+        for clusters, mixed in ((20, False), (25, True), (30, False), (30, True)):
+            s = wsn_instance(seed, clusters, mixed)
+            gf = solve(s, algo, seed)
+            ref = solve_reference(s, time_limit_s=ref_time, seed=seed)
+            gap = (gf["tour_length"] / ref.tour_length - 1) * 100
+            gaps.append(gap)
+            print(row(s.name, clusters, s.num_sensors, f"{gf['tour_length']:.0f}", f"{ref.tour_length:.0f}",
+                      f"{gap:.2f}", f"{gf['wall_s']:.1f}"), flush=True)
+    print(f"\nmedian gap {statistics.median(gaps):.2f} % over {len(gaps)} instances")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--part", choices=("paper", "gtsplib", "unseen"), default="paper")
+    ap.add_argument("--algo", default="gf-dueling")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--ref-time", type=float, default=10.0, help="PyVRP search time per instance (s)")
+    ap.add_argument("--min-nodes", type=int, default=76)
+    ap.add_argument("--max-nodes", type=int, default=200)
+    args = ap.parse_args()
+    torch_threads(1)
+    t0 = time.perf_counter()
+    if args.part == "paper":
+        part_paper(args.seeds, args.ref_time, args.algo)
+    elif args.part == "gtsplib":
+        part_gtsplib(args.ref_time, args.algo, args.min_nodes, args.max_nodes)
+    else:
+        part_unseen(args.ref_time, args.algo, args.seeds)
+    print(f"total {time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
