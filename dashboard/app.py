@@ -1,0 +1,365 @@
+"""The live dashboard: one viser server, one training thread, one drawing loop.
+
+    GUI callbacks (viser's thread pool) --post--> TrainingThread --owns--> StackelbergGame
+                                                        | listener stores the newest Snapshot
+    drawing loop (one thread) <---------reads-----------+
+        scene nodes inside server.atomic() at <= scene_hz, the UAV pose at uav_hz,
+        status text at status_hz, plotly charts at chart_hz (decimated histories)
+
+Security: the server binds ``config.host`` (127.0.0.1 unless the person asks otherwise), the share-URL
+button is hidden and the server-side share handlers are replaced, so no message from a browser can open a
+public tunnel (``disable_share_url``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import tempfile
+import threading
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import viser
+import viser._messages as viser_messages
+
+from core.events import Command, Resume, SetFlightHeight, Snapshot
+from core.params import GameParams, ScenarioParams, UavParams
+from core.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
+from dashboard.baseline import BaselineWorker
+from dashboard.gui import ControlPanel
+from dashboard.scene_view import SceneView, ViewOptions
+from dashboard.training import GameSettings, TrainingThread
+
+LOCALHOST = "127.0.0.1"
+EXPORT_SUFFIX = {"plan": "plan", "geojson": "geojson", "csv": "csv"}
+
+
+@dataclass(frozen=True)
+class DashboardConfig:
+    """How to start the dashboard (``run_dashboard.py`` builds one from its options)."""
+
+    host: str = LOCALHOST
+    """Interface to bind; anything but 127.0.0.1 exposes the dashboard to the network."""
+    port: int = 8080
+    """Port to ask for (viser takes the next free one if it is busy; 0: any free port)."""
+    scenario: Scenario | None = None
+    """The deployment; None: the paper's setting generated from ``scenario_seed``."""
+    scenario_seed: int = 0
+    algo: str = "gf-dueling"
+    seed: int = 0
+    game: GameParams = field(default_factory=GameParams)
+    uav: UavParams = field(default_factory=UavParams)
+    autostart: bool = True
+    """Start training at once (False: wait for the Start button)."""
+    scene_hz: float = 10.0
+    """Most scene refreshes (route, sinks, drops) per second."""
+    uav_hz: float = 10.0
+    """UAV model pose updates per second (the drawing loop's rate). Every update makes each browser redraw
+    the scene: cheap on a GPU, about 5 ms of CPU per frame and megapixel in a browser without one."""
+    status_hz: float = 4.0
+    chart_hz: float = 1.0
+    baseline_time_limit_s: float = 2.0
+    """PyVRP's budget for the central-sink tour (background thread, once per deployment)."""
+    max_upload_bytes: int = 5_000_000
+    verbose: bool = False
+    """Let viser log every connection."""
+
+
+class ShareGuard:
+    """Replaces viser's share-URL handlers: every request from a browser is counted and refused."""
+
+    def __init__(self) -> None:
+        self.refused = 0
+
+    def refuse(self, client_id: int, message: object) -> None:
+        self.refused += 1
+
+
+def disable_share_url(server: viser.ViserServer) -> ShareGuard:
+    """Make sure nothing can open a public share tunnel for ``server``.
+
+    * the theme hides the share button;
+    * the websocket handlers for ``ShareUrlRequest`` / ``ShareUrlDisconnect`` (which would call
+      ``request_share_url`` on a pool thread) are removed, and a refusing handler takes the request's place;
+    * ``server.request_share_url`` itself is replaced by one that returns None, for any other caller.
+    """
+    guard = ShareGuard()
+    websock = server._websock_server
+    for message_cls in (viser_messages.ShareUrlRequest, viser_messages.ShareUrlDisconnect):
+        if message_cls in websock._incoming_handlers:
+            websock.unregister_handler(message_cls)
+    websock.register_handler(viser_messages.ShareUrlRequest, guard.refuse)
+
+    def no_share_url(*args: object, **kwargs: object) -> None:
+        guard.refused += 1
+        return None
+
+    server.request_share_url = no_share_url  # type: ignore[method-assign]
+    server.gui.configure_theme(show_share_button=False)
+    return guard
+
+
+def load_scenario_file(path: str | Path) -> Scenario:
+    """A scenario JSON (the core's format) or a GTSPLIB file (``.gtsp``); raises ValueError in one line."""
+    p = Path(path)
+    if p.suffix.lower() in (".gtsp", ".tsp"):
+        try:
+            from core.gtsplib import read_gtsp
+        except ImportError:
+            raise ValueError("reading GTSPLIB files needs core.gtsplib, which this checkout lacks") from None
+        return read_gtsp(p)
+    return Scenario.load(p)
+
+
+class DashboardApp:
+    """The running dashboard. Build it (the server starts at once), open ``url``, ``close()`` at the end."""
+
+    def __init__(self, config: DashboardConfig | None = None) -> None:
+        self.config = config = config or DashboardConfig()
+        scenario = config.scenario or paper_scenario(config.scenario_seed)
+        self._lock = threading.Lock()
+        self.settings = GameSettings(scenario=scenario, algo=config.algo, seed=config.seed, uav=config.uav,
+                                     game=config.game)
+        self.view = ViewOptions()
+        self.server = viser.ViserServer(host=config.host, port=config.port, verbose=config.verbose)
+        self.share_guard = disable_share_url(self.server)
+        self.baseline = BaselineWorker(config.baseline_time_limit_s, seed=config.seed)
+        self.baseline.request(scenario)
+        self.trainer = TrainingThread(self.settings, autostart=config.autostart)
+        try:
+            self.scene = SceneView(self.server)
+            with self.server.atomic():
+                self.scene.set_scenario(scenario, self.view)
+            self._frame_camera()
+            self.panel = ControlPanel(self.server, self)
+        except BaseException:
+            self.trainer.close()
+            self.server.stop()
+            raise
+        self.draw_error: str | None = None
+        self.frames = 0
+        """Drawing-loop iterations so far (for tests and the benchmark)."""
+        self._stop = threading.Event()
+        self._loop = threading.Thread(target=self._draw_loop, name="drawing", daemon=True)
+        self._loop.start()
+
+    # ------------------------------------------------------------------ facts
+
+    @property
+    def port(self) -> int:
+        """The port actually bound (viser moves on to the next one when the asked one is busy)."""
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.server.get_host()
+        shown = "localhost" if host in ("0.0.0.0", "::") else host
+        return f"http://{shown}:{self.port}"
+
+    @property
+    def latest(self) -> Snapshot | None:
+        return self.trainer.latest
+
+    # ------------------------------------------------------------------ actions (GUI callbacks call these)
+
+    def post(self, command: Command) -> None:
+        self.trainer.post(command)
+
+    def start(self) -> None:
+        """Begin training; after the end (or an error) a new game is built from the settings and started."""
+        snap = self.trainer.latest
+        if snap is None or snap.done or self.trainer.build_error:
+            self.trainer.reset(self.settings, autostart=True)
+        else:
+            self.trainer.post(Resume())
+
+    def resume(self) -> None:
+        self.trainer.post(Resume())
+
+    def reset(self, autostart: bool = False) -> None:
+        """A new game from the current settings (it waits for Start unless ``autostart``)."""
+        self.baseline.request(self.settings.scenario)
+        self.trainer.reset(self.settings, autostart=autostart)
+
+    def update_settings(self, **changes: object) -> GameSettings:
+        with self._lock:
+            self.settings = dataclasses.replace(self.settings, **changes)
+            return self.settings
+
+    def set_flight_height(self, height_m: float) -> None:
+        with self._lock:
+            self.settings = dataclasses.replace(self.settings, scenario=self.settings.scenario.with_height(height_m))
+        self.trainer.post(SetFlightHeight(height_m))
+
+    def set_view(self, **changes: object) -> None:
+        with self._lock:
+            self.view = dataclasses.replace(self.view, **changes)
+
+    def use_scenario(self, scenario: Scenario) -> None:
+        """Switch to another deployment: a new game (waiting for Start) and a new baseline."""
+        self.update_settings(scenario=scenario)
+        self.reset(autostart=False)
+
+    def new_scenario(self, params: ScenarioParams, seed: int) -> Scenario:
+        scenario = generate_scenario(params, np.random.default_rng(seed),
+                                     name=f"generated-{params.num_clusters}x{params.num_sensors}-seed{seed}")
+        self.use_scenario(scenario)
+        return scenario
+
+    def load_scenario_bytes(self, name: str, content: bytes) -> Scenario:
+        """A scenario JSON or GTSPLIB file uploaded from the browser; raises ValueError naming the problem."""
+        safe = Path(name).name or "scenario.json"
+        with tempfile.TemporaryDirectory(prefix="dashboard-upload-") as tmp:
+            path = Path(tmp) / safe
+            path.write_bytes(content)
+            try:
+                scenario = load_scenario_file(path)
+            except (ValueError, OSError) as e:
+                raise ValueError(str(e).replace(f"{tmp}/", "")) from None
+        self.use_scenario(scenario)
+        return scenario
+
+    def load_sensors_bytes(self, name: str, content: bytes, num_clusters: int, seed: int = 0) -> Scenario:
+        """Sensor positions (CSV / GeoJSON) uploaded from the browser, clustered by k-means if needed."""
+        try:
+            from core.missions.importers import import_sensors
+        except ImportError:
+            raise ValueError("loading sensor files needs core.missions.importers, which this checkout lacks") \
+                from None
+        safe = Path(name).name or "sensors.csv"
+        h = self.settings.scenario.flight_height_m
+        with tempfile.TemporaryDirectory(prefix="dashboard-upload-") as tmp:
+            path = Path(tmp) / safe
+            path.write_bytes(content)
+            try:
+                try:
+                    scenario = import_sensors(path, seed=seed, flight_height_m=h)
+                except ScenarioError as e:
+                    if "no clusters" not in str(e):
+                        raise
+                    scenario = import_sensors(path, num_clusters=num_clusters, seed=seed, flight_height_m=h)
+            except (ValueError, OSError) as e:
+                raise ValueError(str(e).replace(f"{tmp}/", "")) from None
+        self.use_scenario(scenario)
+        return scenario
+
+    def result_document(self) -> dict:
+        """The game's best route as the solver's result document (``core.missions.exporters`` reads it)."""
+        snap = self.trainer.latest
+        if snap is None:
+            raise ValueError("no route yet")
+        s = snap.scenario
+        heads, order = snap.best_heads, snap.best_order
+        return {
+            "instance": s.name, "algo": snap.algo, "seed": self.trainer.settings.seed,
+            "heads": [int(s.node_ids[h]) for h in heads],
+            "cluster_ids": [int(c) for c in s.cluster_ids],
+            "tour": [int(s.node_ids[heads[c]]) for c in order],
+            "tour_length": float(snap.best_tour_length),
+            "flight_length_m": float(s.flight_length(heads, order)),
+            "energy_j": float(snap.best_energy_j), "epochs": int(snap.epoch),
+            "equilibrium": bool(snap.equilibrium),
+            "uav": dataclasses.asdict(snap.uav),
+            "scenario": s.to_dict() if s.distance != "explicit" else None,
+        }
+
+    def export_plan(self, fmt: str) -> tuple[str, bytes]:
+        """(file name, bytes) of the best route in ``fmt`` ("plan", "geojson" or "csv")."""
+        try:
+            from core.missions.exporters import render
+        except ImportError:
+            raise ValueError("exporting needs core.missions.exporters, which this checkout lacks") from None
+        result = self.result_document()
+        snap = self.trainer.latest
+        text = render(fmt, result, snap.scenario, snap.uav)
+        stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in snap.scenario.name)
+        return f"{stem}-{snap.algo}.{EXPORT_SUFFIX[fmt]}", text.encode("utf-8")
+
+    # ------------------------------------------------------------------ drawing loop
+
+    def _frame_camera(self) -> None:
+        position, look_at = self.scene.camera_pose()
+        cam = self.server.initial_camera
+        cam.fov = np.deg2rad(45.0)
+        cam.look_at = look_at
+        cam.position = position
+        for client in self.server.get_clients().values():
+            client.camera.look_at = look_at
+            client.camera.position = position
+
+    def _draw_loop(self) -> None:
+        cfg = self.config
+        period = 1.0 / cfg.uav_hz
+        last = {"scene": 0.0, "status": 0.0, "chart": 0.0}
+        drawn = {"version": -1, "view": None, "baseline": None, "chart_version": -1, "chart_baseline": None}
+        shown_error: str | None = None
+        previous = time.perf_counter()
+        while not self._stop.wait(max(0.0, period - (time.perf_counter() - previous))):
+            now = time.perf_counter()
+            dt, previous = now - previous, now
+            try:
+                snap = self.trainer.latest
+                view = self.view
+                baseline = self.baseline.result(snap.scenario) if snap is not None else None
+                if snap is not None:
+                    with self.server.atomic():
+                        changed = (self.trainer.version != drawn["version"] or view is not drawn["view"]
+                                   or baseline is not drawn["baseline"])
+                        if changed and now - last["scene"] >= 1.0 / cfg.scene_hz:
+                            drawn.update(version=self.trainer.version, view=view, baseline=baseline)
+                            last["scene"] = now
+                            if self.scene.update(snap, baseline, view):
+                                self._frame_camera()
+                                self.panel.sync_height(snap.scenario.flight_height_m)
+                            self.scene.set_layer_visibility(view)
+                        self.scene.advance_uav(dt, snap.uav.speed_mps, view)
+                if now - last["status"] >= 1.0 / cfg.status_hz:
+                    last["status"] = now
+                    self.panel.refresh_status(snap, self.trainer.build_error)
+                    error = self.baseline.error(snap.scenario) if snap is not None else None
+                    self.panel.refresh_comparison(snap, baseline, error)
+                if now - last["chart"] >= 1.0 / cfg.chart_hz and (
+                        self.trainer.version != drawn["chart_version"] or baseline is not drawn["chart_baseline"]):
+                    last["chart"] = now
+                    drawn.update(chart_version=self.trainer.version, chart_baseline=baseline)
+                    level = float(snap.energy(baseline.tour_length)) if (snap and baseline) else None
+                    self.panel.refresh_charts(snap, level)
+                error = (snap.error if snap is not None else None) or self.trainer.build_error
+                if error and error != shown_error:
+                    self._notify_all("Training stopped", f"{error}. The server keeps running; press Reset.")
+                shown_error = error
+                self.frames += 1
+            except Exception as e:  # the loop must outlive any drawing bug; say it once
+                message = f"{type(e).__name__}: {e}"
+                if message != self.draw_error:
+                    self.draw_error = message
+                    print(f"dashboard: drawing failed: {message}\n{traceback.format_exc()}", file=sys.stderr)
+
+    def _notify_all(self, title: str, body: str) -> None:
+        for client in list(self.server.get_clients().values()):
+            try:
+                client.add_notification(title, body, color="red", with_close_button=True)
+            except Exception:
+                pass
+
+    # ------------------------------------------------------------------ end
+
+    def close(self) -> None:
+        """Stop drawing and training, then the server."""
+        self._stop.set()
+        self._loop.join(2.0)
+        self.trainer.close()
+        self.server.stop()
+
+
+def scenario_summary(scenario: Scenario) -> str:
+    return (f"{scenario.name}: {scenario.num_sensors} sensors in {scenario.num_clusters} clusters, "
+            f"h = {scenario.flight_height_m:g} m" + ("" if scenario.has_base else ", no base station"))
+
+
+__all__ = ["DashboardApp", "DashboardConfig", "LOCALHOST", "disable_share_url", "load_scenario_file",
+           "scenario_summary"]

@@ -1,0 +1,122 @@
+"""Plotly charts of a snapshot's history, built as plain figure dictionaries (no plotly validation cost).
+
+``energy_figure`` draws E_total per epoch (training route, greedy route, best so far) under the snapshot's
+current UAV parameters and flight height, with the central-sink baseline as a dashed reference line;
+``utility_figure`` draws the CHP's and the NOP's utility 1/E per epoch and the greedy probability epsilon.
+Long histories are decimated to at most ``max_points`` points per series, always keeping the last epoch.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+from core.events import Snapshot
+
+MAX_POINTS = 400
+"""Default cap on the points of one series."""
+
+CHP_COLOR = "#1f77b4"
+NOP_COLOR = "#ff7f0e"
+BEST_COLOR = "#2ca02c"
+BASELINE_COLOR = "#7f7f7f"
+
+
+class FigureJson:
+    """A ready figure dictionary that viser's ``add_plotly`` accepts in place of a ``go.Figure``.
+
+    viser only calls ``to_json()`` on the figure; building the dictionary directly skips plotly's
+    per-property validation, which would otherwise cost the training thread a few milliseconds a second.
+    """
+
+    def __init__(self, figure: dict[str, Any]) -> None:
+        self.figure = figure
+
+    def to_json(self) -> str:
+        return json.dumps(self.figure, allow_nan=False, separators=(",", ":"))
+
+
+def decimate_indices(n: int, max_points: int = MAX_POINTS) -> np.ndarray:
+    """Indices of at most ``max_points`` evenly spread rows of ``n``, always including the first and last."""
+    if n <= max_points:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0, n - 1, max_points)).astype(np.int64))
+
+
+def _finite_list(values: np.ndarray, digits: int = 6) -> list[float | None]:
+    """JSON-safe list: non-finite values become None (a gap in the line)."""
+    v = np.asarray(values, dtype=float)
+    out: list[float | None] = []
+    for x in v.tolist():
+        out.append(float(f"{x:.{digits}g}") if np.isfinite(x) else None)
+    return out
+
+
+def _layout(title: str, y_title: str, **extra: Any) -> dict[str, Any]:
+    layout: dict[str, Any] = {
+        "title": {"text": title, "font": {"size": 13}, "x": 0.02, "xanchor": "left"},
+        "margin": {"l": 56, "r": 16, "t": 34, "b": 36},
+        "xaxis": {"title": {"text": "epoch"}, "zeroline": False},
+        "yaxis": {"title": {"text": y_title}, "zeroline": False},
+        "legend": {"orientation": "h", "y": -0.22, "x": 0, "font": {"size": 10}},
+        "plot_bgcolor": "#ffffff",
+        "paper_bgcolor": "#ffffff",
+        "font": {"size": 11},
+    }
+    layout.update(extra)
+    return layout
+
+
+def energy_figure(snapshot: Snapshot | None, baseline_energy_j: float | None = None,
+                  max_points: int = MAX_POINTS) -> FigureJson:
+    """E_total (kJ) per epoch of the running game, with the central-sink baseline as a reference line."""
+    data: list[dict[str, Any]] = []
+    shapes: list[dict[str, Any]] = []
+    annotations: list[dict[str, Any]] = []
+    if snapshot is not None and snapshot.history.n:
+        h = snapshot.history
+        idx = decimate_indices(h.n, max_points)
+        epoch = h.column("epoch")[idx]
+        x = _finite_list(epoch)
+        for name, col, color, width, dash in (
+            ("training route", "tour_length", "#c7c7c7", 1, "solid"),
+            ("greedy route", "greedy_tour_length", "#9467bd", 1.5, "solid"),
+            ("best so far", "best_tour_length", BEST_COLOR, 2.5, "solid"),
+        ):
+            energy_kj = np.asarray(snapshot.energy(h.column(col)[idx])) / 1000.0
+            data.append({"type": "scatter", "mode": "lines", "name": name, "x": x, "y": _finite_list(energy_kj),
+                         "line": {"color": color, "width": width, "dash": dash}})
+    if baseline_energy_j is not None and np.isfinite(baseline_energy_j):
+        level = float(baseline_energy_j) / 1000.0
+        shapes.append({"type": "line", "xref": "paper", "x0": 0, "x1": 1, "yref": "y", "y0": level, "y1": level,
+                       "line": {"color": BASELINE_COLOR, "width": 2, "dash": "dash"}})
+        annotations.append({"xref": "paper", "x": 1, "xanchor": "right", "yref": "y", "y": level,
+                            "yanchor": "bottom", "text": f"central sinks {level:,.1f} kJ", "showarrow": False,
+                            "font": {"size": 10, "color": BASELINE_COLOR}})
+    layout = _layout("Energy per epoch (E_total, kJ)", "kJ", shapes=shapes, annotations=annotations)
+    return FigureJson({"data": data, "layout": layout})
+
+
+def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS) -> FigureJson:
+    """Utility 1/E (1/MJ) of each partner's greedy route on its own epochs, and epsilon on a second axis."""
+    data: list[dict[str, Any]] = []
+    if snapshot is not None and snapshot.history.n:
+        h = snapshot.history
+        idx = decimate_indices(h.n, max_points)
+        epoch = h.column("epoch")[idx]
+        partner = h.column("partner")[idx]
+        utility = 1e6 / np.asarray(snapshot.energy(h.column("greedy_tour_length")[idx]))
+        epsilon = h.column("epsilon")[idx]
+        for name, code, color in (("CHP utility", 0, CHP_COLOR), ("NOP utility", 1, NOP_COLOR)):
+            mask = partner == code
+            data.append({"type": "scatter", "mode": "markers", "name": name, "x": _finite_list(epoch[mask]),
+                         "y": _finite_list(utility[mask]), "marker": {"color": color, "size": 3}})
+        data.append({"type": "scatter", "mode": "lines", "name": "ε (greedy probability)", "x": _finite_list(epoch),
+                     "y": _finite_list(epsilon), "yaxis": "y2", "line": {"color": "#d62728", "width": 1.5}})
+    layout = _layout("Utility 1/E_total (1/MJ) and ε", "1/MJ",
+                     yaxis2={"title": {"text": "ε"}, "overlaying": "y", "side": "right", "range": [0, 1.02],
+                             "showgrid": False})
+    layout["margin"]["r"] = 44
+    return FigureJson({"data": data, "layout": layout})

@@ -1,0 +1,378 @@
+"""Pure scene builders: a scenario and a route in, numpy arrays for viser's scene nodes out.
+
+Nothing here touches viser. Scene coordinates are scenario coordinates divided by
+``SceneFrame.units_per_scene`` (kilometres for a metric scenario) so that every value stays small and keeps
+its precision in float32 (and even in viser's default float16 point clouds); +z is up, the ground is z = 0.
+
+Shapes are written out: ``(N, 3)`` points, ``(S, 2, 3)`` line segments (start and end of each segment),
+``(S, 2, 3)`` uint8 colours for per-vertex segment colours.
+"""
+
+from __future__ import annotations
+
+import colorsys
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.scenario import Scenario
+
+# Tableau-20 without its greys: clear on a light ground, distinct for neighbouring cluster indices.
+_BASE_PALETTE = np.array([
+    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
+    (227, 119, 194), (188, 189, 34), (23, 190, 207), (174, 199, 232), (255, 187, 120), (152, 223, 138),
+    (255, 152, 150), (197, 176, 213), (196, 156, 148), (247, 182, 210), (219, 219, 141), (158, 218, 229),
+], dtype=np.uint8)
+
+
+@dataclass(frozen=True)
+class SceneFrame:
+    """How scenario coordinates map to the scene.
+
+    Attributes:
+        origin: (2,) the scenario point drawn at scene (0, 0).
+        units_per_scene: scenario units (metres for a metric scenario) per scene unit.
+        unit_label: the scene unit in words ("km", or "1000 units" for a GTSPLIB instance).
+        extent: (xmin, ymin, xmax, ymax) of the ground in scenario units, rounded out to whole grid cells.
+        cell: grid cell size in scenario units (a round number: 100, 250, 500, 1000 ...).
+        vertical_exaggeration: heights are drawn this many times taller than the plan's scale.
+    """
+
+    origin: np.ndarray
+    units_per_scene: float
+    unit_label: str
+    extent: tuple[float, float, float, float]
+    cell: float
+    vertical_exaggeration: float = 1.0
+
+    def xy(self, points: np.ndarray) -> np.ndarray:
+        """(M, 2) scenario points -> (M, 2) scene points."""
+        return (np.asarray(points, dtype=float).reshape(-1, 2) - self.origin) / self.units_per_scene
+
+    def z(self, height_m: float) -> float:
+        """Scene height of ``height_m`` metres above the ground (with the vertical exaggeration)."""
+        return float(height_m) / self.units_per_scene * self.vertical_exaggeration
+
+    def lift(self, points: np.ndarray, height_m: float = 0.0) -> np.ndarray:
+        """(M, 2) scenario points -> (M, 3) float32 scene points at ``height_m``."""
+        xy = self.xy(points)
+        return np.column_stack([xy, np.full(len(xy), self.z(height_m))]).astype(np.float32)
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """(width, depth) of the ground in scene units."""
+        x0, y0, x1, y1 = self.extent
+        return (x1 - x0) / self.units_per_scene, (y1 - y0) / self.units_per_scene
+
+    @property
+    def centre(self) -> np.ndarray:
+        """(3,) the middle of the ground in scene coordinates."""
+        x0, y0, x1, y1 = self.extent
+        c = self.xy(np.array([[(x0 + x1) / 2, (y0 + y1) / 2]]))[0]
+        return np.array([c[0], c[1], 0.0])
+
+
+def _nice_cell(span: float) -> float:
+    """A round grid cell (1, 2.5 or 5 times a power of ten) giving about 8 to 20 cells over ``span``."""
+    raw = max(span, 1e-9) / 14.0
+    power = 10.0 ** math.floor(math.log10(raw))
+    for m in (1.0, 2.5, 5.0, 10.0):
+        if raw <= m * power:
+            return m * power
+    return 10.0 * power
+
+
+def layout_positions(scenario: Scenario) -> np.ndarray:
+    """(N, 2) positions to draw: the scenario's own, or a classical-MDS layout of its distances.
+
+    An explicit-distance instance read without display data has all-zero positions; classical
+    multidimensional scaling of its distance matrix gives a faithful plane drawing instead.
+    """
+    pos = scenario.positions
+    if scenario.distance != "explicit" or (len(pos) and np.ptp(pos, axis=0).max() > 0):
+        return pos
+    d = scenario.distance_matrix[: scenario.num_sensors, : scenario.num_sensors]
+    d = (d + d.T) / 2.0
+    n = len(d)
+    centring = np.eye(n) - np.full((n, n), 1.0 / n)
+    gram = -0.5 * centring @ (d**2) @ centring
+    values, vectors = np.linalg.eigh(gram)
+    top = np.argsort(values)[::-1][:2]
+    return vectors[:, top] * np.sqrt(np.clip(values[top], 0.0, None))
+
+
+def scene_frame(scenario: Scenario, vertical_exaggeration: float = 1.0) -> SceneFrame:
+    """The frame for ``scenario``: kilometres for metric scenarios, a power of ten of units otherwise.
+
+    The ground spans the sensors and the base station, rounded out to whole grid cells; for the paper's
+    setting (7 km x 2 km, base at the left edge) that is exactly the deployment area.
+    """
+    pts = layout_positions(scenario)
+    if scenario.has_base:
+        pts = np.vstack([pts, scenario.base_station])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    span = float(max(hi - lo))
+    cell = _nice_cell(span)
+    extent = (math.floor(lo[0] / cell) * cell, math.floor(lo[1] / cell) * cell,
+              math.ceil(hi[0] / cell) * cell, math.ceil(hi[1] / cell) * cell)
+    if extent[2] - extent[0] < cell:
+        extent = (extent[0], extent[1], extent[0] + cell, extent[3])
+    if extent[3] - extent[1] < cell:
+        extent = (extent[0], extent[1], extent[2], extent[1] + cell)
+    if scenario.distance == "euclidean":
+        units, label = 1000.0, "km"
+    else:  # GTSPLIB coordinates have no unit: pick a power of ten that keeps the scene around 1-10 units.
+        units = 10.0 ** math.floor(math.log10(max(span, 1e-9)))
+        label = f"{units:g} units"
+    return SceneFrame(origin=np.array([0.0, 0.0]) if scenario.distance == "euclidean" else np.array(extent[:2]),
+                      units_per_scene=units, unit_label=label, extent=extent, cell=cell,
+                      vertical_exaggeration=float(vertical_exaggeration))
+
+
+# ---------------------------------------------------------------------------------------------- colours
+
+
+def cluster_palette(num_clusters: int) -> np.ndarray:
+    """(K, 3) uint8 colours, one per cluster; beyond 18 clusters the palette repeats darker."""
+    out = np.empty((num_clusters, 3), dtype=np.uint8)
+    n = len(_BASE_PALETTE)
+    for k in range(num_clusters):
+        r, g, b = _BASE_PALETTE[k % n] / 255.0
+        cycle = k // n
+        if cycle:
+            h, l, s = colorsys.rgb_to_hls(r, g, b)
+            r, g, b = colorsys.hls_to_rgb(h, max(0.2, l * (0.75 ** cycle)), s)
+        out[k] = np.round(np.array([r, g, b]) * 255)
+    return out
+
+
+def sensor_colors(scenario: Scenario) -> np.ndarray:
+    """(N, 3) uint8 colour of each sensor: its cluster's."""
+    return cluster_palette(scenario.num_clusters)[scenario.cluster]
+
+
+# ---------------------------------------------------------------------------------------------- ground
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """(H, 2) convex hull of (M, 2) points, counter-clockwise, no repeated first point (Andrew's chain)."""
+    pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)
+    if len(pts) <= 2:
+        return pts
+
+    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[np.ndarray] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list[np.ndarray] = []
+    for p in pts[::-1]:
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def closed_loop_segments(loop: np.ndarray) -> np.ndarray:
+    """(L, 3) points of a closed loop -> (L, 2, 3) segments joining each point to the next (and back)."""
+    loop = np.asarray(loop, dtype=np.float32)
+    return np.stack([loop, np.roll(loop, -1, axis=0)], axis=1)
+
+
+def circle_loop(centre: np.ndarray, radius: float, sections: int = 24) -> np.ndarray:
+    """(sections, 2) points on a circle."""
+    t = np.linspace(0.0, 2.0 * np.pi, sections, endpoint=False)
+    return np.asarray(centre, dtype=float) + radius * np.column_stack([np.cos(t), np.sin(t)])
+
+
+def hull_segments(scenario: Scenario, frame: SceneFrame, pad_scene: float, z: float = 0.002
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Each cluster's outline on the ground: its convex hull pushed out by ``pad_scene`` scene units.
+
+    Returns (S, 2, 3) float32 segments and their (S, 2, 3) uint8 colours (the cluster's). A cluster of one
+    or two sensors (or all on a line) gets a circle around them instead.
+    """
+    palette = cluster_palette(scenario.num_clusters)
+    pts = frame.xy(layout_positions(scenario))
+    segments, colors = [], []
+    for k, idx in enumerate(scenario.members):
+        cluster_pts = pts[idx]
+        hull = convex_hull(cluster_pts)
+        centre = cluster_pts.mean(axis=0)
+        if len(hull) < 3 or _area(hull) < 1e-12:
+            radius = float(np.max(np.linalg.norm(cluster_pts - centre, axis=1), initial=0.0)) + pad_scene
+            loop = circle_loop(centre, radius)
+        else:
+            away = hull - centre
+            norm = np.linalg.norm(away, axis=1, keepdims=True)
+            loop = hull + away / np.maximum(norm, 1e-12) * pad_scene
+        seg = closed_loop_segments(np.column_stack([loop, np.full(len(loop), z)]))
+        segments.append(seg)
+        colors.append(np.broadcast_to(palette[k], seg.shape).astype(np.uint8))
+    return np.concatenate(segments).astype(np.float32), np.concatenate(colors)
+
+
+def _area(poly: np.ndarray) -> float:
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def cluster_label_positions(scenario: Scenario, frame: SceneFrame) -> np.ndarray:
+    """(K, 3) where to put each cluster's label: just above the top of its sensors, on the ground."""
+    pts = frame.xy(layout_positions(scenario))
+    out = np.empty((scenario.num_clusters, 3), dtype=np.float32)
+    for k, idx in enumerate(scenario.members):
+        p = pts[idx]
+        out[k] = (p[:, 0].mean(), p[:, 1].max() + frame.cell / frame.units_per_scene * 0.25, 0.0)
+    return out
+
+
+def ring_segments(centres: np.ndarray, radius: float, z: float = 0.003, sections: int = 20) -> np.ndarray:
+    """(K * sections, 2, 3) hollow rings (circles) of ``radius`` around (K, 2) scene points at height ``z``."""
+    rings = [closed_loop_segments(np.column_stack([circle_loop(c, radius, sections), np.full(sections, z)]))
+             for c in np.asarray(centres, dtype=float).reshape(-1, 2)]
+    return np.concatenate(rings).astype(np.float32) if rings else np.zeros((0, 2, 3), np.float32)
+
+
+def ground_ticks(frame: SceneFrame) -> list[tuple[str, np.ndarray]]:
+    """Axis labels along the ground's lower and left edges: (text, (3,) scene position) pairs.
+
+    One label per grid section (every 1 km for the paper's area), in the frame's unit.
+    """
+    x0, y0, x1, y1 = frame.extent
+    step = frame.cell * 2 if (x1 - x0) / frame.cell > 10 else frame.cell
+    out = []
+    scale = frame.units_per_scene
+
+    def fmt(v: float) -> str:
+        return f"{v / scale:g}"
+
+    for x in np.arange(x0, x1 + step / 2, step):
+        out.append((fmt(x), frame.lift(np.array([[x, y0]]))[0] + np.array([0.0, -0.12 * step / scale, 0.0])))
+    for y in np.arange(y0 + step, y1 + step / 2, step):
+        out.append((fmt(y), frame.lift(np.array([[x0, y]]))[0] + np.array([-0.12 * step / scale, 0.0, 0.0])))
+    return out
+
+
+def scale_bar(frame: SceneFrame) -> tuple[np.ndarray, np.ndarray, str]:
+    """A scale bar under the ground's lower-right corner: (S, 2, 3) segments, (3,) label position, label.
+
+    The bar is 1 km long for a metric scenario (one scene unit), with end ticks.
+    """
+    x0, y0, x1, _ = frame.extent
+    length = frame.units_per_scene if frame.unit_label == "km" else frame.cell * 2
+    end = frame.xy(np.array([[x1, y0]]))[0] + np.array([0.0, -0.45 * frame.cell / frame.units_per_scene])
+    start = end - np.array([length / frame.units_per_scene, 0.0])
+    tick = 0.08 * frame.cell / frame.units_per_scene * 2
+    z = 0.004
+    segs = np.array([
+        [[*start, z], [*end, z]],
+        [[start[0], start[1] - tick, z], [start[0], start[1] + tick, z]],
+        [[end[0], end[1] - tick, z], [end[0], end[1] + tick, z]],
+    ], dtype=np.float32)
+    label = "1 km" if frame.unit_label == "km" else f"{length:g} units"
+    label_pos = np.array([(start[0] + end[0]) / 2, start[1] - 1.5 * tick, z], dtype=np.float32)
+    return segs, label_pos, label
+
+
+# ---------------------------------------------------------------------------------------------- routes
+
+
+def route_points(scenario: Scenario, heads: np.ndarray, order: np.ndarray, frame: SceneFrame,
+                 height_m: float | None = None) -> np.ndarray:
+    """(P, 3) float32 polyline the UAV flies: through ``heads[order]`` at height h, closed.
+
+    With a base station: base on the ground -> climb to h -> every sink in order -> back over the base ->
+    descend. Without one (a GTSPLIB cycle): the closed cycle through the sinks at h.
+    """
+    h = scenario.flight_height_m if height_m is None else height_m
+    layout = layout_positions(scenario)
+    sinks = layout[np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]]
+    if scenario.has_base:
+        base = scenario.base_station[None, :]
+        top = frame.lift(np.vstack([base, sinks, base]), h)
+        ground = frame.lift(base, 0.0)
+        return np.vstack([ground, top, ground]).astype(np.float32)
+    return frame.lift(np.vstack([sinks, sinks[:1]]), h)
+
+
+def polyline_segments(points: np.ndarray) -> np.ndarray:
+    """(P, 3) polyline -> (P - 1, 2, 3) segments."""
+    p = np.asarray(points, dtype=np.float32)
+    return np.stack([p[:-1], p[1:]], axis=1)
+
+
+def drop_segments(scenario: Scenario, heads: np.ndarray, frame: SceneFrame, height_m: float | None = None
+                  ) -> np.ndarray:
+    """(K, 2, 3) vertical lines from the route at height h down to each sink on the ground."""
+    h = scenario.flight_height_m if height_m is None else height_m
+    sinks = layout_positions(scenario)[np.asarray(heads, dtype=np.int64)]
+    return np.stack([frame.lift(sinks, h), frame.lift(sinks, 0.0)], axis=1)
+
+
+def sink_offsets_m(scenario: Scenario, heads: np.ndarray, central: np.ndarray | None = None) -> np.ndarray:
+    """(K,) distance from each cluster's central node to its chosen sink, in scenario units (m)."""
+    central = scenario.central_nodes if central is None else np.asarray(central, dtype=np.int64)
+    heads = np.asarray(heads, dtype=np.int64)
+    return scenario.distance_matrix[central, heads].astype(float)
+
+
+def offset_segments(scenario: Scenario, heads: np.ndarray, frame: SceneFrame, z: float = 0.004) -> np.ndarray:
+    """(M, 2, 3) ground lines from the central node to the chosen sink, for the M clusters where they differ."""
+    central = scenario.central_nodes
+    heads = np.asarray(heads, dtype=np.int64)
+    moved = np.flatnonzero(central != heads)
+    layout = layout_positions(scenario)
+    if not len(moved):
+        return np.zeros((0, 2, 3), np.float32)
+    a = frame.xy(layout[central[moved]])
+    b = frame.xy(layout[heads[moved]])
+    zs = np.full((len(moved), 1), z)
+    return np.stack([np.hstack([a, zs]), np.hstack([b, zs])], axis=1).astype(np.float32)
+
+
+def polyline_length(points: np.ndarray) -> float:
+    """Total length of a (P, 3) polyline (scene units)."""
+    p = np.asarray(points, dtype=float)
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
+
+
+def polyline_pose(points: np.ndarray, distance: float) -> tuple[np.ndarray, float]:
+    """Where a craft is after flying ``distance`` (scene units, wrapping around) along a (P, 3) polyline.
+
+    Returns its (3,) position and its heading ``yaw`` (radians, counter-clockwise from +x) along the
+    horizontal direction of the current leg (the last horizontal leg's heading while climbing/descending).
+    """
+    p = np.asarray(points, dtype=float)
+    if len(p) < 2:
+        return (p[0] if len(p) else np.zeros(3)), 0.0
+    legs = np.diff(p, axis=0)
+    lengths = np.linalg.norm(legs, axis=1)
+    total = lengths.sum()
+    if total <= 0:
+        return p[0].copy(), 0.0
+    s = float(distance) % total
+    ends = np.cumsum(lengths)
+    i = int(np.searchsorted(ends, s, side="right"))
+    i = min(i, len(legs) - 1)
+    start = ends[i] - lengths[i]
+    t = 0.0 if lengths[i] == 0 else (s - start) / lengths[i]
+    pos = p[i] + t * legs[i]
+    horizontal = np.linalg.norm(legs[:, :2], axis=1) > 1e-9
+    j = i
+    while j >= 0 and not horizontal[j]:
+        j -= 1
+    if j < 0:  # climbing at the start: face the first horizontal leg
+        later = np.flatnonzero(horizontal)
+        j = int(later[0]) if len(later) else i
+    yaw = math.atan2(legs[j, 1], legs[j, 0])
+    return pos, yaw
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    """(4,) wxyz quaternion of a rotation by ``yaw`` radians about +z."""
+    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])

@@ -1,0 +1,258 @@
+"""Thin code that assigns the scene builders' arrays to long-lived viser scene nodes with stable names.
+
+Node names (shared by every tab; a new tab receives all of them at once):
+
+    /ground/grid, /ground/ticks/*, /ground/scale_bar, /ground/scale_bar/label, /ground/axis_*
+    /wsn/sensors, /wsn/hulls, /wsn/labels/c<k>, /wsn/central, /wsn/sinks, /wsn/sink_offsets,
+    /wsn/base, /wsn/base/label
+    /uav/route, /uav/drops, /uav/model
+    /baseline/route
+
+Only the drawing loop calls ``SceneView`` (inside ``server.atomic()``); nothing here runs in a GUI callback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from core.events import Snapshot
+from core.scenario import Scenario
+from dashboard import scene as sb
+from dashboard.baseline import CentralBaseline
+
+UAV_GLB = Path(__file__).resolve().parent.parent / "assets" / "uav.glb"
+ROUTE_COLOR = (20, 90, 210)
+DROP_COLOR = (90, 130, 200)
+BASELINE_COLOR = (125, 125, 125)
+CENTRAL_COLOR = (110, 110, 110)
+MOVED_SINK_COLOR = (225, 20, 60)
+CENTRE_SINK_COLOR = (40, 40, 40)
+OFFSET_COLOR = (225, 20, 60)
+UAV_SIZE_SCENE_FRACTION = 0.035
+"""The UAV model is drawn this fraction of the ground's width across (not to scale, or it would vanish)."""
+
+
+@dataclass(frozen=True)
+class ViewOptions:
+    """What the View tab controls (replaced as a whole by GUI callbacks; read by the drawing loop)."""
+
+    show_game_route: bool = True
+    show_central_route: bool = False
+    show_hulls: bool = True
+    show_labels: bool = True
+    show_uav: bool = True
+    route: str = "current"
+    """"current" (the partners' greedy route now) or "best" (the best route found so far)."""
+    animation_speed: float = 100.0
+    """The UAV model flies this many times faster than the real cruise speed v_UAV."""
+    vertical_exaggeration: float = 3.0
+    """Heights are drawn this many times taller than the plan's scale."""
+
+
+def _empty_segments() -> np.ndarray:
+    return np.zeros((1, 2, 3), np.float32)  # viser wants at least one segment; a zero-length one is invisible
+
+
+class SceneView:
+    """The scene nodes of one dashboard and how to refresh them from a snapshot."""
+
+    def __init__(self, server: viser.ViserServer, uav_glb: bytes | None = None) -> None:
+        self.server = server
+        self.scene = server.scene
+        self.frame: sb.SceneFrame | None = None
+        self._scenario_key: object | None = None
+        self._exaggeration: float | None = None
+        self._label_handles: list = []
+        self.hulls = None
+        self._sink_lift = 0.0
+        self._tick_handles: list = []
+        self._route_key: tuple | None = None
+        self._baseline_key: tuple | None = None
+        self._route_points = np.zeros((1, 3), np.float32)
+        self._route_length = 0.0
+        self._uav_distance = 0.0
+        self._uav_glb = uav_glb if uav_glb is not None else (UAV_GLB.read_bytes() if UAV_GLB.exists() else None)
+        self.scene.set_up_direction("+z")
+        # No image-based lighting and no shadow maps: a flat map needs neither, and in a browser without a
+        # GPU (software WebGL) they cost most of a CPU core. Plain lights keep the UAV model shaded.
+        self.scene.configure_environment_map(None)
+        self.scene.configure_default_lights(enabled=True, cast_shadow=False)
+        self.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(180, 180, 190),
+                                        intensity=1.2)
+        self.route = self.scene.add_line_segments("/uav/route", _empty_segments(), ROUTE_COLOR, thickness=3.0,
+                                                  thickness_units="screen")
+        self.drops = self.scene.add_line_segments("/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.2,
+                                                  thickness_units="screen")
+        self.baseline_route = self.scene.add_line_segments("/baseline/route", _empty_segments(), BASELINE_COLOR,
+                                                           thickness=2.5, thickness_units="screen",
+                                                           visible=False)
+        self.sinks = self.scene.add_point_cloud("/wsn/sinks", np.zeros((1, 3), np.float32), CENTRE_SINK_COLOR,
+                                                point_size=0.1, point_shape="diamond", precision="float32",
+                                                point_shading="flat")
+        self.offsets = self.scene.add_line_segments("/wsn/sink_offsets", _empty_segments(), OFFSET_COLOR,
+                                                    thickness=2.5, thickness_units="screen")
+        self.uav = self._add_uav(1.0)
+
+    # ------------------------------------------------------------------ static layer (one per deployment)
+
+    def _add_uav(self, size_scene: float):
+        if self._uav_glb is None:  # the asset is missing: a plain box keeps the node (and the tests) meaningful
+            return self.scene.add_box("/uav/model", color=(255, 140, 0), dimensions=(size_scene,) * 3,
+                                      cast_shadow=False, receive_shadow=False)
+        # The model is ~0.62 m across; scale it to ``size_scene`` scene units.
+        return self.scene.add_glb("/uav/model", self._uav_glb, scale=size_scene / 0.62, cast_shadow=False,
+                                  receive_shadow=False)
+
+    def set_scenario(self, scenario: Scenario, options: ViewOptions) -> sb.SceneFrame:
+        """(Re)build the ground, the sensors, the outlines, the central nodes and the base for ``scenario``."""
+        frame = sb.scene_frame(scenario, options.vertical_exaggeration)
+        self.frame = frame
+        self._scenario_key = scenario.positions
+        self._exaggeration = options.vertical_exaggeration
+        self._route_key = self._baseline_key = None
+        scene = self.scene
+        width, depth = frame.size
+        cell = frame.cell / frame.units_per_scene
+        centre = frame.centre
+        scene.add_grid("/ground/grid", width=width, height=depth, plane="xy", cell_size=cell, section_size=cell * 2,
+                       cell_color=(215, 220, 228), section_color=(160, 168, 180), cell_thickness=1.0,
+                       section_thickness=1.4, plane_color=(246, 248, 251), plane_opacity=1.0, shadow_opacity=0.0,
+                       position=(centre[0], centre[1], -0.001))
+        for h in self._tick_handles:
+            h.remove()
+        self._tick_handles = []
+        for i, (text, pos) in enumerate(sb.ground_ticks(frame)):
+            self._tick_handles.append(scene.add_label(f"/ground/ticks/t{i}", text, position=pos,
+                                                      anchor="center-center", font_screen_scale=0.75))
+        x0, y0 = frame.xy(np.array([frame.extent[:2]]))[0]
+        x1, y1 = frame.xy(np.array([frame.extent[2:]]))[0]
+        self._tick_handles.append(scene.add_label("/ground/axis_x", f"x ({frame.unit_label})",
+                                                  position=((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0),
+                                                  anchor="center-center", font_screen_scale=0.8))
+        self._tick_handles.append(scene.add_label("/ground/axis_y", f"y ({frame.unit_label})",
+                                                  position=(x0 - 0.6 * cell * 2, (y0 + y1) / 2, 0.0),
+                                                  anchor="center-center", font_screen_scale=0.8))
+        segs, label_pos, label = sb.scale_bar(frame)
+        scene.add_line_segments("/ground/scale_bar", segs, (30, 30, 30), thickness=3.0, thickness_units="screen")
+        scene.add_label("/ground/scale_bar/label", label, position=label_pos, anchor="top-center",
+                        font_screen_scale=0.85)
+
+        marker = max(width, depth) / 160.0  # sizes relative to the ground keep any deployment legible
+        layout = sb.layout_positions(scenario)
+        # Point sprites face the camera: lift them by half their size, or the ground hides their lower half.
+        self._sink_lift = marker * 1.0
+        scene.add_point_cloud("/wsn/sensors", frame.lift(layout, 0.0) + np.float32([0, 0, marker * 0.45]),
+                              sb.sensor_colors(scenario), point_size=marker * 0.85, point_shape="circle",
+                              precision="float32", point_shading="flat")
+        hulls, hull_colors = sb.hull_segments(scenario, frame, pad_scene=marker * 1.2)
+        self.hulls = scene.add_line_segments("/wsn/hulls", hulls, hull_colors, thickness=1.5, thickness_units="screen",
+                                visible=options.show_hulls)
+        for h in self._label_handles:
+            h.remove()
+        self._label_handles = []
+        for k, pos in enumerate(sb.cluster_label_positions(scenario, frame)):
+            self._label_handles.append(scene.add_label(
+                f"/wsn/labels/c{k}", f"C{int(scenario.cluster_ids[k])}", position=pos, anchor="bottom-center",
+                font_screen_scale=0.7, visible=options.show_labels))
+        central_xy = frame.xy(layout[scenario.central_nodes])
+        scene.add_line_segments("/wsn/central", sb.ring_segments(central_xy, marker * 1.6), CENTRAL_COLOR,
+                                thickness=2.0, thickness_units="screen")
+        self.sinks.point_size = marker * 1.9
+        if scenario.has_base:
+            b = frame.lift(scenario.base_station[None, :], 0.0)[0]
+            scene.add_box("/wsn/base", color=(35, 35, 35), dimensions=(marker * 3, marker * 3, marker * 3),
+                          position=(b[0], b[1], marker * 1.5), cast_shadow=False, receive_shadow=False)
+            scene.add_label("/wsn/base/label", "Base station", position=(0.0, 0.0, marker * 3),
+                            anchor="bottom-center", font_screen_scale=0.85)
+        else:
+            scene.add_box("/wsn/base", color=(35, 35, 35), dimensions=(1e-6,) * 3, visible=False, cast_shadow=False,
+                          receive_shadow=False)
+        self.uav.remove()
+        self.uav = self._add_uav(max(width, depth) * UAV_SIZE_SCENE_FRACTION)
+        self.uav.visible = options.show_uav
+        return frame
+
+    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """A camera (position, look_at) that frames the whole ground from the south, tilted about 50 degrees."""
+        assert self.frame is not None
+        width, depth = self.frame.size
+        centre = self.frame.centre
+        # Fit the width in a 45-degree (vertical) view of a ~1.3:1 viewport, with a margin for the labels.
+        half_fov_x = np.arctan(np.tan(np.deg2rad(22.5)) * 1.3)
+        distance = 1.12 * max(width / 2 / np.tan(half_fov_x), depth * 1.6)
+        elevation = np.deg2rad(52.0)
+        look_at = centre + np.array([0.0, -0.08 * depth, 0.0])
+        position = look_at + distance * np.array([0.0, -np.cos(elevation), np.sin(elevation)])
+        return position, look_at
+
+    # ------------------------------------------------------------------ live layer
+
+    def needs_scenario(self, scenario: Scenario, options: ViewOptions) -> bool:
+        return self._scenario_key is not scenario.positions or self._exaggeration != options.vertical_exaggeration
+
+    def update(self, snapshot: Snapshot, baseline: CentralBaseline | None, options: ViewOptions) -> bool:
+        """Refresh the route, drops, sinks and baseline from ``snapshot``; True if the scenario was rebuilt."""
+        scenario = snapshot.scenario
+        rebuilt = False
+        if self.needs_scenario(scenario, options):
+            self.set_scenario(scenario, options)
+            rebuilt = True
+        frame = self.frame
+        heads, order = ((snapshot.best_heads, snapshot.best_order) if options.route == "best"
+                        else (snapshot.heads, snapshot.order))
+        key = (heads.tobytes(), order.tobytes(), scenario.flight_height_m, options.route)
+        if key != self._route_key:
+            self._route_key = key
+            points = sb.route_points(scenario, heads, order, frame)
+            old_length = self._route_length
+            self._route_points = points
+            self._route_length = sb.polyline_length(points)
+            if old_length > 0:  # keep the UAV at the same fraction of its round
+                self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
+            self.route.points = sb.polyline_segments(points)
+            self.drops.points = sb.drop_segments(scenario, heads, frame)
+            sinks = frame.lift(sb.layout_positions(scenario)[heads], 0.0) + np.float32([0, 0, self._sink_lift])
+            moved = heads != scenario.central_nodes
+            colors = np.where(moved[:, None], np.uint8(MOVED_SINK_COLOR), np.uint8(CENTRE_SINK_COLOR))
+            self.sinks.points = sinks.astype(np.float32)
+            self.sinks.colors = colors.astype(np.uint8)
+            offsets = sb.offset_segments(scenario, heads, frame)
+            self.offsets.points = offsets if len(offsets) else _empty_segments()
+        if baseline is not None:
+            bkey = (baseline.order.tobytes(), scenario.flight_height_m, id(frame))
+            if bkey != self._baseline_key:
+                self._baseline_key = bkey
+                points = sb.route_points(scenario, baseline.heads, baseline.order, frame)
+                # A hair below the game's route, so the two never flicker where they coincide.
+                self.baseline_route.points = sb.polyline_segments(points - np.float32([0, 0, frame.z(2.0)]))
+        self._set_visible(self.baseline_route, options.show_central_route and baseline is not None)
+        self._set_visible(self.route, options.show_game_route)
+        self._set_visible(self.drops, options.show_game_route)
+        self._set_visible(self.uav, options.show_uav and options.show_game_route)
+        return rebuilt
+
+    def set_layer_visibility(self, options: ViewOptions) -> None:
+        """Outlines and labels (the static layer)."""
+        if self.hulls is not None:
+            self._set_visible(self.hulls, options.show_hulls)
+        for h in self._label_handles:
+            self._set_visible(h, options.show_labels)
+
+    @staticmethod
+    def _set_visible(handle, visible: bool) -> None:
+        if handle.visible != visible:
+            handle.visible = visible
+
+    def advance_uav(self, dt: float, speed_mps: float, options: ViewOptions) -> None:
+        """Move the UAV model ``dt`` seconds further along the drawn route at ``animation_speed`` x v_UAV."""
+        if self.frame is None or self._route_length <= 0 or not (options.show_uav and options.show_game_route):
+            return  # a hidden model needs no pose updates (each one makes every browser redraw)
+        self._uav_distance += dt * speed_mps * options.animation_speed / self.frame.units_per_scene
+        self._uav_distance %= self._route_length
+        position, yaw = sb.polyline_pose(self._route_points, self._uav_distance)
+        self.uav.position = position
+        self.uav.wxyz = sb.yaw_quaternion(yaw)

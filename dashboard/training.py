@@ -1,0 +1,189 @@
+"""The training thread: it alone builds and runs the ``StackelbergGame``; everyone else posts to it.
+
+GUI callbacks (viser's thread pool) call ``post`` (a game command: Pause, SetLearningRate, ...), ``start``
+or ``reset``; none of them ever touches the game. The game's listener only stores the newest immutable
+``Snapshot``, which the drawing loop reads. After a game ends (finished, stopped or failed) the thread keeps
+applying posted commands to it, so changing the UAV still recomputes the energies shown; ``reset`` builds a
+fresh game from new settings. An exception inside the game stops that game (``StackelbergGame.fail``), is
+kept in ``latest.error`` for the GUI, and leaves the thread ready for the next ``reset``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import queue
+import threading
+import traceback
+from dataclasses import dataclass
+
+from core.events import Command, Snapshot, Stop
+from core.game import StackelbergGame
+from core.params import AgentParams, GameParams, UavParams
+from core.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class GameSettings:
+    """Everything needed to build a game: what Reset builds from."""
+
+    scenario: Scenario
+    algo: str = "gf-dueling"
+    seed: int = 0
+    uav: UavParams = dataclasses.field(default_factory=UavParams)
+    game: GameParams = dataclasses.field(default_factory=GameParams)
+    chp: AgentParams | None = None
+    """None: Table 1's CHP column for the algorithm."""
+    nop: AgentParams | None = None
+    """None: Table 1's NOP column for the algorithm."""
+
+    def build(self) -> StackelbergGame:
+        return StackelbergGame(self.scenario, self.algo, self.seed, uav=self.uav, game=self.game, chp=self.chp,
+                               nop=self.nop)
+
+
+class TrainingThread:
+    """Owns the current game and the one thread that runs it.
+
+    Args:
+        settings: the first game to build.
+        autostart: train at once; otherwise the game waits (paused) for ``start``.
+    """
+
+    def __init__(self, settings: GameSettings, autostart: bool = False) -> None:
+        self._requests: queue.Queue[tuple[GameSettings, bool] | None] = queue.Queue()
+        self._wake = threading.Event()
+        self._lock = threading.Lock()
+        self._generation = 0
+        self._latest: Snapshot | None = None
+        self._version = 0
+        self.game: StackelbergGame | None = None
+        """The current game. Read it for inspection only (tests, benchmarks); post commands instead."""
+        self.settings = settings
+        self.build_error: str | None = None
+        """Set when the last ``reset`` could not build its game (the previous snapshot stays shown)."""
+        self._ready = threading.Event()
+        self._requests.put((settings, autostart))
+        self._thread = threading.Thread(target=self._main, name="training", daemon=True)
+        self._thread.start()
+
+    # ------------------------------------------------------------------ any thread
+
+    @property
+    def latest(self) -> Snapshot | None:
+        """The newest snapshot of the current game (None before the first game is built)."""
+        return self._latest
+
+    @property
+    def version(self) -> int:
+        """Grows by one with every stored snapshot: a cheap "anything new?" test for the drawing loop."""
+        return self._version
+
+    def wait_ready(self, timeout: float | None = None) -> bool:
+        """Block until the first game is built (or failed to build)."""
+        return self._ready.wait(timeout)
+
+    def post(self, command: Command) -> None:
+        """Queue a command for the current game (applied before its next epoch, or at once if it has ended)."""
+        game = self.game
+        if game is not None:
+            game.post(command)
+        self._wake.set()
+
+    def start(self) -> None:
+        """Begin or resume training; a game that has ended is rebuilt from its settings and started."""
+        game, snap = self.game, self._latest
+        if game is None or (snap is not None and snap.done):
+            self.reset(self.settings, autostart=True)
+        else:
+            from core.events import Resume
+
+            self.post(Resume())
+
+    def reset(self, settings: GameSettings, autostart: bool = False) -> None:
+        """Stop the current game and build a new one from ``settings`` (in the training thread)."""
+        self._requests.put((settings, autostart))
+        game = self.game
+        if game is not None:
+            game.post(Stop())
+        self._wake.set()
+
+    def close(self, timeout: float = 5.0) -> None:
+        """Stop training and end the thread."""
+        self._requests.put(None)
+        game = self.game
+        if game is not None:
+            game.post(Stop())
+        self._wake.set()
+        self._thread.join(timeout)
+
+    @property
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    # ------------------------------------------------------------------ the training thread
+
+    def _store(self, generation: int, snapshot: Snapshot) -> None:
+        if generation == self._generation:  # a stopped game's late snapshots are ignored
+            self._latest = snapshot
+            self._version += 1
+
+    def _next_request(self) -> tuple[GameSettings, bool] | None:
+        request = self._requests.get()
+        while True:  # only the newest pending request matters
+            try:
+                later = self._requests.get_nowait()
+            except queue.Empty:
+                return request
+            request = None if later is None or request is None else later
+
+    def _main(self) -> None:
+        while True:
+            request = self._next_request()
+            if request is None:
+                return
+            self._play(*request)
+
+    def _play(self, settings: GameSettings, autostart: bool) -> None:
+        self._generation += 1
+        generation = self._generation
+        try:
+            game = settings.build()
+        except Exception as e:  # bad settings should have been refused by the GUI; report, keep serving
+            self.build_error = f"{type(e).__name__}: {e}"
+            self._version += 1
+            self._ready.set()
+            return
+        self.build_error = None
+        self.settings = settings
+        game.subscribe(lambda snap: self._store(generation, snap))
+        if not autostart:
+            game.paused = True  # before the first epoch: the game waits for Resume
+        self.game = game
+        self._store(generation, game.snapshot())
+        self._ready.set()
+        try:
+            game.run()
+        except Exception as e:
+            self._fail(game, generation, e)
+        # The game has ended; keep applying commands (UAV, height, ...) until the next request.
+        while self._requests.empty():
+            self._wake.wait(0.25)
+            self._wake.clear()
+            if not self._requests.empty():
+                break
+            try:
+                game.step()  # a game that is done only applies its queued commands here
+            except Exception as e:
+                self._fail(game, generation, e)
+
+    def _fail(self, game: StackelbergGame, generation: int, error: Exception) -> None:
+        where = traceback.extract_tb(error.__traceback__)[-1] if error.__traceback__ else None
+        message = f"{type(error).__name__}: {error}"
+        if where is not None:
+            message += f" (at {where.filename.rsplit('/', 1)[-1]}:{where.lineno})"
+        try:
+            game.fail(message)
+        except Exception:
+            snap = self._latest
+            if snap is not None:
+                self._store(generation, dataclasses.replace(snap, error=message, done=True))
