@@ -145,7 +145,7 @@ class SceneView:
         layout = sb.layout_positions(scenario)
         # Point sprites face the camera: lift them by half their size, or the ground hides their lower half.
         self._sink_lift = marker * 1.0
-        scene.add_point_cloud("/wsn/sensors", frame.lift(layout, 0.0) + np.float32([0, 0, marker * 0.45]),
+        self.sensors = scene.add_point_cloud("/wsn/sensors", frame.lift(layout, 0.0) + np.float32([0, 0, marker * 0.45]),
                               sb.sensor_colors(scenario), point_size=marker * 0.85, point_shape="circle",
                               precision="float32", point_shading="flat")
         hulls, hull_colors = sb.hull_segments(scenario, frame, pad_scene=marker * 1.2)
@@ -159,7 +159,7 @@ class SceneView:
                 f"/wsn/labels/c{k}", f"C{int(scenario.cluster_ids[k])}", position=pos, anchor="bottom-center",
                 font_screen_scale=0.7, visible=options.show_labels))
         central_xy = frame.xy(layout[scenario.central_nodes])
-        scene.add_line_segments("/wsn/central", sb.ring_segments(central_xy, marker * 1.6), CENTRAL_COLOR,
+        self.central = scene.add_line_segments("/wsn/central", sb.ring_segments(central_xy, marker * 1.6), CENTRAL_COLOR,
                                 thickness=2.0, thickness_units="screen")
         self.sinks.point_size = marker * 1.9
         if scenario.has_base:
