@@ -21,7 +21,13 @@ import pytest
 from core.cli import main
 from core.experiments import tables
 from core.experiments.protocol import (
-    TABLES, InstanceSpec, JobSpec, TableProtocol, scaled_scenario_params, scaling_jobs, table_jobs,
+    TABLES,
+    InstanceSpec,
+    JobSpec,
+    TableProtocol,
+    scaled_scenario_params,
+    scaling_jobs,
+    table_jobs,
 )
 from core.experiments.runner import execute_job, run_sweep
 from core.experiments.store import ResultStore
@@ -319,13 +325,13 @@ def test_cli_scaling_writes_the_outputs_and_reuses_them(tmp_path):
     out = tmp_path / "scaling"
     cmd = [sys.executable, "-m", "core", "experiment", "scaling", "--clusters", "2,3", "--seeds", "1", "--epochs",
            "16", "--ref-time-limit", "0.1", "--workers", "1", "--out", str(out)]
-    first = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    first = subprocess.run(cmd, check=False, cwd=REPO, capture_output=True, text=True, timeout=120)
     assert first.returncode == 0, first.stderr
     assert "| 3 | 30 | 2.1 | G-F Dueling |" in first.stdout
     assert "6 jobs: 0 already finished, 6 to run" in first.stderr and "[6/6]" in first.stderr
     for name in ("scaling.md", "scaling.csv", "scaling_runs.csv", "scaling.html", "protocol.json"):
         assert (out / name).stat().st_size > 0
     assert len(list((out / "jobs").glob("*.json"))) == 6
-    second = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=120)
+    second = subprocess.run(cmd, check=False, cwd=REPO, capture_output=True, text=True, timeout=120)
     assert second.returncode == 0 and "6 jobs: 6 already finished, 0 to run" in second.stderr
     assert second.stdout.split("\n\n")[:3] == first.stdout.split("\n\n")[:3]  # same table from the store

@@ -13,7 +13,7 @@ import pytest
 from core.events import route_energy
 from core.experiments import figures, tables
 from core.experiments.protocol import TABLES, TableProtocol
-from core.experiments.tables import MeanStd, ReferenceSummary, RunSummary
+from core.experiments.tables import ReferenceSummary, RunSummary
 from core.params import ScenarioParams, UavParams
 from core.scenario import generate_scenario
 
@@ -142,7 +142,7 @@ def test_epoch_curve_is_decimated_to_1000_points_and_keeps_the_values(scenario):
     docs = [fake_result(scenario, x, x, np.minimum.accumulate(x)) for x in (long, short)]
     curve = figures.epoch_curve(docs)
     assert len(curve.epoch) == 1000 and curve.epoch[-1] == 4000 and curve.seeds == 2
-    energy = lambda v: np.asarray(route_energy(scenario, UavParams(), v))  # noqa: E731
+    energy = lambda v: np.asarray(route_energy(scenario, UavParams(), v))
     # First bin = epochs 1..4: route averaged over the bin, best so far at its end.
     both_route = [energy(long[:4]).mean(), energy(short[:4]).mean()]
     assert curve.route_mean[0] == pytest.approx(np.mean(both_route), rel=1e-12)

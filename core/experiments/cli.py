@@ -23,7 +23,12 @@ from core.atomic import write_text_atomic
 from core.cli import CliError
 from core.experiments import figures, tables
 from core.experiments.protocol import (
-    SCALING_ALGORITHMS, SCALING_CLUSTERS, TABLES, JobSpec, scaling_jobs, table_jobs,
+    SCALING_ALGORITHMS,
+    SCALING_CLUSTERS,
+    TABLES,
+    JobSpec,
+    scaling_jobs,
+    table_jobs,
 )
 from core.experiments.runner import SweepResult, default_workers, run_sweep
 from core.params import GameParams

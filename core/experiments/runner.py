@@ -103,7 +103,7 @@ def run_jobs(specs: Sequence[JobSpec], *, execute: Execute = execute_job, worker
 def _call(execute: Execute, spec: JobSpec) -> dict[str, Any] | JobFailed:
     try:
         return execute(spec)
-    except Exception as e:  # reported per job; the sweep goes on with the others
+    except Exception as e:  # noqa: BLE001 - reported per job; the sweep goes on with the others
         return JobFailed(spec.key, f"{type(e).__name__}: {e}")
 
 
@@ -135,7 +135,7 @@ def _pool(specs: list[JobSpec], execute: Execute, workers: int) -> Iterator[tupl
             spec = futures[future]
             try:
                 result = future.result()
-            except Exception as e:  # the worker process died (killed, out of memory)
+            except Exception as e:  # noqa: BLE001 - the worker process died (killed, out of memory)
                 result = JobFailed(spec.key, f"{type(e).__name__}: {e}")
             yield spec, result
         finished = True
@@ -171,7 +171,7 @@ def _ray(specs: list[JobSpec], execute: Execute, address: str) -> Iterator[tuple
                 spec = refs.pop(ref)
                 try:
                     result = ray.get(ref)
-                except Exception as e:  # the task's worker died
+                except Exception as e:  # noqa: BLE001 - the task's worker died
                     result = JobFailed(spec.key, f"{type(e).__name__}: {e}")
                 yield spec, result
     finally:
@@ -216,7 +216,7 @@ class SweepProgress:
 def _duration(seconds: float) -> str:
     if not np.isfinite(seconds):
         return "?"
-    seconds = int(round(seconds))
+    seconds = round(seconds)
     h, rest = divmod(seconds, 3600)
     m, s = divmod(rest, 60)
     return f"{h}h{m:02d}m{s:02d}s" if h else f"{m}m{s:02d}s" if m else f"{s}s"

@@ -244,11 +244,11 @@ def comparison_markdown(protocol: TableProtocol, rows: Sequence[ComparisonRow], 
     lines += ["", DEFINITIONS]
     if rows and math.isfinite(rows[0].central.mean) and math.isfinite(rows[0].reference.mean):
         c, ref = rows[0].central.mean, rows[0].reference.mean
-        lines += ["", f"Sink choice vs order: through the central sinks the optimal order costs {c / u:.2f} "
+        lines += ["", (f"Sink choice vs order: through the central sinks the optimal order costs {c / u:.2f} "
                       f"(mean); choosing the sinks too (the GTSP reference) saves another "
                       f"{energy_conserving_percent(c, ref):.2f}% ({ref / u:.2f}). A central-sink baseline can "
                       "gain at most its distance to the first figure by ordering better; only a method that "
-                      "chooses sinks can go below it."]
+                      "chooses sinks can go below it.")]
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"

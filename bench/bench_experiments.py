@@ -1,0 +1,92 @@
+"""Benchmark the experiment runner: the Table 2 protocol, sequential against the local process pool.
+
+    python bench/bench_experiments.py                          # 5 seeds, 4000 epochs: the full protocol
+    python bench/bench_experiments.py --epochs 50 --rounds 2   # a few minutes on 2 cores
+
+Runs the same jobs (G-F DQN and DQN at the three learning rates, plus one reference job per seed) twice into
+fresh folders: ``--workers 1`` (in this process) and a pool of ``--workers`` processes (default
+os.cpu_count()). Prints total wall time, jobs per minute, the pool's speed-up and how busy its cores were
+(CPU seconds of the workers / (wall x workers)), and checks that both runs gave the same results. Figures
+only, no timed assertions. ``--epochs`` shortens every run's NOP budget and ``--rounds`` the game (the G-F
+runs' cost is mostly the CHP phases, one per round); say which you used when you quote the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import os
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from core.experiments.protocol import TABLES, table_jobs
+from core.experiments.runner import run_sweep
+from core.params import GameParams
+
+
+def _cpu_seconds(who: int) -> float:
+    r = resource.getrusage(who)
+    return r.ru_utime + r.ru_stime
+
+
+def _comparable(result: dict) -> dict:
+    out = {k: v for k, v in result.items() if k not in ("wall_s", "train_wall_s")}
+    if "history" in out:
+        out["history"] = {k: [None if isinstance(x, float) and math.isnan(x) else x for x in v]
+                          for k, v in out["history"].items() if k != "wall_s"}
+    for part in ("reference", "central"):
+        if part in out:
+            out[part] = {k: v for k, v in out[part].items() if k not in ("wall_s", "iterations")}
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5, help="seeds (default 5, as the protocol)")
+    parser.add_argument("--epochs", type=int, default=None, help="NOP epoch budget per run (default 4000)")
+    parser.add_argument("--rounds", type=int, default=None, help="game rounds (default 5)")
+    parser.add_argument("--ref-time-limit", type=float, default=2.0, help="PyVRP time per reference (s, default 2)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="pool size (default: cores)")
+    args = parser.parse_args(argv)
+
+    game = GameParams() if args.rounds is None else dataclasses.replace(GameParams(), rounds=args.rounds)
+    jobs = table_jobs(TABLES["table2"], args.seeds, epochs=args.epochs, game=game,
+                      ref_time_limit_s=args.ref_time_limit)
+    epochs = jobs[0].epochs
+    print(f"Table 2 protocol: {args.seeds} seeds x 3 learning rates x (G-F DQN, DQN) + {args.seeds} reference jobs "
+          f"= {len(jobs)} jobs; {epochs} NOP epochs, {game.rounds} rounds per run, PyVRP {args.ref_time_limit:g} s "
+          f"per reference; {os.cpu_count()} cores\n", flush=True)
+    rows, results = [], {}
+    for label, workers in (("sequential", 1), (f"pool of {args.workers}", args.workers)):
+        with tempfile.TemporaryDirectory(prefix="bench_experiments_") as out:
+            cpu0 = _cpu_seconds(resource.RUSAGE_SELF) + _cpu_seconds(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            sweep = run_sweep(jobs, Path(out), workers=workers, progress=False)
+            wall = time.perf_counter() - t0
+            cpu = _cpu_seconds(resource.RUSAGE_SELF) + _cpu_seconds(resource.RUSAGE_CHILDREN) - cpu0
+        if sweep.failed:
+            sys.exit(f"{label}: {len(sweep.failed)} jobs failed: {sweep.failed[0]}")
+        results[label] = sweep.results
+        rows.append((label, workers, wall, len(sweep.ran) / wall * 60, cpu / (wall * workers)))
+        print(f"{label}: {wall:.1f} s", file=sys.stderr, flush=True)
+
+    base = rows[0][2]
+    print("| runner | workers | wall (s) | jobs/min | speed-up | core use |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for label, workers, wall, per_min, busy in rows:
+        print(f"| {label} | {workers} | {wall:.1f} | {per_min:.2f} | {base / wall:.2f}x | {100 * busy:.0f}% |")
+    seq, pool = results.values()
+    for kind in ("train", "reference"):
+        keys = [j.key for j in jobs if j.kind == kind]
+        same = sum(_comparable(seq[k]) == _comparable(pool[k]) for k in keys)
+        print(f"\n{kind} jobs with identical results in both runs (up to wall-clock fields): {same}/{len(keys)}",
+              end="")
+    print("\n(PyVRP's search is time-bounded: a reference repeats exactly once it has converged within the limit)")
+
+
+if __name__ == "__main__":
+    main()
