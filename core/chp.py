@@ -26,8 +26,9 @@ class ClusterHeadProcessor:
     """Joint transitions in memory before the first learning step (minibatches are drawn with replacement)."""
 
     def __init__(self, scenario: Scenario, params: AgentParams, epsilon: AnnealedEpsilon,
-                 rng: np.random.Generator, double_q: bool = False) -> None:
+                 rng: np.random.Generator, double_q: bool = False, all_actions: bool = True) -> None:
         self.scenario = scenario
+        self.all_actions = all_actions
         self.params = params
         self.epsilon = epsilon
         self.rng = rng
@@ -115,6 +116,16 @@ class ClusterHeadProcessor:
 
     # ------------------------------------------------------------------ acting and learning
 
+    def all_action_rewards(self, state: np.ndarray) -> np.ndarray:
+        """(B, K) states -> (B, K, n_max) rewards of every candidate head of every chooser (padding: 0)."""
+        heads = self.heads_of(state)
+        prev, nxt = self._neighbours(heads)
+        d = self.distances
+        cand = self.member_idx[None]  # (1, K, n_max)
+        stay = d[prev, heads] + d[heads, nxt]
+        saved = stay[..., None] - d[prev[..., None], cand] - d[cand, nxt[..., None]]
+        return np.where(self.valid[None], saved, 0.0) / self._unit
+
     def _encode(self, state: np.ndarray) -> torch.Tensor:
         """(B, K) local positions -> (K, B, K + 1) indices of the ones in each chooser's input.
 
@@ -154,11 +165,14 @@ class ClusterHeadProcessor:
         return self.heads_of(action), self.heads_of(greedy)
 
     def learn(self) -> float:
-        """One TD step for all K choosers: y_i = r_i + γ max_a' Q_target_i(s', a'), with s' = a."""
+        """One TD step for all K choosers: y_i = r_i + γ max_a' Q_target_i(s', a'), with s' = a.
+
+        With ``all_actions`` every candidate head j of chooser i is updated, y_ij = r_i(s, j) + γ V_i(s'):
+        the CHP knows the NOP's order, so it can price every candidate, not only the one it tried.
+        """
         p = self.params
         batch = self.memory.sample(p.batch_size, self.rng)
         s, a = batch["state"], batch["action"]
-        r = torch.from_numpy(self.marginal_rewards(s, a).T.astype(np.float32))  # (K, B)
         xs, xn = self._encode(s), self._encode(a)
         mask = self._valid_t[:, None, :].expand(self.k, len(s), self.n_max)
         with torch.no_grad():
@@ -168,9 +182,16 @@ class ClusterHeadProcessor:
                 v_next = q_next.gather(2, a_star[..., None])[..., 0]
             else:
                 v_next = masked_max(q_next, mask)
+        if self.all_actions:
+            r_all = torch.from_numpy(self.all_action_rewards(s).transpose(1, 0, 2).astype(np.float32))
+            y = r_all + p.gamma * v_next[..., None]  # (K, B, n_max)
+            q = self.online(xs)
+            loss = torch.nn.functional.smooth_l1_loss(q[mask], y[mask])
+        else:
+            r = torch.from_numpy(self.marginal_rewards(s, a).T.astype(np.float32))  # (K, B)
             y = r + p.gamma * v_next
-        q = self.online(xs).gather(2, torch.from_numpy(a.T.copy())[..., None])[..., 0]
-        loss = torch.nn.functional.smooth_l1_loss(q, y)
+            q = self.online(xs).gather(2, torch.from_numpy(a.T.copy())[..., None])[..., 0]
+            loss = torch.nn.functional.smooth_l1_loss(q, y)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()

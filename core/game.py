@@ -113,7 +113,8 @@ class StackelbergGame:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             self.chp = (ClusterHeadProcessor(scenario, self.chp_params, self.eps_chp, self.rng,
-                                             self.params.double_q) if self.plays_chp else None)
+                                             self.params.double_q, self.params.chp_all_actions)
+                        if self.plays_chp else None)
             env = NavigationOrderEnv(scenario.head_distances(self.heads), scenario.has_base,
                                      self.params.nop_reward, self._power_ratio())
             self.nop = NavigationOrderProcessor(env, self.nop_params, self.eps_nop, self.rng,

@@ -178,6 +178,9 @@ class GameParams:
     """NOP tours flown in lockstep (one batched forward and one learning step per move for all of them)."""
     nop_reward: str = "negative_distance"
     """NOP reward: 'negative_distance' (-d / mean leg) or 'paper' (eq 12: P_flight / d)."""
+    chp_all_actions: bool = True
+    """CHP learns the value of every candidate head of a chooser from each sample (it can price them all
+    from the NOP's order), not only of the head it tried. False: the plain one-action DQN update."""
     double_q: bool = False
     """Use the double-DQN target (online argmax, target value) instead of the plain max."""
 

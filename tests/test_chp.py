@@ -95,3 +95,36 @@ def test_chp_improves_heads_for_a_fixed_order(tiny_scenario):
         best = min(best, s.tour_length(greedy, order))
     assert chp.learn_steps > 100
     assert best < start
+
+
+def test_all_action_rewards_agree_with_marginal_rewards(tiny_scenario):
+    s = tiny_scenario
+    chp = _chp(s)
+    chp.set_order(np.array([2, 0, 5, 1, 4, 3]))
+    state = np.array([[0, 1, 2, 0, 1, 2]])
+    r_all = chp.all_action_rewards(state)  # (1, K, n_max)
+    for j in range(3):
+        action = np.full((1, s.num_clusters), j)
+        assert np.allclose(r_all[0, :, j], chp.marginal_rewards(state, action)[0])
+
+
+def test_all_action_chp_reaches_the_exact_best_heads_for_an_order():
+    """For a fixed order the best heads are a layered shortest path; the CHP must find that value."""
+    from core.params import ScenarioParams
+    from core.scenario import generate_scenario
+
+    s = generate_scenario(ScenarioParams(num_sensors=80, num_clusters=8, cluster_spread_m=300.0),
+                          np.random.default_rng(3))
+    order = np.arange(8)
+    d, mem, b = s.distance_matrix, s.members, s.base_index
+    cost = d[b, mem[order[0]]]
+    for c_prev, c in zip(order[:-1], order[1:]):
+        cost = (cost[:, None] + d[np.ix_(mem[c_prev], mem[c])]).min(axis=0)
+    exact = float((cost + d[mem[order[-1]], b]).min())
+    chp = _chp(s)
+    chp.set_order(order)
+    best = np.inf
+    for _ in range(250):
+        _, greedy = chp.step()
+        best = min(best, s.tour_length(greedy, order))
+    assert best <= exact * 1.001

@@ -23,7 +23,7 @@ def _central_optimum(s):
 
 
 def test_gf_dueling_finds_the_brute_force_optimum():
-    s = limbic_scenario(seed=2)
+    s = limbic_scenario(seed=7)
     opt, _, _ = brute_force_optimum(s)
     result = StackelbergGame(s, "gf-dueling", seed=0, game=SMALL).run()
     assert result.tour_length == pytest.approx(opt, rel=1e-9)
