@@ -3,6 +3,7 @@
     python bench/bench_core.py --part paper     # 5 paper-scale seeds: wall, steps/s, peak RSS, gap, baseline
     python bench/bench_core.py --part gtsplib   # shared GTSPLIB instances of 76-200 nodes: gap to the optimum
     python bench/bench_core.py --part unseen    # new WSN-like instances (20-30 clusters, equal / mixed sizes)
+    python bench/bench_core.py --part reward --seeds 3   # NOP reward: eq (12) vs negative distance
 
 Every run uses the default settings (no per-instance tuning), one torch thread, runs one after another.
 """
@@ -108,9 +109,30 @@ def part_unseen(ref_time: float, algo: str, seeds: int) -> None:
     print(f"\nmedian gap {statistics.median(gaps):.2f} % over {len(gaps)} instances")
 
 
+def part_reward(ref_time: float, algo: str, seeds: int) -> None:
+    """The NOP reward: eq (12) P_flight / d against -d / mean leg, same seeds, same budget."""
+    import dataclasses
+
+    from core.params import GameParams
+
+    print(row("seed", "reward", "energy J", "gap %", "wall s"))
+    print(row(*["---"] * 5))
+    gaps: dict[str, list[float]] = {"negative_distance": [], "paper": []}
+    for seed in range(seeds):
+        s = paper_scenario(seed)
+        ref = solve_reference(s, time_limit_s=ref_time, seed=seed)
+        for reward in gaps:
+            doc = solve(s, algo, seed, game=dataclasses.replace(GameParams(), nop_reward=reward))
+            gap = (doc["tour_length"] / ref.tour_length - 1) * 100
+            gaps[reward].append(gap)
+            print(row(seed, reward, f"{doc['energy_j']:,.0f}", f"{gap:.2f}", f"{doc['wall_s']:.1f}"), flush=True)
+    for reward, g in gaps.items():
+        print(f"median gap with {reward}: {statistics.median(g):.2f} %")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--part", choices=("paper", "gtsplib", "unseen"), default="paper")
+    ap.add_argument("--part", choices=("paper", "gtsplib", "unseen", "reward"), default="paper")
     ap.add_argument("--algo", default="gf-dueling")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--ref-time", type=float, default=10.0, help="PyVRP search time per instance (s)")
@@ -123,6 +145,8 @@ def main() -> None:
         part_paper(args.seeds, args.ref_time, args.algo)
     elif args.part == "gtsplib":
         part_gtsplib(args.ref_time, args.algo, args.min_nodes, args.max_nodes)
+    elif args.part == "reward":
+        part_reward(args.ref_time, args.algo, args.seeds)
     else:
         part_unseen(args.ref_time, args.algo, args.seeds)
     print(f"total {time.perf_counter() - t0:.0f} s")

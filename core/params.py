@@ -157,7 +157,7 @@ def chp_defaults(dueling: bool = False) -> AgentParams:
 def nop_defaults(dueling: bool = False) -> AgentParams:
     """Table 1, NOP column: LR 0.004 (DQN) / 0.01 (Dueling), BS 512, MC 3000, NI 500, gamma 0.9, 1.00014."""
     return AgentParams(learning_rate=0.01 if dueling else 0.004, batch_size=512, memory_capacity=3000,
-                       epsilon_growth=1.00014, dueling=dueling, hidden=64)
+                       epsilon_growth=1.00014, dueling=dueling, hidden=128)
 
 
 @dataclass(frozen=True)
