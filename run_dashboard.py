@@ -13,10 +13,10 @@ import os
 import sys
 import time
 
-from core.game import ALGORITHM_LABELS
 from core.params import GameParams
 
-DASHBOARD_ALGORITHMS = ("gf-dueling", "gf-dqn")
+DASHBOARD_ALGORITHMS = {"gf-dueling": "G-F Dueling", "gf-dqn": "G-F DQN"}
+"""The game's two variants (names as core.game.ALGORITHMS spells them; labels as the paper writes them)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -33,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "setting (200 sensors, 20 clusters, 7 km x 2 km) generated from --scenario-seed")
     parser.add_argument("--scenario-seed", type=int, default=0, help="seed of the generated default scenario")
     parser.add_argument("--algo", choices=DASHBOARD_ALGORITHMS, default="gf-dueling",
-                        help="; ".join(f"{a}: {ALGORITHM_LABELS[a]}" for a in DASHBOARD_ALGORITHMS))
+                        help="; ".join(f"{a}: {label}" for a, label in DASHBOARD_ALGORITHMS.items()))
     parser.add_argument("--seed", type=int, default=0, help="seed of the game (networks, exploration)")
     parser.add_argument("--epochs", type=int, default=GameParams().nop_epochs,
                         help="the NOP's epoch budget over the whole game (Table 1: 4000)")
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     app = DashboardApp(DashboardConfig(host=args.host, port=args.port, scenario=scenario,
                                        scenario_seed=args.scenario_seed, algo=args.algo, seed=args.seed, game=game,
                                        autostart=not args.no_train, scene_hz=args.fps, uav_hz=args.fps))
-    print(f"{scenario_summary(app.settings.scenario)}; {ALGORITHM_LABELS[args.algo]}, seed {args.seed}, "
+    print(f"{scenario_summary(app.settings.scenario)}; {DASHBOARD_ALGORITHMS[args.algo]}, seed {args.seed}, "
           f"{args.epochs} NOP epochs" + (" (press Start)" if args.no_train else ""))
     print(f"Dashboard: {app.url}   (Ctrl-C to stop)", flush=True)
     try:

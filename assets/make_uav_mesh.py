@@ -2,8 +2,8 @@
 
 Run from anywhere: ``python assets/make_uav_mesh.py`` writes ``assets/uav.glb`` next to this script.
 
-The model is in metres, about 0.75 m across the rotor tips, centred on the origin, +x forward (the nose is
-marked orange), +z up. The dashboard scales it up so that it stays visible over a kilometre-sized area.
+The model is in metres, about 0.62 m across the rotor tips, centred on the origin, +x forward (the red nose),
++z up. The dashboard scales it up so that it stays visible over a kilometre-sized area.
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ import trimesh
 ARM_LENGTH_M = 0.28
 """Centre of the body to the centre of a motor (m)."""
 ROTOR_RADIUS_M = 0.11
-BODY_COLOR = (45, 52, 64, 255)
-ARM_COLOR = (70, 78, 92, 255)
+BODY_COLOR = (245, 120, 0, 255)
+ARM_COLOR = (40, 44, 52, 255)
 MOTOR_COLOR = (25, 25, 28, 255)
-ROTOR_COLOR = (150, 200, 255, 150)
-NOSE_COLOR = (255, 140, 0, 255)
+ROTOR_COLOR = (90, 160, 255, 170)
+NOSE_COLOR = (220, 30, 40, 255)
 SKID_COLOR = (90, 90, 90, 255)
 
 

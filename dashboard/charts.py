@@ -22,6 +22,9 @@ CHP_COLOR = "#1f77b4"
 NOP_COLOR = "#ff7f0e"
 BEST_COLOR = "#2ca02c"
 BASELINE_COLOR = "#7f7f7f"
+PLOTLY_CONFIG = {"displaylogo": False, "showSendToCloud": False, "showEditInChartStudio": False,
+                 "modeBarButtonsToRemove": ["sendDataToCloud", "editInChartStudio"], "responsive": True}
+"""No "share chart" button: nothing the dashboard shows may be sent to an outside service."""
 
 
 class FigureJson:
@@ -32,7 +35,7 @@ class FigureJson:
     """
 
     def __init__(self, figure: dict[str, Any]) -> None:
-        self.figure = figure
+        self.figure = {**figure, "config": {**PLOTLY_CONFIG, **figure.get("config", {})}}
 
     def to_json(self) -> str:
         return json.dumps(self.figure, allow_nan=False, separators=(",", ":"))
@@ -57,10 +60,10 @@ def _finite_list(values: np.ndarray, digits: int = 6) -> list[float | None]:
 def _layout(title: str, y_title: str, **extra: Any) -> dict[str, Any]:
     layout: dict[str, Any] = {
         "title": {"text": title, "font": {"size": 13}, "x": 0.02, "xanchor": "left"},
-        "margin": {"l": 56, "r": 16, "t": 34, "b": 36},
-        "xaxis": {"title": {"text": "epoch"}, "zeroline": False},
+        "margin": {"l": 56, "r": 16, "t": 34, "b": 70},
+        "xaxis": {"title": {"text": "epoch", "standoff": 4}, "zeroline": False},
         "yaxis": {"title": {"text": y_title}, "zeroline": False},
-        "legend": {"orientation": "h", "y": -0.22, "x": 0, "font": {"size": 10}},
+        "legend": {"orientation": "h", "y": -0.36, "yanchor": "top", "x": 0, "font": {"size": 10}},
         "plot_bgcolor": "#ffffff",
         "paper_bgcolor": "#ffffff",
         "font": {"size": 11},
@@ -117,6 +120,6 @@ def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS) -> F
                      "y": _finite_list(epsilon), "yaxis": "y2", "line": {"color": "#d62728", "width": 1.5}})
     layout = _layout("Utility 1/E_total (1/MJ) and ε", "1/MJ",
                      yaxis2={"title": {"text": "ε"}, "overlaying": "y", "side": "right", "range": [0, 1.02],
-                             "showgrid": False})
+                             "dtick": 0.25, "showgrid": False})
     layout["margin"]["r"] = 44
     return FigureJson({"data": data, "layout": layout})

@@ -155,8 +155,8 @@ def comparison_markdown(snapshot: Snapshot | None, baseline: CentralBaseline | N
         "",
         f"**{int(moved.sum())} of {len(moved)}** clusters moved their sink off the centre:",
         "",
-        "| Cluster | Sink node | Sink |",
-        "|:--|--:|:--|",
+        "| Cluster | Sink node | Where |",
+        "|:--|:-:|:--|",
         *rows,
     ])
 
@@ -222,18 +222,23 @@ class ControlPanel:
         with tabs.add_tab("View", viser.Icon.EYE):
             self._view_controls()
 
-        # A second panel, docked under the controls: the comparison and the charts.
+        # The comparison docks under the controls; the two charts float over the lower part of the scene,
+        # which the camera leaves free (a 7 km x 2 km area fills only the top of a landscape view).
         server.gui.main_panel.dock_right()
         server.gui.main_panel.set_width(430)
         self.results_panel = gui.add_panel()
         with self.results_panel.add_tab("Limbic vs central", viser.Icon.SCALE):
             self.show_routes = gui.add_button_group("Show in the scene", ("Game", "Central", "Both"))
             self.comparison = gui.add_markdown("computing…")
-        with self.results_panel.add_tab("Energy", viser.Icon.CHART_LINE):
-            self.energy_chart = gui.add_plotly(energy_figure(None), aspect=0.72)
-        with self.results_panel.add_tab("Utility & ε", viser.Icon.CHART_DOTS):
-            self.utility_chart = gui.add_plotly(utility_figure(None), aspect=0.72)
         self.results_panel.dock_below(server.gui.main_panel)
+        self.energy_panel = gui.add_panel()
+        with self.energy_panel.add_tab("Energy per epoch", viser.Icon.CHART_LINE):
+            self.energy_chart = gui.add_plotly(energy_figure(None), aspect=0.5)
+        self.energy_panel.float(x=12, y=-12, width=560, height=330)
+        self.utility_panel = gui.add_panel()
+        with self.utility_panel.add_tab("Utility & ε", viser.Icon.CHART_DOTS):
+            self.utility_chart = gui.add_plotly(utility_figure(None), aspect=0.5)
+        self.utility_panel.float(x=-12, y=-12, width=560, height=330)
         self._wire()
 
     # ------------------------------------------------------------------ building blocks

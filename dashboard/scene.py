@@ -265,9 +265,9 @@ def scale_bar(frame: SceneFrame) -> tuple[np.ndarray, np.ndarray, str]:
     """
     x0, y0, x1, _ = frame.extent
     length = frame.units_per_scene if frame.unit_label == "km" else frame.cell * 2
-    end = frame.xy(np.array([[x1, y0]]))[0] + np.array([0.0, -0.45 * frame.cell / frame.units_per_scene])
+    end = frame.xy(np.array([[x1, y0]]))[0] + np.array([0.0, -0.6 * frame.cell / frame.units_per_scene])
     start = end - np.array([length / frame.units_per_scene, 0.0])
-    tick = 0.08 * frame.cell / frame.units_per_scene * 2
+    tick = 0.05 * frame.cell / frame.units_per_scene
     z = 0.004
     segs = np.array([
         [[*start, z], [*end, z]],
@@ -275,7 +275,7 @@ def scale_bar(frame: SceneFrame) -> tuple[np.ndarray, np.ndarray, str]:
         [[end[0], end[1] - tick, z], [end[0], end[1] + tick, z]],
     ], dtype=np.float32)
     label = "1 km" if frame.unit_label == "km" else f"{length:g} units"
-    label_pos = np.array([(start[0] + end[0]) / 2, start[1] - 1.5 * tick, z], dtype=np.float32)
+    label_pos = np.array([(start[0] + end[0]) / 2, start[1] - 2.0 * tick, z], dtype=np.float32)
     return segs, label_pos, label
 
 

@@ -26,13 +26,13 @@ from dashboard.baseline import CentralBaseline
 
 UAV_GLB = Path(__file__).resolve().parent.parent / "assets" / "uav.glb"
 ROUTE_COLOR = (20, 90, 210)
-DROP_COLOR = (90, 130, 200)
+DROP_COLOR = (40, 70, 150)
 BASELINE_COLOR = (125, 125, 125)
 CENTRAL_COLOR = (110, 110, 110)
 MOVED_SINK_COLOR = (225, 20, 60)
 CENTRE_SINK_COLOR = (40, 40, 40)
 OFFSET_COLOR = (225, 20, 60)
-UAV_SIZE_SCENE_FRACTION = 0.035
+UAV_SIZE_SCENE_FRACTION = 0.055
 """The UAV model is drawn this fraction of the ground's width across (not to scale, or it would vanish)."""
 
 
@@ -81,11 +81,11 @@ class SceneView:
         # GPU (software WebGL) they cost most of a CPU core. Plain lights keep the UAV model shaded.
         self.scene.configure_environment_map(None)
         self.scene.configure_default_lights(enabled=True, cast_shadow=False)
-        self.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(180, 180, 190),
-                                        intensity=1.2)
+        self.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180),
+                                        intensity=0.9)
         self.route = self.scene.add_line_segments("/uav/route", _empty_segments(), ROUTE_COLOR, thickness=3.0,
                                                   thickness_units="screen")
-        self.drops = self.scene.add_line_segments("/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.2,
+        self.drops = self.scene.add_line_segments("/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5,
                                                   thickness_units="screen")
         self.baseline_route = self.scene.add_line_segments("/baseline/route", _empty_segments(), BASELINE_COLOR,
                                                            thickness=2.5, thickness_units="screen",
@@ -119,8 +119,8 @@ class SceneView:
         cell = frame.cell / frame.units_per_scene
         centre = frame.centre
         scene.add_grid("/ground/grid", width=width, height=depth, plane="xy", cell_size=cell, section_size=cell * 2,
-                       cell_color=(215, 220, 228), section_color=(160, 168, 180), cell_thickness=1.0,
-                       section_thickness=1.4, plane_color=(246, 248, 251), plane_opacity=1.0, shadow_opacity=0.0,
+                       cell_color=(222, 226, 233), section_color=(178, 185, 196), cell_thickness=1.0,
+                       section_thickness=1.3, plane_color=(246, 248, 251), plane_opacity=1.0, shadow_opacity=0.0,
                        position=(centre[0], centre[1], -0.001))
         for h in self._tick_handles:
             h.remove()
@@ -134,7 +134,7 @@ class SceneView:
                                                   position=((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0),
                                                   anchor="center-center", font_screen_scale=0.8))
         self._tick_handles.append(scene.add_label("/ground/axis_y", f"y ({frame.unit_label})",
-                                                  position=(x0 - 0.6 * cell * 2, (y0 + y1) / 2, 0.0),
+                                                  position=(x0 - 0.75 * cell * 2, (y0 + y1) / 2 - cell, 0.0),
                                                   anchor="center-center", font_screen_scale=0.8))
         segs, label_pos, label = sb.scale_bar(frame)
         scene.add_line_segments("/ground/scale_bar", segs, (30, 30, 30), thickness=3.0, thickness_units="screen")
@@ -166,8 +166,8 @@ class SceneView:
             b = frame.lift(scenario.base_station[None, :], 0.0)[0]
             scene.add_box("/wsn/base", color=(35, 35, 35), dimensions=(marker * 3, marker * 3, marker * 3),
                           position=(b[0], b[1], marker * 1.5), cast_shadow=False, receive_shadow=False)
-            scene.add_label("/wsn/base/label", "Base station", position=(0.0, 0.0, marker * 3),
-                            anchor="bottom-center", font_screen_scale=0.85)
+            scene.add_label("/wsn/base/label", "Base station", position=(marker * 2.0, marker * 3.0, marker * 2.0),
+                            anchor="bottom-left", font_screen_scale=0.85)
         else:
             scene.add_box("/wsn/base", color=(35, 35, 35), dimensions=(1e-6,) * 3, visible=False, cast_shadow=False,
                           receive_shadow=False)
@@ -176,18 +176,52 @@ class SceneView:
         self.uav.visible = options.show_uav
         return frame
 
-    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """A camera (position, look_at) that frames the whole ground from the south, tilted about 50 degrees."""
+    def camera_pose(self, aspect: float = 1.3, fov_deg: float = 45.0, elevation_deg: float = 66.0,
+                    view_box: tuple[float, float, float, float] = (-0.94, 0.94, -0.2, 0.9)
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """A camera (position, look_at) from the south that frames the whole ground and its labels.
+
+        Solved numerically: the smallest distance at which every corner of the ground (with a margin for the
+        axis labels) projects inside ``view_box`` (xmin, xmax, ymin, ymax in normalised device coordinates of
+        an ``aspect``:1 view of vertical field ``fov_deg``), the target shifted to centre the ground in it. The
+        default box keeps the lower part of the view free for the floating chart panels.
+        """
         assert self.frame is not None
         width, depth = self.frame.size
         centre = self.frame.centre
-        # Fit the width in a 45-degree (vertical) view of a ~1.3:1 viewport, with a margin for the labels.
-        half_fov_x = np.arctan(np.tan(np.deg2rad(22.5)) * 1.3)
-        distance = 1.12 * max(width / 2 / np.tan(half_fov_x), depth * 1.6)
-        elevation = np.deg2rad(52.0)
-        look_at = centre + np.array([0.0, -0.08 * depth, 0.0])
-        position = look_at + distance * np.array([0.0, -np.cos(elevation), np.sin(elevation)])
-        return position, look_at
+        margin = 0.1 * max(width, depth)
+        corners = np.array([[x, y, z] for x in (centre[0] - width / 2 - margin, centre[0] + width / 2 + margin / 2)
+                            for y in (centre[1] - depth / 2 - margin, centre[1] + depth / 2)
+                            for z in (0.0, self.frame.z(150.0))])
+        e = np.deg2rad(elevation_deg)
+        back = np.array([0.0, -np.cos(e), np.sin(e)])
+        forward, right = -back, np.array([1.0, 0.0, 0.0])
+        up = np.cross(right, forward)
+        tan_y = np.tan(np.deg2rad(fov_deg) / 2)
+        tan_x = tan_y * aspect
+        x0, x1, y0, y1 = view_box
+
+        def project(look_at: np.ndarray, distance: float) -> np.ndarray:
+            rel = corners - (look_at + distance * back)
+            z = rel @ forward
+            return np.column_stack([(rel @ right) / z / tan_x, (rel @ up) / z / tan_y])
+
+        def fits(ndc: np.ndarray) -> bool:
+            return bool(np.ptp(ndc[:, 0]) <= x1 - x0 and np.ptp(ndc[:, 1]) <= y1 - y0)
+
+        look_at = centre.copy()
+        distance = max(width, depth)
+        for _ in range(4):
+            lo, hi = 1e-3, 20.0 * max(width, depth)
+            for _ in range(50):  # the smallest distance that fits
+                mid = (lo + hi) / 2
+                lo, hi = (lo, mid) if fits(project(look_at, mid)) else (mid, hi)
+            distance = hi
+            ndc = project(look_at, distance)
+            # Slide the target along the ground (y) until the ground's centre sits at the box's centre.
+            miss = (ndc[:, 1].max() + ndc[:, 1].min()) / 2 - (y0 + y1) / 2
+            look_at = look_at + np.array([0.0, miss * distance * tan_y / np.sin(e), 0.0])
+        return look_at + distance * back, look_at
 
     # ------------------------------------------------------------------ live layer
 

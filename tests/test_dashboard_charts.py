@@ -65,3 +65,9 @@ def test_utility_chart_splits_partners_and_draws_epsilon(snapshot):
 def test_empty_figures_are_valid_json():
     assert json.loads(energy_figure(None).to_json())["data"] == []
     assert json.loads(utility_figure(None).to_json())["data"] == []
+
+
+def test_charts_offer_no_upload_to_chart_studio():
+    config = json.loads(energy_figure(None).to_json())["config"]
+    assert config["showSendToCloud"] is False and config["showEditInChartStudio"] is False
+    assert "sendDataToCloud" in config["modeBarButtonsToRemove"]

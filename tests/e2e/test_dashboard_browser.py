@@ -1,0 +1,146 @@
+"""End to end: the real dashboard in headless Chromium, read through viser's exposed scene tree."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import time
+
+import pytest
+
+from core.params import GameParams
+from core.scenario import paper_scenario
+from dashboard.app import DashboardApp, DashboardConfig
+
+NODES = ("/ground/grid", "/wsn/sensors", "/wsn/central", "/wsn/sinks", "/wsn/hulls", "/wsn/base", "/uav/route",
+         "/uav/drops", "/uav/model", "/baseline/route")
+
+# A fingerprint of a node's point array (typed arrays hashed byte by byte), or null while it is missing.
+POINTS_HASH = """(name) => {
+  const tree = window.__viserSceneTree;
+  const node = tree && tree.getState()[name];
+  const p = node && node.message && node.message.props && node.message.props.points;
+  if (!p) return null;
+  const bytes = p.buffer ? new Uint8Array(p.buffer, p.byteOffset, p.byteLength)
+                         : new TextEncoder().encode(JSON.stringify(p));
+  let h = 0;
+  for (let i = 0; i < bytes.length; i++) h = (h * 31 + bytes[i]) >>> 0;
+  return `${bytes.length}:${h}`;
+}"""
+
+
+@pytest.fixture(scope="module")
+def app():
+    a = DashboardApp(DashboardConfig(port=0, scenario=paper_scenario(0), game=GameParams(nop_epochs=4000, rounds=5),
+                                     autostart=False, baseline_time_limit_s=1.0))
+    assert a.trainer.wait_ready(60)
+    yield a
+    a.close()
+
+
+@pytest.fixture(scope="module")
+def page(app, browser):
+    """One page for the tests of this module (in file order): loading viser and plotly takes seconds."""
+    p = browser.new_page(viewport={"width": 1600, "height": 900})
+    p.set_default_timeout(60_000)
+    p.goto(app.url)
+    yield p
+    p.close()
+
+
+def connected(page) -> None:
+    page.wait_for_function("() => window.__viserSceneTree && window.__viserSceneTree.getState()['/uav/model']")
+
+
+def node_names(page) -> set[str]:
+    return set(page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
+
+
+def epoch_in_page(page) -> int:
+    text = page.locator("p", has_text="Epoch:").first.inner_text()
+    return int(re.search(r"Epoch:\s*(\d+)", text).group(1))
+
+
+def close_notifications(page) -> None:
+    for button in page.locator(".mantine-Notification-closeButton").all():
+        try:
+            button.click(timeout=2000)
+        except Exception:
+            pass
+
+
+def test_scene_nodes_exist_and_the_route_changes_while_training(app, page, tmp_path):
+    connected(page)
+    assert set(NODES) <= node_names(page)
+    assert page.evaluate(POINTS_HASH, "/wsn/sensors") is not None
+    page.wait_for_function(f"() => ({POINTS_HASH})('/uav/route') && !({POINTS_HASH})('/uav/route').startsWith('72:')")
+    before = page.evaluate(POINTS_HASH, "/uav/route")
+    page.get_by_role("button", name="Start").click()
+    page.wait_for_function(f"(before) => ({POINTS_HASH})('/uav/route') !== before", arg=before)
+    assert app.latest.epoch > 0 and not app.latest.paused
+    # Let the baseline and the charts arrive, then keep a picture of it.
+    page.wait_for_function("() => document.body.innerText.includes('Energy saving of the game')")
+    time.sleep(2.0)
+    close_notifications(page)
+    time.sleep(0.5)
+    shot = tmp_path / "dashboard.png"
+    page.screenshot(path=str(shot))
+    assert shot.stat().st_size > 50_000
+    shutil.copyfile(shot, "/tmp/dashboard_screenshot.png")
+
+
+def test_clicking_pause_stops_the_epoch_counter(app, page):
+    connected(page)
+    page.get_by_role("tab", name="Run").click()
+    if app.latest.paused or app.latest.epoch == 0:
+        page.get_by_role("button", name="Start").click()
+    page.wait_for_function("() => /Epoch:\\s*\\d+/.test(document.body.innerText)")
+    first = epoch_in_page(page)
+    deadline = time.monotonic() + 30
+    while epoch_in_page(page) == first and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert epoch_in_page(page) > first, "the epoch counter should move while training"
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_text("paused").first.wait_for()
+    time.sleep(1.0)
+    stopped = epoch_in_page(page)
+    time.sleep(1.5)
+    assert epoch_in_page(page) == stopped
+    assert app.latest.paused and app.latest.epoch == stopped
+
+
+def test_a_new_tab_gets_the_whole_scene_and_shares_the_controls(app, page, new_page):
+    first = page
+    connected(first)
+    first.get_by_role("tab", name="Run").click()
+    second = new_page(app.url)
+    connected(second)
+    assert node_names(second) >= set(NODES)
+    for name in ("/wsn/sensors", "/uav/route", "/wsn/sinks"):
+        first.wait_for_function(f"(h) => ({POINTS_HASH})('{name}') === h", arg=second.evaluate(POINTS_HASH, name))
+    # A click in one tab drives the one game both tabs see.
+    second.get_by_role("button", name="Resume").click()
+    first.wait_for_function("() => document.body.innerText.includes('training')")
+    first.get_by_role("button", name="Pause").click()
+    second.get_by_text("paused").first.wait_for()
+
+
+def test_nothing_offers_to_share(app, page):
+    """Neither viser's share-URL button nor plotly's "Share chart" (an upload to Chart Studio) is there."""
+    connected(page)
+    page.get_by_text("Energy per epoch (E_total, kJ)").first.wait_for()
+    assert page.get_by_role("button", name=re.compile("share", re.I)).count() == 0
+    assert app.share_guard.refused == 0
+
+
+def test_typing_a_learning_rate_in_the_browser_reaches_the_optimizer(app, page):
+    connected(page)
+    page.get_by_role("tab", name="Learning").click()
+    field = page.get_by_label("LR_NOP", exact=True)
+    field.fill("0.0004")
+    field.press("Enter")
+    deadline = time.monotonic() + 30
+    while app.trainer.game.nop.optimizer.param_groups[0]["lr"] != 0.0004 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert app.trainer.game.nop.optimizer.param_groups[0]["lr"] == 0.0004
+    page.get_by_text("LR_NOP = 0.0004 applied").first.wait_for()
