@@ -5,8 +5,8 @@
 
 Runs the same jobs (G-F DQN and DQN at the three learning rates, plus one reference job per seed) twice into
 fresh folders: ``--workers 1`` (in this process) and a pool of ``--workers`` processes (default
-os.cpu_count()). Prints total wall time, jobs per minute, the pool's speed-up and how busy its cores were
-(CPU seconds of the workers / (wall x workers)), and checks that both runs gave the same results. Figures
+os.cpu_count()). Prints total wall time, jobs per minute, the pool's speed-up and how many cores were busy (CPU seconds
+of this process and its workers / wall seconds), and checks that both runs gave the same results. Figures
 only, no timed assertions. ``--epochs`` shortens every run's NOP budget and ``--rounds`` the game (the G-F
 runs' cost is mostly the CHP phases, one per round); say which you used when you quote the figures.
 """
@@ -51,6 +51,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--rounds", type=int, default=None, help="game rounds (default 5)")
     parser.add_argument("--ref-time-limit", type=float, default=2.0, help="PyVRP time per reference (s, default 2)")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="pool size (default: cores)")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="measure each runner this many times, alternating (a shared machine's load drifts)")
     args = parser.parse_args(argv)
 
     game = GameParams() if args.rounds is None else dataclasses.replace(GameParams(), rounds=args.rounds)
@@ -61,7 +63,8 @@ def main(argv: list[str] | None = None) -> None:
           f"= {len(jobs)} jobs; {epochs} NOP epochs, {game.rounds} rounds per run, PyVRP {args.ref_time_limit:g} s "
           f"per reference; {os.cpu_count()} cores\n", flush=True)
     rows, results = [], {}
-    for label, workers in (("sequential", 1), (f"pool of {args.workers}", args.workers)):
+    runners = [("sequential", 1), (f"pool of {args.workers}", args.workers)]
+    for label, workers in [r for i in range(args.repeats) for r in (runners if i % 2 == 0 else runners[::-1])]:
         with tempfile.TemporaryDirectory(prefix="bench_experiments_") as out:
             cpu0 = _cpu_seconds(resource.RUSAGE_SELF) + _cpu_seconds(resource.RUSAGE_CHILDREN)
             t0 = time.perf_counter()
@@ -70,15 +73,20 @@ def main(argv: list[str] | None = None) -> None:
             cpu = _cpu_seconds(resource.RUSAGE_SELF) + _cpu_seconds(resource.RUSAGE_CHILDREN) - cpu0
         if sweep.failed:
             sys.exit(f"{label}: {len(sweep.failed)} jobs failed: {sweep.failed[0]}")
-        results[label] = sweep.results
-        rows.append((label, workers, wall, len(sweep.ran) / wall * 60, cpu / (wall * workers)))
-        print(f"{label}: {wall:.1f} s", file=sys.stderr, flush=True)
+        results.setdefault(label, sweep.results)
+        rows.append((label, workers, wall, len(sweep.ran) / wall * 60, cpu / wall))
+        print(f"{label}: {wall:.1f} s, {cpu / wall:.2f} cores busy", file=sys.stderr, flush=True)
 
-    base = rows[0][2]
-    print("| runner | workers | wall (s) | jobs/min | speed-up | core use |")
-    print("|---|---:|---:|---:|---:|---:|")
-    for label, workers, wall, per_min, busy in rows:
-        print(f"| {label} | {workers} | {wall:.1f} | {per_min:.2f} | {base / wall:.2f}x | {100 * busy:.0f}% |")
+    print("| runner | workers | run | wall (s) | jobs/min | speed-up vs sequential (same repeat) | cores busy |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for i, (label, workers, wall, per_min, busy) in enumerate(rows):
+        pair = rows[i - i % 2: i - i % 2 + 2]
+        base = next(r[2] for r in pair if r[1] == 1)
+        print(f"| {label} | {workers} | {i // 2 + 1} | {wall:.1f} | {per_min:.2f} | {base / wall:.2f}x | {busy:.2f} |")
+    for label, workers in runners:
+        walls = sorted(r[2] for r in rows if r[0] == label)
+        print(f"\n{label}: median wall {walls[len(walls) // 2]:.1f} s", end="")
+    print("\n\ncores busy = CPU seconds of this process and its workers / wall seconds (2.00 = both cores)")
     seq, pool = results.values()
     for kind in ("train", "reference"):
         keys = [j.key for j in jobs if j.kind == kind]

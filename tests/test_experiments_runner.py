@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from core.cli import main
-from core.experiments import tables
+from core.experiments import protocol, tables
 from core.experiments.protocol import (
     TABLES,
     InstanceSpec,
@@ -65,6 +65,13 @@ def test_keys_are_stable_and_name_everything_that_defines_a_job():
     ):
         assert changed.key != train.key
     assert tiny_jobs(ref_time_limit_s=0.3)[2].key != jobs[2].key
+
+
+def test_editing_the_learners_code_gives_new_keys(monkeypatch):
+    before = [j.key for j in tiny_jobs()]
+    monkeypatch.setattr(protocol, "code_fingerprint", lambda: "edited")
+    after = [j.key for j in tiny_jobs()]
+    assert all(a != b and a.rsplit("_", 1)[0] == b.rsplit("_", 1)[0] for a, b in zip(after, before))
 
 
 def test_paper_protocol_and_scaled_instances():

@@ -85,8 +85,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     where.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                        help=f"local worker processes (default os.cpu_count() = {default_workers()}; 1 = sequential)")
     where.add_argument("--ray", default=None, metavar="ADDRESS",
-                       help="run the jobs as Ray tasks on the cluster at ADDRESS ('auto' = this machine's); "
-                            "needs the 'ray' extra, and this package installed on the cluster's nodes")
+                       help="run the jobs as Ray tasks on the cluster at ADDRESS ('auto' = the one this machine "
+                            "belongs to, 'local' = start a private one here); needs the 'ray' extra, and this "
+                            "package installed on the cluster's nodes")
     p.add_argument("--ref-time-limit", type=_positive_float, default=10.0, metavar="S",
                    help="PyVRP search time of each reference (s, default 10)")
     p.add_argument("--clusters", type=_cluster_list, default=None, metavar="K,K,...",

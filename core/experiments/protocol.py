@@ -8,18 +8,21 @@ the paper's 20-cluster instances it does well inside the default 10 s.)
 
 The key of a job names it readably and ends in a digest of everything that defines it, defaults included:
 the scenario parameters, the game parameters (the NOP epoch budget among them), the UAV, the learning
-rates and the agents' Table 1 settings as the code resolves them now. Changing ``--epochs``, or a default
-in ``core.params``, gives new keys, so a stale result is never reused.
+rates, the agents' Table 1 settings as the code resolves them now, and a fingerprint of the source of the
+modules that compute a result (``code_fingerprint``). Changing ``--epochs``, a default in ``core.params`` or
+the learners' code gives new keys, so a stale result is never reused.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -32,6 +35,21 @@ JOB_FORMAT_VERSION = 1
 """Bumped when the meaning of a job or the layout of its result changes (invalidates every key)."""
 
 JobKind = Literal["train", "reference"]
+
+NOT_COMPUTING = ("__init__.py", "__main__.py", "cli.py")
+"""Top-level ``core`` modules that take no part in computing a job's result."""
+
+
+@functools.cache
+def code_fingerprint() -> str:
+    """Digest of the source of the top-level ``core`` modules (scenario, energy, learners, game, solver,
+    reference): any edit there gives every job a new key. Sub-packages (experiments, missions) do not count."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.glob("*.py")):
+        if path.name not in NOT_COMPUTING:
+            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
 
 
 @dataclass(frozen=True)
@@ -143,7 +161,7 @@ class JobSpec:
         )
 
     def _key_material(self) -> dict[str, Any]:
-        material = {"format": JOB_FORMAT_VERSION, **self.to_dict()}
+        material = {"format": JOB_FORMAT_VERSION, "code": code_fingerprint(), **self.to_dict()}
         if self.kind == "train":
             dueling = ALGORITHMS[self.algo][1]
             material["agents"] = {"chp": dataclasses.asdict(chp_defaults(dueling)),

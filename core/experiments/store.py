@@ -1,6 +1,6 @@
 """One JSON file per finished job, written atomically as the job completes: a killed sweep loses nothing.
 
-``<out>/jobs/<job key>.json`` holds ``{"format", "key", "spec", "result"}``. A file whose key or spec does
+``<out>/jobs/<job key>.json`` holds ``{"format", "version", "key", "code", "spec", "result"}``. A file whose key or spec does
 not match the job (or that cannot be read) counts as missing, so the job runs again and replaces it.
 """
 
@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from core.atomic import write_text_atomic
-from core.experiments.protocol import JOB_FORMAT_VERSION, JobSpec
+from core.experiments.protocol import JOB_FORMAT_VERSION, JobSpec, code_fingerprint
 
 RESULT_FORMAT = "uav-wsn-experiment-job"
 
@@ -26,8 +26,8 @@ class ResultStore:
         return self.folder / f"{spec.key}.json"
 
     def save(self, spec: JobSpec, result: dict[str, Any]) -> None:
-        doc = {"format": RESULT_FORMAT, "version": JOB_FORMAT_VERSION, "key": spec.key, "spec": spec.to_dict(),
-               "result": result}
+        doc = {"format": RESULT_FORMAT, "version": JOB_FORMAT_VERSION, "key": spec.key, "code": code_fingerprint(),
+               "spec": spec.to_dict(), "result": result}
         write_text_atomic(self.path(spec), json.dumps(doc, separators=(",", ":"), allow_nan=True))
 
     def load(self, spec: JobSpec) -> dict[str, Any] | None:
