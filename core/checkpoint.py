@@ -155,7 +155,7 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
         state = torch.load(p, map_location="cpu", weights_only=True)
     except FileNotFoundError:
         raise FileNotFoundError(f"{p}: no such checkpoint") from None
-    except Exception as e:  # a truncated or foreign file: one line, not a traceback
+    except Exception as e:  # noqa: BLE001 (a truncated or foreign file: one line, not a traceback)
         raise ValueError(f"{p}: not a readable checkpoint ({type(e).__name__})") from None
     _check_format(state, str(p))
     return state

@@ -1,4 +1,4 @@
-"""The headless command line: ``python -m core {solve,experiment,import,export} ...``.
+"""The headless command line: ``python -m core {solve,resume,runs,experiment,import,export} ...``.
 
 Each sub-command lives in its own module that exposes ``register(subparsers)``; the handler it sets
 (``set_defaults(handler=fn)``) returns the exit code. Errors a user can cause raise ``CliError``
@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMAND_MODULES = ("core.solve", "core.experiments.cli", "core.missions.cli")
+SUBCOMMAND_MODULES = ("core.solve", "core.runs_cli", "core.experiments.cli", "core.missions.cli")
 
 
 class CliError(Exception):

@@ -52,7 +52,8 @@ def torch_threads(n: int) -> None:
 def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", epochs: int | None = None,
           time_limit_s: float | None = None, uav: UavParams | None = None, game: GameParams | None = None,
           lr_nop: float | None = None, lr_chp: float | None = None, progress=None,
-          keep_history: bool = False) -> dict[str, Any]:
+          keep_history: bool = False, run_dir: str | Path | None = None,
+          checkpoint_every: int | None = None) -> dict[str, Any]:
     """Run ``algo`` on ``scenario`` and return the result document.
 
     Args:
@@ -60,8 +61,13 @@ def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", e
         time_limit_s: wall-clock limit; for ``reference`` the PyVRP search time (default 10 s).
         progress: optional listener called with every ``Snapshot`` (a progress bar).
         keep_history: include the per-epoch history columns in the document.
+        run_dir: record the run (config, history, best, checkpoints) in a new folder under this one
+            (``core.runs``); the document then names it in ``run_dir``. RL algorithms only.
+        checkpoint_every: epochs between the recorded run's checkpoints (default ``core.runs``').
     """
     uav = uav or UavParams()
+    if run_dir is not None and algo not in RL_ALGORITHMS:
+        raise ValueError(f"a recorded run (--run-dir) needs an RL algorithm, not {algo!r}")
     t0 = time.perf_counter()
     if algo == "reference":
         from core.reference import solve_reference
@@ -85,17 +91,30 @@ def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", e
         g = StackelbergGame(scenario, algo, seed, uav=uav, game=game, chp=chp, nop=nop)
         if progress is not None:
             g.subscribe(progress)
-        res = g.run(time_limit_s=time_limit_s)
+        if run_dir is None:
+            res = g.run(time_limit_s=time_limit_s)
+        else:
+            from core.runs import RunRecorder
+
+            options = {} if checkpoint_every is None else {"checkpoint_every": checkpoint_every}
+            with RunRecorder.create(run_dir, g, instance=instance, **options) as recorder:
+                res = g.run(time_limit_s=time_limit_s)
         heads, order, tour_length = res.heads, res.order, res.tour_length
-        extra = {"epochs": res.epochs, "chp_epochs": res.chp_epochs, "nop_epochs": res.nop_epochs,
-                 "rounds": res.rounds, "equilibrium": bool(res.equilibrium), "env_steps": res.env_steps,
-                 "train_wall_s": res.wall_s, "learning_rate_nop": nop.learning_rate,
-                 "learning_rate_chp": chp.learning_rate if ALGORITHMS[algo][0] else None}
+        extra = game_summary(g)
+        if run_dir is not None:
+            extra["run_dir"] = str(recorder.run_dir)
         if keep_history:
             extra["history"] = res.history.as_dict()
     else:
         raise ValueError(f"algo must be one of {ALGORITHM_CHOICES}, got {algo!r}")
-    wall = time.perf_counter() - t0
+    return result_document(scenario, uav, algo, seed, heads, order, tour_length, instance=instance,
+                           wall_s=time.perf_counter() - t0, extra=extra)
+
+
+def result_document(scenario: Scenario, uav: UavParams, algo: str, seed: int, heads: np.ndarray,
+                    order: np.ndarray, tour_length: float, *, instance: str = "", wall_s: float = 0.0,
+                    extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The result document of one route: (K,) ``heads`` (node indices) visited in ``order`` (clusters)."""
     ids = scenario.node_ids
     tour = [int(ids[h]) for h in np.asarray(heads)[np.asarray(order)]]
     doc = {
@@ -109,13 +128,30 @@ def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", e
         "tour_length": float(tour_length),
         "flight_length_m": float(scenario.flight_length(heads, order)),
         "energy_j": float(route_energy(scenario, uav, tour_length)),
-        "wall_s": wall,
-        **extra,
+        "wall_s": wall_s,
+        **(extra or {}),
         "uav": dataclasses.asdict(uav),
         "scenario": None if scenario.distance == "explicit" else scenario.to_dict(),
     }
     doc.setdefault("epochs", 0)
     return doc
+
+
+def game_summary(game) -> dict[str, Any]:
+    """The training figures of a ``StackelbergGame`` that a result document carries besides the route."""
+    res = game.result()
+    return {"epochs": res.epochs, "chp_epochs": res.chp_epochs, "nop_epochs": res.nop_epochs,
+            "rounds": res.rounds, "equilibrium": bool(res.equilibrium), "env_steps": res.env_steps,
+            "train_wall_s": res.wall_s, "learning_rate_nop": game.nop.params.learning_rate,
+            "learning_rate_chp": game.chp.params.learning_rate if game.chp is not None else None}
+
+
+def game_document(game, *, instance: str = "", wall_s: float | None = None) -> dict[str, Any]:
+    """The result document of the best route a game has found so far (its training wall time by default)."""
+    res = game.result()
+    return result_document(game.scenario, game.uav, game.algo, game.seed, res.heads, res.order,
+                           res.tour_length, instance=instance, wall_s=res.wall_s if wall_s is None else wall_s,
+                           extra=game_summary(game))
 
 
 class ProgressBar:
@@ -179,6 +215,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--history", action="store_true", help="include the per-epoch history in the result")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", default=None, help="result JSON path (default: print a summary only)")
+    p.add_argument("--run-dir", default=None, metavar="DIR",
+                   help="record the run in a new folder under DIR (config, history, best route, checkpoints); "
+                        "continue a killed run with `python -m core resume DIR/<run>`")
+    p.add_argument("--checkpoint-every", type=_positive_int, default=None, metavar="N",
+                   help="epochs between checkpoints of a recorded run (default 200)")
     p.set_defaults(handler=_run)
 
 
@@ -199,7 +240,8 @@ def _run(args: argparse.Namespace) -> int:
     try:
         doc = solve(scenario, args.algo, args.seed, instance=args.instance, epochs=args.epochs,
                     time_limit_s=args.time_limit, game=game, lr_nop=args.lr_nop, lr_chp=args.lr_chp,
-                    progress=bar, keep_history=args.history)
+                    progress=bar, keep_history=args.history, run_dir=args.run_dir,
+                    checkpoint_every=args.checkpoint_every)
     finally:
         if bar is not None:
             bar.close()

@@ -7,7 +7,11 @@ import pytest
 import torch
 
 from core.checkpoint import (
-    checkpoint_epoch, game_state, load_checkpoint, restore_game, save_checkpoint,
+    checkpoint_epoch,
+    game_state,
+    load_checkpoint,
+    restore_game,
+    save_checkpoint,
 )
 from core.events import HISTORY_FIELDS, SetEpsilonGrowth, SetLearningRate
 from core.game import StackelbergGame
