@@ -367,7 +367,7 @@ def resume_run(run_dir: str | Path, *, checkpoint_every: int | None = None,
     except BaseException:
         _release_lock(lock)
         raise
-    recorder._best_written = _best_in_file(path / BEST)
+    recorder._best_dirty = True  # best.json may hold a route found after the checkpoint: match the game
     recorder._take(game.history.view(), game.scenario, game.uav, game.best_length)  # rows the file lost
     recorder.flush()
     recorder._write_config()
@@ -459,15 +459,17 @@ def list_runs(root: str | Path, limit: int | None = 10) -> list[RunInfo]:
     base = Path(root)
     if not base.is_dir():
         return []
+    folders = [(m, d) for d in base.iterdir() if d.is_dir() and (m := _modified(d)) is not None]
+    folders.sort(key=lambda md: md[0], reverse=True)  # stat only; read configs of the newest alone
     infos = []
-    for d in base.iterdir():
-        if d.is_dir() and (d / CONFIG).exists():
-            try:
-                infos.append(run_info(d))
-            except (RunError, OSError):
-                continue
-    infos.sort(key=lambda r: r.modified, reverse=True)
-    return infos if limit is None else infos[:limit]
+    for _, d in folders:
+        if limit is not None and len(infos) >= limit:
+            break
+        try:
+            infos.append(run_info(d))
+        except (RunError, OSError, ValueError, KeyError, TypeError):
+            continue
+    return infos
 
 
 def run_info(run_dir: str | Path) -> RunInfo:
@@ -482,7 +484,7 @@ def run_info(run_dir: str | Path) -> RunInfo:
         else float(last["best_tour_length"])
     best_energy = float("nan") if last is None or last.get("best_energy_j") is None else float(last["best_energy_j"])
     ckpt = config.get("checkpoint_epoch") if (path / CHECKPOINT).exists() else None
-    modified = max(p.stat().st_mtime for p in (path / CONFIG, path / HISTORY, path / CHECKPOINT) if p.exists())
+    modified = _modified(path) or 0.0
     return RunInfo(path=path, name=config.get("name", path.name), instance=str(config.get("instance", "")),
                    algo=str(config.get("algo", "")), seed=int(config.get("seed", 0)), status=status,
                    epochs=0 if last is None else int(last["epoch"]), checkpoint_epoch=ckpt,
@@ -556,11 +558,16 @@ def _last_row(path: Path) -> dict | None:
             block *= 4
 
 
-def _best_in_file(path: Path) -> float:
-    try:
-        return float(json.loads(path.read_text())["tour_length"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return float("inf")
+def _modified(run_dir: Path) -> float | None:
+    """Newest modification time of a run's files (None: no config.json, not a run)."""
+    times = []
+    for name in (CONFIG, HISTORY, CHECKPOINT):
+        try:
+            times.append((run_dir / name).stat().st_mtime)
+        except OSError:
+            if name == CONFIG:
+                return None
+    return max(times)
 
 
 def _stamp() -> str:

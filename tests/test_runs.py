@@ -180,6 +180,8 @@ def test_resumed_run_equals_an_uninterrupted_one(tmp_path):
 
     resumed, recorder2 = resume_run(run)
     assert resumed.epoch == ckpt and len(history_lines(run)) == ckpt
+    recorder2.wait()
+    assert json.loads((run / BEST).read_text())["tour_length"] == resumed.best_length  # as of the checkpoint
     with recorder2:
         resumed.run()
     rows = history_lines(run)
@@ -349,6 +351,7 @@ def test_kill_and_resume(tmp_path):
     result = json.loads(out.read_text())
     assert result["epochs"] == len(rows) and result["energy_j"] == pytest.approx(energy[-1])
     assert result["energy_j"] <= best_at_kill
+    assert json.loads((run / BEST).read_text())["energy_j"] == result["energy_j"]
     config = read_config(run)
     assert config["status"] == "finished" and config["resumed"][0]["epoch"] == ckpt_at_kill
     assert result["nop_epochs"] == 400
