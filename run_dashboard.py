@@ -21,31 +21,64 @@ DASHBOARD_ALGORITHMS = {"gf-dueling": "G-F Dueling", "gf-dqn": "G-F DQN"}
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="run_dashboard.py", description=__doc__.splitlines()[0],
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--port", type=int, default=8080,
-                        help="port to serve on; if it is busy the next free one is used (the URL printed is right)")
-    parser.add_argument("--host", default="127.0.0.1",
-                        help="interface to bind. Anything but 127.0.0.1 (e.g. 0.0.0.0) exposes the dashboard, "
-                             "with its controls, to everyone who can reach this machine")
-    parser.add_argument("--scenario", metavar="FILE",
-                        help="a scenario JSON (the core's format) or a GTSPLIB .gtsp file; default: the paper's "
-                             "setting (200 sensors, 20 clusters, 7 km x 2 km) generated from --scenario-seed")
+        prog="run_dashboard.py",
+        description=__doc__.splitlines()[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument(
+        "--port",
+        type=int,
+        default=8080,
+        help="port to serve on; if it is busy the next free one is used (the URL printed is right)",
+    )
+    parser.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="interface to bind. Anything but 127.0.0.1 (e.g. 0.0.0.0) exposes the dashboard, "
+        "with its controls, to everyone who can reach this machine",
+    )
+    parser.add_argument(
+        "--scenario",
+        metavar="FILE",
+        help="a scenario JSON (the core's format) or a GTSPLIB .gtsp file; default: the paper's "
+        "setting (200 sensors, 20 clusters, 7 km x 2 km) generated from --scenario-seed",
+    )
     parser.add_argument("--scenario-seed", type=int, default=0, help="seed of the generated default scenario")
-    parser.add_argument("--algo", choices=DASHBOARD_ALGORITHMS, default="gf-dueling",
-                        help="; ".join(f"{a}: {label}" for a, label in DASHBOARD_ALGORITHMS.items()))
+    parser.add_argument(
+        "--algo",
+        choices=DASHBOARD_ALGORITHMS,
+        default="gf-dueling",
+        help="; ".join(f"{a}: {label}" for a, label in DASHBOARD_ALGORITHMS.items()),
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the game (networks, exploration)")
-    parser.add_argument("--epochs", type=int, default=GameParams().nop_epochs,
-                        help="the NOP's epoch budget over the whole game (Table 1: 4000)")
-    parser.add_argument("--rounds", type=int, default=GameParams().rounds, help="game rounds (CHP phase + NOP phase)")
-    parser.add_argument("--no-train", action="store_true",
-                        help="open the dashboard without training; press Start in the Run tab")
-    parser.add_argument("--fps", type=float, default=10.0,
-                        help="scene refreshes per second (route, sinks, the flying UAV); lower it when the "
-                             "browser has no GPU")
-    parser.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) - 1),
-                        help="torch intra-op threads of the training thread; the default leaves one core to "
-                             "the server and a local browser")
+    parser.add_argument(
+        "--epochs",
+        type=int,
+        default=GameParams().nop_epochs,
+        help="the NOP's epoch budget over the whole game (Table 1: 4000)",
+    )
+    parser.add_argument(
+        "--rounds", type=int, default=GameParams().rounds, help="game rounds (CHP phase + NOP phase)"
+    )
+    parser.add_argument(
+        "--no-train",
+        action="store_true",
+        help="open the dashboard without training; press Start in the Run tab",
+    )
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=10.0,
+        help="scene refreshes per second (route, sinks, the flying UAV); lower it when the "
+        "browser has no GPU",
+    )
+    parser.add_argument(
+        "--torch-threads",
+        type=int,
+        default=max(1, (os.cpu_count() or 2) - 1),
+        help="torch intra-op threads of the training thread; the default leaves one core to "
+        "the server and a local browser",
+    )
     return parser
 
 
@@ -74,14 +107,30 @@ def main(argv: list[str] | None = None) -> int:
     from dashboard.app import LOCALHOST, DashboardApp, DashboardConfig, scenario_summary
 
     if args.host != LOCALHOST:
-        print(f"WARNING: binding {args.host}: the dashboard and its controls are exposed to the network "
-              "(anyone who can reach this port can start, stop and change training). Use the default "
-              f"--host {LOCALHOST} unless you mean it.", file=sys.stderr)
-    app = DashboardApp(DashboardConfig(host=args.host, port=args.port, scenario=scenario,
-                                       scenario_seed=args.scenario_seed, algo=args.algo, seed=args.seed, game=game,
-                                       autostart=not args.no_train, scene_hz=args.fps, uav_hz=args.fps))
-    print(f"{scenario_summary(app.settings.scenario)}; {DASHBOARD_ALGORITHMS[args.algo]}, seed {args.seed}, "
-          f"{args.epochs} NOP epochs" + (" (press Start)" if args.no_train else ""))
+        print(
+            f"WARNING: binding {args.host}: the dashboard and its controls are exposed to the network "
+            "(anyone who can reach this port can start, stop and change training). Use the default "
+            f"--host {LOCALHOST} unless you mean it.",
+            file=sys.stderr,
+        )
+    app = DashboardApp(
+        DashboardConfig(
+            host=args.host,
+            port=args.port,
+            scenario=scenario,
+            scenario_seed=args.scenario_seed,
+            algo=args.algo,
+            seed=args.seed,
+            game=game,
+            autostart=not args.no_train,
+            scene_hz=args.fps,
+            uav_hz=args.fps,
+        )
+    )
+    print(
+        f"{scenario_summary(app.settings.scenario)}; {DASHBOARD_ALGORITHMS[args.algo]}, seed {args.seed}, "
+        f"{args.epochs} NOP epochs" + (" (press Start)" if args.no_train else "")
+    )
     print(f"Dashboard: {app.url}   (Ctrl-C to stop)", flush=True)
     try:
         while True:

@@ -30,8 +30,15 @@ import time
 from pathlib import Path
 
 CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--no-first-run", "--disable-quic"]
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
 
 
 def rss_mb(pid: int | None = None) -> float:
@@ -90,10 +97,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--minutes", type=float, default=3.0, help="length of the memory run")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--algo", default="gf-dueling")
-    parser.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) - 1),
-                        help="torch threads for both runs (run_dashboard.py's default: cores - 1)")
+    parser.add_argument(
+        "--torch-threads",
+        type=int,
+        default=max(1, (os.cpu_count() or 2) - 1),
+        help="torch threads for both runs (run_dashboard.py's default: cores - 1)",
+    )
     parser.add_argument("--repeats", type=int, default=5, help="latency samples of each kind")
     parser.add_argument("--no-browser", action="store_true", help="measure the server alone")
+    parser.add_argument("--fps", type=float, default=10.0,
+                        help="the dashboard's scene rate (run_dashboard.py --fps); each frame makes the browser redraw")
     args = parser.parse_args(argv)
 
     import torch
@@ -108,8 +121,11 @@ def main(argv: list[str] | None = None) -> None:
     game_params = GameParams(nop_epochs=4000, rounds=5)
     n = args.epochs
     use_browser = not args.no_browser and CHROMIUM.exists()
-    print(f"# Dashboard benchmark: {scenario.name}, {args.algo}, seed {args.seed}, torch threads "
-          f"{args.torch_threads}, {os.cpu_count()} CPUs, browser: {'chromium' if use_browser else 'none'}")
+    print(
+        f"# Dashboard benchmark: {scenario.name}, {args.algo}, seed {args.seed}, torch threads "
+        f"{args.torch_threads}, {os.cpu_count()} CPUs, browser: {'chromium' if use_browser else 'none'}, "
+        f"scene {args.fps:g} fps"
+    )
     print(f"load average at start: {open('/proc/loadavg').read().split()[:3]}\n")
 
     # ------------------------------------------------------------------ 1. speed
@@ -118,8 +134,12 @@ def main(argv: list[str] | None = None) -> None:
     head_wall = float(headless.history.view().column("wall_s")[n - 1])
     steps = headless.env_steps
 
-    app = DashboardApp(DashboardConfig(port=0, scenario=scenario, algo=args.algo, seed=args.seed,
-                                       game=game_params, autostart=False))
+    app = DashboardApp(
+        DashboardConfig(
+            port=0, scenario=scenario, algo=args.algo, seed=args.seed, game=game_params, autostart=False,
+            scene_hz=args.fps, uav_hz=args.fps,
+        )
+    )
     playwright = browser = page = None
     try:
         app.trainer.wait_ready(60)
@@ -131,8 +151,10 @@ def main(argv: list[str] | None = None) -> None:
             browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": 1600, "height": 900})
             page.goto(app.url)
-            page.wait_for_function("() => window.__viserSceneTree && "
-                                   "window.__viserSceneTree.getState()['/uav/model']", timeout=120_000)
+            page.wait_for_function(
+                "() => window.__viserSceneTree && window.__viserSceneTree.getState()['/uav/model']",
+                timeout=120_000,
+            )
             time.sleep(3.0)
         pids = chromium_pids() if use_browser else []
         c0, s0, t0 = cpu_seconds(pids), cpu_seconds([os.getpid()]), time.perf_counter()
@@ -144,11 +166,16 @@ def main(argv: list[str] | None = None) -> None:
         print("| run | wall s for the epochs | env steps/s |")
         print("|---|---:|---:|")
         print(f"| headless `StackelbergGame.run` | {head_wall:.2f} | {steps / head_wall:,.0f} |")
-        print(f"| dashboard + {'1 browser' if use_browser else 'no browser'} | {dash_wall:.2f} | "
-              f"{steps / dash_wall:,.0f} |")
-        print(f"\nratio: **{100 * head_wall / dash_wall:.0f} %** of the headless speed ({n} epochs, {steps} env "
-              f"steps). During the dashboard run: server process {100 * (s1 - s0) / (t1 - t0):.0f} % CPU"
-              + (f", Chromium {100 * (c1 - c0) / (t1 - t0):.0f} % CPU" if use_browser else "") + ".\n")
+        print(
+            f"| dashboard + {'1 browser' if use_browser else 'no browser'} | {dash_wall:.2f} | "
+            f"{steps / dash_wall:,.0f} |"
+        )
+        print(
+            f"\nratio: **{100 * head_wall / dash_wall:.0f} %** of the headless speed ({n} epochs, {steps} env "
+            f"steps). During the dashboard run: server process {100 * (s1 - s0) / (t1 - t0):.0f} % CPU"
+            + (f", Chromium {100 * (c1 - c0) / (t1 - t0):.0f} % CPU" if use_browser else "")
+            + ".\n"
+        )
 
         # ------------------------------------------------------------------ 2. latency
         recorder = Recorder()
@@ -219,17 +246,20 @@ def main(argv: list[str] | None = None) -> None:
         print("| change | median | max | samples |")
         print("|---|---:|---:|---:|")
         via = "browser click" if page is not None else "GUI handle"
-        for name, values in ((f"Pause ({via}) applied by the game", pause_applied),
-                             (f"Pause ({via}) until the last epoch ended", pause_stopped),
-                             (f"Resume ({via}) applied", resume_applied),
-                             (f"LR_NOP ({'typed in the browser' if page is not None else 'GUI handle'}) applied",
-                              lr_applied),
-                             ("of which: input -> GUI callback (browser, websocket, viser)", click_to_callback),
-                             ("of which: GUI callback -> applied by the training thread", callback_to_applied)):
+        for name, values in (
+            (f"Pause ({via}) applied by the game", pause_applied),
+            (f"Pause ({via}) until the last epoch ended", pause_stopped),
+            (f"Resume ({via}) applied", resume_applied),
+            (f"LR_NOP ({'typed in the browser' if page is not None else 'GUI handle'}) applied", lr_applied),
+            ("of which: input -> GUI callback (browser, websocket, viser)", click_to_callback),
+            ("of which: GUI callback -> applied by the training thread", callback_to_applied),
+        ):
             if values:
                 print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {len(values)} |")
-        print("\n(The game applies commands before each epoch; a Pause arriving mid-epoch lets that epoch, and "
-              "in this core one more, finish.)\n")
+        print(
+            "\n(The game applies commands before each epoch; a Pause arriving mid-epoch lets that epoch, and "
+            "in this core one more, finish.)\n"
+        )
 
         # ------------------------------------------------------------------ 3. memory
         print(f"## 3. Server memory over {args.minutes:g} min of training\n")
@@ -255,8 +285,10 @@ def main(argv: list[str] | None = None) -> None:
             ts, rs = zip(*warm)
             mt, mr = statistics.fmean(ts), statistics.fmean(rs)
             slope = sum((a - mt) * (b - mr) for a, b in warm) / max(1e-9, sum((a - mt) ** 2 for a in ts))
-            print(f"\nafter the first minute: {min(rs):.1f} .. {max(rs):.1f} MB, slope {60 * slope:+.2f} MB/min; "
-                  f"epochs {app.latest.epoch}, games restarted {restarts}, frames drawn {app.frames}")
+            print(
+                f"\nafter the first minute: {min(rs):.1f} .. {max(rs):.1f} MB, slope {60 * slope:+.2f} MB/min; "
+                f"epochs {app.latest.epoch}, games restarted {restarts}, frames drawn {app.frames}"
+            )
     finally:
         if browser is not None:
             browser.close()

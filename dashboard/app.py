@@ -96,7 +96,6 @@ def disable_share_url(server: viser.ViserServer) -> ShareGuard:
 
     def no_share_url(*args: object, **kwargs: object) -> None:
         guard.refused += 1
-        return None
 
     server.request_share_url = no_share_url  # type: ignore[method-assign]
     server.gui.configure_theme(show_share_button=False)
@@ -122,8 +121,9 @@ class DashboardApp:
         self.config = config = config or DashboardConfig()
         scenario = config.scenario or paper_scenario(config.scenario_seed)
         self._lock = threading.Lock()
-        self.settings = GameSettings(scenario=scenario, algo=config.algo, seed=config.seed, uav=config.uav,
-                                     game=config.game)
+        self.settings = GameSettings(
+            scenario=scenario, algo=config.algo, seed=config.seed, uav=config.uav, game=config.game
+        )
         self.view = ViewOptions()
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=config.verbose)
         self.share_guard = disable_share_url(self.server)
@@ -192,7 +192,9 @@ class DashboardApp:
 
     def set_flight_height(self, height_m: float) -> None:
         with self._lock:
-            self.settings = dataclasses.replace(self.settings, scenario=self.settings.scenario.with_height(height_m))
+            self.settings = dataclasses.replace(
+                self.settings, scenario=self.settings.scenario.with_height(height_m)
+            )
         self.trainer.post(SetFlightHeight(height_m))
 
     def set_view(self, **changes: object) -> None:
@@ -205,8 +207,11 @@ class DashboardApp:
         self.reset(autostart=False)
 
     def new_scenario(self, params: ScenarioParams, seed: int) -> Scenario:
-        scenario = generate_scenario(params, np.random.default_rng(seed),
-                                     name=f"generated-{params.num_clusters}x{params.num_sensors}-seed{seed}")
+        scenario = generate_scenario(
+            params,
+            np.random.default_rng(seed),
+            name=f"generated-{params.num_clusters}x{params.num_sensors}-seed{seed}",
+        )
         self.use_scenario(scenario)
         return scenario
 
@@ -228,8 +233,9 @@ class DashboardApp:
         try:
             from core.missions.importers import import_sensors
         except ImportError:
-            raise ValueError("loading sensor files needs core.missions.importers, which this checkout lacks") \
-                from None
+            raise ValueError(
+                "loading sensor files needs core.missions.importers, which this checkout lacks"
+            ) from None
         safe = Path(name).name or "sensors.csv"
         h = self.settings.scenario.flight_height_m
         with tempfile.TemporaryDirectory(prefix="dashboard-upload-") as tmp:
@@ -255,13 +261,16 @@ class DashboardApp:
         s = snap.scenario
         heads, order = snap.best_heads, snap.best_order
         return {
-            "instance": s.name, "algo": snap.algo, "seed": self.trainer.settings.seed,
+            "instance": s.name,
+            "algo": snap.algo,
+            "seed": self.trainer.settings.seed,
             "heads": [int(s.node_ids[h]) for h in heads],
             "cluster_ids": [int(c) for c in s.cluster_ids],
             "tour": [int(s.node_ids[heads[c]]) for c in order],
             "tour_length": float(snap.best_tour_length),
             "flight_length_m": float(s.flight_length(heads, order)),
-            "energy_j": float(snap.best_energy_j), "epochs": int(snap.epoch),
+            "energy_j": float(snap.best_energy_j),
+            "epochs": int(snap.epoch),
             "equilibrium": bool(snap.equilibrium),
             "uav": dataclasses.asdict(snap.uav),
             "scenario": s.to_dict() if s.distance != "explicit" else None,
@@ -307,8 +316,11 @@ class DashboardApp:
                 baseline = self.baseline.result(snap.scenario) if snap is not None else None
                 if snap is not None:
                     with self.server.atomic():
-                        changed = (self.trainer.version != drawn["version"] or view is not drawn["view"]
-                                   or baseline is not drawn["baseline"])
+                        changed = (
+                            self.trainer.version != drawn["version"]
+                            or view is not drawn["view"]
+                            or baseline is not drawn["baseline"]
+                        )
                         if changed and now - last["scene"] >= 1.0 / cfg.scene_hz:
                             drawn.update(version=self.trainer.version, view=view, baseline=baseline)
                             last["scene"] = now
@@ -323,7 +335,8 @@ class DashboardApp:
                     error = self.baseline.error(snap.scenario) if snap is not None else None
                     self.panel.refresh_comparison(snap, baseline, error)
                 if now - last["chart"] >= 1.0 / cfg.chart_hz and (
-                        self.trainer.version != drawn["chart_version"] or baseline is not drawn["chart_baseline"]):
+                    self.trainer.version != drawn["chart_version"] or baseline is not drawn["chart_baseline"]
+                ):
                     last["chart"] = now
                     drawn.update(chart_version=self.trainer.version, chart_baseline=baseline)
                     level = float(snap.energy(baseline.tour_length)) if (snap and baseline) else None
@@ -357,9 +370,17 @@ class DashboardApp:
 
 
 def scenario_summary(scenario: Scenario) -> str:
-    return (f"{scenario.name}: {scenario.num_sensors} sensors in {scenario.num_clusters} clusters, "
-            f"h = {scenario.flight_height_m:g} m" + ("" if scenario.has_base else ", no base station"))
+    return (
+        f"{scenario.name}: {scenario.num_sensors} sensors in {scenario.num_clusters} clusters, "
+        f"h = {scenario.flight_height_m:g} m" + ("" if scenario.has_base else ", no base station")
+    )
 
 
-__all__ = ["DashboardApp", "DashboardConfig", "LOCALHOST", "disable_share_url", "load_scenario_file",
-           "scenario_summary"]
+__all__ = [
+    "LOCALHOST",
+    "DashboardApp",
+    "DashboardConfig",
+    "disable_share_url",
+    "load_scenario_file",
+    "scenario_summary",
+]

@@ -37,8 +37,9 @@ class CentralBaseline:
     wall_s: float
 
 
-def local_search_order(scenario: Scenario, heads: np.ndarray, rng: np.random.Generator | None = None,
-                       restarts: int = 4) -> np.ndarray:
+def local_search_order(
+    scenario: Scenario, heads: np.ndarray, rng: np.random.Generator | None = None, restarts: int = 4
+) -> np.ndarray:
     """(K,) a good visiting order of ``heads``: nearest neighbour, then 2-opt and or-opt moves to a local optimum.
 
     The tour starts and ends at the base station when there is one (index K of ``head_distances``); without
@@ -87,13 +88,13 @@ def _improve(tour: np.ndarray, d: np.ndarray) -> np.ndarray:
                 c, e = tour[j], tour[(j + 1) % n]
                 delta = d[a, c] + d[b, e] - d[a, b] - d[c, e]
                 if delta < -1e-9:
-                    tour[i:j + 1] = tour[i:j + 1][::-1].copy()
+                    tour[i : j + 1] = tour[i : j + 1][::-1].copy()
                     improved = True
                     a, b = tour[i - 1], tour[i]
         for run in (1, 2, 3):  # or-opt: move tour[i:i+run] elsewhere
             for i in range(1, n - run + 1):
-                seg = tour[i:i + run]
-                rest = np.concatenate([tour[:i], tour[i + run:]])
+                seg = tour[i : i + run]
+                rest = np.concatenate([tour[:i], tour[i + run :]])
                 before = _cycle_length(tour, d)
                 best, best_tour = before, None
                 for j in range(1, len(rest) + 1):
@@ -127,8 +128,13 @@ def central_baseline(scenario: Scenario, time_limit_s: float = 3.0, seed: int = 
     else:
         order = local_search_order(scenario, heads, np.random.default_rng(seed))
         method = "2-opt"
-    return CentralBaseline(heads=heads, order=order, tour_length=scenario.tour_length(heads, order),
-                           method=method, wall_s=time.perf_counter() - start)
+    return CentralBaseline(
+        heads=heads,
+        order=order,
+        tour_length=scenario.tour_length(heads, order),
+        method=method,
+        wall_s=time.perf_counter() - start,
+    )
 
 
 class BaselineWorker:
@@ -159,8 +165,9 @@ class BaselineWorker:
             if self._key is key:
                 return
             self._key, self._result, self._error = key, None, None
-        thread = threading.Thread(target=self._compute, args=(scenario, key), name="central-baseline",
-                                  daemon=True)
+        thread = threading.Thread(
+            target=self._compute, args=(scenario, key), name="central-baseline", daemon=True
+        )
         self._thread = thread
         thread.start()
 

@@ -22,8 +22,13 @@ CHP_COLOR = "#1f77b4"
 NOP_COLOR = "#ff7f0e"
 BEST_COLOR = "#2ca02c"
 BASELINE_COLOR = "#7f7f7f"
-PLOTLY_CONFIG = {"displaylogo": False, "showSendToCloud": False, "showEditInChartStudio": False,
-                 "modeBarButtonsToRemove": ["sendDataToCloud", "editInChartStudio"], "responsive": True}
+PLOTLY_CONFIG = {
+    "displaylogo": False,
+    "showSendToCloud": False,
+    "showEditInChartStudio": False,
+    "modeBarButtonsToRemove": ["sendDataToCloud", "editInChartStudio"],
+    "responsive": True,
+}
 """No "share chart" button: nothing the dashboard shows may be sent to an outside service."""
 
 
@@ -72,8 +77,9 @@ def _layout(title: str, y_title: str, **extra: Any) -> dict[str, Any]:
     return layout
 
 
-def energy_figure(snapshot: Snapshot | None, baseline_energy_j: float | None = None,
-                  max_points: int = MAX_POINTS) -> FigureJson:
+def energy_figure(
+    snapshot: Snapshot | None, baseline_energy_j: float | None = None, max_points: int = MAX_POINTS
+) -> FigureJson:
     """E_total (kJ) per epoch of the running game, with the central-sink baseline as a reference line."""
     data: list[dict[str, Any]] = []
     shapes: list[dict[str, Any]] = []
@@ -89,15 +95,44 @@ def energy_figure(snapshot: Snapshot | None, baseline_energy_j: float | None = N
             ("best so far", "best_tour_length", BEST_COLOR, 2.5, "solid"),
         ):
             energy_kj = np.asarray(snapshot.energy(h.column(col)[idx])) / 1000.0
-            data.append({"type": "scatter", "mode": "lines", "name": name, "x": x, "y": _finite_list(energy_kj),
-                         "line": {"color": color, "width": width, "dash": dash}})
+            data.append(
+                {
+                    "type": "scatter",
+                    "mode": "lines",
+                    "name": name,
+                    "x": x,
+                    "y": _finite_list(energy_kj),
+                    "line": {"color": color, "width": width, "dash": dash},
+                }
+            )
     if baseline_energy_j is not None and np.isfinite(baseline_energy_j):
         level = float(baseline_energy_j) / 1000.0
-        shapes.append({"type": "line", "xref": "paper", "x0": 0, "x1": 1, "yref": "y", "y0": level, "y1": level,
-                       "line": {"color": BASELINE_COLOR, "width": 2, "dash": "dash"}})
-        annotations.append({"xref": "paper", "x": 1, "xanchor": "right", "yref": "y", "y": level,
-                            "yanchor": "bottom", "text": f"central sinks {level:,.1f} kJ", "showarrow": False,
-                            "font": {"size": 10, "color": BASELINE_COLOR}})
+        shapes.append(
+            {
+                "type": "line",
+                "xref": "paper",
+                "x0": 0,
+                "x1": 1,
+                "yref": "y",
+                "y0": level,
+                "y1": level,
+                "line": {"color": BASELINE_COLOR, "width": 2, "dash": "dash"},
+            }
+        )
+        annotations.append(
+            {
+                "xref": "paper",
+                "x": 0.01,
+                "xanchor": "left",
+                "yref": "y",
+                "y": level,
+                "yanchor": "top",
+                "text": f"central sinks (baseline) {level:,.1f} kJ",
+                "showarrow": False,
+                "font": {"size": 10, "color": "#555555"},
+                "bgcolor": "rgba(255,255,255,0.8)",
+            }
+        )
     layout = _layout("Energy per epoch (E_total, kJ)", "kJ", shapes=shapes, annotations=annotations)
     return FigureJson({"data": data, "layout": layout})
 
@@ -114,12 +149,38 @@ def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS) -> F
         epsilon = h.column("epsilon")[idx]
         for name, code, color in (("CHP utility", 0, CHP_COLOR), ("NOP utility", 1, NOP_COLOR)):
             mask = partner == code
-            data.append({"type": "scatter", "mode": "markers", "name": name, "x": _finite_list(epoch[mask]),
-                         "y": _finite_list(utility[mask]), "marker": {"color": color, "size": 3}})
-        data.append({"type": "scatter", "mode": "lines", "name": "ε (greedy probability)", "x": _finite_list(epoch),
-                     "y": _finite_list(epsilon), "yaxis": "y2", "line": {"color": "#d62728", "width": 1.5}})
-    layout = _layout("Utility 1/E_total (1/MJ) and ε", "1/MJ",
-                     yaxis2={"title": {"text": "ε"}, "overlaying": "y", "side": "right", "range": [0, 1.02],
-                             "dtick": 0.25, "showgrid": False})
+            data.append(
+                {
+                    "type": "scatter",
+                    "mode": "markers",
+                    "name": name,
+                    "x": _finite_list(epoch[mask]),
+                    "y": _finite_list(utility[mask]),
+                    "marker": {"color": color, "size": 3},
+                }
+            )
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "lines",
+                "name": "ε (greedy probability)",
+                "x": _finite_list(epoch),
+                "y": _finite_list(epsilon),
+                "yaxis": "y2",
+                "line": {"color": "#d62728", "width": 1.5},
+            }
+        )
+    layout = _layout(
+        "Utility 1/E_total (1/MJ) and ε",
+        "1/MJ",
+        yaxis2={
+            "title": {"text": "ε"},
+            "overlaying": "y",
+            "side": "right",
+            "range": [0, 1.02],
+            "dtick": 0.25,
+            "showgrid": False,
+        },
+    )
     layout["margin"]["r"] = 44
     return FigureJson({"data": data, "layout": layout})

@@ -23,10 +23,16 @@ import viser
 
 from core.energy import energy_conserving_percent
 from core.events import (
-    Pause, SetAgentParam, SetEpsilonGrowth, SetFlightHeight, SetLearningRate, SetUavParams, Snapshot, StepRound,
+    Pause,
+    SetAgentParam,
+    SetEpsilonGrowth,
+    SetLearningRate,
+    SetUavParams,
+    Snapshot,
+    StepRound,
 )
 from core.game import ALGORITHM_LABELS
-from core.params import AgentParams, GameParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
+from core.params import AgentParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
 from dashboard.baseline import CentralBaseline
 from dashboard.charts import energy_figure, utility_figure
 from dashboard.scene import sink_offsets_m
@@ -117,8 +123,9 @@ def status_markdown(snapshot: Snapshot | None, build_error: str | None = None) -
     return "\n\n".join(lines)
 
 
-def comparison_markdown(snapshot: Snapshot | None, baseline: CentralBaseline | None,
-                        baseline_error: str | None = None) -> str:
+def comparison_markdown(
+    snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None = None
+) -> str:
     """Central-sink route (baseline) vs the game's best route: energies, saving, and sinks moved per cluster."""
     if snapshot is None:
         return "…"
@@ -140,25 +147,29 @@ def comparison_markdown(snapshot: Snapshot | None, baseline: CentralBaseline | N
     rows = []
     for k in range(s.scenario.num_clusters):
         where = f"moved {offsets[k]:,.0f} {unit} off centre" if moved[k] else "at the central node"
-        rows.append(f"| C{int(s.scenario.cluster_ids[k])} | {int(s.scenario.node_ids[s.best_heads[k]])} | {where} |")
+        rows.append(
+            f"| C{int(s.scenario.cluster_ids[k])} | {int(s.scenario.node_ids[s.best_heads[k]])} | {where} |"
+        )
     method = f" ({baseline.method})" if baseline is not None else ""
-    return "\n".join([
-        "| | Central sinks (baseline) | Game's sinks (limbic) |",
-        "|:--|--:|--:|",
-        f"| Energy E_total | {central} | **{format_energy(game_j)}** |",
-        f"| Tour length | {central_len} | {format_length(s.best_tour_length, metric)} |",
-        "",
-        f"Energy saving of the game's best route: {saving}",
-        "",
-        f"Central-sink route: the best tour through every cluster's central node{method}; same UAV and "
-        "height. The game's side is its best route so far.",
-        "",
-        f"**{int(moved.sum())} of {len(moved)}** clusters moved their sink off the centre:",
-        "",
-        "| Cluster | Sink node | Where |",
-        "|:--|:-:|:--|",
-        *rows,
-    ])
+    return "\n".join(
+        [
+            "| | Central sinks (baseline) | Game's sinks (limbic) |",
+            "|:--|--:|--:|",
+            f"| Energy E_total | {central} | **{format_energy(game_j)}** |",
+            f"| Tour length | {central_len} | {format_length(s.best_tour_length, metric)} |",
+            "",
+            f"Energy saving of the game's best route: {saving}",
+            "",
+            f"Central-sink route: the best tour through every cluster's central node{method}; same UAV and "
+            "height. The game's side is its best route so far.",
+            "",
+            f"**{int(moved.sum())} of {len(moved)}** clusters moved their sink off the centre:",
+            "",
+            "| Cluster | Sink node | Where |",
+            "|:--|:-:|:--|",
+            *rows,
+        ]
+    )
 
 
 LEGEND = """\
@@ -166,7 +177,7 @@ LEGEND = """\
 <span style="color:#7d7d7d">━━</span> central-sink route (baseline)<br/>
 <span style="color:#e1143c">◆</span> sink moved off the centre (red line: how far) · <span style="color:#282828">◆</span> sink at the centre<br/>
 <span style="color:#6e6e6e">◯</span> the cluster's central node · ● sensors, coloured by cluster, with their outline<br/>
-■ base station · grid: 500 m cells, 1 km sections
+■ base station · grid: 500 m cells, 1 km sections · heights drawn × the View tab's exaggeration (default 3)
 """
 
 
@@ -182,8 +193,13 @@ class ControlPanel:
         chp = settings.chp or chp_defaults(settings.algo == "gf-dueling")
         nop = settings.nop or nop_defaults(settings.algo == "gf-dueling")
         gui = self.gui
-        gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False,
-                            brand_color=(20, 90, 210), show_logo=False)
+        gui.configure_theme(
+            show_share_button=False,
+            control_width="large",
+            dark_mode=False,
+            brand_color=(20, 90, 210),
+            show_logo=False,
+        )
         gui.set_panel_label("UAV-WSN game: CHP × NOP")
 
         self.status = gui.add_markdown(status_markdown(None))
@@ -194,12 +210,17 @@ class ControlPanel:
             self.resume = gui.add_button("Resume", icon=viser.Icon.PLAYER_PLAY)
             self.step_round = gui.add_button("Step one game round", icon=viser.Icon.PLAYER_SKIP_FORWARD)
             self.reset = gui.add_button("Reset", color="red", icon=viser.Icon.REFRESH)
-            self.algo = gui.add_dropdown("Algorithm", [ALGORITHM_LABELS[a] for a in DASHBOARD_ALGORITHMS],
-                                         initial_value=ALGORITHM_LABELS[settings.algo])
+            self.algo = gui.add_dropdown(
+                "Algorithm",
+                [ALGORITHM_LABELS[a] for a in DASHBOARD_ALGORITHMS],
+                initial_value=ALGORITHM_LABELS[settings.algo],
+            )
             self.seed = gui.add_number("Seed", int(settings.seed), step=1)
             self.nop_epochs = gui.add_number("NOP epoch budget", int(settings.game.nop_epochs), step=1)
             self.rounds = gui.add_number("Game rounds", int(settings.game.rounds), step=1)
-            gui.add_markdown("Algorithm, seed, budget and rounds apply on **Reset** (or Start after the end).")
+            gui.add_markdown(
+                "Algorithm, seed, budget and rounds apply on **Reset** (or Start after the end)."
+            )
             self.run_message = gui.add_markdown("")
         with tabs.add_tab("Learning", viser.Icon.BRAIN):
             self.lr: dict[str, tuple[Any, Any]] = {}
@@ -208,10 +229,14 @@ class ControlPanel:
             self.batch: dict[str, Any] = {}
             self.target_interval: dict[str, Any] = {}
             for partner, params in (("CHP", chp), ("NOP", nop)):
-                with gui.add_folder(f"{partner} ({'cluster heads' if partner == 'CHP' else 'visiting order'})"):
+                with gui.add_folder(
+                    f"{partner} ({'cluster heads' if partner == 'CHP' else 'visiting order'})"
+                ):
                     self._agent_controls(partner, params)
-            gui.add_markdown("LR and ε decay apply to the running training at once; the slider is log10(LR), "
-                             "the field takes exact values (Table 1: 0.001, 0.004, 0.01, 0.0004, 0.00004 ...).")
+            gui.add_markdown(
+                "LR and ε decay apply to the running training at once; the slider is log10(LR), "
+                "the field takes exact values (Table 1: 0.001, 0.004, 0.01, 0.0004, 0.00004 ...)."
+            )
             self.learning_message = gui.add_markdown("")
         with tabs.add_tab("UAV", viser.Icon.DRONE):
             self._uav_controls(settings.uav, settings.scenario.flight_height_m)
@@ -246,16 +271,24 @@ class ControlPanel:
     def _agent_controls(self, partner: str, params: AgentParams) -> None:
         gui = self.gui
         marks = tuple((math.log10(v), f"{v:g}") for v in (1e-5, 1e-4, 1e-3, 1e-2, 1e-1))
-        slider = gui.add_slider(f"log10 LR_{partner}", min=LR_LOG_MIN, max=LR_LOG_MAX, step=0.01,
-                                initial_value=round(math.log10(params.learning_rate), 2), marks=marks)
+        slider = gui.add_slider(
+            f"log10 LR_{partner}",
+            min=LR_LOG_MIN,
+            max=LR_LOG_MAX,
+            step=0.01,
+            initial_value=round(math.log10(params.learning_rate), 2),
+            marks=marks,
+        )
         number = gui.add_number(f"LR_{partner}", float(params.learning_rate), step=1e-6, min=1e-6, max=1.0)
         self.lr[partner] = (slider, number)
-        self.eps_growth[partner] = gui.add_number(f"ε decay (growth) {partner}", float(params.epsilon_growth),
-                                                  step=1e-6, min=1.0, max=2.0)
+        self.eps_growth[partner] = gui.add_number(
+            f"ε decay (growth) {partner}", float(params.epsilon_growth), step=1e-6, min=1.0, max=2.0
+        )
         self.gamma[partner] = gui.add_number(f"γ {partner}", float(params.gamma), step=0.01, min=0.0, max=1.0)
         self.batch[partner] = gui.add_number(f"Batch size {partner}", int(params.batch_size), step=1)
-        self.target_interval[partner] = gui.add_number(f"Target update {partner}",
-                                                       int(params.target_update_interval), step=1)
+        self.target_interval[partner] = gui.add_number(
+            f"Target update {partner}", int(params.target_update_interval), step=1
+        )
 
     def _uav_controls(self, uav: UavParams, height_m: float) -> None:
         gui = self.gui
@@ -294,18 +327,24 @@ class ControlPanel:
         self.scenario_seed = gui.add_number("Scenario seed", int(self.app.config.scenario_seed), step=1)
         self.new_scenario = gui.add_button("New scenario", icon=viser.Icon.MAP_PIN)
         gui.add_markdown("New scenario rebuilds the deployment and resets training.")
-        self.load_scenario = gui.add_upload_button("Load scenario file (.json / .gtsp)", icon=viser.Icon.FILE_UPLOAD)
+        self.load_scenario = gui.add_upload_button(
+            "Load scenario file (.json / .gtsp)", icon=viser.Icon.FILE_UPLOAD
+        )
         self.load_sensors = gui.add_upload_button("Load sensors (CSV / GeoJSON)", icon=viser.Icon.FILE_UPLOAD)
-        gui.add_markdown("Sensor files without clusters are grouped by k-means into K clusters. "
-                         f"Files up to {self.app.config.max_upload_bytes // 1_000_000} MB.")
+        gui.add_markdown(
+            "Sensor files without clusters are grouped by k-means into K clusters. "
+            f"Files up to {self.app.config.max_upload_bytes // 1_000_000} MB."
+        )
         self.scenario_message = gui.add_markdown(f"Scenario: **{self.app.settings.scenario.name}**")
 
     def _mission_controls(self) -> None:
         gui = self.gui
         self.export_format = gui.add_dropdown("Export format", ("geojson", "csv", "plan"))
         self.export_plan = gui.add_button("Export plan (best route)", icon=viser.Icon.DOWNLOAD)
-        gui.add_markdown("GeoJSON / waypoint CSV work for every scenario; a QGroundControl .plan needs a "
-                         "geo-referenced one (sensors loaded with lat/lon).")
+        gui.add_markdown(
+            "GeoJSON / waypoint CSV work for every scenario; a QGroundControl .plan needs a "
+            "geo-referenced one (sensors loaded with lat/lon)."
+        )
         self.export_message = gui.add_markdown("")
 
     def _view_controls(self) -> None:
@@ -317,10 +356,12 @@ class ControlPanel:
         self.show_labels = gui.add_checkbox("Cluster labels", v.show_labels)
         self.show_uav = gui.add_checkbox("UAV model", v.show_uav)
         self.route_shown = gui.add_dropdown("Route drawn", ("current", "best"), initial_value=v.route)
-        self.animation_speed = gui.add_slider("UAV animation (× real speed)", min=1.0, max=1000.0, step=1.0,
-                                              initial_value=v.animation_speed)
-        self.exaggeration = gui.add_slider("Height exaggeration ×", min=1.0, max=10.0, step=0.5,
-                                           initial_value=v.vertical_exaggeration)
+        self.animation_speed = gui.add_slider(
+            "UAV animation (× real speed)", min=1.0, max=1000.0, step=1.0, initial_value=v.animation_speed
+        )
+        self.exaggeration = gui.add_slider(
+            "Height exaggeration ×", min=1.0, max=10.0, step=0.5, initial_value=v.vertical_exaggeration
+        )
         gui.add_markdown(LEGEND)
 
     # ------------------------------------------------------------------ reporting
@@ -370,9 +411,14 @@ class ControlPanel:
             slider.on_update(self._guarded(lambda e, p=partner: self._on_lr_slider(p, e)))
             number.on_update(self._guarded(lambda e, p=partner: self._on_lr_number(p, e)))
             self.eps_growth[partner].on_update(self._guarded(lambda e, p=partner: self._on_eps(p, e)))
-            for name, table in (("gamma", self.gamma), ("batch_size", self.batch),
-                                ("target_update_interval", self.target_interval)):
-                table[partner].on_update(self._guarded(lambda e, p=partner, n=name: self._on_agent_param(p, n, e)))
+            for name, table in (
+                ("gamma", self.gamma),
+                ("batch_size", self.batch),
+                ("target_update_interval", self.target_interval),
+            ):
+                table[partner].on_update(
+                    self._guarded(lambda e, p=partner, n=name: self._on_agent_param(p, n, e))
+                )
         for handle in self.uav.values():
             handle.on_update(self._guarded(self._on_uav))
         self.height.on_update(self._guarded(self._on_height))
@@ -381,11 +427,16 @@ class ControlPanel:
         self.load_sensors.on_upload(self._on_load_sensors)
         self.export_plan.on_click(self._on_export)
         self.show_routes.on_click(self._on_show_routes)
-        for handle, field in ((self.show_game, "show_game_route"), (self.show_central, "show_central_route"),
-                              (self.show_hulls, "show_hulls"), (self.show_labels, "show_labels"),
-                              (self.show_uav, "show_uav"), (self.route_shown, "route"),
-                              (self.animation_speed, "animation_speed"),
-                              (self.exaggeration, "vertical_exaggeration")):
+        for handle, field in (
+            (self.show_game, "show_game_route"),
+            (self.show_central, "show_central_route"),
+            (self.show_hulls, "show_hulls"),
+            (self.show_labels, "show_labels"),
+            (self.show_uav, "show_uav"),
+            (self.route_shown, "route"),
+            (self.animation_speed, "animation_speed"),
+            (self.exaggeration, "vertical_exaggeration"),
+        ):
             handle.on_update(lambda e, f=field: app.set_view(**{f: e.target.value}))
 
     def _on_reset(self, event: Any) -> None:
@@ -401,8 +452,11 @@ class ControlPanel:
         seed = _as_int(self.seed.value, "seed")
         if seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {seed}")
-        game = dataclasses.replace(self.app.settings.game, nop_epochs=_as_int(self.nop_epochs.value, "nop_epochs"),
-                                   rounds=_as_int(self.rounds.value, "rounds"))  # validates
+        game = dataclasses.replace(
+            self.app.settings.game,
+            nop_epochs=_as_int(self.nop_epochs.value, "nop_epochs"),
+            rounds=_as_int(self.rounds.value, "rounds"),
+        )  # validates
         self.app.update_settings(seed=seed, game=game)
 
     def _on_run_settings(self, event: Any) -> None:
@@ -426,12 +480,15 @@ class ControlPanel:
         slider, number = self.lr["NOP"]
         self._set_quietly(number, float(nop.learning_rate))
         self._set_quietly(slider, round(math.log10(nop.learning_rate), 2))
-        self.run_message.content = (f"{label}: applies on Reset (LR_NOP set to Table 1's "
-                                    f"{format_rate(nop.learning_rate)}).")
+        self.run_message.content = (
+            f"{label}: applies on Reset (LR_NOP set to Table 1's {format_rate(nop.learning_rate)})."
+        )
 
     def _apply_lr(self, partner: str, value: float, event: Any) -> bool:
         try:
-            params = dataclasses.replace(self._agent_settings(partner), learning_rate=float(value))  # validates
+            params = dataclasses.replace(
+                self._agent_settings(partner), learning_rate=float(value)
+            )  # validates
             if not (1e-6 <= params.learning_rate <= 1.0):
                 raise ValueError(f"learning_rate must be in [1e-06, 1], got {value!r}")
         except (ValueError, TypeError) as e:
@@ -450,8 +507,9 @@ class ControlPanel:
     def _on_lr_number(self, partner: str, event: Any) -> None:
         value = float(event.target.value)
         if self._apply_lr(partner, value, event) and value > 0:
-            self._set_quietly(self.lr[partner][0], float(np.clip(round(math.log10(value), 2), LR_LOG_MIN,
-                                                                  LR_LOG_MAX)))
+            self._set_quietly(
+                self.lr[partner][0], float(np.clip(round(math.log10(value), 2), LR_LOG_MIN, LR_LOG_MAX))
+            )
 
     def _agent_settings(self, partner: str) -> AgentParams:
         s = self.app.settings
@@ -463,7 +521,9 @@ class ControlPanel:
 
     def _on_eps(self, partner: str, event: Any) -> None:
         try:
-            params = dataclasses.replace(self._agent_settings(partner), epsilon_growth=float(event.target.value))
+            params = dataclasses.replace(
+                self._agent_settings(partner), epsilon_growth=float(event.target.value)
+            )
         except (ValueError, TypeError) as e:
             self.report(self.learning_message, str(e), event)
             return
@@ -514,9 +574,11 @@ class ControlPanel:
         return ScenarioParams(
             num_sensors=_as_int(f["num_sensors"].value, "num_sensors"),
             num_clusters=_as_int(f["num_clusters"].value, "num_clusters"),
-            width_m=float(f["width_m"].value), depth_m=float(f["depth_m"].value),
+            width_m=float(f["width_m"].value),
+            depth_m=float(f["depth_m"].value),
             cluster_spread_m=float(f["cluster_spread_m"].value),
-            flight_height_m=float(self.app.settings.scenario.flight_height_m))
+            flight_height_m=float(self.app.settings.scenario.flight_height_m),
+        )
 
     def _on_new_scenario(self, event: Any) -> None:
         try:
@@ -534,8 +596,11 @@ class ControlPanel:
         file = event.target.value
         limit = self.app.config.max_upload_bytes
         if len(file.content) > limit:
-            self.report(target, f"{file.name}: {len(file.content) / 1e6:.1f} MB is over the {limit / 1e6:g} MB limit",
-                        event)
+            self.report(
+                target,
+                f"{file.name}: {len(file.content) / 1e6:.1f} MB is over the {limit / 1e6:g} MB limit",
+                event,
+            )
             return None
         return file.name, file.content
 
@@ -548,8 +613,10 @@ class ControlPanel:
         except ValueError as e:
             self.report(self.scenario_message, str(e), event)
             return
-        self.scenario_message.content = (f"Scenario: **{scenario.name}** ({scenario.num_sensors} sensors, "
-                                         f"{scenario.num_clusters} clusters; training reset)")
+        self.scenario_message.content = (
+            f"Scenario: **{scenario.name}** ({scenario.num_sensors} sensors, "
+            f"{scenario.num_clusters} clusters; training reset)"
+        )
 
     def _on_load_sensors(self, event: Any) -> None:
         upload = self._upload(event, self.scenario_message)
@@ -562,8 +629,10 @@ class ControlPanel:
         except (ValueError, ImportError) as e:
             self.report(self.scenario_message, str(e), event)
             return
-        self.scenario_message.content = (f"Sensors: **{scenario.name}** ({scenario.num_sensors} sensors, "
-                                         f"{scenario.num_clusters} clusters; training reset)")
+        self.scenario_message.content = (
+            f"Sensors: **{scenario.name}** ({scenario.num_sensors} sensors, "
+            f"{scenario.num_clusters} clusters; training reset)"
+        )
 
     def _on_export(self, event: Any) -> None:
         fmt = self.export_format.value
@@ -598,8 +667,9 @@ class ControlPanel:
         if text != self.status.content:
             self.status.content = text
 
-    def refresh_comparison(self, snapshot: Snapshot | None, baseline: CentralBaseline | None,
-                           baseline_error: str | None) -> None:
+    def refresh_comparison(
+        self, snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None
+    ) -> None:
         text = comparison_markdown(snapshot, baseline, baseline_error)
         if text != self.comparison.content:
             self.comparison.content = text
@@ -610,8 +680,12 @@ class ControlPanel:
 
 
 def _as_int(value: Any, name: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or float(value) != int(value):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or float(value) != int(value)
+    ):
         raise ValueError(f"{name} must be an integer, got {value!r}")
     return int(value)
 
@@ -620,6 +694,11 @@ def _carry_agent(old: AgentParams | None, new: AgentParams) -> AgentParams:
     """Table 1's ``new`` with the person's own gamma, batch, interval, LR and epsilon from ``old``."""
     if old is None:
         return new
-    return dataclasses.replace(new, learning_rate=old.learning_rate, gamma=old.gamma, batch_size=old.batch_size,
-                               target_update_interval=old.target_update_interval,
-                               epsilon_growth=old.epsilon_growth)
+    return dataclasses.replace(
+        new,
+        learning_rate=old.learning_rate,
+        gamma=old.gamma,
+        batch_size=old.batch_size,
+        target_update_interval=old.target_update_interval,
+        epsilon_growth=old.epsilon_growth,
+    )

@@ -19,11 +19,29 @@ import numpy as np
 from core.scenario import Scenario
 
 # Tableau-20 without its greys: clear on a light ground, distinct for neighbouring cluster indices.
-_BASE_PALETTE = np.array([
-    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
-    (227, 119, 194), (188, 189, 34), (23, 190, 207), (174, 199, 232), (255, 187, 120), (152, 223, 138),
-    (255, 152, 150), (197, 176, 213), (196, 156, 148), (247, 182, 210), (219, 219, 141), (158, 218, 229),
-], dtype=np.uint8)
+_BASE_PALETTE = np.array(
+    [
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (188, 189, 34),
+        (23, 190, 207),
+        (174, 199, 232),
+        (255, 187, 120),
+        (152, 223, 138),
+        (255, 152, 150),
+        (197, 176, 213),
+        (196, 156, 148),
+        (247, 182, 210),
+        (219, 219, 141),
+        (158, 218, 229),
+    ],
+    dtype=np.uint8,
+)
 
 
 @dataclass(frozen=True)
@@ -114,8 +132,12 @@ def scene_frame(scenario: Scenario, vertical_exaggeration: float = 1.0) -> Scene
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = float(max(hi - lo))
     cell = _nice_cell(span)
-    extent = (math.floor(lo[0] / cell) * cell, math.floor(lo[1] / cell) * cell,
-              math.ceil(hi[0] / cell) * cell, math.ceil(hi[1] / cell) * cell)
+    extent = (
+        math.floor(lo[0] / cell) * cell,
+        math.floor(lo[1] / cell) * cell,
+        math.ceil(hi[0] / cell) * cell,
+        math.ceil(hi[1] / cell) * cell,
+    )
     if extent[2] - extent[0] < cell:
         extent = (extent[0], extent[1], extent[0] + cell, extent[3])
     if extent[3] - extent[1] < cell:
@@ -125,9 +147,14 @@ def scene_frame(scenario: Scenario, vertical_exaggeration: float = 1.0) -> Scene
     else:  # GTSPLIB coordinates have no unit: pick a power of ten that keeps the scene around 1-10 units.
         units = 10.0 ** math.floor(math.log10(max(span, 1e-9)))
         label = f"{units:g} units"
-    return SceneFrame(origin=np.array([0.0, 0.0]) if scenario.distance == "euclidean" else np.array(extent[:2]),
-                      units_per_scene=units, unit_label=label, extent=extent, cell=cell,
-                      vertical_exaggeration=float(vertical_exaggeration))
+    return SceneFrame(
+        origin=np.array([0.0, 0.0]) if scenario.distance == "euclidean" else np.array(extent[:2]),
+        units_per_scene=units,
+        unit_label=label,
+        extent=extent,
+        cell=cell,
+        vertical_exaggeration=float(vertical_exaggeration),
+    )
 
 
 # ---------------------------------------------------------------------------------------------- colours
@@ -142,7 +169,7 @@ def cluster_palette(num_clusters: int) -> np.ndarray:
         cycle = k // n
         if cycle:
             h, l, s = colorsys.rgb_to_hls(r, g, b)
-            r, g, b = colorsys.hls_to_rgb(h, max(0.2, l * (0.75 ** cycle)), s)
+            r, g, b = colorsys.hls_to_rgb(h, max(0.2, l * (0.75**cycle)), s)
         out[k] = np.round(np.array([r, g, b]) * 255)
     return out
 
@@ -189,8 +216,9 @@ def circle_loop(centre: np.ndarray, radius: float, sections: int = 24) -> np.nda
     return np.asarray(centre, dtype=float) + radius * np.column_stack([np.cos(t), np.sin(t)])
 
 
-def hull_segments(scenario: Scenario, frame: SceneFrame, pad_scene: float, z: float = 0.002
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def hull_segments(
+    scenario: Scenario, frame: SceneFrame, pad_scene: float, z: float = 0.002
+) -> tuple[np.ndarray, np.ndarray]:
     """Each cluster's outline on the ground: its convex hull pushed out by ``pad_scene`` scene units.
 
     Returns (S, 2, 3) float32 segments and their (S, 2, 3) uint8 colours (the cluster's). A cluster of one
@@ -233,8 +261,10 @@ def cluster_label_positions(scenario: Scenario, frame: SceneFrame) -> np.ndarray
 
 def ring_segments(centres: np.ndarray, radius: float, z: float = 0.003, sections: int = 20) -> np.ndarray:
     """(K * sections, 2, 3) hollow rings (circles) of ``radius`` around (K, 2) scene points at height ``z``."""
-    rings = [closed_loop_segments(np.column_stack([circle_loop(c, radius, sections), np.full(sections, z)]))
-             for c in np.asarray(centres, dtype=float).reshape(-1, 2)]
+    rings = [
+        closed_loop_segments(np.column_stack([circle_loop(c, radius, sections), np.full(sections, z)]))
+        for c in np.asarray(centres, dtype=float).reshape(-1, 2)
+    ]
     return np.concatenate(rings).astype(np.float32) if rings else np.zeros((0, 2, 3), np.float32)
 
 
@@ -263,18 +293,23 @@ def scale_bar(frame: SceneFrame) -> tuple[np.ndarray, np.ndarray, str]:
 
     The bar is 1 km long for a metric scenario (one scene unit), with end ticks.
     """
-    x0, y0, x1, _ = frame.extent
+    _, y0, x1, _ = frame.extent
     length = frame.units_per_scene if frame.unit_label == "km" else frame.cell * 2
     end = frame.xy(np.array([[x1, y0]]))[0] + np.array([0.0, -0.6 * frame.cell / frame.units_per_scene])
     start = end - np.array([length / frame.units_per_scene, 0.0])
     tick = 0.05 * frame.cell / frame.units_per_scene
     z = 0.004
-    segs = np.array([
-        [[*start, z], [*end, z]],
-        [[start[0], start[1] - tick, z], [start[0], start[1] + tick, z]],
-        [[end[0], end[1] - tick, z], [end[0], end[1] + tick, z]],
-    ], dtype=np.float32)
+    segs = np.array(
+        [
+            [[*start, z], [*end, z]],
+            [[start[0], start[1] - tick, z], [start[0], start[1] + tick, z]],
+            [[end[0], end[1] - tick, z], [end[0], end[1] + tick, z]],
+        ],
+        dtype=np.float32,
+    )
     label = "1 km" if frame.unit_label == "km" else f"{length:g} units"
+    if frame.vertical_exaggeration != 1.0:
+        label += f" · heights ×{frame.vertical_exaggeration:g}"
     label_pos = np.array([(start[0] + end[0]) / 2, start[1] - 2.0 * tick, z], dtype=np.float32)
     return segs, label_pos, label
 
@@ -282,8 +317,9 @@ def scale_bar(frame: SceneFrame) -> tuple[np.ndarray, np.ndarray, str]:
 # ---------------------------------------------------------------------------------------------- routes
 
 
-def route_points(scenario: Scenario, heads: np.ndarray, order: np.ndarray, frame: SceneFrame,
-                 height_m: float | None = None) -> np.ndarray:
+def route_points(
+    scenario: Scenario, heads: np.ndarray, order: np.ndarray, frame: SceneFrame, height_m: float | None = None
+) -> np.ndarray:
     """(P, 3) float32 polyline the UAV flies: through ``heads[order]`` at height h, closed.
 
     With a base station: base on the ground -> climb to h -> every sink in order -> back over the base ->
@@ -306,8 +342,9 @@ def polyline_segments(points: np.ndarray) -> np.ndarray:
     return np.stack([p[:-1], p[1:]], axis=1)
 
 
-def drop_segments(scenario: Scenario, heads: np.ndarray, frame: SceneFrame, height_m: float | None = None
-                  ) -> np.ndarray:
+def drop_segments(
+    scenario: Scenario, heads: np.ndarray, frame: SceneFrame, height_m: float | None = None
+) -> np.ndarray:
     """(K, 2, 3) vertical lines from the route at height h down to each sink on the ground."""
     h = scenario.flight_height_m if height_m is None else height_m
     sinks = layout_positions(scenario)[np.asarray(heads, dtype=np.int64)]

@@ -75,37 +75,62 @@ class SceneView:
         self._route_points = np.zeros((1, 3), np.float32)
         self._route_length = 0.0
         self._uav_distance = 0.0
-        self._uav_glb = uav_glb if uav_glb is not None else (UAV_GLB.read_bytes() if UAV_GLB.exists() else None)
+        self._uav_glb = (
+            uav_glb if uav_glb is not None else (UAV_GLB.read_bytes() if UAV_GLB.exists() else None)
+        )
         self.scene.set_up_direction("+z")
         # No image-based lighting and no shadow maps: a flat map needs neither, and in a browser without a
         # GPU (software WebGL) they cost most of a CPU core. Plain lights keep the UAV model shaded.
         self.scene.configure_environment_map(None)
         self.scene.configure_default_lights(enabled=True, cast_shadow=False)
-        self.scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180),
-                                        intensity=0.9)
-        self.route = self.scene.add_line_segments("/uav/route", _empty_segments(), ROUTE_COLOR, thickness=3.0,
-                                                  thickness_units="screen")
-        self.drops = self.scene.add_line_segments("/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5,
-                                                  thickness_units="screen")
-        self.baseline_route = self.scene.add_line_segments("/baseline/route", _empty_segments(), BASELINE_COLOR,
-                                                           thickness=2.5, thickness_units="screen",
-                                                           visible=False)
-        self.sinks = self.scene.add_point_cloud("/wsn/sinks", np.zeros((1, 3), np.float32), CENTRE_SINK_COLOR,
-                                                point_size=0.1, point_shape="diamond", precision="float32",
-                                                point_shading="flat")
-        self.offsets = self.scene.add_line_segments("/wsn/sink_offsets", _empty_segments(), OFFSET_COLOR,
-                                                    thickness=2.5, thickness_units="screen")
+        self.scene.add_light_hemisphere(
+            "/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180), intensity=0.9
+        )
+        self.route = self.scene.add_line_segments(
+            "/uav/route", _empty_segments(), ROUTE_COLOR, thickness=3.0, thickness_units="screen"
+        )
+        self.drops = self.scene.add_line_segments(
+            "/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5, thickness_units="screen"
+        )
+        self.baseline_route = self.scene.add_line_segments(
+            "/baseline/route",
+            _empty_segments(),
+            BASELINE_COLOR,
+            thickness=2.5,
+            thickness_units="screen",
+            visible=False,
+        )
+        self.sinks = self.scene.add_point_cloud(
+            "/wsn/sinks",
+            np.zeros((1, 3), np.float32),
+            CENTRE_SINK_COLOR,
+            point_size=0.1,
+            point_shape="diamond",
+            precision="float32",
+            point_shading="flat",
+        )
+        self.offsets = self.scene.add_line_segments(
+            "/wsn/sink_offsets", _empty_segments(), OFFSET_COLOR, thickness=2.5, thickness_units="screen"
+        )
         self.uav = self._add_uav(1.0)
 
     # ------------------------------------------------------------------ static layer (one per deployment)
 
     def _add_uav(self, size_scene: float):
-        if self._uav_glb is None:  # the asset is missing: a plain box keeps the node (and the tests) meaningful
-            return self.scene.add_box("/uav/model", color=(255, 140, 0), dimensions=(size_scene,) * 3,
-                                      cast_shadow=False, receive_shadow=False)
+        if (
+            self._uav_glb is None
+        ):  # the asset is missing: a plain box keeps the node (and the tests) meaningful
+            return self.scene.add_box(
+                "/uav/model",
+                color=(255, 140, 0),
+                dimensions=(size_scene,) * 3,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
         # The model is ~0.62 m across; scale it to ``size_scene`` scene units.
-        return self.scene.add_glb("/uav/model", self._uav_glb, scale=size_scene / 0.62, cast_shadow=False,
-                                  receive_shadow=False)
+        return self.scene.add_glb(
+            "/uav/model", self._uav_glb, scale=size_scene / 0.62, cast_shadow=False, receive_shadow=False
+        )
 
     def set_scenario(self, scenario: Scenario, options: ViewOptions) -> sb.SceneFrame:
         """(Re)build the ground, the sensors, the outlines, the central nodes and the base for ``scenario``."""
@@ -118,67 +143,142 @@ class SceneView:
         width, depth = frame.size
         cell = frame.cell / frame.units_per_scene
         centre = frame.centre
-        scene.add_grid("/ground/grid", width=width, height=depth, plane="xy", cell_size=cell, section_size=cell * 2,
-                       cell_color=(222, 226, 233), section_color=(178, 185, 196), cell_thickness=1.0,
-                       section_thickness=1.3, plane_color=(246, 248, 251), plane_opacity=1.0, shadow_opacity=0.0,
-                       position=(centre[0], centre[1], -0.001))
+        scene.add_grid(
+            "/ground/grid",
+            width=width,
+            height=depth,
+            plane="xy",
+            cell_size=cell,
+            section_size=cell * 2,
+            cell_color=(222, 226, 233),
+            section_color=(178, 185, 196),
+            cell_thickness=1.0,
+            section_thickness=1.3,
+            plane_color=(246, 248, 251),
+            plane_opacity=1.0,
+            shadow_opacity=0.0,
+            position=(centre[0], centre[1], -0.001),
+        )
         for h in self._tick_handles:
             h.remove()
         self._tick_handles = []
         for i, (text, pos) in enumerate(sb.ground_ticks(frame)):
-            self._tick_handles.append(scene.add_label(f"/ground/ticks/t{i}", text, position=pos,
-                                                      anchor="center-center", font_screen_scale=0.75))
+            self._tick_handles.append(
+                scene.add_label(
+                    f"/ground/ticks/t{i}", text, position=pos, anchor="center-center", font_screen_scale=0.75
+                )
+            )
         x0, y0 = frame.xy(np.array([frame.extent[:2]]))[0]
         x1, y1 = frame.xy(np.array([frame.extent[2:]]))[0]
-        self._tick_handles.append(scene.add_label("/ground/axis_x", f"x ({frame.unit_label})",
-                                                  position=((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0),
-                                                  anchor="center-center", font_screen_scale=0.8))
-        self._tick_handles.append(scene.add_label("/ground/axis_y", f"y ({frame.unit_label})",
-                                                  position=(x0 - 0.75 * cell * 2, (y0 + y1) / 2 - cell, 0.0),
-                                                  anchor="center-center", font_screen_scale=0.8))
+        self._tick_handles.append(
+            scene.add_label(
+                "/ground/axis_x",
+                f"x ({frame.unit_label})",
+                position=((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0),
+                anchor="center-center",
+                font_screen_scale=0.8,
+            )
+        )
+        self._tick_handles.append(
+            scene.add_label(
+                "/ground/axis_y",
+                f"y ({frame.unit_label})",
+                position=(x0 - 0.75 * cell * 2, (y0 + y1) / 2 - cell, 0.0),
+                anchor="center-center",
+                font_screen_scale=0.8,
+            )
+        )
         segs, label_pos, label = sb.scale_bar(frame)
-        scene.add_line_segments("/ground/scale_bar", segs, (30, 30, 30), thickness=3.0, thickness_units="screen")
-        scene.add_label("/ground/scale_bar/label", label, position=label_pos, anchor="top-center",
-                        font_screen_scale=0.85)
+        scene.add_line_segments(
+            "/ground/scale_bar", segs, (30, 30, 30), thickness=3.0, thickness_units="screen"
+        )
+        scene.add_label(
+            "/ground/scale_bar/label", label, position=label_pos, anchor="top-center", font_screen_scale=0.85
+        )
 
         marker = max(width, depth) / 160.0  # sizes relative to the ground keep any deployment legible
         layout = sb.layout_positions(scenario)
         # Point sprites face the camera: lift them by half their size, or the ground hides their lower half.
         self._sink_lift = marker * 1.0
-        self.sensors = scene.add_point_cloud("/wsn/sensors", frame.lift(layout, 0.0) + np.float32([0, 0, marker * 0.45]),
-                              sb.sensor_colors(scenario), point_size=marker * 0.85, point_shape="circle",
-                              precision="float32", point_shading="flat")
+        self.sensors = scene.add_point_cloud(
+            "/wsn/sensors",
+            frame.lift(layout, 0.0) + np.float32([0, 0, marker * 0.45]),
+            sb.sensor_colors(scenario),
+            point_size=marker * 0.85,
+            point_shape="circle",
+            precision="float32",
+            point_shading="flat",
+        )
         hulls, hull_colors = sb.hull_segments(scenario, frame, pad_scene=marker * 1.2)
-        self.hulls = scene.add_line_segments("/wsn/hulls", hulls, hull_colors, thickness=1.5, thickness_units="screen",
-                                visible=options.show_hulls)
+        self.hulls = scene.add_line_segments(
+            "/wsn/hulls",
+            hulls,
+            hull_colors,
+            thickness=1.5,
+            thickness_units="screen",
+            visible=options.show_hulls,
+        )
         for h in self._label_handles:
             h.remove()
         self._label_handles = []
         for k, pos in enumerate(sb.cluster_label_positions(scenario, frame)):
-            self._label_handles.append(scene.add_label(
-                f"/wsn/labels/c{k}", f"C{int(scenario.cluster_ids[k])}", position=pos, anchor="bottom-center",
-                font_screen_scale=0.7, visible=options.show_labels))
+            self._label_handles.append(
+                scene.add_label(
+                    f"/wsn/labels/c{k}",
+                    f"C{int(scenario.cluster_ids[k])}",
+                    position=pos,
+                    anchor="bottom-center",
+                    font_screen_scale=0.7,
+                    visible=options.show_labels,
+                )
+            )
         central_xy = frame.xy(layout[scenario.central_nodes])
-        self.central = scene.add_line_segments("/wsn/central", sb.ring_segments(central_xy, marker * 1.6), CENTRAL_COLOR,
-                                thickness=2.0, thickness_units="screen")
+        self.central = scene.add_line_segments(
+            "/wsn/central",
+            sb.ring_segments(central_xy, marker * 1.6),
+            CENTRAL_COLOR,
+            thickness=2.0,
+            thickness_units="screen",
+        )
         self.sinks.point_size = marker * 1.9
         if scenario.has_base:
             b = frame.lift(scenario.base_station[None, :], 0.0)[0]
-            scene.add_box("/wsn/base", color=(35, 35, 35), dimensions=(marker * 3, marker * 3, marker * 3),
-                          position=(b[0], b[1], marker * 1.5), cast_shadow=False, receive_shadow=False)
-            scene.add_label("/wsn/base/label", "Base station", position=(marker * 2.0, marker * 3.0, marker * 2.0),
-                            anchor="bottom-left", font_screen_scale=0.85)
+            scene.add_box(
+                "/wsn/base",
+                color=(35, 35, 35),
+                dimensions=(marker * 3, marker * 3, marker * 3),
+                position=(b[0], b[1], marker * 1.5),
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            scene.add_label(
+                "/wsn/base/label",
+                "Base station",
+                position=(marker * 2.0, marker * 3.0, marker * 2.0),
+                anchor="bottom-left",
+                font_screen_scale=0.85,
+            )
         else:
-            scene.add_box("/wsn/base", color=(35, 35, 35), dimensions=(1e-6,) * 3, visible=False, cast_shadow=False,
-                          receive_shadow=False)
+            scene.add_box(
+                "/wsn/base",
+                color=(35, 35, 35),
+                dimensions=(1e-6,) * 3,
+                visible=False,
+                cast_shadow=False,
+                receive_shadow=False,
+            )
         self.uav.remove()
         self.uav = self._add_uav(max(width, depth) * UAV_SIZE_SCENE_FRACTION)
         self.uav.visible = options.show_uav
         return frame
 
-    def camera_pose(self, aspect: float = 1.3, fov_deg: float = 45.0, elevation_deg: float = 66.0,
-                    view_box: tuple[float, float, float, float] = (-0.94, 0.94, -0.2, 0.9)
-                    ) -> tuple[np.ndarray, np.ndarray]:
+    def camera_pose(
+        self,
+        aspect: float = 1.3,
+        fov_deg: float = 45.0,
+        elevation_deg: float = 66.0,
+        view_box: tuple[float, float, float, float] = (-0.94, 0.94, -0.2, 0.9),
+    ) -> tuple[np.ndarray, np.ndarray]:
         """A camera (position, look_at) from the south that frames the whole ground and its labels.
 
         Solved numerically: the smallest distance at which every corner of the ground (with a margin for the
@@ -190,9 +290,14 @@ class SceneView:
         width, depth = self.frame.size
         centre = self.frame.centre
         margin = 0.1 * max(width, depth)
-        corners = np.array([[x, y, z] for x in (centre[0] - width / 2 - margin, centre[0] + width / 2 + margin / 2)
-                            for y in (centre[1] - depth / 2 - margin, centre[1] + depth / 2)
-                            for z in (0.0, self.frame.z(150.0))])
+        corners = np.array(
+            [
+                [x, y, z]
+                for x in (centre[0] - width / 2 - margin, centre[0] + width / 2 + margin / 2)
+                for y in (centre[1] - depth / 2 - margin, centre[1] + depth / 2)
+                for z in (0.0, self.frame.z(150.0))
+            ]
+        )
         e = np.deg2rad(elevation_deg)
         back = np.array([0.0, -np.cos(e), np.sin(e)])
         forward, right = -back, np.array([1.0, 0.0, 0.0])
@@ -226,7 +331,10 @@ class SceneView:
     # ------------------------------------------------------------------ live layer
 
     def needs_scenario(self, scenario: Scenario, options: ViewOptions) -> bool:
-        return self._scenario_key is not scenario.positions or self._exaggeration != options.vertical_exaggeration
+        return (
+            self._scenario_key is not scenario.positions
+            or self._exaggeration != options.vertical_exaggeration
+        )
 
     def update(self, snapshot: Snapshot, baseline: CentralBaseline | None, options: ViewOptions) -> bool:
         """Refresh the route, drops, sinks and baseline from ``snapshot``; True if the scenario was rebuilt."""
@@ -236,8 +344,11 @@ class SceneView:
             self.set_scenario(scenario, options)
             rebuilt = True
         frame = self.frame
-        heads, order = ((snapshot.best_heads, snapshot.best_order) if options.route == "best"
-                        else (snapshot.heads, snapshot.order))
+        heads, order = (
+            (snapshot.best_heads, snapshot.best_order)
+            if options.route == "best"
+            else (snapshot.heads, snapshot.order)
+        )
         key = (heads.tobytes(), order.tobytes(), scenario.flight_height_m, options.route)
         if key != self._route_key:
             self._route_key = key
@@ -249,7 +360,9 @@ class SceneView:
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
             self.route.points = sb.polyline_segments(points)
             self.drops.points = sb.drop_segments(scenario, heads, frame)
-            sinks = frame.lift(sb.layout_positions(scenario)[heads], 0.0) + np.float32([0, 0, self._sink_lift])
+            sinks = frame.lift(sb.layout_positions(scenario)[heads], 0.0) + np.float32(
+                [0, 0, self._sink_lift]
+            )
             moved = heads != scenario.central_nodes
             colors = np.where(moved[:, None], np.uint8(MOVED_SINK_COLOR), np.uint8(CENTRE_SINK_COLOR))
             self.sinks.points = sinks.astype(np.float32)
@@ -283,7 +396,11 @@ class SceneView:
 
     def advance_uav(self, dt: float, speed_mps: float, options: ViewOptions) -> None:
         """Move the UAV model ``dt`` seconds further along the drawn route at ``animation_speed`` x v_UAV."""
-        if self.frame is None or self._route_length <= 0 or not (options.show_uav and options.show_game_route):
+        if (
+            self.frame is None
+            or self._route_length <= 0
+            or not (options.show_uav and options.show_game_route)
+        ):
             return  # a hidden model needs no pose updates (each one makes every browser redraw)
         self._uav_distance += dt * speed_mps * options.animation_speed / self.frame.units_per_scene
         self._uav_distance %= self._route_length

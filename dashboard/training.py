@@ -37,8 +37,9 @@ class GameSettings:
     """None: Table 1's NOP column for the algorithm."""
 
     def build(self) -> StackelbergGame:
-        return StackelbergGame(self.scenario, self.algo, self.seed, uav=self.uav, game=self.game, chp=self.chp,
-                               nop=self.nop)
+        return StackelbergGame(
+            self.scenario, self.algo, self.seed, uav=self.uav, game=self.game, chp=self.chp, nop=self.nop
+        )
 
 
 class TrainingThread:

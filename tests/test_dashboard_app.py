@@ -32,14 +32,22 @@ def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
 
 
 def small_scenario(seed: int = 0):
-    return generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed),
-                             name="small")
+    return generate_scenario(
+        ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed), name="small"
+    )
 
 
 @pytest.fixture
 def app():
-    a = DashboardApp(DashboardConfig(port=0, scenario=small_scenario(), game=GameParams(nop_epochs=200, rounds=2),
-                                     autostart=False, baseline_time_limit_s=0.2))
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            scenario=small_scenario(),
+            game=GameParams(nop_epochs=200, rounds=2),
+            autostart=False,
+            baseline_time_limit_s=0.2,
+        )
+    )
     assert a.trainer.wait_ready(30)
     yield a
     a.close()
@@ -84,20 +92,25 @@ def test_binds_127_0_0_1_only(app):
 
 
 def test_no_browser_message_can_open_a_share_tunnel(app, monkeypatch):
+    import viser
     import viser._viser as viser_module
     from websockets.sync.client import connect
 
-    import viser
-
     created = []
-    monkeypatch.setattr(viser_module, "ViserTunnel", lambda *a, **k: created.append(a) or pytest.fail("tunnel"))
+    monkeypatch.setattr(
+        viser_module, "ViserTunnel", lambda *a, **k: created.append(a) or pytest.fail("tunnel")
+    )
     # The share button is hidden in the theme every client receives.
-    themes = [m for m in app.server._websock_server._broadcast_buffer.message_from_id.values()
-              if type(m).__name__ == "ThemeConfigurationMessage"]
+    themes = [
+        m
+        for m in app.server._websock_server._broadcast_buffer.message_from_id.values()
+        if type(m).__name__ == "ThemeConfigurationMessage"
+    ]
     assert themes and all(not m.show_share_button for m in themes)
     # A client sends what the share button would send, straight over the websocket.
-    with connect(f"ws://127.0.0.1:{app.port}", subprotocols=[f"viser-v{viser.__version__}"],
-                 max_size=None) as ws:
+    with connect(
+        f"ws://127.0.0.1:{app.port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None
+    ) as ws:
         ws.send(msgspec.msgpack.encode({"type": "ShareUrlRequest"}))
         ws.send(msgspec.msgpack.encode({"type": "ShareUrlRequest"}))
         wait_for(lambda: app.share_guard.refused >= 2, timeout=10)
@@ -236,7 +249,9 @@ def test_a_training_error_is_shown_and_reset_works(app):
     assert "stopped by an error" in app.panel.status.content
     assert app.server.get_port() == app.port  # still serving
     app.panel.reset.value = True
-    wait_for(lambda: "ready" in app.panel.status.content and "simulated failure" not in app.panel.status.content)
+    wait_for(
+        lambda: "ready" in app.panel.status.content and "simulated failure" not in app.panel.status.content
+    )
     app.panel.start.value = True
     wait_for(lambda: app.latest.epoch >= 3 and not app.latest.error)
 
@@ -271,14 +286,16 @@ def test_comparison_panel_shows_both_energies_the_saving_and_moved_sinks(app):
     text = app.panel.comparison.content
     assert re.search(r"\| Energy E_total \| [\d,.]+ kJ \| \*\*[\d,.]+ kJ\*\* \|", text)
     assert re.search(r"\*\*\d+ of 8\*\* clusters moved their sink", text)
-    assert len(re.findall(r"^\| C\d+ \|", text, flags=re.M)) == 8
+    assert len(re.findall(r"^\| C\d+ \|", text, flags=re.MULTILINE)) == 8
 
 
 # ---------------------------------------------------------------------------------------------- files
 
 
 def upload_event(name: str, content: bytes):
-    return SimpleNamespace(client=None, target=SimpleNamespace(value=SimpleNamespace(name=name, content=content)))
+    return SimpleNamespace(
+        client=None, target=SimpleNamespace(value=SimpleNamespace(name=name, content=content))
+    )
 
 
 def test_load_scenario_json_from_the_browser(app):
@@ -290,9 +307,28 @@ def test_load_scenario_json_from_the_browser(app):
 
 def test_load_gtsp_file(app):
     pytest.importorskip("core.gtsplib")
-    text = "\n".join(["NAME : tiny", "TYPE : GTSP", "DIMENSION : 6", "GTSP_SETS : 3", "EDGE_WEIGHT_TYPE : EUC_2D",
-                      "NODE_COORD_SECTION", "1 0 0", "2 10 0", "3 50 50", "4 60 50", "5 0 90", "6 10 90",
-                      "GTSP_SET_SECTION", "1 1 2 -1", "2 3 4 -1", "3 5 6 -1", "EOF", ""])
+    text = "\n".join(
+        [
+            "NAME : tiny",
+            "TYPE : GTSP",
+            "DIMENSION : 6",
+            "GTSP_SETS : 3",
+            "EDGE_WEIGHT_TYPE : EUC_2D",
+            "NODE_COORD_SECTION",
+            "1 0 0",
+            "2 10 0",
+            "3 50 50",
+            "4 60 50",
+            "5 0 90",
+            "6 10 90",
+            "GTSP_SET_SECTION",
+            "1 1 2 -1",
+            "2 3 4 -1",
+            "3 5 6 -1",
+            "EOF",
+            "",
+        ]
+    )
     app.panel._on_load_scenario(upload_event("tiny.gtsp", text.encode()))
     wait_for(lambda: app.latest.scenario.num_clusters == 3 and not app.latest.scenario.has_base)
 
@@ -300,7 +336,9 @@ def test_load_gtsp_file(app):
 def test_bad_uploads_are_refused_with_a_message(app):
     scenario = app.latest.scenario
     app.panel._on_load_scenario(upload_event("broken.json", b"{not json"))
-    assert "broken.json" in app.panel.scenario_message.content and "JSON" in app.panel.scenario_message.content
+    assert (
+        "broken.json" in app.panel.scenario_message.content and "JSON" in app.panel.scenario_message.content
+    )
     assert "/tmp" not in app.panel.scenario_message.content
     app.panel._on_load_sensors(upload_event("big.csv", b"x" * (app.config.max_upload_bytes + 1)))
     assert "limit" in app.panel.scenario_message.content

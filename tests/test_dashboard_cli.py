@@ -17,23 +17,36 @@ SCRIPT = ROOT / "run_dashboard.py"
 
 
 def run(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=timeout,
-                          cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=timeout, cwd=ROOT
+    )
 
 
 def test_help_documents_every_option():
     out = run("--help").stdout
-    for option in ("--port", "--host", "--scenario", "--algo", "--seed", "--no-train", "--epochs", "--fps",
-                   "--torch-threads"):
-        assert re.search(rf"^\s+{option}\b.*\n?.*\S", out, flags=re.M), option
+    for option in (
+        "--port",
+        "--host",
+        "--scenario",
+        "--algo",
+        "--seed",
+        "--no-train",
+        "--epochs",
+        "--fps",
+        "--torch-threads",
+    ):
+        assert re.search(rf"^\s+{option}\b.*\n?.*\S", out, flags=re.MULTILINE), option
     assert "gf-dueling" in out and "gf-dqn" in out and "127.0.0.1" in out and "exposes" in out
 
 
-@pytest.mark.parametrize("args, message", [
-    (("--scenario", "/no/such/file.json"), "cannot read"),
-    (("--epochs", "0"), "nop_epochs must be an integer >= 1"),
-    (("--algo", "dqn"), "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("--scenario", "/no/such/file.json"), "cannot read"),
+        (("--epochs", "0"), "nop_epochs must be an integer >= 1"),
+        (("--algo", "dqn"), "invalid choice"),
+    ],
+)
 def test_bad_options_fail_in_one_line(args, message):
     proc = run(*args)
     assert proc.returncode == 2
@@ -41,9 +54,14 @@ def test_bad_options_fail_in_one_line(args, message):
 
 
 def start(*args: str):
-    proc = subprocess.Popen([sys.executable, str(SCRIPT), "--no-train", "--epochs", "50", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    proc = subprocess.Popen(
+        [sys.executable, str(SCRIPT), "--no-train", "--epochs", "50", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
     deadline = time.monotonic() + 60
     url = None
     while time.monotonic() < deadline and url is None:

@@ -14,7 +14,12 @@ from core.params import GameParams, ScenarioParams, UavParams
 from core.scenario import generate_scenario
 from dashboard.baseline import central_baseline
 from dashboard.gui import (
-    PAPER_LEARNING_RATES, comparison_markdown, format_energy, format_rate, status_markdown, training_state,
+    PAPER_LEARNING_RATES,
+    comparison_markdown,
+    format_energy,
+    format_rate,
+    status_markdown,
+    training_state,
 )
 
 
@@ -39,7 +44,9 @@ def test_status_names_round_partner_epoch_epsilon_best_energy_equilibrium_and_sp
 
 
 def test_status_shows_errors_and_refused_commands(game):
-    snap = dataclasses.replace(game.snapshot(), error="RuntimeError: boom", done=True, notice="SetX refused: bad")
+    snap = dataclasses.replace(
+        game.snapshot(), error="RuntimeError: boom", done=True, notice="SetX refused: bad"
+    )
     text = status_markdown(snap)
     assert "stopped by an error" in text and "RuntimeError: boom" in text and "SetX refused: bad" in text
     assert training_state(snap) == "error"
@@ -56,7 +63,7 @@ def test_comparison_reports_both_energies_the_saving_and_every_cluster(game):
     assert f"**{saving:+.2f} %**" in text
     moved = int((snap.best_heads != snap.scenario.central_nodes).sum())
     assert f"**{moved} of 8** clusters moved" in text
-    rows = re.findall(r"^\| C(\d+) \| (\d+) \| (.+) \|$", text, flags=re.M)
+    rows = re.findall(r"^\| C(\d+) \| (\d+) \| (.+) \|$", text, flags=re.MULTILINE)
     assert len(rows) == 8
     for (cid, node, where), head, central in zip(rows, snap.best_heads, snap.scenario.central_nodes):
         assert int(node) == snap.scenario.node_ids[head]
@@ -72,4 +79,11 @@ def test_comparison_follows_the_uav_and_waits_for_the_baseline(game):
 
 
 def test_learning_rates_of_the_paper_are_written_exactly():
-    assert [format_rate(v) for v in PAPER_LEARNING_RATES] == ["0.01", "0.004", "0.002", "0.001", "0.0004", "0.00004"]
+    assert [format_rate(v) for v in PAPER_LEARNING_RATES] == [
+        "0.01",
+        "0.004",
+        "0.002",
+        "0.001",
+        "0.0004",
+        "0.00004",
+    ]

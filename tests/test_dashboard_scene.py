@@ -18,7 +18,9 @@ def paper():
 
 
 def small(seed: int = 0, **kw) -> Scenario:
-    return generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8, **kw), np.random.default_rng(seed))
+    return generate_scenario(
+        ScenarioParams(num_sensors=40, num_clusters=8, **kw), np.random.default_rng(seed)
+    )
 
 
 def test_frame_of_the_paper_area_is_the_7_by_2_km_deployment_in_km(paper):
@@ -41,8 +43,13 @@ def test_vertical_exaggeration_only_scales_heights(paper):
 
 
 def test_frame_of_a_unitless_instance_uses_a_power_of_ten():
-    s = Scenario(positions=np.array([[0.0, 0], [4000, 0], [4000, 3000], [0, 3000]]), cluster=[0, 0, 1, 1],
-                 node_ids=[1, 2, 3, 4], cluster_ids=[1, 2], distance="euc_2d")
+    s = Scenario(
+        positions=np.array([[0.0, 0], [4000, 0], [4000, 3000], [0, 3000]]),
+        cluster=[0, 0, 1, 1],
+        node_ids=[1, 2, 3, 4],
+        cluster_ids=[1, 2],
+        distance="euc_2d",
+    )
     frame = sb.scene_frame(s)
     assert frame.units_per_scene == 1000.0 and "units" in frame.unit_label
     assert frame.xy(s.positions).max() <= 4.0 + 1e-9
@@ -51,8 +58,14 @@ def test_frame_of_a_unitless_instance_uses_a_power_of_ten():
 def test_explicit_instance_without_coordinates_gets_an_mds_layout_that_keeps_distances():
     pts = np.array([[0.0, 0], [3, 0], [3, 4], [0, 4], [10, 10], [11, 10]])
     d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
-    s = Scenario(positions=np.zeros((6, 2)), cluster=[0, 0, 1, 1, 2, 2], node_ids=range(1, 7), cluster_ids=[1, 2, 3],
-                 distance="explicit", explicit_distances=d)
+    s = Scenario(
+        positions=np.zeros((6, 2)),
+        cluster=[0, 0, 1, 1, 2, 2],
+        node_ids=range(1, 7),
+        cluster_ids=[1, 2, 3],
+        distance="explicit",
+        explicit_distances=d,
+    )
     layout = sb.layout_positions(s)
     got = np.linalg.norm(layout[:, None] - layout[None], axis=-1)
     np.testing.assert_allclose(got, d, atol=1e-6)
@@ -105,8 +118,14 @@ def test_route_climbs_from_the_base_flies_at_h_through_the_sinks_in_order_and_de
 
 
 def test_route_of_a_cycle_without_base_is_closed():
-    s = Scenario(positions=np.array([[0.0, 0], [1, 0], [5, 5], [6, 5], [0, 9]]), cluster=[0, 0, 1, 1, 2],
-                 node_ids=range(1, 6), cluster_ids=[1, 2, 3], distance="euc_2d", flight_height_m=10.0)
+    s = Scenario(
+        positions=np.array([[0.0, 0], [1, 0], [5, 5], [6, 5], [0, 9]]),
+        cluster=[0, 0, 1, 1, 2],
+        node_ids=range(1, 6),
+        cluster_ids=[1, 2, 3],
+        distance="euc_2d",
+        flight_height_m=10.0,
+    )
     frame = sb.scene_frame(s)
     pts = sb.route_points(s, np.array([0, 2, 4]), np.array([0, 2, 1]), frame)
     assert len(pts) == 4
@@ -133,7 +152,9 @@ def test_offsets_only_for_clusters_whose_sink_left_the_centre(paper):
     assert len(segs) == 1
     offsets = sb.sink_offsets_m(paper, heads)
     assert np.count_nonzero(offsets) == 1
-    assert offsets[3] == pytest.approx(np.linalg.norm(paper.positions[other] - paper.positions[paper.central_nodes[3]]))
+    assert offsets[3] == pytest.approx(
+        np.linalg.norm(paper.positions[other] - paper.positions[paper.central_nodes[3]])
+    )
 
 
 def test_rings_are_hollow_circles_around_each_centre():
@@ -145,8 +166,9 @@ def test_rings_are_hollow_circles_around_each_centre():
 
 def test_scale_bar_is_one_km_long(paper):
     frame = sb.scene_frame(paper)
-    segs, label_pos, label = sb.scale_bar(frame)
+    segs, _, label = sb.scale_bar(frame)
     assert label == "1 km"
+    assert sb.scale_bar(sb.scene_frame(paper, vertical_exaggeration=3.0))[2] == "1 km · heights ×3"
     assert np.linalg.norm(segs[0, 1] - segs[0, 0]) == pytest.approx(1.0)
 
 

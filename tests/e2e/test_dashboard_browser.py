@@ -12,8 +12,18 @@ from core.params import GameParams
 from core.scenario import paper_scenario
 from dashboard.app import DashboardApp, DashboardConfig
 
-NODES = ("/ground/grid", "/wsn/sensors", "/wsn/central", "/wsn/sinks", "/wsn/hulls", "/wsn/base", "/uav/route",
-         "/uav/drops", "/uav/model", "/baseline/route")
+NODES = (
+    "/ground/grid",
+    "/wsn/sensors",
+    "/wsn/central",
+    "/wsn/sinks",
+    "/wsn/hulls",
+    "/wsn/base",
+    "/uav/route",
+    "/uav/drops",
+    "/uav/model",
+    "/baseline/route",
+)
 
 # A fingerprint of a node's point array (typed arrays hashed byte by byte), or null while it is missing.
 POINTS_HASH = """(name) => {
@@ -31,11 +41,25 @@ POINTS_HASH = """(name) => {
 
 @pytest.fixture(scope="module")
 def app():
-    a = DashboardApp(DashboardConfig(port=0, scenario=paper_scenario(0), game=GameParams(nop_epochs=4000, rounds=5),
-                                     autostart=False, baseline_time_limit_s=1.0))
+    # As run_dashboard.py does: leave a core to the browser, whose software WebGL needs one (two torch
+    # threads spinning against a busy browser slow training down many times over).
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(max(1, threads - 1))
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            scenario=paper_scenario(0),
+            game=GameParams(nop_epochs=4000, rounds=5),
+            autostart=False,
+            baseline_time_limit_s=1.0,
+        )
+    )
     assert a.trainer.wait_ready(60)
     yield a
     a.close()
+    torch.set_num_threads(threads)
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +73,9 @@ def page(app, browser):
 
 
 def connected(page) -> None:
-    page.wait_for_function("() => window.__viserSceneTree && window.__viserSceneTree.getState()['/uav/model']")
+    page.wait_for_function(
+        "() => window.__viserSceneTree && window.__viserSceneTree.getState()['/uav/model']"
+    )
 
 
 def node_names(page) -> set[str]:
@@ -73,14 +99,19 @@ def test_scene_nodes_exist_and_the_route_changes_while_training(app, page, tmp_p
     connected(page)
     assert set(NODES) <= node_names(page)
     assert page.evaluate(POINTS_HASH, "/wsn/sensors") is not None
-    page.wait_for_function(f"() => ({POINTS_HASH})('/uav/route') && !({POINTS_HASH})('/uav/route').startsWith('72:')")
+    page.wait_for_function(
+        f"() => ({POINTS_HASH})('/uav/route') && !({POINTS_HASH})('/uav/route').startsWith('72:')"
+    )
     before = page.evaluate(POINTS_HASH, "/uav/route")
     page.get_by_role("button", name="Start").click()
     page.wait_for_function(f"(before) => ({POINTS_HASH})('/uav/route') !== before", arg=before)
     assert app.latest.epoch > 0 and not app.latest.paused
-    # Let the baseline and the charts arrive, then keep a picture of it.
+    # Let the baseline, the charts and a few NOP epochs arrive (a calmer route), then keep a picture of it.
     page.wait_for_function("() => document.body.innerText.includes('Energy saving of the game')")
-    time.sleep(2.0)
+    deadline = time.monotonic() + 25
+    while app.latest.nop_epochs < 30 and time.monotonic() < deadline:
+        time.sleep(0.5)
+    time.sleep(1.5)
     close_notifications(page)
     time.sleep(0.5)
     shot = tmp_path / "dashboard.png"
@@ -117,7 +148,9 @@ def test_a_new_tab_gets_the_whole_scene_and_shares_the_controls(app, page, new_p
     connected(second)
     assert node_names(second) >= set(NODES)
     for name in ("/wsn/sensors", "/uav/route", "/wsn/sinks"):
-        first.wait_for_function(f"(h) => ({POINTS_HASH})('{name}') === h", arg=second.evaluate(POINTS_HASH, name))
+        first.wait_for_function(
+            f"(h) => ({POINTS_HASH})('{name}') === h", arg=second.evaluate(POINTS_HASH, name)
+        )
     # A click in one tab drives the one game both tabs see.
     second.get_by_role("button", name="Resume").click()
     first.wait_for_function("() => document.body.innerText.includes('training')")
@@ -129,7 +162,7 @@ def test_nothing_offers_to_share(app, page):
     """Neither viser's share-URL button nor plotly's "Share chart" (an upload to Chart Studio) is there."""
     connected(page)
     page.get_by_text("Energy per epoch (E_total, kJ)").first.wait_for()
-    assert page.get_by_role("button", name=re.compile("share", re.I)).count() == 0
+    assert page.get_by_role("button", name=re.compile("share", re.IGNORECASE)).count() == 0
     assert app.share_guard.refused == 0
 
 
