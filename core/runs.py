@@ -599,7 +599,7 @@ def _acquire_lock(run_dir: Path) -> Any:
         fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
         f.close()
-        raise RunError(f"{run_dir}: another process is recording this run") from None
+        raise RunError(f"{run_dir}: this run is being recorded (by another process, or this one)") from None
     return f
 
 

@@ -250,5 +250,5 @@ def _run(args: argparse.Namespace) -> int:
     eq = " (Nash equilibrium)" if doc.get("equilibrium") else ""
     print(f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
           f"energy {doc['energy_j']:,.0f} J, {doc['epochs']} epochs{eq}, {doc['wall_s']:.1f} s"
-          + (f" -> {args.out}" if args.out else ""))
+          + (f" -> {args.out}" if args.out else "") + (f" (run {doc['run_dir']})" if doc.get("run_dir") else ""))
     return 0

@@ -233,7 +233,7 @@ def test_a_failed_run_keeps_its_last_good_checkpoint(tmp_path):
 def test_a_run_being_recorded_cannot_be_resumed(tmp_path):
     game = tiny_game("dqn")
     recorder = RunRecorder.create(tmp_path, game)
-    with pytest.raises(RunError, match="another process is recording"):
+    with pytest.raises(RunError, match="is being recorded"):
         resume_run(recorder.run_dir)
     assert run_info(recorder.run_dir).status == "running"
     recorder.close()
