@@ -105,8 +105,12 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--repeats", type=int, default=5, help="latency samples of each kind")
     parser.add_argument("--no-browser", action="store_true", help="measure the server alone")
-    parser.add_argument("--fps", type=float, default=10.0,
-                        help="the dashboard's scene rate (run_dashboard.py --fps); each frame makes the browser redraw")
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=10.0,
+        help="the dashboard's scene rate (run_dashboard.py --fps); each frame makes the browser redraw",
+    )
     args = parser.parse_args(argv)
 
     import torch
@@ -136,8 +140,14 @@ def main(argv: list[str] | None = None) -> None:
 
     app = DashboardApp(
         DashboardConfig(
-            port=0, scenario=scenario, algo=args.algo, seed=args.seed, game=game_params, autostart=False,
-            scene_hz=args.fps, uav_hz=args.fps,
+            port=0,
+            scenario=scenario,
+            algo=args.algo,
+            seed=args.seed,
+            game=game_params,
+            autostart=False,
+            scene_hz=args.fps,
+            uav_hz=args.fps,
         )
     )
     playwright = browser = page = None
@@ -203,10 +213,12 @@ def main(argv: list[str] | None = None) -> None:
             wait(lambda: not app.latest.paused, 10)
             if page is not None:
                 page.get_by_role("tab", name="Run").click()
+                pause_button = page.get_by_role("button", name="Pause").element_handle()
+                resume_button = page.get_by_role("button", name="Resume").element_handle()
             time.sleep(0.5)
             t = time.perf_counter()
-            if page is not None:
-                page.get_by_role("button", name="Pause").click()
+            if page is not None:  # a DOM click (no Playwright actionability waits, which take frames)
+                pause_button.evaluate("button => button.click()")
             else:
                 app.panel.pause.value = True
             wait(lambda: any(e[2] for e in recorder.since(t)), 10)
@@ -220,7 +232,7 @@ def main(argv: list[str] | None = None) -> None:
             pause_stopped.append(1000 * (max(stopped_at, paused_at) - t))
             t = time.perf_counter()
             if page is not None:
-                page.get_by_role("button", name="Resume").click()
+                resume_button.evaluate("button => button.click()")
             else:
                 app.panel.resume.value = True
             wait(lambda: any(e[1] > last_epoch for e in recorder.since(t)), 10)
@@ -245,7 +257,7 @@ def main(argv: list[str] | None = None) -> None:
                 split(t, applied)
         print("| change | median | max | samples |")
         print("|---|---:|---:|---:|")
-        via = "browser click" if page is not None else "GUI handle"
+        via = "click in the browser" if page is not None else "GUI handle"
         for name, values in (
             (f"Pause ({via}) applied by the game", pause_applied),
             (f"Pause ({via}) until the last epoch ended", pause_stopped),

@@ -12,6 +12,8 @@ from core.params import GameParams
 from core.scenario import paper_scenario
 from dashboard.app import DashboardApp, DashboardConfig
 
+pytestmark = pytest.mark.browser
+
 NODES = (
     "/ground/grid",
     "/wsn/sensors",
