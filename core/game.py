@@ -157,7 +157,10 @@ class StackelbergGame:
         return self.nop.env_steps + (self.chp.env_steps if self.chp else 0)
 
     def step(self) -> bool:
-        """Apply queued commands, then run one epoch of the partner in turn. Returns False once done."""
+        """Apply queued commands, then run one epoch of the partner in turn. Returns False once done.
+
+        ``step`` always runs its epoch (a caller stepping by hand decides when); ``run`` honours Pause.
+        """
         self._apply_commands()
         if self.done:
             return False
@@ -179,6 +182,9 @@ class StackelbergGame:
             if max_epochs is not None and ran >= max_epochs:
                 break
             if time_limit_s is not None and time.perf_counter() - start >= time_limit_s:
+                break
+            self._apply_commands()  # a Pause posted during the last epoch stops the very next one
+            if self.done:
                 break
             if self.paused:
                 try:
