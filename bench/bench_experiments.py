@@ -18,6 +18,7 @@ import dataclasses
 import math
 import os
 import resource
+import statistics
 import sys
 import tempfile
 import time
@@ -42,6 +43,12 @@ def _comparable(result: dict) -> dict:
         if part in out:
             out[part] = {k: v for k, v in out[part].items() if k not in ("wall_s", "iterations")}
     return out
+
+
+def _job_wall(result: dict) -> float:
+    if result.get("kind") == "reference":
+        return result["reference"]["wall_s"] + result["central"]["wall_s"]
+    return result["wall_s"]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -74,19 +81,23 @@ def main(argv: list[str] | None = None) -> None:
         if sweep.failed:
             sys.exit(f"{label}: {len(sweep.failed)} jobs failed: {sweep.failed[0]}")
         results.setdefault(label, sweep.results)
-        rows.append((label, workers, wall, len(sweep.ran) / wall * 60, cpu / wall))
-        print(f"{label}: {wall:.1f} s, {cpu / wall:.2f} cores busy", file=sys.stderr, flush=True)
+        in_flight = sum(_job_wall(r) for r in sweep.results.values()) / wall
+        rows.append((label, workers, wall, len(sweep.ran) / wall * 60, cpu / wall, in_flight))
+        print(f"{label}: {wall:.1f} s, {cpu / wall:.2f} cores busy, {in_flight:.2f} jobs in flight", file=sys.stderr,
+              flush=True)
 
-    print("| runner | workers | run | wall (s) | jobs/min | speed-up vs sequential (same repeat) | cores busy |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
-    for i, (label, workers, wall, per_min, busy) in enumerate(rows):
+    print("| runner | workers | run | wall (s) | jobs/min | speed-up vs sequential (same repeat) | cores busy "
+          "| jobs in flight |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for i, (label, workers, wall, per_min, busy, in_flight) in enumerate(rows):
         pair = rows[i - i % 2: i - i % 2 + 2]
         base = next(r[2] for r in pair if r[1] == 1)
-        print(f"| {label} | {workers} | {i // 2 + 1} | {wall:.1f} | {per_min:.2f} | {base / wall:.2f}x | {busy:.2f} |")
-    for label, workers in runners:
-        walls = sorted(r[2] for r in rows if r[0] == label)
-        print(f"\n{label}: median wall {walls[len(walls) // 2]:.1f} s", end="")
-    print("\n\ncores busy = CPU seconds of this process and its workers / wall seconds (2.00 = both cores)")
+        print(f"| {label} | {workers} | {i // 2 + 1} | {wall:.1f} | {per_min:.2f} | {base / wall:.2f}x | {busy:.2f} "
+              f"| {in_flight:.2f} |")
+    for label, _ in runners:
+        print(f"\n{label}: median wall {statistics.median(r[2] for r in rows if r[0] == label):.1f} s", end="")
+    print("\n\ncores busy = CPU seconds of this process and its workers / wall seconds (2.00 = both cores); jobs in "
+          "flight = the jobs' own wall seconds summed / the sweep's wall seconds (how many ran at once)")
     seq, pool = results.values()
     for kind in ("train", "reference"):
         keys = [j.key for j in jobs if j.kind == kind]

@@ -328,6 +328,14 @@ def test_cli_errors_are_one_line_with_exit_code_2(argv, message, capsys, tmp_pat
     assert len(err.strip().splitlines()) == 1 and message in err
 
 
+def test_an_unreachable_ray_address_is_one_line_with_exit_code_2(capsys, tmp_path):
+    pytest.importorskip("ray")
+    code = main(["experiment", "scaling", "--clusters", "2", "--seeds", "1", "--ray", "127.0.0.1:1", "--out",
+                 str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "cannot reach a Ray cluster at 127.0.0.1:1" in err
+
+
 def test_cli_scaling_writes_the_outputs_and_reuses_them(tmp_path):
     out = tmp_path / "scaling"
     cmd = [sys.executable, "-m", "core", "experiment", "scaling", "--clusters", "2,3", "--seeds", "1", "--epochs",

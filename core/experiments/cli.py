@@ -30,7 +30,7 @@ from core.experiments.protocol import (
     scaling_jobs,
     table_jobs,
 )
-from core.experiments.runner import SweepResult, default_workers, run_sweep
+from core.experiments.runner import SweepResult, check_ray_address, default_workers, run_sweep
 from core.params import GameParams
 
 EXPERIMENTS = ("table2", "table3", "scaling")
@@ -108,8 +108,10 @@ def build_jobs(args: argparse.Namespace) -> list[JobSpec]:
 
 def run_experiment(args: argparse.Namespace) -> int:
     jobs = build_jobs(args)
-    if args.ray is not None and importlib.util.find_spec("ray") is None:
-        raise CliError("--ray needs Ray: pip install 'uav-wsn-game[ray]'")
+    if args.ray is not None:
+        if importlib.util.find_spec("ray") is None:
+            raise CliError("--ray needs Ray: pip install 'uav-wsn-game[ray]'")
+        check_ray_address(args.ray)
     out = args.out or Path("results") / args.name
     out.mkdir(parents=True, exist_ok=True)
     command = "python -m core " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else ""

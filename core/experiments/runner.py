@@ -11,8 +11,10 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import socket
 import sys
 import time
+import urllib.parse
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -150,6 +152,23 @@ def _pool(specs: list[JobSpec], execute: Execute, workers: int) -> Iterator[tupl
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+def check_ray_address(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast on a ``host:port`` (or ``ray://host:port``) nobody listens on; Ray itself retries for minutes."""
+    if address in ("auto", "local"):
+        return
+    parsed = urllib.parse.urlsplit(address if "://" in address else f"//{address}")
+    try:
+        host, port = parsed.hostname, parsed.port
+    except ValueError:
+        raise ValueError(f"Ray address must be 'auto', 'local' or HOST:PORT, got {address!r}") from None
+    if not host or port is None:
+        raise ValueError(f"Ray address must be 'auto', 'local' or HOST:PORT, got {address!r}")
+    try:
+        socket.create_connection((host, port), timeout=timeout_s).close()
+    except OSError as e:
+        raise ConnectionError(f"cannot reach a Ray cluster at {address} ({e.strerror or e})") from None
+
+
 def _ray_task(execute: Execute, spec: JobSpec) -> dict[str, Any] | JobFailed:
     _worker_init()
     return _call(execute, spec)
@@ -161,6 +180,7 @@ def _ray(specs: list[JobSpec], execute: Execute, address: str) -> Iterator[tuple
     except ImportError:
         raise RuntimeError("--ray needs Ray: pip install 'uav-wsn-game[ray]'") from None
     if not ray.is_initialized():
+        check_ray_address(address)
         ray.init(address=address, logging_level="WARNING", log_to_driver=False)
     task = ray.remote(num_cpus=1)(_ray_task)
     refs = {task.remote(execute, spec): spec for spec in specs}
