@@ -2,6 +2,9 @@
 
     python run_dashboard.py                      # the paper's setting, open the printed URL
     python run_dashboard.py --scenario my.json --algo gf-dqn --no-train
+    python run_dashboard.py --resume runs/20250101-120000-gf-dueling-seed0   # go on with a recorded run
+
+Every game is recorded as a run folder under --runs-root (see core/runs.py) unless --no-record.
 
 The dashboard binds 127.0.0.1 unless --host says otherwise; it never opens a public share URL.
 """
@@ -12,6 +15,7 @@ import argparse
 import os
 import sys
 import time
+from pathlib import Path
 
 from core.params import GameParams
 
@@ -66,6 +70,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="open the dashboard without training; press Start in the Run tab",
     )
     parser.add_argument(
+        "--runs-root",
+        metavar="DIR",
+        default="runs",
+        help="record every game as a run folder (config, history, best route, checkpoint) under DIR; "
+        "the Runs tab lists them and resumes a stopped one",
+    )
+    parser.add_argument(
+        "--no-record", action="store_true", help="write no run folders (the Runs tab stays empty)"
+    )
+    parser.add_argument(
+        "--resume",
+        metavar="RUN_DIR",
+        help="start by resuming this run folder from its last checkpoint (its own scenario, algorithm "
+        "and parameters; --scenario, --algo, --seed, --epochs and --rounds are then ignored)",
+    )
+    parser.add_argument(
         "--fps",
         type=float,
         default=10.0,
@@ -92,6 +112,15 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--fps must be > 0, got {args.fps}")
         if args.torch_threads < 1:
             raise ValueError(f"--torch-threads must be >= 1, got {args.torch_threads}")
+        resume = None
+        if args.resume:
+            from core.runs import run_info
+
+            info = run_info(args.resume)  # RunError (a ValueError) in one line
+            if not info.resumable:
+                why = "it has no checkpoint" if info.checkpoint_epoch is None else f"it is {info.status}"
+                raise ValueError(f"--resume {args.resume}: cannot resume, {why}")
+            resume = info.path
         scenario = None
         if args.scenario:
             from dashboard.app import load_scenario_file
@@ -125,12 +154,19 @@ def main(argv: list[str] | None = None) -> int:
             autostart=not args.no_train,
             scene_hz=args.fps,
             uav_hz=args.fps,
+            runs_root=None if args.no_record else Path(args.runs_root),
+            resume_from=resume,
         )
     )
-    print(
-        f"{scenario_summary(app.settings.scenario)}; {DASHBOARD_ALGORITHMS[args.algo]}, seed {args.seed}, "
-        f"{args.epochs} NOP epochs" + (" (press Start)" if args.no_train else "")
-    )
+    if resume is not None:
+        print(f"resuming {resume}" + (" (press Start)" if args.no_train else ""))
+    else:
+        print(
+            f"{scenario_summary(app.settings.scenario)}; {DASHBOARD_ALGORITHMS[args.algo]}, seed {args.seed}, "
+            f"{args.epochs} NOP epochs" + (" (press Start)" if args.no_train else "")
+        )
+    if not args.no_record:
+        print(f"Recording runs under {Path(args.runs_root).resolve()}")
     print(f"Dashboard: {app.url}   (Ctrl-C to stop)", flush=True)
     try:
         while True:

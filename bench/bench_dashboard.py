@@ -212,7 +212,7 @@ def main(argv: list[str] | None = None) -> None:
         for i in range(args.repeats):
             wait(lambda: not app.latest.paused, 10)
             if page is not None:
-                page.get_by_role("tab", name="Run").click()
+                page.get_by_role("tab", name="Run", exact=True).click()
                 pause_button = page.get_by_role("button", name="Pause").element_handle()
                 resume_button = page.get_by_role("button", name="Resume").element_handle()
             time.sleep(0.5)

@@ -28,6 +28,7 @@ import viser._messages as viser_messages
 
 from core.events import Command, Resume, SetFlightHeight, Snapshot
 from core.params import GameParams, ScenarioParams, UavParams
+from core.runs import RunError, RunInfo, list_runs, run_info
 from core.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
 from dashboard.baseline import BaselineWorker
 from dashboard.gui import ControlPanel
@@ -65,6 +66,13 @@ class DashboardConfig:
     baseline_time_limit_s: float = 2.0
     """PyVRP's budget for the central-sink tour (background thread, once per deployment)."""
     max_upload_bytes: int = 5_000_000
+    runs_root: Path | None = None
+    """Record every game as a run folder under it (``core.runs``) and list them in the Runs tab; None:
+    record nothing (``run_dashboard.py`` defaults to ``runs/``)."""
+    resume_from: Path | None = None
+    """Start by resuming this run folder from its last checkpoint instead of building a new game."""
+    runs_hz: float = 0.2
+    """Most re-reads of the runs list per second (it reads a few files of each listed run)."""
     verbose: bool = False
     """Let viser log every connection."""
 
@@ -129,7 +137,11 @@ class DashboardApp:
         self.share_guard = disable_share_url(self.server)
         self.baseline = BaselineWorker(config.baseline_time_limit_s, seed=config.seed)
         self.baseline.request(scenario)
-        self.trainer = TrainingThread(self.settings, autostart=config.autostart)
+        first = dataclasses.replace(self.settings, resume_from=config.resume_from)
+        self.panel: ControlPanel | None = None
+        self.trainer = TrainingThread(
+            first, autostart=config.autostart, runs_root=config.runs_root, on_resume=self._adopt_resumed
+        )
         try:
             self.scene = SceneView(self.server)
             with self.server.atomic():
@@ -184,6 +196,37 @@ class DashboardApp:
         """A new game from the current settings (it waits for Start unless ``autostart``)."""
         self.baseline.request(self.settings.scenario)
         self.trainer.reset(self.settings, autostart=autostart)
+
+    def runs(self) -> list[RunInfo]:
+        """The most recent recorded runs, newest first (none without ``config.runs_root``)."""
+        if self.config.runs_root is None:
+            return []
+        return list_runs(self.config.runs_root, limit=10)
+
+    def resume_run(self, run_dir: str | Path) -> RunInfo:
+        """Replace the current game by a recorded run, resumed from its checkpoint, and train it.
+
+        The run is checked first; one that cannot be resumed raises ``ValueError`` (``RunError``) in one
+        line and the current game is untouched.
+        """
+        info = run_info(run_dir)
+        if not info.resumable:
+            why = "it has no checkpoint" if info.checkpoint_epoch is None else f"it is {info.status}"
+            raise RunError(f"{info.name}: cannot resume, {why}")
+        self.trainer.reset(dataclasses.replace(self.settings, resume_from=info.path), autostart=True)
+        return info
+
+    def _adopt_resumed(self, settings: GameSettings) -> None:
+        """(Training thread) a resumed run's game was built: its settings are what Reset rebuilds now."""
+        with self._lock:
+            self.settings = settings
+        self.baseline.request(settings.scenario)
+        panel = self.panel
+        if panel is not None:
+            try:
+                panel.show_settings(settings)
+            except Exception as e:  # a GUI hiccup must not stop the training thread
+                print(f"dashboard: showing the resumed settings failed: {e}", file=sys.stderr)
 
     def update_settings(self, **changes: object) -> GameSettings:
         with self._lock:
@@ -303,7 +346,7 @@ class DashboardApp:
     def _draw_loop(self) -> None:
         cfg = self.config
         period = 1.0 / cfg.uav_hz
-        last = {"scene": 0.0, "status": 0.0, "chart": 0.0}
+        last = {"scene": 0.0, "status": 0.0, "chart": 0.0, "runs": 0.0}
         drawn = {"version": -1, "view": None, "baseline": None, "chart_version": -1, "chart_baseline": None}
         shown_error: str | None = None
         previous = time.perf_counter()
@@ -334,6 +377,9 @@ class DashboardApp:
                     self.panel.refresh_status(snap, self.trainer.build_error)
                     error = self.baseline.error(snap.scenario) if snap is not None else None
                     self.panel.refresh_comparison(snap, baseline, error)
+                if cfg.runs_root is not None and now - last["runs"] >= 1.0 / cfg.runs_hz:
+                    last["runs"] = now
+                    self.panel.refresh_runs(self.runs())
                 if now - last["chart"] >= 1.0 / cfg.chart_hz and (
                     self.trainer.version != drawn["chart_version"] or baseline is not drawn["chart_baseline"]
                 ):

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -33,12 +34,14 @@ from core.events import (
 )
 from core.game import ALGORITHM_LABELS
 from core.params import AgentParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
+from core.runs import RunInfo
 from dashboard.baseline import CentralBaseline
 from dashboard.charts import energy_figure, utility_figure
 from dashboard.scene import sink_offsets_m
 
 if TYPE_CHECKING:
     from dashboard.app import DashboardApp
+    from dashboard.training import GameSettings
 
 DASHBOARD_ALGORITHMS = ("gf-dueling", "gf-dqn")
 """The game's two variants (the CHP plays); the baselines of section 5.1 are drawn as the central route."""
@@ -46,6 +49,8 @@ PAPER_LEARNING_RATES = (0.01, 0.004, 0.002, 0.001, 0.0004, 0.00004)
 """Every learning rate of the paper's Table 1 and section 5 (marked on the sliders, typed exactly in the fields)."""
 LR_LOG_MIN, LR_LOG_MAX = -5.0, -1.0
 MEGA = 1e6
+NO_RUNS = "(no runs)"
+"""The runs dropdown's only option while no run is recorded."""
 
 
 def format_energy(joules: float | None) -> str:
@@ -172,6 +177,18 @@ def comparison_markdown(
     )
 
 
+def runs_markdown(runs: list[RunInfo]) -> str:
+    """The Runs tab's table: name, status, epochs, best energy and last write of each run, newest first."""
+    if not runs:
+        return "No runs recorded yet."
+    rows = [
+        f"| {r.name} | {r.status} | {r.epochs} | {format_energy(r.best_energy_j)} | "
+        f"{time.strftime('%m-%d %H:%M:%S', time.localtime(r.modified))} |"
+        for r in runs
+    ]
+    return "\n".join(["| Run | Status | Epochs | Best energy | Modified |", "|:--|:--|--:|--:|:--|", *rows])
+
+
 LEGEND = """\
 <span style="color:#1f5ad2">━━</span> UAV route (game) at height h, with drop lines to the sinks<br/>
 <span style="color:#7d7d7d">━━</span> central-sink route (baseline)<br/>
@@ -244,6 +261,8 @@ class ControlPanel:
             self._scenario_controls()
         with tabs.add_tab("Mission", viser.Icon.FILE_EXPORT):
             self._mission_controls()
+        with tabs.add_tab("Runs", viser.Icon.HISTORY):
+            self._runs_controls()
         with tabs.add_tab("View", viser.Icon.EYE):
             self._view_controls()
 
@@ -347,6 +366,25 @@ class ControlPanel:
         )
         self.export_message = gui.add_markdown("")
 
+    def _runs_controls(self) -> None:
+        gui = self.gui
+        self._runs: dict[str, RunInfo] = {}
+        self._runs_lock = threading.RLock()  # setting the options runs _enable_resume
+        root = self.app.config.runs_root
+        self.runs_table = gui.add_markdown(
+            "No runs recorded yet." if root is not None else "Recording is off (`--no-record`)."
+        )
+        self.run_choice = gui.add_dropdown("Run", (NO_RUNS,))
+        self.resume_selected = gui.add_button("Resume selected", icon=viser.Icon.PLAYER_PLAY, disabled=True)
+        self.refresh_runs_button = gui.add_button("Refresh", icon=viser.Icon.REFRESH)
+        gui.add_markdown(
+            f"Every game is recorded under `{root}`; a stopped, failed or interrupted run resumes from "
+            "its last checkpoint (the current game stops)."
+            if root is not None
+            else "Start `run_dashboard.py` without `--no-record` to record runs and resume them."
+        )
+        self.runs_message = gui.add_markdown("")
+
     def _view_controls(self) -> None:
         gui = self.gui
         v = self.app.view
@@ -426,6 +464,9 @@ class ControlPanel:
         self.load_scenario.on_upload(self._on_load_scenario)
         self.load_sensors.on_upload(self._on_load_sensors)
         self.export_plan.on_click(self._on_export)
+        self.refresh_runs_button.on_click(lambda e: self.refresh_runs(app.runs()))
+        self.run_choice.on_update(lambda e: self._enable_resume())
+        self.resume_selected.on_click(self._on_resume_selected)
         self.show_routes.on_click(self._on_show_routes)
         for handle, field in (
             (self.show_game, "show_game_route"),
@@ -648,6 +689,26 @@ class ControlPanel:
             self.server.send_file_download(filename, data, save_immediately=True)
         self.export_message.content = f"Exported **{filename}** ({len(data):,} bytes)."
 
+    def _on_resume_selected(self, event: Any) -> None:
+        with self._runs_lock:
+            info = self._runs.get(self.run_choice.value)
+        if info is None:
+            self.report(self.runs_message, "no run selected", event)
+            return
+        try:
+            self.app.resume_run(info.path)
+        except (ValueError, OSError) as e:
+            self.report(self.runs_message, str(e), event)
+            return
+        self.runs_message.content = f"Resuming **{info.name}** from epoch {info.checkpoint_epoch}."
+
+    def _enable_resume(self) -> None:
+        with self._runs_lock:
+            info = self._runs.get(self.run_choice.value)
+        disabled = info is None or not info.resumable
+        if self.resume_selected.disabled != disabled:
+            self.resume_selected.disabled = disabled
+
     def _on_show_routes(self, event: Any) -> None:
         choice = event.target.value
         game, central = {"Game": (True, False), "Central": (False, True), "Both": (True, True)}[choice]
@@ -673,6 +734,26 @@ class ControlPanel:
         text = comparison_markdown(snapshot, baseline, baseline_error)
         if text != self.comparison.content:
             self.comparison.content = text
+
+    def refresh_runs(self, runs: list[RunInfo]) -> None:
+        """Show ``runs`` (``list_runs``) in the table and the dropdown; keep the selection if it is listed."""
+        with self._runs_lock:
+            self._runs = {r.name: r for r in runs}
+            text = runs_markdown(runs)
+            if text != self.runs_table.content:
+                self.runs_table.content = text
+            options = tuple(self._runs) or (NO_RUNS,)
+            if options != tuple(self.run_choice.options):
+                self.run_choice.options = options
+        self._enable_resume()
+
+    def show_settings(self, settings: GameSettings) -> None:
+        """Show a game's run settings (a resumed run brings its own) in the Run tab."""
+        if settings.algo in DASHBOARD_ALGORITHMS:
+            self._set_quietly(self.algo, ALGORITHM_LABELS[settings.algo])
+        self._set_quietly(self.seed, int(settings.seed))
+        self._set_quietly(self.nop_epochs, int(settings.game.nop_epochs))
+        self._set_quietly(self.rounds, int(settings.game.rounds))
 
     def refresh_charts(self, snapshot: Snapshot | None, baseline_energy_j: float | None) -> None:
         self.energy_chart.figure = energy_figure(snapshot, baseline_energy_j)

@@ -6,6 +6,9 @@ or ``reset``; none of them ever touches the game. The game's listener only store
 applying posted commands to it, so changing the UAV still recomputes the energies shown; ``reset`` builds a
 fresh game from new settings. An exception inside the game stops that game (``StackelbergGame.fail``), is
 kept in ``latest.error`` for the GUI, and leaves the thread ready for the next ``reset``.
+
+With ``runs_root`` set, every game built is recorded as a run folder (``core.runs``); settings with
+``resume_from`` rebuild a recorded run from its last checkpoint and record on into its folder.
 """
 
 from __future__ import annotations
@@ -14,11 +17,14 @@ import dataclasses
 import queue
 import threading
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from core.events import Command, Snapshot, Stop
 from core.game import StackelbergGame
 from core.params import AgentParams, GameParams, UavParams
+from core.runs import RunRecorder, resume_run
 from core.scenario import Scenario
 
 
@@ -35,6 +41,8 @@ class GameSettings:
     """None: Table 1's CHP column for the algorithm."""
     nop: AgentParams | None = None
     """None: Table 1's NOP column for the algorithm."""
+    resume_from: Path | None = None
+    """A run folder to resume from its last checkpoint (the fields above are then ignored)."""
 
     def build(self) -> StackelbergGame:
         return StackelbergGame(
@@ -48,9 +56,20 @@ class TrainingThread:
     Args:
         settings: the first game to build.
         autostart: train at once; otherwise the game waits (paused) for ``start``.
+        runs_root: record every game built as a run folder under it (None: record nothing).
+        on_resume: called from the training thread with the settings of a resumed run's game (what a
+            later Reset rebuilds) after it is built.
     """
 
-    def __init__(self, settings: GameSettings, autostart: bool = False) -> None:
+    def __init__(
+        self,
+        settings: GameSettings,
+        autostart: bool = False,
+        runs_root: Path | None = None,
+        on_resume: Callable[[GameSettings], None] | None = None,
+    ) -> None:
+        self.runs_root = runs_root
+        self.on_resume = on_resume
         self._requests: queue.Queue[tuple[GameSettings, bool] | None] = queue.Queue()
         self._wake = threading.Event()
         self._lock = threading.Lock()
@@ -147,8 +166,23 @@ class TrainingThread:
     def _play(self, settings: GameSettings, autostart: bool) -> None:
         self._generation += 1
         generation = self._generation
+        resumed = settings.resume_from is not None
         try:
-            game = settings.build()
+            if resumed:
+                game, _ = resume_run(settings.resume_from)  # the recorder is subscribed to the game
+                settings = GameSettings(
+                    scenario=game.scenario,
+                    algo=game.algo,
+                    seed=game.seed,
+                    uav=game.uav,
+                    game=game.params,
+                    chp=game.chp_params,
+                    nop=game.nop_params,
+                )
+            else:
+                game = settings.build()
+                if self.runs_root is not None:
+                    RunRecorder.create(self.runs_root, game, instance=settings.scenario.name)
         except Exception as e:  # bad settings should have been refused by the GUI; report, keep serving
             self.build_error = f"{type(e).__name__}: {e}"
             self._version += 1
@@ -156,6 +190,8 @@ class TrainingThread:
             return
         self.build_error = None
         self.settings = settings
+        if resumed and self.on_resume is not None:
+            self.on_resume(settings)
         game.subscribe(lambda snap: self._store(generation, snap))
         if not autostart:
             game.paused = True  # before the first epoch: the game waits for Resume

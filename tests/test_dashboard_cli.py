@@ -34,6 +34,9 @@ def test_help_documents_every_option():
         "--epochs",
         "--fps",
         "--torch-threads",
+        "--runs-root",
+        "--no-record",
+        "--resume",
     ):
         assert re.search(rf"^\s+{option}\b.*\n?.*\S", out, flags=re.MULTILINE), option
     assert "gf-dueling" in out and "gf-dqn" in out and "127.0.0.1" in out and "exposes" in out
@@ -45,6 +48,7 @@ def test_help_documents_every_option():
         (("--scenario", "/no/such/file.json"), "cannot read"),
         (("--epochs", "0"), "nop_epochs must be an integer >= 1"),
         (("--algo", "dqn"), "invalid choice"),
+        (("--resume", "/no/such/run"), "no such run folder"),
     ],
 )
 def test_bad_options_fail_in_one_line(args, message):
@@ -55,7 +59,7 @@ def test_bad_options_fail_in_one_line(args, message):
 
 def start(*args: str):
     proc = subprocess.Popen(
-        [sys.executable, str(SCRIPT), "--no-train", "--epochs", "50", *args],
+        [sys.executable, str(SCRIPT), "--no-train", "--no-record", "--epochs", "50", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -124,7 +124,7 @@ def test_scene_nodes_exist_and_the_route_changes_while_training(app, page, tmp_p
 
 def test_clicking_pause_stops_the_epoch_counter(app, page):
     connected(page)
-    page.get_by_role("tab", name="Run").click()
+    page.get_by_role("tab", name="Run", exact=True).click()
     if app.latest.paused or app.latest.epoch == 0:
         page.get_by_role("button", name="Start").click()
     page.wait_for_function("() => /Epoch:\\s*\\d+/.test(document.body.innerText)")
@@ -145,7 +145,7 @@ def test_clicking_pause_stops_the_epoch_counter(app, page):
 def test_a_new_tab_gets_the_whole_scene_and_shares_the_controls(app, page, new_page):
     first = page
     connected(first)
-    first.get_by_role("tab", name="Run").click()
+    first.get_by_role("tab", name="Run", exact=True).click()
     second = new_page(app.url)
     connected(second)
     assert node_names(second) >= set(NODES)
