@@ -145,8 +145,9 @@ def scaling_figure(rows: Sequence[ScalingRow]) -> go.Figure:
     ref = {r.num_clusters: r.reference_wall_s.mean for r in rows}
     fig.add_trace(go.Scatter(x=list(ref), y=list(ref.values()), mode="lines+markers", name="PyVRP reference",
                              line={"color": "#444", "dash": "dash"}), row=1, col=1)
-    fig.update_yaxes(type="log", row=1, col=1)
-    fig.update_xaxes(title_text="clusters K (10 sensors each)", type="log")
+    fig.update_yaxes(type="log", dtick=1, row=1, col=1)  # labels at powers of ten only
+    ks = sorted({r.num_clusters for r in rows})
+    fig.update_xaxes(title_text="clusters K (10 sensors each)", type="log", tickvals=ks, ticktext=[str(k) for k in ks])
     fig.update_layout(title="Scaling: cost and quality against the number of clusters", template="plotly_white",
                       height=460, width=1100)
     return fig
