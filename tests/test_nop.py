@@ -66,16 +66,24 @@ def test_no_base_station_tours_start_at_cluster_zero(instances_dir):
     assert np.all(np.sort(orders, axis=1) == np.arange(s.num_clusters))
 
 
-def test_learning_lowers_the_greedy_tour(tiny_scenario):
-    """A few hundred tours of training beat the untrained network's greedy tour."""
+def test_learning_finds_a_near_optimal_order(tiny_scenario):
+    """A few hundred tours of training: the greedy tour is far better than a random order and near the
+    brute-force best order for these sinks."""
+    import itertools
+
+    import torch
+
     s = tiny_scenario
     heads = s.central_nodes
+    lengths = [s.tour_length(heads, np.array(p)) for p in itertools.permutations(range(s.num_clusters))]
     env = NavigationOrderEnv(s.head_distances(heads))
-    nop = NavigationOrderProcessor(env, nop_defaults(True), AnnealedEpsilon(0.9, 1.00014, 1),
-                                   np.random.default_rng(0))
-    before = s.tour_length(heads, nop.greedy_order())
-    for _ in range(40):
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(0)
+        nop = NavigationOrderProcessor(env, nop_defaults(True), AnnealedEpsilon(0.9, 1.00014, 1),
+                                       np.random.default_rng(0))
+    for _ in range(60):
         nop.run_episodes(16)
     after = s.tour_length(heads, nop.greedy_order())
     assert nop.learn_steps > 100
-    assert after < before
+    assert after < np.mean(lengths)
+    assert after <= min(lengths) * 1.10
