@@ -11,7 +11,8 @@ from datetime import datetime
 
 from core.atomic import write_text_atomic
 from core.runs import list_runs, resume_run
-from core.solve import ProgressBar, _positive_float, _positive_int, game_document, torch_threads
+from core.cli import positive_float, positive_int
+from core.solve import ProgressBar, game_document, torch_threads
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,11 +20,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Continue a run recorded with `solve --run-dir` from its last checkpoint, "
                                    "to the end of its epoch budget, recording into the same folder.")
     p.add_argument("run_dir", help="the run folder (e.g. runs/20250101-120000-gf-dueling-seed0)")
-    p.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
+    p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
                    help="stop after S seconds (the run stays resumable)")
-    p.add_argument("--checkpoint-every", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--checkpoint-every", type=positive_int, default=None, metavar="N",
                    help="epochs between checkpoints (default: the run's own)")
-    p.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", default=None, help="result JSON path (default: print a summary only)")
     p.set_defaults(handler=_resume)
@@ -31,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser("runs", help="list recent recorded runs",
                        description="List the most recently modified run folders under ROOT.")
     r.add_argument("root", nargs="?", default="runs", help="folder holding the run folders (default runs)")
-    r.add_argument("--limit", type=_positive_int, default=10, help="how many (default 10)")
+    r.add_argument("--limit", type=positive_int, default=10, help="how many (default 10)")
     r.add_argument("--json", action="store_true", help="one JSON object per run instead of a table")
     r.set_defaults(handler=_list)
 

@@ -21,6 +21,7 @@ from core.atomic import write_text_atomic
 from core.events import Snapshot, route_energy
 from core.params import GameParams, UavParams, chp_defaults, nop_defaults
 from core.scenario import Scenario, ScenarioError, paper_scenario
+from core.cli import positive_float, positive_int
 
 RL_ALGORITHMS = ("gf-dqn", "gf-dueling", "dqn", "dueling")
 ALGORITHM_CHOICES = (*RL_ALGORITHMS, "reference")
@@ -174,26 +175,6 @@ class ProgressBar:
         self._bar.close()
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (v > 0 and np.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return v
-
-
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("solve", help="solve one instance with one algorithm",
                        description="Solve one instance and write the result JSON.")
@@ -203,22 +184,22 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
                         "(the paper's baselines); reference: PyVRP near-optimal route")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--epochs", type=_positive_int, default=None, help="NOP epoch budget (default 4000, Table 1)")
-    p.add_argument("--rounds", type=_positive_int, default=None, help="game rounds (default 5)")
-    p.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
+    p.add_argument("--epochs", type=positive_int, default=None, help="NOP epoch budget (default 4000, Table 1)")
+    p.add_argument("--rounds", type=positive_int, default=None, help="game rounds (default 5)")
+    p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
                    help="wall-clock limit in seconds (reference: PyVRP search time, default 10)")
-    p.add_argument("--lr-nop", type=_positive_float, default=None, help="NOP learning rate (default Table 1)")
-    p.add_argument("--lr-chp", type=_positive_float, default=None, help="CHP learning rate (default 0.001)")
+    p.add_argument("--lr-nop", type=positive_float, default=None, help="NOP learning rate (default Table 1)")
+    p.add_argument("--lr-chp", type=positive_float, default=None, help="CHP learning rate (default 0.001)")
     p.add_argument("--nop-reward", choices=("negative_distance", "paper"), default=None,
                    help="NOP reward: -d / mean leg (default) or eq (12) P_flight / d")
-    p.add_argument("--threads", type=_positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
     p.add_argument("--history", action="store_true", help="include the per-epoch history in the result")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", default=None, help="result JSON path (default: print a summary only)")
     p.add_argument("--run-dir", default=None, metavar="DIR",
                    help="record the run in a new folder under DIR (config, history, best route, checkpoints); "
                         "continue a killed run with `python -m core resume DIR/<run>`")
-    p.add_argument("--checkpoint-every", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--checkpoint-every", type=positive_int, default=None, metavar="N",
                    help="epochs between checkpoints of a recorded run (default 200)")
     p.set_defaults(handler=_run)
 

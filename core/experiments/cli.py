@@ -32,29 +32,10 @@ from core.experiments.protocol import (
 )
 from core.experiments.runner import SweepResult, check_ray_address, default_workers, run_sweep
 from core.params import GameParams
+from core.cli import positive_float, positive_int
 
 EXPERIMENTS = ("table2", "table3", "scaling")
 DEFAULT_SEEDS = {"table2": 5, "table3": 5, "scaling": 3}
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return v
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (v > 0 and v < float("inf")):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
 
 
 def _cluster_list(text: str) -> tuple[int, ...]:
@@ -76,19 +57,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("name", choices=EXPERIMENTS,
                    help="table2: G-F DQN vs DQN; table3: G-F Dueling vs Dueling (both at Table 1's three NOP "
                         "learning rates); scaling: K = 10..100 clusters, G-F Dueling vs Dueling")
-    p.add_argument("--seeds", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--seeds", type=positive_int, default=None, metavar="N",
                    help="seeds 0..N-1, each its own generated scenario (default 5; scaling 3)")
-    p.add_argument("--epochs", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--epochs", type=positive_int, default=None, metavar="N",
                    help=f"NOP epoch budget of every run (default Table 1's {GameParams().nop_epochs})")
     p.add_argument("--out", type=Path, default=None, help="output folder (default results/<name>)")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    where.add_argument("--workers", type=positive_int, default=None, metavar="N",
                        help=f"local worker processes (default os.cpu_count() = {default_workers()}; 1 = sequential)")
     where.add_argument("--ray", default=None, metavar="ADDRESS",
                        help="run the jobs as Ray tasks on the cluster at ADDRESS ('auto' = the one this machine "
                             "belongs to, 'local' = start a private one here); needs the 'ray' extra, and this "
                             "package installed on the cluster's nodes")
-    p.add_argument("--ref-time-limit", type=_positive_float, default=10.0, metavar="S",
+    p.add_argument("--ref-time-limit", type=positive_float, default=10.0, metavar="S",
                    help="PyVRP search time of each reference (s, default 10)")
     p.add_argument("--clusters", type=_cluster_list, default=None, metavar="K,K,...",
                    help=f"scaling only: cluster counts (default {','.join(map(str, SCALING_CLUSTERS))})")
