@@ -12,14 +12,14 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from core.networks import BatchedQNetwork, masked_argmax, masked_max
+from core.networks import BatchedQNetwork, DeepQLearner, masked_argmax, masked_max
 from core.params import AgentParams
 from core.replay import ReplayBuffer
 from core.scenario import Scenario
 from core.schedule import AnnealedEpsilon
 
 
-class ClusterHeadProcessor:
+class ClusterHeadProcessor(DeepQLearner):
     """K deep Q-learners (DQN or Dueling) stepping together; one forward pass serves all K choosers."""
 
     LEARNING_STARTS = 32
@@ -192,15 +192,4 @@ class ClusterHeadProcessor:
             y = r + p.gamma * v_next
             q = self.online(xs).gather(2, torch.from_numpy(a.T.copy())[..., None])[..., 0]
             loss = torch.nn.functional.smooth_l1_loss(q, y)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.optimizer.step()
-        self.learn_steps += 1
-        if self.learn_steps % p.target_update_interval == 0:
-            self.target.load_state_dict(self.online.state_dict())
-        self.last_loss = float(loss.detach())
-        return self.last_loss
-
-    def set_learning_rate(self, lr: float) -> None:
-        for g in self.optimizer.param_groups:
-            g["lr"] = lr
+        return self.apply_loss(loss)

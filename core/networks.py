@@ -82,3 +82,27 @@ def masked_max(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     """max over the last axis among valid entries; rows with no valid entry give 0."""
     m = torch.where(mask, q, torch.tensor(-torch.inf, dtype=q.dtype)).max(dim=-1).values
     return torch.where(torch.isfinite(m), m, torch.zeros_like(m))
+
+
+class DeepQLearner:
+    """What the CHP and the NOP share: an online and a target network, an optimiser and the update step.
+
+    Subclasses set ``online``, ``target``, ``optimizer``, ``params`` (an ``AgentParams``),
+    ``learn_steps`` and ``last_loss``.
+    """
+
+    def apply_loss(self, loss: torch.Tensor) -> float:
+        """One gradient step on ``loss``; copies the online network to the target every NI steps."""
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        self.learn_steps += 1
+        if self.learn_steps % self.params.target_update_interval == 0:
+            self.target.load_state_dict(self.online.state_dict())
+        self.last_loss = float(loss.detach())
+        return self.last_loss
+
+    def set_learning_rate(self, lr: float) -> None:
+        """Change the learning rate in place (the optimiser's param groups); training goes on."""
+        for g in self.optimizer.param_groups:
+            g["lr"] = lr

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from core.networks import QNetwork, masked_argmax, masked_max
+from core.networks import DeepQLearner, QNetwork, masked_argmax, masked_max
 from core.params import AgentParams
 from core.replay import ReplayBuffer
 from core.schedule import AnnealedEpsilon
@@ -113,7 +113,7 @@ class NavigationOrderEnv(gym.Env):
         return self._pos
 
 
-class NavigationOrderProcessor:
+class NavigationOrderProcessor(DeepQLearner):
     """The NOP's learner: a (Dueling) DQN with replay and a target network, ε-greedy on the tour MDP.
 
     ``run_episodes(n)`` flies n tours in lockstep (one batched forward per move for all n) and takes one
@@ -222,15 +222,4 @@ class NavigationOrderProcessor:
             y = torch.from_numpy(r.astype(np.float32)) + p.gamma * v_next * torch.from_numpy(~last)
         q = self.online(s).gather(1, torch.from_numpy(act)[:, None])[:, 0]
         loss = torch.nn.functional.smooth_l1_loss(q, y)
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.optimizer.step()
-        self.learn_steps += 1
-        if self.learn_steps % p.target_update_interval == 0:
-            self.target.load_state_dict(self.online.state_dict())
-        self.last_loss = float(loss.detach())
-        return self.last_loss
-
-    def set_learning_rate(self, lr: float) -> None:
-        for g in self.optimizer.param_groups:
-            g["lr"] = lr
+        return self.apply_loss(loss)
