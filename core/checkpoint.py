@@ -39,7 +39,7 @@ CHECKPOINT_VERSION = 1
 GAME_ATTRIBUTES = (
     "heads", "order", "best_heads", "best_order", "best_length", "round", "phase", "epoch", "chp_epochs",
     "nop_epochs", "equilibrium", "done", "chp_utility", "nop_utility",
-    "_phase_best", "_window", "_phase_epochs", "_utilities", "_wall",
+    "_phase_best", "_window", "_phase_epochs", "_utilities", "_wall", "equilibria", "_candidates",
 )
 """``StackelbergGame`` attributes saved as they are (arrays, numbers, tuples, lists)."""
 

@@ -116,7 +116,7 @@ class Snapshot:
     nop_utility: float
     """NOP's utility at the end of its last phase (1/J)."""
     equilibrium: bool
-    """True once neither partner's utility changed by more than the tolerance over a round."""
+    """True once neither partner's utility changed by more than the tolerance over a round (at least once)."""
     done: bool
     paused: bool
     steps_per_s: float
@@ -131,6 +131,8 @@ class Snapshot:
     notice: str | None = None
     """Set when the last command was refused (bad value); the game goes on unchanged."""
     central_heads: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    equilibria: int = 0
+    """Nash equilibria reached so far (the game plays on from a perturbed copy after each, budget allowing)."""
 
     def energy(self, tour_length: float | np.ndarray) -> float | np.ndarray:
         """E_total (J) of routes with these horizontal lengths, under the snapshot's UAV and height.

@@ -4,7 +4,9 @@ A game round is a CHP phase (the visiting order fixed, the K choosers train unti
 improving) followed by a NOP phase (the sinks fixed, the NOP trains for its share of the epoch budget).
 Each partner hands the other its result: the CHP its sinks, the NOP its visiting order. The game ends at a
 Nash equilibrium (neither partner's utility changed by more than ``tolerance`` over a round) or when the
-NOP's epoch budget is spent. The baselines of section 5.1 are the same loop with the CHP switched off and
+NOP's epoch budget is spent; with ``restart_at_equilibrium`` it plays on from a perturbed copy of the best
+route while budget is left. With ``local_search`` each partner's answer is finished by local search
+(``core.localsearch``): the learners propose, the local search polishes, the game keeps the best. The baselines of section 5.1 are the same loop with the CHP switched off and
 the sinks fixed to the central nodes.
 
 ``step()`` runs one epoch and publishes a ``Snapshot`` to every listener; ``post()`` (thread-safe) queues a
@@ -29,6 +31,7 @@ from core.events import (
     Command, History, HistoryView, Pause, Resume, SetAgentParam, SetEpsilonGrowth, SetFlightHeight,
     SetLearningRate, SetUavParams, Snapshot, Stop, StepRound, route_energy,
 )
+from core.localsearch import best_heads, double_bridge, improve_order
 from core.nop import NavigationOrderEnv, NavigationOrderProcessor
 from core.params import AgentParams, GameParams, UavParams, chp_defaults, nop_defaults
 from core.scenario import Scenario
@@ -64,6 +67,9 @@ class GameResult:
     nop_epochs: int
     rounds: int
     equilibrium: bool
+    """The game reached a Nash equilibrium (at least once, when it plays on from perturbed ones)."""
+    equilibria: int
+    """Nash equilibria reached (more than one only with ``restart_at_equilibrium``)."""
     wall_s: float
     env_steps: int
     history: HistoryView
@@ -126,6 +132,7 @@ class StackelbergGame:
         self.phase: Literal["CHP", "NOP"] = "CHP"
         self.epoch = self.chp_epochs = self.nop_epochs = 0
         self.equilibrium = False
+        self.equilibria = 0
         self.done = False
         self.paused = False
         self.error: str | None = None
@@ -205,7 +212,8 @@ class StackelbergGame:
                                                                                       self.best_order)),
             energy_j=float(route_energy(s, self.uav, self.best_length)), epochs=self.epoch,
             chp_epochs=self.chp_epochs, nop_epochs=self.nop_epochs, rounds=self.round + (0 if self.done else 1),
-            equilibrium=self.equilibrium, wall_s=self._wall, env_steps=self.env_steps, history=self.history.view())
+            equilibrium=self.equilibrium or self.equilibria > 0,
+            equilibria=self.equilibria + int(self.equilibrium), wall_s=self._wall, env_steps=self.env_steps, history=self.history.view())
 
     def snapshot(self) -> Snapshot:
         """An immutable picture of the game now."""
@@ -223,10 +231,12 @@ class StackelbergGame:
             heads=self.heads.copy(), order=self.order.copy(),
             tour_length=self.scenario.tour_length(self.heads, self.order), best_heads=self.best_heads.copy(),
             best_order=self.best_order.copy(), best_tour_length=float(self.best_length),
-            chp_utility=self.chp_utility, nop_utility=self.nop_utility, equilibrium=self.equilibrium,
+            chp_utility=self.chp_utility, nop_utility=self.nop_utility,
+            equilibrium=self.equilibrium or self.equilibria > 0,
             done=self.done, paused=self.paused, steps_per_s=rate, learning_rate_chp=chp_lr,
             learning_rate_nop=nop_opt, epsilon_growth_chp=self.eps_chp.growth, epsilon_growth_nop=self.eps_nop.growth,
-            history=self.history.view(), error=self.error, notice=self.notice, central_heads=self.scenario.central_nodes.copy())
+            history=self.history.view(), error=self.error, notice=self.notice, central_heads=self.scenario.central_nodes.copy(),
+            equilibria=self.equilibria + int(self.equilibrium))
 
     def fail(self, message: str) -> None:
         """Mark the game as stopped by an error (the dashboard's training thread calls this)."""
@@ -239,6 +249,7 @@ class StackelbergGame:
     def _begin_round(self) -> None:
         self._phase_best: tuple[float, np.ndarray, np.ndarray] | None = None
         self._window: list[float] = []
+        self._candidates: dict[str, tuple[float, np.ndarray]] = {}  # CHP sink sets seen, for the look-ahead
         self._phase_epochs = 0
         if self.plays_chp:
             self.phase = "CHP"
@@ -270,6 +281,9 @@ class StackelbergGame:
         greedy_length = s.tour_length(greedy_heads, self.order)
         self._consider(new_heads, self.order, length)
         self._consider(greedy_heads, self.order, greedy_length)
+        if self.params.local_search:
+            for h, ln in ((new_heads, length), (greedy_heads, greedy_length)):
+                self._candidates.setdefault(h.tobytes().hex(), (ln, h.copy()))
         self.heads = greedy_heads
         self.chp_epochs += 1
         self._phase_epochs += 1
@@ -279,7 +293,9 @@ class StackelbergGame:
         window = self._window[-p:]
         converged = len(self._window) >= p and (max(window) - min(window)) <= self.params.tolerance * min(window)
         if converged or self._phase_epochs >= self.params.chp_max_epochs:
-            _, self.heads, _ = self._phase_best
+            if self.params.local_search:
+                self._anticipate()
+            _, self.heads, self.order = self._phase_best
             self.chp.state = self.chp.local_index(self.heads)
             self.chp_utility = self._utility(s.tour_length(self.heads, self.order))
             self._begin_nop()
@@ -295,8 +311,11 @@ class StackelbergGame:
         greedy = self.nop.greedy_order()
         greedy_length = s.tour_length(self.heads, greedy)
         self._consider(self.heads, greedy, greedy_length)
-        for order in orders:
-            length = s.tour_length(self.heads, order)
+        lengths = [s.tour_length(self.heads, order) for order in orders]
+        if self.params.local_search:
+            ranked = np.argsort(lengths)[: self.params.local_search_tours]
+            self._polish([greedy, *(orders[i] for i in ranked)])
+        for order, length in zip(orders, lengths):
             self._consider(self.heads, order, length)
             self.nop_epochs += 1
             self._phase_epochs += 1
@@ -304,6 +323,31 @@ class StackelbergGame:
         self.order = greedy
         if self._phase_epochs >= quota:
             self._end_round()
+
+    def _anticipate(self) -> None:
+        """The leader's look-ahead: price its best candidate sink sets by the NOP's polished reply."""
+        s = self.scenario
+        exact = best_heads(s, self.order)
+        self._consider(exact, self.order, s.tour_length(exact, self.order))
+        best = self._phase_best
+        ranked = sorted(self._candidates.values(), key=lambda c: c[0])[: self.params.local_search_candidates]
+        for _, heads in [(0.0, exact), *ranked]:
+            order = improve_order(s.head_distances(heads), self.order, s.has_base)
+            heads = best_heads(s, order)
+            length = s.tour_length(heads, order)
+            if length < best[0] - 1e-9:
+                best = (length, heads, order)
+        self._candidates = {}
+        if best[0] < self._phase_best[0] - 1e-9:
+            self._consider(best[1], best[2], best[0])
+            self.order = best[2]  # the NOP starts its phase from the reply the leader anticipated
+
+    def _polish(self, orders: list[np.ndarray]) -> None:
+        """The NOP's local search: 2-opt and Or-opt on its tours with the sinks fixed."""
+        d = self.nop.env.distances
+        for order in orders:
+            better = improve_order(d, order, self.scenario.has_base)
+            self._consider(self.heads, better, self.scenario.tour_length(self.heads, better))
 
     def _end_round(self) -> None:
         _, _, self.order = self._phase_best
@@ -317,9 +361,16 @@ class StackelbergGame:
         if self._pause_at_round_end:
             self._pause_at_round_end = False
             self.paused = True
-        if self.equilibrium or self.round + 1 >= self.params.rounds or self.nop_epochs >= self.params.nop_epochs:
+        out_of_budget = self.round + 1 >= self.params.rounds or self.nop_epochs >= self.params.nop_epochs
+        if out_of_budget or (self.equilibrium and not self.params.restart_at_equilibrium):
             self.done = True
             return
+        if self.equilibrium:  # play on from a perturbed copy of the best route (see Model notes)
+            self.equilibria += 1
+            self.equilibrium = False
+            self._utilities = []
+            self.heads, self.order = self.best_heads.copy(), double_bridge(self.best_order, self.rng,
+                                                                           fixed_first=not self.scenario.has_base)
         self.round += 1
         self._begin_round()
 

@@ -181,6 +181,17 @@ class GameParams:
     chp_all_actions: bool = True
     """CHP learns the value of every candidate head of a chooser from each sample (it can price them all
     from the NOP's order), not only of the head it tried. False: the plain one-action DQN update."""
+    local_search: bool = True
+    """Each partner's answer is finished by local search (Model note 15): the NOP's tours by 2-opt and Or-opt
+    with the sinks fixed, the CHP's sinks by the exact best sinks for the order and a look-ahead that prices
+    its best candidate sink sets by the NOP's polished reply. False: the paper's learners alone."""
+    local_search_candidates: int = 8
+    """Best distinct sink sets of a CHP phase priced in the look-ahead (0: only the exact best sinks)."""
+    local_search_tours: int = 16
+    """Shortest tours of each lockstep batch that the NOP's local search polishes (plus the greedy one)."""
+    restart_at_equilibrium: bool = True
+    """At a Nash equilibrium with budget left, play on from a perturbed copy (a double-bridge kick of the
+    order) of the best route instead of stopping (Model note 16). False: stop at the first equilibrium."""
     double_q: bool = False
     """Use the double-DQN target (online argmax, target value) instead of the plain max."""
 
@@ -194,3 +205,12 @@ class GameParams:
                "in [0, 1)")
         _check(self.nop_reward in ("negative_distance", "paper"), "nop_reward", self.nop_reward,
                "'negative_distance' or 'paper'")
+        _positive_int("local_search_candidates", self.local_search_candidates, minimum=0)
+        _positive_int("local_search_tours", self.local_search_tours, minimum=0)
+        for name in ("local_search", "restart_at_equilibrium", "chp_all_actions", "double_q"):
+            _check(isinstance(getattr(self, name), bool), name, getattr(self, name), "True or False")
+
+    @classmethod
+    def paper_method(cls, **changes: Any) -> GameParams:
+        """The paper's learners alone: no local search, and the game stops at its first Nash equilibrium."""
+        return cls(**{"local_search": False, "restart_at_equilibrium": False, **changes})

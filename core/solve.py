@@ -142,8 +142,10 @@ def game_summary(game) -> dict[str, Any]:
     """The training figures of a ``StackelbergGame`` that a result document carries besides the route."""
     res = game.result()
     return {"epochs": res.epochs, "chp_epochs": res.chp_epochs, "nop_epochs": res.nop_epochs,
-            "rounds": res.rounds, "equilibrium": bool(res.equilibrium), "env_steps": res.env_steps,
-            "train_wall_s": res.wall_s, "learning_rate_nop": game.nop.params.learning_rate,
+            "rounds": res.rounds, "equilibrium": bool(res.equilibrium),
+            "equilibria": res.equilibria, "env_steps": res.env_steps,
+            "train_wall_s": res.wall_s, "local_search": game.params.local_search,
+            "restart_at_equilibrium": game.params.restart_at_equilibrium, "learning_rate_nop": game.nop.params.learning_rate,
             "learning_rate_chp": game.chp.params.learning_rate if game.chp is not None else None}
 
 
@@ -192,6 +194,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lr-chp", type=positive_float, default=None, help="CHP learning rate (default 0.001)")
     p.add_argument("--nop-reward", choices=("negative_distance", "paper"), default=None,
                    help="NOP reward: -d / mean leg (default) or eq (12) P_flight / d")
+    p.add_argument("--no-local-search", action="store_true",
+                   help="the paper's learners alone: no 2-opt/Or-opt or exact-sink polishing (Model note 15)")
+    p.add_argument("--stop-at-equilibrium", action="store_true",
+                   help="end at the first Nash equilibrium instead of playing on from a perturbed copy")
+    p.add_argument("--paper-method", action="store_true",
+                   help="both of the above: the method exactly as the paper describes it")
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
     p.add_argument("--history", action="store_true", help="include the per-epoch history in the result")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -213,6 +221,10 @@ def _run(args: argparse.Namespace) -> int:
         changes["rounds"] = args.rounds
     if args.nop_reward is not None:
         changes["nop_reward"] = args.nop_reward
+    if args.no_local_search or args.paper_method:
+        changes["local_search"] = False
+    if args.stop_at_equilibrium or args.paper_method:
+        changes["restart_at_equilibrium"] = False
     if changes:
         game = dataclasses.replace(game, **changes)
     bar = None
@@ -228,7 +240,8 @@ def _run(args: argparse.Namespace) -> int:
             bar.close()
     if args.out:
         write_text_atomic(args.out, json.dumps(doc, indent=1))
-    eq = " (Nash equilibrium)" if doc.get("equilibrium") else ""
+    n_eq = doc.get("equilibria", 0)
+    eq = (f" (Nash equilibrium{f', {n_eq} reached' if n_eq > 1 else ''})" if doc.get("equilibrium") else "")
     print(f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
           f"energy {doc['energy_j']:,.0f} J, {doc['epochs']} epochs{eq}, {doc['wall_s']:.1f} s"
           + (f" -> {args.out}" if args.out else "") + (f" (run {doc['run_dir']})" if doc.get("run_dir") else ""))

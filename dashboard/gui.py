@@ -117,7 +117,9 @@ def status_markdown(snapshot: Snapshot | None, build_error: str | None = None) -
         f"ε now: **{eps_now:.3f}** (CHP {s.epsilon_chp:.3f} · NOP {s.epsilon_nop:.3f})",
         f"Best energy: **{format_energy(s.best_energy_j)}** (tour {format_length(s.best_tour_length, metric)})"
         f" · current {format_energy(s.energy_j)}",
-        f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**",
+        f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
+        + (f" ({s.equilibria}; playing on from a perturbed copy)" if s.equilibria > 1 or
+           (s.equilibria and not s.done) else ""),
         f"Steps/s: **{s.steps_per_s:,.0f}** · LR_CHP {format_rate(s.learning_rate_chp)}"
         f" · LR_NOP {format_rate(s.learning_rate_nop)}",
     ]
@@ -235,8 +237,16 @@ class ControlPanel:
             self.seed = gui.add_number("Seed", int(settings.seed), step=1)
             self.nop_epochs = gui.add_number("NOP epoch budget", int(settings.game.nop_epochs), step=1)
             self.rounds = gui.add_number("Game rounds", int(settings.game.rounds), step=1)
+            self.local_search = gui.add_checkbox(
+                "Local search", bool(settings.game.local_search),
+                hint="Finish each partner's answer by 2-opt/Or-opt and exact sinks (off: the paper's learners alone)",
+            )
+            self.play_on = gui.add_checkbox(
+                "Play on after an equilibrium", bool(settings.game.restart_at_equilibrium),
+                hint="Restart from a perturbed copy of the best route while budget is left (off: stop at the first)",
+            )
             gui.add_markdown(
-                "Algorithm, seed, budget and rounds apply on **Reset** (or Start after the end)."
+                "Algorithm, seed, budget, rounds and the two switches apply on **Reset** (or Start after the end)."
             )
             self.run_message = gui.add_markdown("")
         with tabs.add_tab("Learning", viser.Icon.BRAIN):
@@ -442,7 +452,7 @@ class ControlPanel:
         self.step_round.on_click(lambda e: app.post(StepRound()))
         self.reset.on_click(self._on_reset)
         self.algo.on_update(self._guarded(self._on_algo))
-        for handle in (self.seed, self.nop_epochs, self.rounds):
+        for handle in (self.seed, self.nop_epochs, self.rounds, self.local_search, self.play_on):
             handle.on_update(self._guarded(self._on_run_settings))
         for partner in ("CHP", "NOP"):
             slider, number = self.lr[partner]
@@ -497,6 +507,8 @@ class ControlPanel:
             self.app.settings.game,
             nop_epochs=_as_int(self.nop_epochs.value, "nop_epochs"),
             rounds=_as_int(self.rounds.value, "rounds"),
+            local_search=bool(self.local_search.value),
+            restart_at_equilibrium=bool(self.play_on.value),
         )  # validates
         self.app.update_settings(seed=seed, game=game)
 

@@ -73,18 +73,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="PyVRP search time of each reference (s, default 10)")
     p.add_argument("--clusters", type=_cluster_list, default=None, metavar="K,K,...",
                    help=f"scaling only: cluster counts (default {','.join(map(str, SCALING_CLUSTERS))})")
+    p.add_argument("--local-search", action="store_true",
+                   help="play the default game (local search, play on after an equilibrium) instead of the "
+                        "paper's method alone, which the paper's tables measure (Model notes 15-16)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(handler=run_experiment)
 
 
 def build_jobs(args: argparse.Namespace) -> list[JobSpec]:
     seeds = args.seeds or DEFAULT_SEEDS[args.name]
+    game = GameParams() if getattr(args, "local_search", False) else None
     if args.name == "scaling":
         return scaling_jobs(args.clusters or SCALING_CLUSTERS, seeds, epochs=args.epochs,
-                            ref_time_limit_s=args.ref_time_limit)
+                            ref_time_limit_s=args.ref_time_limit, game=game)
     if args.clusters is not None:
         raise CliError("--clusters applies to the scaling experiment only")
-    return table_jobs(TABLES[args.name], seeds, epochs=args.epochs, ref_time_limit_s=args.ref_time_limit)
+    return table_jobs(TABLES[args.name], seeds, epochs=args.epochs, ref_time_limit_s=args.ref_time_limit,
+                      game=game)
 
 
 def run_experiment(args: argparse.Namespace) -> int:

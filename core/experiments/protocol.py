@@ -222,7 +222,8 @@ def seed_list(seeds: int | Sequence[int]) -> list[int]:
 
 
 def _game(game: GameParams | None, epochs: int | None) -> GameParams:
-    game = game or GameParams()
+    """The experiments measure the paper's learners, so they default to its method (no local search)."""
+    game = game or GameParams.paper_method()
     return game if epochs is None else dataclasses.replace(game, nop_epochs=int(epochs))
 
 
