@@ -4,6 +4,7 @@
     python bench/bench_core.py --part gtsplib   # shared GTSPLIB instances of 76-200 nodes: gap to the optimum
     python bench/bench_core.py --part unseen    # new WSN-like instances (20-30 clusters, equal / mixed sizes)
     python bench/bench_core.py --part reward --seeds 3   # NOP reward: eq (12) vs negative distance
+    add --paper-method to any part: the paper's learners alone (no local search, stop at the first equilibrium)
 
 Every run uses the default settings (no per-instance tuning), one torch thread, runs one after another.
 """
@@ -22,11 +23,13 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from core.gtsplib import KNOWN_OPTIMA, read_gtsp  # noqa: E402
+from core.params import GameParams  # noqa: E402
 from core.reference import solve_reference  # noqa: E402
 from core.scenario import Scenario, paper_scenario  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
 
 INSTANCES = Path(__file__).resolve().parents[2] / "shared" / "instances"
+GAME = GameParams()  # set from --paper-method
 
 
 def peak_rss_mib() -> float:
@@ -58,8 +61,8 @@ def part_paper(seeds: int, ref_time: float, algo: str) -> None:
     gaps, walls, rates = [], [], []
     for seed in range(seeds):
         s = paper_scenario(seed)
-        gf = solve(s, algo, seed)
-        base = solve(s, "dueling", seed)
+        gf = solve(s, algo, seed, game=GAME)
+        base = solve(s, "dueling", seed, game=GAME)
         ref_doc = solve(s, "reference", seed, time_limit_s=ref_time)
         gap = (gf["tour_length"] / ref_doc["tour_length"] - 1) * 100
         rate = gf["env_steps"] / gf["train_wall_s"]
@@ -74,23 +77,27 @@ def part_paper(seeds: int, ref_time: float, algo: str) -> None:
 
 
 def part_gtsplib(ref_time: float, algo: str, lo: int, hi: int) -> None:
-    print(row("instance", "nodes", "sets", "optimum", algo, "gap %", "wall s", "PyVRP", "PyVRP gap %"))
-    print(row(*["---"] * 9))
+    print(row("instance", "nodes", "sets", "optimum", algo, "gap %", "wall s", "PyVRP", "PyVRP gap %",
+              "reference", "reference gap %"))
+    print(row(*["---"] * 11))
     gaps, ref_gaps = [], []
     for path in sorted(INSTANCES.glob("*.gtsp"), key=lambda p: int("".join(filter(str.isdigit, p.stem[2:])) or 0)):
         s = read_gtsp(path)
         if not lo <= s.num_sensors <= hi:
             continue
         opt = KNOWN_OPTIMA[s.name]
-        gf = solve(s, algo, 0)
+        gf = solve(s, algo, 0, game=GAME)
         ref = solve_reference(s, time_limit_s=ref_time, seed=0)
         gap = (gf["tour_length"] / opt - 1) * 100
         ref_gap = (ref.tour_length / opt - 1) * 100
+        pyvrp_gap = (ref.pyvrp_tour_length / opt - 1) * 100
         gaps.append(gap)
         ref_gaps.append(ref_gap)
         print(row(s.name, s.num_sensors, s.num_clusters, opt, f"{gf['tour_length']:.0f}", f"{gap:.2f}",
-                  f"{gf['wall_s']:.1f}", f"{ref.tour_length:.0f}", f"{ref_gap:.2f}"), flush=True)
-    print(f"\nmedian gap {algo} {statistics.median(gaps):.2f} %, PyVRP {statistics.median(ref_gaps):.2f} %")
+                  f"{gf['wall_s']:.1f}", f"{ref.pyvrp_tour_length:.0f}", f"{pyvrp_gap:.2f}",
+                  f"{ref.tour_length:.0f}", f"{ref_gap:.2f}"), flush=True)
+    print(f"\nmedian gap {algo} {statistics.median(gaps):.2f} % (max {max(gaps):.2f}), reference "
+          f"{statistics.median(ref_gaps):.2f} % (max {max(ref_gaps):.2f})")
 
 
 def part_unseen(ref_time: float, algo: str, seeds: int) -> None:
@@ -100,7 +107,7 @@ def part_unseen(ref_time: float, algo: str, seeds: int) -> None:
     for seed in range(seeds):
         for clusters, mixed in ((20, False), (25, True), (30, False), (30, True)):
             s = wsn_instance(seed, clusters, mixed)
-            gf = solve(s, algo, seed)
+            gf = solve(s, algo, seed, game=GAME)
             ref = solve_reference(s, time_limit_s=ref_time, seed=seed)
             gap = (gf["tour_length"] / ref.tour_length - 1) * 100
             gaps.append(gap)
@@ -113,7 +120,6 @@ def part_reward(ref_time: float, algo: str, seeds: int) -> None:
     """The NOP reward: eq (12) P_flight / d against -d / mean leg, same seeds, same budget."""
     import dataclasses
 
-    from core.params import GameParams
 
     print(row("seed", "reward", "energy J", "gap %", "wall s"))
     print(row(*["---"] * 5))
@@ -122,7 +128,7 @@ def part_reward(ref_time: float, algo: str, seeds: int) -> None:
         s = paper_scenario(seed)
         ref = solve_reference(s, time_limit_s=ref_time, seed=seed)
         for reward in gaps:
-            doc = solve(s, algo, seed, game=dataclasses.replace(GameParams(), nop_reward=reward))
+            doc = solve(s, algo, seed, game=dataclasses.replace(GAME, nop_reward=reward))
             gap = (doc["tour_length"] / ref.tour_length - 1) * 100
             gaps[reward].append(gap)
             print(row(seed, reward, f"{doc['energy_j']:,.0f}", f"{gap:.2f}", f"{doc['wall_s']:.1f}"), flush=True)
@@ -136,9 +142,14 @@ def main() -> None:
     ap.add_argument("--algo", default="gf-dueling")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--ref-time", type=float, default=10.0, help="PyVRP search time per instance (s)")
+    ap.add_argument("--paper-method", action="store_true",
+                    help="the paper's learners alone (no local search, stop at the first equilibrium)")
     ap.add_argument("--min-nodes", type=int, default=76)
     ap.add_argument("--max-nodes", type=int, default=200)
     args = ap.parse_args()
+    global GAME
+    GAME = GameParams.paper_method() if args.paper_method else GameParams()
+    print(f"game: {'paper method' if args.paper_method else 'default (local search, play on)'}")
     torch_threads(1)
     t0 = time.perf_counter()
     if args.part == "paper":

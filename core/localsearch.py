@@ -168,3 +168,21 @@ def double_bridge(order: np.ndarray, rng: np.random.Generator, fixed_first: bool
         return order.copy()
     a, b, c = np.sort(rng.choice(np.arange(lo + 1, n), size=3, replace=False))
     return np.concatenate([order[:a], order[b:c], order[a:b], order[c:]])
+
+
+def descend(scenario, heads: np.ndarray, order: np.ndarray, fixed_heads: bool = False
+            ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Alternate the two best replies (order by ``improve_order``, sinks by ``best_heads``) to a fixed point.
+
+    Returns (heads, order, tour length), never longer than the route given. ``fixed_heads``: order only.
+    """
+    heads = np.asarray(heads, dtype=np.int64)
+    order = np.asarray(order, dtype=np.int64)
+    length = scenario.tour_length(heads, order)
+    while True:
+        new_order = improve_order(scenario.head_distances(heads), order, scenario.has_base)
+        new_heads = heads if fixed_heads else best_heads(scenario, new_order)
+        new_length = scenario.tour_length(new_heads, new_order)
+        if new_length >= length - EPS * max(1.0, abs(length)):
+            return heads, order, length
+        heads, order, length = new_heads, new_order, new_length

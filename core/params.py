@@ -185,9 +185,9 @@ class GameParams:
     """Each partner's answer is finished by local search (Model note 15): the NOP's tours by 2-opt and Or-opt
     with the sinks fixed, the CHP's sinks by the exact best sinks for the order and a look-ahead that prices
     its best candidate sink sets by the NOP's polished reply. False: the paper's learners alone."""
-    local_search_candidates: int = 8
+    local_search_candidates: int = 128
     """Best distinct sink sets of a CHP phase priced in the look-ahead (0: only the exact best sinks)."""
-    local_search_tours: int = 16
+    local_search_tours: int = 4
     """Shortest tours of each lockstep batch that the NOP's local search polishes (plus the greedy one)."""
     restart_at_equilibrium: bool = True
     """At a Nash equilibrium with budget left, play on from a perturbed copy (a double-bridge kick of the

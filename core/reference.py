@@ -11,6 +11,11 @@ node), so the solver visits exactly one node of each cluster.
 PyVRP works on integer edge weights. "euc_2d" and integral "explicit" instances use their own integers;
 "euclidean" instances (metres, floats) are scaled to integer millimetres. The reported ``tour_length`` is
 always recomputed with :meth:`Scenario.tour_length` in the instance's own convention.
+
+PyVRP's best route is then finished by ``core.localsearch.descend`` (2-opt/Or-opt on the order and the exact
+best sinks for it, alternated to a fixed point): on 39rat195 PyVRP stops at 859 (0.59 % above the optimum)
+with 10, 20 or 30 s and two seeds, and the descent takes it to 855 (0.12 %). ``pyvrp_tour_length`` keeps
+PyVRP's own figure.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import numpy as np
 import pyvrp
 from pyvrp.stop import MaxRuntime
 
+from core.localsearch import descend
 from core.scenario import Scenario
 
 MILLIMETRES_PER_METRE = 1000
@@ -37,11 +43,12 @@ class ReferenceResult:
         order: (K,) cluster indices in visiting order (from the base station when there is one; a cycle
             starting at the depot cluster when there is not).
         tour_length: ``scenario.tour_length(heads, order)``, in the instance's distance convention.
-        solver_distance: the route's length as PyVRP measured it, in its integer units
-            (``tour_length * weight_scale``, up to the rounding of the weights).
+        solver_distance: PyVRP's route's length as PyVRP measured it, in its integer units
+            (``pyvrp_tour_length * weight_scale``, up to the rounding of the weights).
         weight_scale: integer weight units per distance unit (1, or 1000 for metres -> millimetres).
         iterations: iterations of PyVRP's iterated local search.
-        wall_s: wall-clock time of the whole call (model building and search) (s).
+        wall_s: wall-clock time of the whole call (model building, search, descent) (s).
+        pyvrp_tour_length: PyVRP's route's ``tour_length`` before the descent (>= ``tour_length``).
     """
 
     heads: np.ndarray
@@ -51,6 +58,7 @@ class ReferenceResult:
     weight_scale: int
     iterations: int
     wall_s: float
+    pyvrp_tour_length: float
 
 
 def integer_weights(scenario: Scenario) -> tuple[np.ndarray, int]:
@@ -127,10 +135,13 @@ def solve_reference(
     result = pyvrp.solve(data, stop=MaxRuntime(float(time_limit_s)), seed=int(seed), collect_stats=False,
                          display=False)
     heads, order, solver_distance = _tour(scenario, result, location_node, len(depot_nodes), depot_cluster)
+    pyvrp_length = scenario.tour_length(heads, order)
+    heads, order, length = descend(scenario, heads, order, fixed_heads=heads_allowed is not None)
     return ReferenceResult(
         heads=heads,
         order=order,
-        tour_length=scenario.tour_length(heads, order),
+        tour_length=length,
+        pyvrp_tour_length=pyvrp_length,
         solver_distance=solver_distance,
         weight_scale=scale,
         iterations=int(result.num_iterations),

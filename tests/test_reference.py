@@ -58,7 +58,9 @@ def assert_valid_tour(s: Scenario, r: ReferenceResult) -> None:
     np.testing.assert_array_equal(s.cluster[r.heads], np.arange(k))
     np.testing.assert_array_equal(np.sort(r.order), np.arange(k))
     assert r.tour_length == s.tour_length(r.heads, r.order)
-    assert r.solver_distance / r.weight_scale == pytest.approx(r.tour_length, abs=(k + 1) * 0.5 / r.weight_scale)
+    assert r.solver_distance / r.weight_scale == pytest.approx(r.pyvrp_tour_length,
+                                                               abs=(k + 1) * 0.5 / r.weight_scale)
+    assert r.tour_length <= r.pyvrp_tour_length
     assert r.iterations > 0 and r.wall_s > 0
 
 
