@@ -34,14 +34,17 @@ def main(argv: list[str] | None = None) -> None:
         scenarios = [s for s in scenarios if MIN_NODES <= s.num_sensors <= MAX_NODES]
 
     print(f"PyVRP reference, time limit {args.time_limit:g} s, seed {args.seed}\n")
-    print("| instance | nodes | sets | optimum | found | gap % | wall s | iterations |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("| instance | nodes | sets | optimum | PyVRP | PyVRP gap % | reference (+ descent) | gap % | wall s "
+          "| iterations |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for s in scenarios:
         r = solve_reference(s, time_limit_s=args.time_limit, seed=args.seed)
         optimum = KNOWN_OPTIMA.get(s.name)
         gap = "" if optimum is None else f"{100.0 * (r.tour_length - optimum) / optimum:.2f}"
+        pgap = "" if optimum is None else f"{100.0 * (r.pyvrp_tour_length - optimum) / optimum:.2f}"
         print(f"| {s.name} | {s.num_sensors} | {s.num_clusters} | {optimum if optimum is not None else ''} "
-              f"| {r.tour_length:g} | {gap} | {r.wall_s:.1f} | {r.iterations} |", flush=True)
+              f"| {r.pyvrp_tour_length:g} | {pgap} | {r.tour_length:g} | {gap} | {r.wall_s:.1f} | {r.iterations} |",
+              flush=True)
 
 
 if __name__ == "__main__":

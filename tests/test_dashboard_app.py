@@ -368,3 +368,15 @@ def test_export_plan_downloads_the_best_route(app):
     app.panel.export_format.value = "plan"  # the generated scenario has no lat/lon origin
     app.panel.export_plan.value = True
     assert "geo-referenced" in app.panel.export_message.content
+
+
+def test_local_search_switches_apply_on_reset(app):
+    game = app.trainer.game
+    assert game.params.local_search and game.params.restart_at_equilibrium
+    app.panel.local_search.value = False
+    app.panel.play_on.value = False
+    assert app.settings.game.local_search is False and app.settings.game.restart_at_equilibrium is False
+    assert app.trainer.game is game and game.params.local_search  # the running game is untouched
+    app.reset()
+    wait_for(lambda: app.trainer.game is not game)
+    assert not app.trainer.game.params.local_search and not app.trainer.game.params.restart_at_equilibrium
