@@ -32,7 +32,7 @@ from core.params import AgentParams, GameParams, UavParams
 from core.scenario import Scenario
 
 CHECKPOINT_FORMAT = "uav-wsn-game-checkpoint"
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2  # 2: local search and play-on state (equilibria, _candidates)
 
 # ---------------------------------------------------------------------------------------------- what is saved
 
