@@ -166,3 +166,19 @@ def test_comparison_figure_has_a_panel_per_learning_rate_and_reference_lines(sce
             "central sinks, optimal order (PyVRP)"} <= names
     assert len(fig.layout.annotations) == 3  # one titled panel per learning rate
     assert all(len(t.x) <= 2 * figures.MAX_POINTS for t in fig.data)
+
+
+def test_experiments_play_the_papers_method_unless_local_search_is_asked_for():
+    import argparse
+
+    from core.experiments.cli import build_jobs
+
+    def games(*flags):
+        ns = argparse.Namespace(name="table3", seeds=1, epochs=10, ref_time_limit=1.0, clusters=None,
+                                local_search="--local-search" in flags)
+        return {j.game for j in build_jobs(ns) if j.kind == "train"}
+
+    (paper,) = games()
+    assert not paper.local_search and not paper.restart_at_equilibrium and paper.nop_epochs == 10
+    (default,) = games("--local-search")
+    assert default.local_search and default.restart_at_equilibrium
