@@ -120,7 +120,6 @@ def part_reward(ref_time: float, algo: str, seeds: int) -> None:
     """The NOP reward: eq (12) P_flight / d against -d / mean leg, same seeds, same budget."""
     import dataclasses
 
-
     print(row("seed", "reward", "energy J", "gap %", "wall s"))
     print(row(*["---"] * 5))
     gaps: dict[str, list[float]] = {"negative_distance": [], "paper": []}

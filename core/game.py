@@ -6,8 +6,8 @@ Each partner hands the other its result: the CHP its sinks, the NOP its visiting
 Nash equilibrium (neither partner's utility changed by more than ``tolerance`` over a round) or when the
 NOP's epoch budget is spent; with ``restart_at_equilibrium`` it plays on from a perturbed copy of the best
 route while budget is left. With ``local_search`` each partner's answer is finished by local search
-(``core.localsearch``): the learners propose, the local search polishes, the game keeps the best. The baselines of section 5.1 are the same loop with the CHP switched off and
-the sinks fixed to the central nodes.
+(``core.localsearch``): the learners propose, the local search polishes, the game keeps the best. The
+baselines of section 5.1 are the same loop with the CHP switched off and the sinks fixed to the central nodes.
 
 ``step()`` runs one epoch and publishes a ``Snapshot`` to every listener; ``post()`` (thread-safe) queues a
 command that is applied before the next epoch; ``run()`` loops until done, honouring Pause/Resume/Stop.
@@ -212,8 +212,7 @@ class StackelbergGame:
                                                                                       self.best_order)),
             energy_j=float(route_energy(s, self.uav, self.best_length)), epochs=self.epoch,
             chp_epochs=self.chp_epochs, nop_epochs=self.nop_epochs, rounds=self.round + (0 if self.done else 1),
-            equilibrium=self.equilibrium or self.equilibria > 0,
-            equilibria=self.equilibria + int(self.equilibrium), wall_s=self._wall, env_steps=self.env_steps, history=self.history.view())
+            equilibrium=self.equilibria > 0, equilibria=self.equilibria, wall_s=self._wall, env_steps=self.env_steps, history=self.history.view())
 
     def snapshot(self) -> Snapshot:
         """An immutable picture of the game now."""
@@ -232,11 +231,11 @@ class StackelbergGame:
             tour_length=self.scenario.tour_length(self.heads, self.order), best_heads=self.best_heads.copy(),
             best_order=self.best_order.copy(), best_tour_length=float(self.best_length),
             chp_utility=self.chp_utility, nop_utility=self.nop_utility,
-            equilibrium=self.equilibrium or self.equilibria > 0,
+            equilibrium=self.equilibria > 0,
             done=self.done, paused=self.paused, steps_per_s=rate, learning_rate_chp=chp_lr,
             learning_rate_nop=nop_opt, epsilon_growth_chp=self.eps_chp.growth, epsilon_growth_nop=self.eps_nop.growth,
             history=self.history.view(), error=self.error, notice=self.notice, central_heads=self.scenario.central_nodes.copy(),
-            equilibria=self.equilibria + int(self.equilibrium))
+            equilibria=self.equilibria)
 
     def fail(self, message: str) -> None:
         """Mark the game as stopped by an error (the dashboard's training thread calls this)."""
@@ -338,9 +337,7 @@ class StackelbergGame:
             if length < best[0] - 1e-9:
                 best = (length, heads, order)
         self._candidates = {}
-        if best[0] < self._phase_best[0] - 1e-9:
-            self._consider(best[1], best[2], best[0])
-            self.order = best[2]  # the NOP starts its phase from the reply the leader anticipated
+        self._consider(best[1], best[2], best[0])  # the NOP then starts its phase from the anticipated reply
 
     def _polish(self, orders: list[np.ndarray]) -> None:
         """The NOP's local search: 2-opt and Or-opt on its tours with the sinks fixed."""
@@ -358,6 +355,7 @@ class StackelbergGame:
             (c0, n0), (c1, n1) = self._utilities[-2:]
             tol = self.params.tolerance
             self.equilibrium = abs(c1 - c0) <= tol * abs(c0) and abs(n1 - n0) <= tol * abs(n0)
+            self.equilibria += int(self.equilibrium)
         if self._pause_at_round_end:
             self._pause_at_round_end = False
             self.paused = True
@@ -366,7 +364,6 @@ class StackelbergGame:
             self.done = True
             return
         if self.equilibrium:  # play on from a perturbed copy of the best route (see Model notes)
-            self.equilibria += 1
             self.equilibrium = False
             self._utilities = []
             self.heads, self.order = self.best_heads.copy(), double_bridge(self.best_order, self.rng,

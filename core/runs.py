@@ -67,8 +67,7 @@ class RunError(ValueError):
 
 def finished(game: StackelbergGame) -> bool:
     """True when the game ended by itself (Nash equilibrium or NOP budget), not by Stop or an error."""
-    return game.done and game.error is None and (game.equilibrium or game.equilibria > 0
-                                                       or game.nop_epochs >= game.params.nop_epochs)
+    return game.done and game.error is None and (game.equilibria > 0 or game.nop_epochs >= game.params.nop_epochs)
 
 
 # ---------------------------------------------------------------------------------------------- the recorder
