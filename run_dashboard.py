@@ -17,10 +17,10 @@ import sys
 import time
 from pathlib import Path
 
-from core.params import GameParams
+from core.model.params import GameParams
 
 DASHBOARD_ALGORITHMS = {"gf-dueling": "G-F Dueling", "gf-dqn": "G-F DQN"}
-"""The game's two variants (names as core.game.ALGORITHMS spells them; labels as the paper writes them)."""
+"""The game's two variants (names as core.game.game.ALGORITHMS spells them; labels as the paper writes them)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--torch-threads must be >= 1, got {args.torch_threads}")
         resume = None
         if args.resume:
-            from core.runs import run_info
+            from core.runs.recorder import run_info
 
             info = run_info(args.resume)  # RunError (a ValueError) in one line
             if not info.resumable:

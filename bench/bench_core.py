@@ -22,10 +22,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.gtsplib import KNOWN_OPTIMA, read_gtsp  # noqa: E402
-from core.params import GameParams  # noqa: E402
-from core.reference import solve_reference  # noqa: E402
-from core.scenario import Scenario, paper_scenario  # noqa: E402
+from core.game.reference import solve_reference  # noqa: E402
+from core.model.gtsplib import KNOWN_OPTIMA, read_gtsp  # noqa: E402
+from core.model.params import GameParams  # noqa: E402
+from core.model.scenario import Scenario, paper_scenario  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
 
 INSTANCES = Path(__file__).resolve().parents[2] / "shared" / "instances"
@@ -41,13 +41,20 @@ def wsn_instance(seed: int, clusters: int, mixed: bool) -> Scenario:
     rng = np.random.default_rng(10_000 + seed)
     sizes = rng.integers(4, 17, size=clusters) if mixed else np.full(clusters, 10)
     width, depth, spread = 7000.0 * clusters / 20, 2000.0, rng.uniform(100, 300)
-    centres = np.column_stack([rng.uniform(spread, width - spread, clusters), rng.uniform(spread, depth - spread,
-                                                                                       clusters)])
+    centres = np.column_stack(
+        [rng.uniform(spread, width - spread, clusters), rng.uniform(spread, depth - spread, clusters)]
+    )
     cluster = np.repeat(np.arange(clusters), sizes)
     pos = centres[cluster] + rng.normal(0, spread, size=(len(cluster), 2))
-    return Scenario(positions=pos, cluster=cluster, node_ids=np.arange(len(cluster)), cluster_ids=np.arange(clusters),
-                    base_station=np.array([0.0, depth / 2]), flight_height_m=100.0,
-                    name=f"wsn-{clusters}{'-mixed' if mixed else ''}-s{seed}")
+    return Scenario(
+        positions=pos,
+        cluster=cluster,
+        node_ids=np.arange(len(cluster)),
+        cluster_ids=np.arange(clusters),
+        base_station=np.array([0.0, depth / 2]),
+        flight_height_m=100.0,
+        name=f"wsn-{clusters}{'-mixed' if mixed else ''}-s{seed}",
+    )
 
 
 def row(*cells) -> str:
@@ -55,8 +62,20 @@ def row(*cells) -> str:
 
 
 def part_paper(seeds: int, ref_time: float, algo: str) -> None:
-    print(row("seed", f"{algo} wall s", "steps/s", "epochs", "equilibrium", f"{algo} energy J", "reference J",
-              "gap %", "Dueling (central) J", "G-F <= baseline"))
+    print(
+        row(
+            "seed",
+            f"{algo} wall s",
+            "steps/s",
+            "epochs",
+            "equilibrium",
+            f"{algo} energy J",
+            "reference J",
+            "gap %",
+            "Dueling (central) J",
+            "G-F <= baseline",
+        )
+    )
     print(row(*["---"] * 10))
     gaps, walls, rates = [], [], []
     for seed in range(seeds):
@@ -69,19 +88,48 @@ def part_paper(seeds: int, ref_time: float, algo: str) -> None:
         gaps.append(gap)
         walls.append(gf["wall_s"])
         rates.append(rate)
-        print(row(seed, f"{gf['wall_s']:.1f}", f"{rate:,.0f}", gf["epochs"], gf["equilibrium"], f"{gf['energy_j']:,.0f}",
-                  f"{ref_doc['energy_j']:,.0f}", f"{gap:.2f}", f"{base['energy_j']:,.0f}",
-                  gf["energy_j"] <= base["energy_j"]), flush=True)
-    print(f"\nmedian over {seeds} seeds: wall {statistics.median(walls):.1f} s, {statistics.median(rates):,.0f} env "
-          f"steps/s, gap {statistics.median(gaps):.2f} %; peak RSS {peak_rss_mib():.0f} MiB")
+        print(
+            row(
+                seed,
+                f"{gf['wall_s']:.1f}",
+                f"{rate:,.0f}",
+                gf["epochs"],
+                gf["equilibrium"],
+                f"{gf['energy_j']:,.0f}",
+                f"{ref_doc['energy_j']:,.0f}",
+                f"{gap:.2f}",
+                f"{base['energy_j']:,.0f}",
+                gf["energy_j"] <= base["energy_j"],
+            ),
+            flush=True,
+        )
+    print(
+        f"\nmedian over {seeds} seeds: wall {statistics.median(walls):.1f} s, {statistics.median(rates):,.0f} env "
+        f"steps/s, gap {statistics.median(gaps):.2f} %; peak RSS {peak_rss_mib():.0f} MiB"
+    )
 
 
 def part_gtsplib(ref_time: float, algo: str, lo: int, hi: int) -> None:
-    print(row("instance", "nodes", "sets", "optimum", algo, "gap %", "wall s", "PyVRP", "PyVRP gap %",
-              "reference", "reference gap %"))
+    print(
+        row(
+            "instance",
+            "nodes",
+            "sets",
+            "optimum",
+            algo,
+            "gap %",
+            "wall s",
+            "PyVRP",
+            "PyVRP gap %",
+            "reference",
+            "reference gap %",
+        )
+    )
     print(row(*["---"] * 11))
     gaps, ref_gaps = [], []
-    for path in sorted(INSTANCES.glob("*.gtsp"), key=lambda p: int("".join(filter(str.isdigit, p.stem[2:])) or 0)):
+    for path in sorted(
+        INSTANCES.glob("*.gtsp"), key=lambda p: int("".join(filter(str.isdigit, p.stem[2:])) or 0)
+    ):
         s = read_gtsp(path)
         if not lo <= s.num_sensors <= hi:
             continue
@@ -93,11 +141,26 @@ def part_gtsplib(ref_time: float, algo: str, lo: int, hi: int) -> None:
         pyvrp_gap = (ref.pyvrp_tour_length / opt - 1) * 100
         gaps.append(gap)
         ref_gaps.append(ref_gap)
-        print(row(s.name, s.num_sensors, s.num_clusters, opt, f"{gf['tour_length']:.0f}", f"{gap:.2f}",
-                  f"{gf['wall_s']:.1f}", f"{ref.pyvrp_tour_length:.0f}", f"{pyvrp_gap:.2f}",
-                  f"{ref.tour_length:.0f}", f"{ref_gap:.2f}"), flush=True)
-    print(f"\nmedian gap {algo} {statistics.median(gaps):.2f} % (max {max(gaps):.2f}), reference "
-          f"{statistics.median(ref_gaps):.2f} % (max {max(ref_gaps):.2f})")
+        print(
+            row(
+                s.name,
+                s.num_sensors,
+                s.num_clusters,
+                opt,
+                f"{gf['tour_length']:.0f}",
+                f"{gap:.2f}",
+                f"{gf['wall_s']:.1f}",
+                f"{ref.pyvrp_tour_length:.0f}",
+                f"{pyvrp_gap:.2f}",
+                f"{ref.tour_length:.0f}",
+                f"{ref_gap:.2f}",
+            ),
+            flush=True,
+        )
+    print(
+        f"\nmedian gap {algo} {statistics.median(gaps):.2f} % (max {max(gaps):.2f}), reference "
+        f"{statistics.median(ref_gaps):.2f} % (max {max(ref_gaps):.2f})"
+    )
 
 
 def part_unseen(ref_time: float, algo: str, seeds: int) -> None:
@@ -111,8 +174,18 @@ def part_unseen(ref_time: float, algo: str, seeds: int) -> None:
             ref = solve_reference(s, time_limit_s=ref_time, seed=seed)
             gap = (gf["tour_length"] / ref.tour_length - 1) * 100
             gaps.append(gap)
-            print(row(s.name, clusters, s.num_sensors, f"{gf['tour_length']:.0f}", f"{ref.tour_length:.0f}",
-                      f"{gap:.2f}", f"{gf['wall_s']:.1f}"), flush=True)
+            print(
+                row(
+                    s.name,
+                    clusters,
+                    s.num_sensors,
+                    f"{gf['tour_length']:.0f}",
+                    f"{ref.tour_length:.0f}",
+                    f"{gap:.2f}",
+                    f"{gf['wall_s']:.1f}",
+                ),
+                flush=True,
+            )
     print(f"\nmedian gap {statistics.median(gaps):.2f} % over {len(gaps)} instances")
 
 
@@ -130,7 +203,9 @@ def part_reward(ref_time: float, algo: str, seeds: int) -> None:
             doc = solve(s, algo, seed, game=dataclasses.replace(GAME, nop_reward=reward))
             gap = (doc["tour_length"] / ref.tour_length - 1) * 100
             gaps[reward].append(gap)
-            print(row(seed, reward, f"{doc['energy_j']:,.0f}", f"{gap:.2f}", f"{doc['wall_s']:.1f}"), flush=True)
+            print(
+                row(seed, reward, f"{doc['energy_j']:,.0f}", f"{gap:.2f}", f"{doc['wall_s']:.1f}"), flush=True
+            )
     for reward, g in gaps.items():
         print(f"median gap with {reward}: {statistics.median(g):.2f} %")
 
@@ -141,8 +216,11 @@ def main() -> None:
     ap.add_argument("--algo", default="gf-dueling")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--ref-time", type=float, default=10.0, help="PyVRP search time per instance (s)")
-    ap.add_argument("--paper-method", action="store_true",
-                    help="the paper's learners alone (no local search, stop at the first equilibrium)")
+    ap.add_argument(
+        "--paper-method",
+        action="store_true",
+        help="the paper's learners alone (no local search, stop at the first equilibrium)",
+    )
     ap.add_argument("--min-nodes", type=int, default=76)
     ap.add_argument("--max-nodes", type=int, default=200)
     args = ap.parse_args()

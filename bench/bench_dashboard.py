@@ -116,9 +116,9 @@ def main(argv: list[str] | None = None) -> None:
     import torch
 
     torch.set_num_threads(args.torch_threads)
-    from core.game import StackelbergGame
-    from core.params import GameParams
-    from core.scenario import paper_scenario
+    from core.game.game import StackelbergGame
+    from core.model.params import GameParams
+    from core.model.scenario import paper_scenario
     from dashboard.app import DashboardApp, DashboardConfig
 
     scenario = paper_scenario(0)

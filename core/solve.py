@@ -7,21 +7,16 @@ exporters read).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from core.atomic import write_text_atomic
-from core.events import Snapshot, route_energy
-from core.params import GameParams, UavParams, chp_defaults, nop_defaults
-from core.scenario import Scenario, ScenarioError, paper_scenario
-from core.cli import positive_float, positive_int
+from core.game.events import route_energy
+from core.model.params import GameParams, UavParams, chp_defaults, nop_defaults
+from core.model.scenario import Scenario, ScenarioError, paper_scenario
 
 RL_ALGORITHMS = ("gf-dqn", "gf-dueling", "dqn", "dueling")
 ALGORITHM_CHOICES = (*RL_ALGORITHMS, "reference")
@@ -37,7 +32,7 @@ def load_instance(instance: str, seed: int = 0) -> Scenario:
     if path.is_dir():
         raise ScenarioError(f"{instance}: is a folder, not an instance file")
     if path.suffix.lower() == ".gtsp":
-        from core.gtsplib import read_gtsp
+        from core.model.gtsplib import read_gtsp
 
         return read_gtsp(path)
     return Scenario.load(path)
@@ -50,11 +45,23 @@ def torch_threads(n: int) -> None:
     torch.set_num_threads(n)
 
 
-def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", epochs: int | None = None,
-          time_limit_s: float | None = None, uav: UavParams | None = None, game: GameParams | None = None,
-          lr_nop: float | None = None, lr_chp: float | None = None, progress=None,
-          keep_history: bool = False, run_dir: str | Path | None = None,
-          checkpoint_every: int | None = None) -> dict[str, Any]:
+def solve(
+    scenario: Scenario,
+    algo: str,
+    seed: int = 0,
+    *,
+    instance: str = "",
+    epochs: int | None = None,
+    time_limit_s: float | None = None,
+    uav: UavParams | None = None,
+    game: GameParams | None = None,
+    lr_nop: float | None = None,
+    lr_chp: float | None = None,
+    progress=None,
+    keep_history: bool = False,
+    run_dir: str | Path | None = None,
+    checkpoint_every: int | None = None,
+) -> dict[str, Any]:
     """Run ``algo`` on ``scenario`` and return the result document.
 
     Args:
@@ -63,21 +70,21 @@ def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", e
         progress: optional listener called with every ``Snapshot`` (a progress bar).
         keep_history: include the per-epoch history columns in the document.
         run_dir: record the run (config, history, best, checkpoints) in a new folder under this one
-            (``core.runs``); the document then names it in ``run_dir``. RL algorithms only.
-        checkpoint_every: epochs between the recorded run's checkpoints (default ``core.runs``').
+            (``core.runs.recorder``); the document then names it in ``run_dir``. RL algorithms only.
+        checkpoint_every: epochs between the recorded run's checkpoints (default ``core.runs.recorder``').
     """
     uav = uav or UavParams()
     if run_dir is not None and algo not in RL_ALGORITHMS:
         raise ValueError(f"a recorded run (--run-dir) needs an RL algorithm, not {algo!r}")
     t0 = time.perf_counter()
     if algo == "reference":
-        from core.reference import solve_reference
+        from core.game.reference import solve_reference
 
         ref = solve_reference(scenario, time_limit_s=time_limit_s or 10.0, seed=seed)
         heads, order, tour_length = ref.heads, ref.order, ref.tour_length
         extra: dict[str, Any] = {"epochs": 0, "equilibrium": False}
     elif algo in RL_ALGORITHMS:
-        from core.game import ALGORITHMS, StackelbergGame
+        from core.game.game import ALGORITHMS, StackelbergGame
 
         game = game or GameParams()
         if epochs is not None:
@@ -95,7 +102,7 @@ def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", e
         if run_dir is None:
             res = g.run(time_limit_s=time_limit_s)
         else:
-            from core.runs import RunRecorder
+            from core.runs.recorder import RunRecorder
 
             options = {} if checkpoint_every is None else {"checkpoint_every": checkpoint_every}
             with RunRecorder.create(run_dir, g, instance=instance, **options) as recorder:
@@ -108,13 +115,33 @@ def solve(scenario: Scenario, algo: str, seed: int = 0, *, instance: str = "", e
             extra["history"] = res.history.as_dict()
     else:
         raise ValueError(f"algo must be one of {ALGORITHM_CHOICES}, got {algo!r}")
-    return result_document(scenario, uav, algo, seed, heads, order, tour_length, instance=instance,
-                           wall_s=time.perf_counter() - t0, extra=extra)
+    return result_document(
+        scenario,
+        uav,
+        algo,
+        seed,
+        heads,
+        order,
+        tour_length,
+        instance=instance,
+        wall_s=time.perf_counter() - t0,
+        extra=extra,
+    )
 
 
-def result_document(scenario: Scenario, uav: UavParams, algo: str, seed: int, heads: np.ndarray,
-                    order: np.ndarray, tour_length: float, *, instance: str = "", wall_s: float = 0.0,
-                    extra: dict[str, Any] | None = None) -> dict[str, Any]:
+def result_document(
+    scenario: Scenario,
+    uav: UavParams,
+    algo: str,
+    seed: int,
+    heads: np.ndarray,
+    order: np.ndarray,
+    tour_length: float,
+    *,
+    instance: str = "",
+    wall_s: float = 0.0,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """The result document of one route: (K,) ``heads`` (node indices) visited in ``order`` (clusters)."""
     ids = scenario.node_ids
     tour = [int(ids[h]) for h in np.asarray(heads)[np.asarray(order)]]
@@ -141,108 +168,34 @@ def result_document(scenario: Scenario, uav: UavParams, algo: str, seed: int, he
 def game_summary(game) -> dict[str, Any]:
     """The training figures of a ``StackelbergGame`` that a result document carries besides the route."""
     res = game.result()
-    return {"epochs": res.epochs, "chp_epochs": res.chp_epochs, "nop_epochs": res.nop_epochs,
-            "rounds": res.rounds, "equilibrium": bool(res.equilibrium),
-            "equilibria": res.equilibria, "env_steps": res.env_steps,
-            "train_wall_s": res.wall_s, "local_search": game.params.local_search,
-            "restart_at_equilibrium": game.params.restart_at_equilibrium, "learning_rate_nop": game.nop.params.learning_rate,
-            "learning_rate_chp": game.chp.params.learning_rate if game.chp is not None else None}
+    return {
+        "epochs": res.epochs,
+        "chp_epochs": res.chp_epochs,
+        "nop_epochs": res.nop_epochs,
+        "rounds": res.rounds,
+        "equilibrium": bool(res.equilibrium),
+        "equilibria": res.equilibria,
+        "env_steps": res.env_steps,
+        "train_wall_s": res.wall_s,
+        "local_search": game.params.local_search,
+        "restart_at_equilibrium": game.params.restart_at_equilibrium,
+        "learning_rate_nop": game.nop.params.learning_rate,
+        "learning_rate_chp": game.chp.params.learning_rate if game.chp is not None else None,
+    }
 
 
 def game_document(game, *, instance: str = "", wall_s: float | None = None) -> dict[str, Any]:
     """The result document of the best route a game has found so far (its training wall time by default)."""
     res = game.result()
-    return result_document(game.scenario, game.uav, game.algo, game.seed, res.heads, res.order,
-                           res.tour_length, instance=instance, wall_s=res.wall_s if wall_s is None else wall_s,
-                           extra=game_summary(game))
-
-
-class ProgressBar:
-    """A tqdm bar over NOP epochs, fed by game snapshots (a listener)."""
-
-    def __init__(self, total: int, label: str) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=total, desc=label, unit="epoch", file=sys.stderr, dynamic_ncols=True)
-        self._last = 0
-
-    def __call__(self, snap: Snapshot) -> None:
-        if snap.nop_epochs > self._last:
-            self._bar.update(snap.nop_epochs - self._last)
-            self._last = snap.nop_epochs
-        self._bar.set_postfix_str(f"round {snap.round} {snap.partner} best {snap.best_energy_j:,.0f} J",
-                                  refresh=False)
-
-    def close(self) -> None:
-        self._bar.close()
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("solve", help="solve one instance with one algorithm",
-                       description="Solve one instance and write the result JSON.")
-    p.add_argument("instance", help="'paper' (the generated paper scenario for --seed), a scenario .json, or a "
-                                    "GTSPLIB .gtsp file")
-    p.add_argument("--algo", required=True, choices=ALGORITHM_CHOICES,
-                   help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
-                        "(the paper's baselines); reference: PyVRP near-optimal route")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--epochs", type=positive_int, default=None, help="NOP epoch budget (default 4000, Table 1)")
-    p.add_argument("--rounds", type=positive_int, default=None, help="game rounds (default 5)")
-    p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
-                   help="wall-clock limit in seconds (reference: PyVRP search time, default 10)")
-    p.add_argument("--lr-nop", type=positive_float, default=None, help="NOP learning rate (default Table 1)")
-    p.add_argument("--lr-chp", type=positive_float, default=None, help="CHP learning rate (default 0.001)")
-    p.add_argument("--nop-reward", choices=("negative_distance", "paper"), default=None,
-                   help="NOP reward: -d / mean leg (default) or eq (12) P_flight / d")
-    p.add_argument("--no-local-search", action="store_true",
-                   help="the paper's learners alone: no 2-opt/Or-opt or exact-sink polishing (Model note 15)")
-    p.add_argument("--stop-at-equilibrium", action="store_true",
-                   help="end at the first Nash equilibrium instead of playing on from a perturbed copy")
-    p.add_argument("--paper-method", action="store_true",
-                   help="both of the above: the method exactly as the paper describes it")
-    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
-    p.add_argument("--history", action="store_true", help="include the per-epoch history in the result")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--out", default=None, help="result JSON path (default: print a summary only)")
-    p.add_argument("--run-dir", default=None, metavar="DIR",
-                   help="record the run in a new folder under DIR (config, history, best route, checkpoints); "
-                        "continue a killed run with `python -m core resume DIR/<run>`")
-    p.add_argument("--checkpoint-every", type=positive_int, default=None, metavar="N",
-                   help="epochs between checkpoints of a recorded run (default 200)")
-    p.set_defaults(handler=_run)
-
-
-def _run(args: argparse.Namespace) -> int:
-    scenario = load_instance(args.instance, args.seed)
-    torch_threads(args.threads)
-    game = GameParams()
-    changes = {}
-    if args.rounds is not None:
-        changes["rounds"] = args.rounds
-    if args.nop_reward is not None:
-        changes["nop_reward"] = args.nop_reward
-    if args.no_local_search or args.paper_method:
-        changes["local_search"] = False
-    if args.stop_at_equilibrium or args.paper_method:
-        changes["restart_at_equilibrium"] = False
-    if changes:
-        game = dataclasses.replace(game, **changes)
-    bar = None
-    if args.algo != "reference" and not args.quiet and sys.stderr.isatty():
-        bar = ProgressBar(args.epochs or game.nop_epochs, args.algo)
-    try:
-        doc = solve(scenario, args.algo, args.seed, instance=args.instance, epochs=args.epochs,
-                    time_limit_s=args.time_limit, game=game, lr_nop=args.lr_nop, lr_chp=args.lr_chp,
-                    progress=bar, keep_history=args.history, run_dir=args.run_dir,
-                    checkpoint_every=args.checkpoint_every)
-    finally:
-        if bar is not None:
-            bar.close()
-    if args.out:
-        write_text_atomic(args.out, json.dumps(doc, indent=1))
-    n_eq = doc.get("equilibria", 0)
-    eq = (f" (Nash equilibrium{f', {n_eq} reached' if n_eq > 1 else ''})" if doc.get("equilibrium") else "")
-    print(f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
-          f"energy {doc['energy_j']:,.0f} J, {doc['epochs']} epochs{eq}, {doc['wall_s']:.1f} s"
-          + (f" -> {args.out}" if args.out else "") + (f" (run {doc['run_dir']})" if doc.get("run_dir") else ""))
-    return 0
+    return result_document(
+        game.scenario,
+        game.uav,
+        game.algo,
+        game.seed,
+        res.heads,
+        res.order,
+        res.tour_length,
+        instance=instance,
+        wall_s=res.wall_s if wall_s is None else wall_s,
+        extra=game_summary(game),
+    )

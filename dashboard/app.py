@@ -26,10 +26,10 @@ import numpy as np
 import viser
 import viser._messages as viser_messages
 
-from core.events import Command, Resume, SetFlightHeight, Snapshot
-from core.params import GameParams, ScenarioParams, UavParams
-from core.runs import RunError, RunInfo, list_runs, run_info
-from core.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
+from core.game.events import Command, Resume, SetFlightHeight, Snapshot
+from core.model.params import GameParams, ScenarioParams, UavParams
+from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
+from core.runs.recorder import RunError, RunInfo, list_runs, run_info
 from dashboard.baseline import BaselineWorker
 from dashboard.gui import ControlPanel
 from dashboard.scene_view import SceneView, ViewOptions
@@ -67,7 +67,7 @@ class DashboardConfig:
     """PyVRP's budget for the central-sink tour (background thread, once per deployment)."""
     max_upload_bytes: int = 5_000_000
     runs_root: Path | None = None
-    """Record every game as a run folder under it (``core.runs``) and list them in the Runs tab; None:
+    """Record every game as a run folder under it (``core.runs.recorder``) and list them in the Runs tab; None:
     record nothing (``run_dashboard.py`` defaults to ``runs/``)."""
     resume_from: Path | None = None
     """Start by resuming this run folder from its last checkpoint instead of building a new game."""
@@ -115,9 +115,11 @@ def load_scenario_file(path: str | Path) -> Scenario:
     p = Path(path)
     if p.suffix.lower() in (".gtsp", ".tsp"):
         try:
-            from core.gtsplib import read_gtsp
+            from core.model.gtsplib import read_gtsp
         except ImportError:
-            raise ValueError("reading GTSPLIB files needs core.gtsplib, which this checkout lacks") from None
+            raise ValueError(
+                "reading GTSPLIB files needs core.model.gtsplib, which this checkout lacks"
+            ) from None
         return read_gtsp(p)
     return Scenario.load(p)
 

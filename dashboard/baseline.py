@@ -2,7 +2,7 @@
 
 This is what the paper compares against (section 5.1): the sink of each cluster is its central node and
 only the visiting order is optimised. The tour is solved once per deployment, in a background thread, with
-PyVRP (``core.reference.reference_for_central``) when that module is available, otherwise with a small
+PyVRP (``core.game.reference.reference_for_central``) when that module is available, otherwise with a small
 nearest-neighbour + 2-opt + or-opt local search. Its *length* does not depend on the UAV or the flight
 height, so the dashboard recomputes its energy from the current parameters at every redraw.
 """
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.scenario import Scenario
+from core.model.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -110,11 +110,11 @@ def _improve(tour: np.ndarray, d: np.ndarray) -> np.ndarray:
 
 
 def central_baseline(scenario: Scenario, time_limit_s: float = 3.0, seed: int = 0) -> CentralBaseline:
-    """The central-sink tour: PyVRP (``core.reference``) if importable, else the local search above."""
+    """The central-sink tour: PyVRP (``core.game.reference``) if importable, else the local search above."""
     start = time.perf_counter()
     heads = scenario.central_nodes.copy()
     try:
-        from core.reference import reference_for_central
+        from core.game.reference import reference_for_central
     except ImportError:
         reference_for_central = None
     if reference_for_central is not None:

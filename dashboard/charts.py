@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from core.events import Snapshot
+from core.game.events import Snapshot
 
 MAX_POINTS = 400
 """Default cap on the points of one series."""

@@ -22,8 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import viser
 
-from core.energy import energy_conserving_percent
-from core.events import (
+from core.game.events import (
     Pause,
     SetAgentParam,
     SetEpsilonGrowth,
@@ -32,9 +31,10 @@ from core.events import (
     Snapshot,
     StepRound,
 )
-from core.game import ALGORITHM_LABELS
-from core.params import AgentParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
-from core.runs import RunInfo
+from core.game.game import ALGORITHM_LABELS
+from core.model.energy import energy_conserving_percent
+from core.model.params import AgentParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
+from core.runs.recorder import RunInfo
 from dashboard.baseline import CentralBaseline
 from dashboard.charts import energy_figure, utility_figure
 from dashboard.scene import sink_offsets_m
@@ -118,8 +118,11 @@ def status_markdown(snapshot: Snapshot | None, build_error: str | None = None) -
         f"Best energy: **{format_energy(s.best_energy_j)}** (tour {format_length(s.best_tour_length, metric)})"
         f" · current {format_energy(s.energy_j)}",
         f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
-        + (f" ({s.equilibria}; playing on from a perturbed copy)" if s.equilibria > 1 or
-           (s.equilibria and not s.done) else ""),
+        + (
+            f" ({s.equilibria}; playing on from a perturbed copy)"
+            if s.equilibria > 1 or (s.equilibria and not s.done)
+            else ""
+        ),
         f"Steps/s: **{s.steps_per_s:,.0f}** · LR_CHP {format_rate(s.learning_rate_chp)}"
         f" · LR_NOP {format_rate(s.learning_rate_nop)}",
     ]
@@ -238,11 +241,13 @@ class ControlPanel:
             self.nop_epochs = gui.add_number("NOP epoch budget", int(settings.game.nop_epochs), step=1)
             self.rounds = gui.add_number("Game rounds", int(settings.game.rounds), step=1)
             self.local_search = gui.add_checkbox(
-                "Local search", bool(settings.game.local_search),
+                "Local search",
+                bool(settings.game.local_search),
                 hint="Finish each partner's answer by 2-opt/Or-opt and exact sinks (off: the paper's learners alone)",
             )
             self.play_on = gui.add_checkbox(
-                "Play on after an equilibrium", bool(settings.game.restart_at_equilibrium),
+                "Play on after an equilibrium",
+                bool(settings.game.restart_at_equilibrium),
                 hint="Restart from a perturbed copy of the best route while budget is left (off: stop at the first)",
             )
             gui.add_markdown(

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.scenario import Scenario
+from core.model.scenario import Scenario
 
 # Tableau-20 without its greys: clear on a light ground, distinct for neighbouring cluster indices.
 _BASE_PALETTE = np.array(

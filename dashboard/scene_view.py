@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from core.events import Snapshot
-from core.scenario import Scenario
+from core.game.events import Snapshot
+from core.model.scenario import Scenario
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
 

@@ -7,7 +7,7 @@ applying posted commands to it, so changing the UAV still recomputes the energie
 fresh game from new settings. An exception inside the game stops that game (``StackelbergGame.fail``), is
 kept in ``latest.error`` for the GUI, and leaves the thread ready for the next ``reset``.
 
-With ``runs_root`` set, every game built is recorded as a run folder (``core.runs``); settings with
+With ``runs_root`` set, every game built is recorded as a run folder (``core.runs.recorder``); settings with
 ``resume_from`` rebuild a recorded run from its last checkpoint and record on into its folder.
 """
 
@@ -21,11 +21,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from core.events import Command, Snapshot, Stop
-from core.game import StackelbergGame
-from core.params import AgentParams, GameParams, UavParams
-from core.runs import RunRecorder, resume_run
-from core.scenario import Scenario
+from core.game.events import Command, Snapshot, Stop
+from core.game.game import StackelbergGame
+from core.model.params import AgentParams, GameParams, UavParams
+from core.model.scenario import Scenario
+from core.runs.recorder import RunRecorder, resume_run
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ class TrainingThread:
         if game is None or (snap is not None and snap.done):
             self.reset(self.settings, autostart=True)
         else:
-            from core.events import Resume
+            from core.game.events import Resume
 
             self.post(Resume())
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from core.params import ScenarioParams
-from core.scenario import Scenario, generate_scenario
+from core.model.params import ScenarioParams
+from core.model.scenario import Scenario, generate_scenario
 
 INSTANCES = Path(__file__).resolve().parents[2] / "shared" / "instances"
 
@@ -70,9 +70,16 @@ def brute_force_optimum(scenario: Scenario) -> tuple[float, np.ndarray, np.ndarr
 def limbic_scenario(seed: int = 0, clusters: int = 6, per_cluster: int = 3) -> Scenario:
     """Wide clusters strung along a line: the best sinks sit on the cluster edges facing the route."""
     return generate_scenario(
-        ScenarioParams(num_sensors=clusters * per_cluster, num_clusters=clusters, width_m=3000.0, depth_m=1000.0,
-                       cluster_spread_m=250.0),
-        np.random.default_rng(seed), name="limbic")
+        ScenarioParams(
+            num_sensors=clusters * per_cluster,
+            num_clusters=clusters,
+            width_m=3000.0,
+            depth_m=1000.0,
+            cluster_spread_m=250.0,
+        ),
+        np.random.default_rng(seed),
+        name="limbic",
+    )
 
 
 @pytest.fixture

@@ -20,10 +20,10 @@ import numpy as np
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from core.atomic import write_text_atomic
 from core.experiments.protocol import TableProtocol
 from core.experiments.tables import ENERGY_UNIT, ReferenceSummary, ScalingRow, nop_energies
-from core.game import ALGORITHM_LABELS
+from core.game.game import ALGORITHM_LABELS
+from core.runs.atomic import write_text_atomic
 
 MAX_POINTS = 1000
 COLOURS = {"dqn": "#d62728", "dueling": "#d62728", "gf-dqn": "#1f77b4", "gf-dueling": "#1f77b4"}
@@ -48,7 +48,7 @@ def forward_fill(series: Sequence[np.ndarray]) -> np.ndarray:
     out = np.empty((len(series), n))
     for i, s in enumerate(series):
         out[i, : len(s)] = s
-        out[i, len(s):] = s[-1] if len(s) else np.nan
+        out[i, len(s) :] = s[-1] if len(s) else np.nan
     return out
 
 
@@ -72,20 +72,47 @@ def epoch_curve(results: Sequence[dict[str, Any]], max_points: int = MAX_POINTS)
     best_b = best_m[:, hi - 1]
     route_b = np.add.reduceat(route_m, lo, axis=1) / (hi - lo)
     ddof = 1 if len(keep) > 1 else 0
-    return EpochCurve(epoch=hi.astype(float), best_mean=best_b.mean(axis=0), best_std=best_b.std(axis=0, ddof=ddof),
-                      route_mean=route_b.mean(axis=0), route_std=route_b.std(axis=0, ddof=ddof), seeds=len(keep))
+    return EpochCurve(
+        epoch=hi.astype(float),
+        best_mean=best_b.mean(axis=0),
+        best_std=best_b.std(axis=0, ddof=ddof),
+        route_mean=route_b.mean(axis=0),
+        route_std=route_b.std(axis=0, ddof=ddof),
+        seeds=len(keep),
+    )
 
 
-def _band(fig: go.Figure, x: np.ndarray, mean: np.ndarray, std: np.ndarray, colour: str, opacity: float,
-          group: str, col: int) -> None:
+def _band(
+    fig: go.Figure,
+    x: np.ndarray,
+    mean: np.ndarray,
+    std: np.ndarray,
+    colour: str,
+    opacity: float,
+    group: str,
+    col: int,
+) -> None:
     upper, lower = (mean + std) / ENERGY_UNIT, (mean - std) / ENERGY_UNIT
-    fig.add_trace(go.Scatter(x=np.concatenate([x, x[::-1]]), y=np.concatenate([upper, lower[::-1]]),
-                             fill="toself", fillcolor=colour, opacity=opacity, line={"width": 0},
-                             hoverinfo="skip", showlegend=False, legendgroup=group), row=1, col=col)
+    fig.add_trace(
+        go.Scatter(
+            x=np.concatenate([x, x[::-1]]),
+            y=np.concatenate([upper, lower[::-1]]),
+            fill="toself",
+            fillcolor=colour,
+            opacity=opacity,
+            line={"width": 0},
+            hoverinfo="skip",
+            showlegend=False,
+            legendgroup=group,
+        ),
+        row=1,
+        col=col,
+    )
 
 
-def comparison_figure(protocol: TableProtocol, results: Sequence[dict[str, Any]],
-                      refs: Sequence[ReferenceSummary]) -> go.Figure:
+def comparison_figure(
+    protocol: TableProtocol, results: Sequence[dict[str, Any]], refs: Sequence[ReferenceSummary]
+) -> go.Figure:
     """Fig. 6 for one table: a panel per learning rate, G-F against the baseline, references as lines."""
     lrs = protocol.learning_rates
     titles = [f"({chr(ord('a') + i)}) LR_NOP = {lr:g}" for i, lr in enumerate(lrs)]
@@ -96,8 +123,13 @@ def comparison_figure(protocol: TableProtocol, results: Sequence[dict[str, Any]]
     central_mean = float(np.mean([r.central_energy_j for r in mine])) if mine else math.nan
     for col, lr in enumerate(lrs, start=1):
         for algo in (protocol.baseline, protocol.method):
-            runs = [r for r in results if r.get("kind") != "reference" and r["algo"] == algo
-                    and math.isclose(float(r["learning_rate_nop"]), lr)]
+            runs = [
+                r
+                for r in results
+                if r.get("kind") != "reference"
+                and r["algo"] == algo
+                and math.isclose(float(r["learning_rate_nop"]), lr)
+            ]
             curve = epoch_curve(runs)
             if curve is None:
                 continue
@@ -106,23 +138,59 @@ def comparison_figure(protocol: TableProtocol, results: Sequence[dict[str, Any]]
             if curve.seeds > 1:
                 _band(fig, x, curve.route_mean, curve.route_std, colour, 0.08, label, col)
                 _band(fig, x, curve.best_mean, curve.best_std, colour, 0.2, label, col)
-            fig.add_trace(go.Scatter(x=x, y=curve.route_mean / ENERGY_UNIT, mode="lines", name=f"{label}: epoch route",
-                                     line={"color": colour, "width": 1, "dash": "dot"}, legendgroup=label,
-                                     showlegend=first), row=1, col=col)
-            fig.add_trace(go.Scatter(x=x, y=curve.best_mean / ENERGY_UNIT, mode="lines", name=f"{label}: best so far",
-                                     line={"color": colour, "width": 2.5}, legendgroup=label, showlegend=first),
-                          row=1, col=col)
-        for value, name, dash in ((central_mean, "central sinks, optimal order (PyVRP)", "dot"),
-                                  (ref_mean, "PyVRP reference", "dash")):
+            fig.add_trace(
+                go.Scatter(
+                    x=x,
+                    y=curve.route_mean / ENERGY_UNIT,
+                    mode="lines",
+                    name=f"{label}: epoch route",
+                    line={"color": colour, "width": 1, "dash": "dot"},
+                    legendgroup=label,
+                    showlegend=first,
+                ),
+                row=1,
+                col=col,
+            )
+            fig.add_trace(
+                go.Scatter(
+                    x=x,
+                    y=curve.best_mean / ENERGY_UNIT,
+                    mode="lines",
+                    name=f"{label}: best so far",
+                    line={"color": colour, "width": 2.5},
+                    legendgroup=label,
+                    showlegend=first,
+                ),
+                row=1,
+                col=col,
+            )
+        for value, name, dash in (
+            (central_mean, "central sinks, optimal order (PyVRP)", "dot"),
+            (ref_mean, "PyVRP reference", "dash"),
+        ):
             if math.isfinite(value):
-                fig.add_trace(go.Scatter(x=[1, _max_epoch(results)], y=[value / ENERGY_UNIT] * 2, mode="lines",
-                                         name=name, line={"color": "#444", "width": 1.5, "dash": dash},
-                                         legendgroup=name, showlegend=col == 1), row=1, col=col)
+                fig.add_trace(
+                    go.Scatter(
+                        x=[1, _max_epoch(results)],
+                        y=[value / ENERGY_UNIT] * 2,
+                        mode="lines",
+                        name=name,
+                        line={"color": "#444", "width": 1.5, "dash": dash},
+                        legendgroup=name,
+                        showlegend=col == 1,
+                    ),
+                    row=1,
+                    col=col,
+                )
         fig.update_xaxes(title_text="NOP epoch", row=1, col=col)
     fig.update_yaxes(title_text="energy (10^5 J)", row=1, col=1)
     n = len(instances)
-    fig.update_layout(title=f"{protocol.title}: energy against NOP epoch, mean ± std over {n} seed(s)",
-                      template="plotly_white", height=480, width=420 * len(lrs) + 200)
+    fig.update_layout(
+        title=f"{protocol.title}: energy against NOP epoch, mean ± std over {n} seed(s)",
+        template="plotly_white",
+        height=480,
+        width=420 * len(lrs) + 200,
+    )
     return fig
 
 
@@ -132,24 +200,62 @@ def _max_epoch(results: Sequence[dict[str, Any]]) -> int:
 
 def scaling_figure(rows: Sequence[ScalingRow]) -> go.Figure:
     """Cost growth with K: wall time per run (log scale) and the gap to the reference."""
-    fig = make_subplots(rows=1, cols=2, subplot_titles=("wall time per run (s)", "gap of the best route to PyVRP (%)"))
+    fig = make_subplots(
+        rows=1, cols=2, subplot_titles=("wall time per run (s)", "gap of the best route to PyVRP (%)")
+    )
     for algo in dict.fromkeys(r.algo for r in rows):
         sel = [r for r in rows if r.algo == algo]
         k = [r.num_clusters for r in sel]
-        colour, label = COLOURS.get(algo, None), ALGORITHM_LABELS[algo]
-        fig.add_trace(go.Scatter(x=k, y=[r.wall_s.mean for r in sel], mode="lines+markers", name=label,
-                                 error_y={"array": [0 if math.isnan(r.wall_s.std) else r.wall_s.std for r in sel]},
-                                 line={"color": colour}, legendgroup=label), row=1, col=1)
-        fig.add_trace(go.Scatter(x=k, y=[r.best_gap_percent for r in sel], mode="lines+markers", name=label,
-                                 line={"color": colour}, legendgroup=label, showlegend=False), row=1, col=2)
+        colour, label = COLOURS.get(algo), ALGORITHM_LABELS[algo]
+        fig.add_trace(
+            go.Scatter(
+                x=k,
+                y=[r.wall_s.mean for r in sel],
+                mode="lines+markers",
+                name=label,
+                error_y={"array": [0 if math.isnan(r.wall_s.std) else r.wall_s.std for r in sel]},
+                line={"color": colour},
+                legendgroup=label,
+            ),
+            row=1,
+            col=1,
+        )
+        fig.add_trace(
+            go.Scatter(
+                x=k,
+                y=[r.best_gap_percent for r in sel],
+                mode="lines+markers",
+                name=label,
+                line={"color": colour},
+                legendgroup=label,
+                showlegend=False,
+            ),
+            row=1,
+            col=2,
+        )
     ref = {r.num_clusters: r.reference_wall_s.mean for r in rows}
-    fig.add_trace(go.Scatter(x=list(ref), y=list(ref.values()), mode="lines+markers", name="PyVRP reference",
-                             line={"color": "#444", "dash": "dash"}), row=1, col=1)
+    fig.add_trace(
+        go.Scatter(
+            x=list(ref),
+            y=list(ref.values()),
+            mode="lines+markers",
+            name="PyVRP reference",
+            line={"color": "#444", "dash": "dash"},
+        ),
+        row=1,
+        col=1,
+    )
     fig.update_yaxes(type="log", dtick=1, row=1, col=1)  # labels at powers of ten only
     ks = sorted({r.num_clusters for r in rows})
-    fig.update_xaxes(title_text="clusters K (10 sensors each)", type="log", tickvals=ks, ticktext=[str(k) for k in ks])
-    fig.update_layout(title="Scaling: cost and quality against the number of clusters", template="plotly_white",
-                      height=460, width=1100)
+    fig.update_xaxes(
+        title_text="clusters K (10 sensors each)", type="log", tickvals=ks, ticktext=[str(k) for k in ks]
+    )
+    fig.update_layout(
+        title="Scaling: cost and quality against the number of clusters",
+        template="plotly_white",
+        height=460,
+        width=1100,
+    )
     return fig
 
 

@@ -9,7 +9,7 @@ the paper's 20-cluster instances it does well inside the default 10 s.)
 The key of a job names it readably and ends in a digest of everything that defines it, defaults included:
 the scenario parameters, the game parameters (the NOP epoch budget among them), the UAV, the learning
 rates, the agents' Table 1 settings as the code resolves them now, and a fingerprint of the source of the
-modules that compute a result (``code_fingerprint``). Changing ``--epochs``, a default in ``core.params`` or
+modules that compute a result (``code_fingerprint``). Changing ``--epochs``, a default in ``core.model.params`` or
 the learners' code gives new keys, so a stale result is never reused.
 """
 
@@ -27,28 +27,42 @@ from typing import Any, Literal
 
 import numpy as np
 
-from core.game import ALGORITHM_LABELS, ALGORITHMS
-from core.params import GameParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
-from core.scenario import Scenario, generate_scenario, paper_scenario
+from core.game.game import ALGORITHM_LABELS, ALGORITHMS
+from core.model.params import GameParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
+from core.model.scenario import Scenario, generate_scenario, paper_scenario
 
 JOB_FORMAT_VERSION = 1
 """Bumped when the meaning of a job or the layout of its result changes (invalidates every key)."""
 
 JobKind = Literal["train", "reference"]
 
-NOT_COMPUTING = ("__init__.py", "__main__.py", "cli.py")
-"""Top-level ``core`` modules that take no part in computing a job's result."""
+COMPUTING_MODULES = (
+    "model/params.py",
+    "model/energy.py",
+    "model/scenario.py",
+    "model/gtsplib.py",
+    "agents/networks.py",
+    "agents/replay.py",
+    "agents/schedule.py",
+    "agents/chp.py",
+    "agents/nop.py",
+    "game/game.py",
+    "game/events.py",
+    "game/localsearch.py",
+    "game/reference.py",
+    "solve.py",
+)
+"""The ``core`` modules whose source decides a job's result (paths under ``core/``): editing one gives every
+job a new key; editing anything else (the CLI, the runs, the tables, the dashboard) keeps the stored jobs."""
 
 
 @functools.cache
 def code_fingerprint() -> str:
-    """Digest of the source of the top-level ``core`` modules (scenario, energy, learners, game, solver,
-    reference): any edit there gives every job a new key. Sub-packages (experiments, missions) do not count."""
+    """Digest of the source of ``COMPUTING_MODULES``."""
     root = Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
-    for path in sorted(root.glob("*.py")):
-        if path.name not in NOT_COMPUTING:
-            digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for name in COMPUTING_MODULES:
+        digest.update(name.encode() + b"\0" + (root / name).read_bytes() + b"\0")
     return digest.hexdigest()[:16]
 
 
@@ -104,7 +118,7 @@ class JobSpec:
     seed: int
     """Run seed (the game's random choices; PyVRP's seed for a reference job)."""
     algo: str = "reference"
-    """One of ``core.game.ALGORITHMS`` for a training run."""
+    """One of ``core.game.game.ALGORITHMS`` for a training run."""
     learning_rate_nop: float | None = None
     learning_rate_chp: float | None = None
     game: GameParams | None = None
@@ -154,9 +168,14 @@ class JobSpec:
     @classmethod
     def from_dict(cls, doc: dict[str, Any]) -> JobSpec:
         return cls(
-            kind=doc["kind"], instance=InstanceSpec.from_dict(doc["instance"]), seed=int(doc["seed"]),
-            algo=doc["algo"], learning_rate_nop=doc["learning_rate_nop"], learning_rate_chp=doc["learning_rate_chp"],
-            game=None if doc["game"] is None else GameParams(**doc["game"]), uav=UavParams(**doc["uav"]),
+            kind=doc["kind"],
+            instance=InstanceSpec.from_dict(doc["instance"]),
+            seed=int(doc["seed"]),
+            algo=doc["algo"],
+            learning_rate_nop=doc["learning_rate_nop"],
+            learning_rate_chp=doc["learning_rate_chp"],
+            game=None if doc["game"] is None else GameParams(**doc["game"]),
+            uav=UavParams(**doc["uav"]),
             reference_time_limit_s=doc["reference_time_limit_s"],
         )
 
@@ -164,8 +183,10 @@ class JobSpec:
         material = {"format": JOB_FORMAT_VERSION, "code": code_fingerprint(), **self.to_dict()}
         if self.kind == "train":
             dueling = ALGORITHMS[self.algo][1]
-            material["agents"] = {"chp": dataclasses.asdict(chp_defaults(dueling)),
-                                  "nop": dataclasses.asdict(nop_defaults(dueling))}
+            material["agents"] = {
+                "chp": dataclasses.asdict(chp_defaults(dueling)),
+                "nop": dataclasses.asdict(nop_defaults(dueling)),
+            }
         return material
 
     @property
@@ -176,7 +197,9 @@ class JobSpec:
         if self.kind == "reference":
             head = f"reference_{self.instance.label}_t{self.reference_time_limit_s:g}"
         else:
-            head = f"{self.algo}_lr{self.learning_rate_nop:g}_{self.instance.label}_s{self.seed}_ep{self.epochs}"
+            head = (
+                f"{self.algo}_lr{self.learning_rate_nop:g}_{self.instance.label}_s{self.seed}_ep{self.epochs}"
+            )
         return f"{head}_{digest}"
 
     @property
@@ -205,10 +228,20 @@ class TableProtocol:
 
 
 TABLES = {
-    "table2": TableProtocol("table2", "Table 2: energy conservation of G-F DQN against DQN", "gf-dqn", "dqn",
-                            (0.004, 0.0004, 0.00004)),
-    "table3": TableProtocol("table3", "Table 3: energy consumption of G-F Dueling against Dueling", "gf-dueling",
-                            "dueling", (0.01, 0.002, 0.0004)),
+    "table2": TableProtocol(
+        "table2",
+        "Table 2: energy conservation of G-F DQN against DQN",
+        "gf-dqn",
+        "dqn",
+        (0.004, 0.0004, 0.00004),
+    ),
+    "table3": TableProtocol(
+        "table3",
+        "Table 3: energy consumption of G-F Dueling against Dueling",
+        "gf-dueling",
+        "dueling",
+        (0.01, 0.002, 0.0004),
+    ),
 }
 
 
@@ -227,8 +260,14 @@ def _game(game: GameParams | None, epochs: int | None) -> GameParams:
     return game if epochs is None else dataclasses.replace(game, nop_epochs=int(epochs))
 
 
-def train_job(instance: InstanceSpec, algo: str, seed: int, learning_rate_nop: float | None, game: GameParams,
-              uav: UavParams) -> JobSpec:
+def train_job(
+    instance: InstanceSpec,
+    algo: str,
+    seed: int,
+    learning_rate_nop: float | None,
+    game: GameParams,
+    uav: UavParams,
+) -> JobSpec:
     """A training job with every default resolved (learning rates from Table 1 unless given)."""
     dueling = ALGORITHMS[algo][1]
     lr_nop = nop_defaults(dueling).learning_rate if learning_rate_nop is None else float(learning_rate_nop)
@@ -240,9 +279,16 @@ def reference_job(instance: InstanceSpec, time_limit_s: float, uav: UavParams) -
     return JobSpec("reference", instance, instance.seed, uav=uav, reference_time_limit_s=float(time_limit_s))
 
 
-def table_jobs(protocol: TableProtocol, seeds: int | Sequence[int], *, epochs: int | None = None,
-               scenario: ScenarioParams | None = None, game: GameParams | None = None,
-               uav: UavParams | None = None, ref_time_limit_s: float = 10.0) -> list[JobSpec]:
+def table_jobs(
+    protocol: TableProtocol,
+    seeds: int | Sequence[int],
+    *,
+    epochs: int | None = None,
+    scenario: ScenarioParams | None = None,
+    game: GameParams | None = None,
+    uav: UavParams | None = None,
+    ref_time_limit_s: float = 10.0,
+) -> list[JobSpec]:
     """Every job of a table: method and baseline at each learning rate on each seed, plus one reference job
     per seed. Seed s runs on the instance generated from s (``paper_scenario(s)`` by default)."""
     scenario = scenario or ScenarioParams()
@@ -273,13 +319,25 @@ def scaled_scenario_params(num_clusters: int, base: ScenarioParams | None = None
     """
     base = base or ScenarioParams()
     factor = math.sqrt(num_clusters / base.num_clusters)
-    return dataclasses.replace(base, num_clusters=num_clusters, num_sensors=SENSORS_PER_CLUSTER * num_clusters,
-                               width_m=base.width_m * factor, depth_m=base.depth_m * factor)
+    return dataclasses.replace(
+        base,
+        num_clusters=num_clusters,
+        num_sensors=SENSORS_PER_CLUSTER * num_clusters,
+        width_m=base.width_m * factor,
+        depth_m=base.depth_m * factor,
+    )
 
 
-def scaling_jobs(clusters: Sequence[int], seeds: int | Sequence[int], *, epochs: int | None = None,
-                 algos: Sequence[str] = SCALING_ALGORITHMS, game: GameParams | None = None,
-                 uav: UavParams | None = None, ref_time_limit_s: float = 10.0) -> list[JobSpec]:
+def scaling_jobs(
+    clusters: Sequence[int],
+    seeds: int | Sequence[int],
+    *,
+    epochs: int | None = None,
+    algos: Sequence[str] = SCALING_ALGORITHMS,
+    game: GameParams | None = None,
+    uav: UavParams | None = None,
+    ref_time_limit_s: float = 10.0,
+) -> list[JobSpec]:
     """Each algorithm (Table 1 learning rates) on each K and seed, plus one reference job per (K, seed)."""
     game = _game(game, epochs)
     uav = uav or UavParams()

@@ -44,25 +44,41 @@ def execute_job(spec: JobSpec) -> dict[str, Any]:
     torch_threads(1)
     scenario = spec.instance.build()
     if spec.kind == "train":
-        doc = solve(scenario, spec.algo, spec.seed, instance=spec.instance.label, game=spec.game, uav=spec.uav,
-                    lr_nop=spec.learning_rate_nop, lr_chp=spec.learning_rate_chp, keep_history=True)
+        doc = solve(
+            scenario,
+            spec.algo,
+            spec.seed,
+            instance=spec.instance.label,
+            game=spec.game,
+            uav=spec.uav,
+            lr_nop=spec.learning_rate_nop,
+            lr_chp=spec.learning_rate_chp,
+            keep_history=True,
+        )
         return {"kind": "train", **doc}
 
-    from core.events import route_energy
-    from core.reference import reference_for_central, solve_reference
+    from core.game.events import route_energy
+    from core.game.reference import reference_for_central, solve_reference
 
     def part(ref) -> dict[str, Any]:
         ids = scenario.node_ids
-        return {"tour_length": float(ref.tour_length),
-                "energy_j": float(route_energy(scenario, spec.uav, ref.tour_length)),
-                "heads": [int(ids[h]) for h in ref.heads],
-                "order": [int(scenario.cluster_ids[c]) for c in ref.order],
-                "iterations": int(ref.iterations), "wall_s": float(ref.wall_s)}
+        return {
+            "tour_length": float(ref.tour_length),
+            "energy_j": float(route_energy(scenario, spec.uav, ref.tour_length)),
+            "heads": [int(ids[h]) for h in ref.heads],
+            "order": [int(scenario.cluster_ids[c]) for c in ref.order],
+            "iterations": int(ref.iterations),
+            "wall_s": float(ref.wall_s),
+        }
 
     t = float(spec.reference_time_limit_s)
-    return {"kind": "reference", "instance": spec.instance.label, "seed": spec.seed,
-            "reference": part(solve_reference(scenario, time_limit_s=t, seed=spec.seed)),
-            "central": part(reference_for_central(scenario, time_limit_s=t, seed=spec.seed))}
+    return {
+        "kind": "reference",
+        "instance": spec.instance.label,
+        "seed": spec.seed,
+        "reference": part(solve_reference(scenario, time_limit_s=t, seed=spec.seed)),
+        "central": part(reference_for_central(scenario, time_limit_s=t, seed=spec.seed)),
+    }
 
 
 class JobFailed(RuntimeError):
@@ -80,8 +96,13 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def run_jobs(specs: Sequence[JobSpec], *, execute: Execute = execute_job, workers: int | None = None,
-             ray_address: str | None = None) -> Iterator[tuple[JobSpec, dict[str, Any] | JobFailed]]:
+def run_jobs(
+    specs: Sequence[JobSpec],
+    *,
+    execute: Execute = execute_job,
+    workers: int | None = None,
+    ray_address: str | None = None,
+) -> Iterator[tuple[JobSpec, dict[str, Any] | JobFailed]]:
     """Yield ``(spec, result)`` for every job as it finishes (a failed job yields a ``JobFailed``).
 
     ``workers == 1``: in this process, in order. ``workers > 1``: a pool of that many processes (default
@@ -229,8 +250,12 @@ class SweepProgress:
         else:
             what = f"best {result['energy_j']:,.0f} J, {result['wall_s']:.1f} s"
         s = self.stream or sys.stderr
-        print(f"[{self.skipped + self.ran}/{self.total}] {spec.label}: {what} | elapsed {_duration(elapsed)}, "
-              f"ETA {_duration(eta)}", file=s, flush=True)
+        print(
+            f"[{self.skipped + self.ran}/{self.total}] {spec.label}: {what} | elapsed {_duration(elapsed)}, "
+            f"ETA {_duration(eta)}",
+            file=s,
+            flush=True,
+        )
 
 
 def _duration(seconds: float) -> str:
@@ -258,10 +283,17 @@ class SweepResult:
     wall_s: float
 
 
-def run_sweep(specs: Sequence[JobSpec], out: str | Path, *, execute: Execute = execute_job,
-              workers: int | None = None, ray_address: str | None = None,
-              on_result: Callable[[JobSpec, Any], None] | None = None, progress: bool = True,
-              stream: TextIO | None = None) -> SweepResult:
+def run_sweep(
+    specs: Sequence[JobSpec],
+    out: str | Path,
+    *,
+    execute: Execute = execute_job,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    on_result: Callable[[JobSpec, Any], None] | None = None,
+    progress: bool = True,
+    stream: TextIO | None = None,
+) -> SweepResult:
     """Run the jobs of ``specs`` that ``out`` has no result for; store each result as it arrives.
 
     ``on_result(spec, result)`` is called after the result is on disk (an exception there stops the sweep;

@@ -10,8 +10,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from core.atomic import write_text_atomic
 from core.experiments.protocol import JOB_FORMAT_VERSION, JobSpec, code_fingerprint
+from core.runs.atomic import write_text_atomic
 
 RESULT_FORMAT = "uav-wsn-experiment-job"
 
@@ -26,8 +26,14 @@ class ResultStore:
         return self.folder / f"{spec.key}.json"
 
     def save(self, spec: JobSpec, result: dict[str, Any]) -> None:
-        doc = {"format": RESULT_FORMAT, "version": JOB_FORMAT_VERSION, "key": spec.key, "code": code_fingerprint(),
-               "spec": spec.to_dict(), "result": result}
+        doc = {
+            "format": RESULT_FORMAT,
+            "version": JOB_FORMAT_VERSION,
+            "key": spec.key,
+            "code": code_fingerprint(),
+            "spec": spec.to_dict(),
+            "result": result,
+        }
         write_text_atomic(self.path(spec), json.dumps(doc, separators=(",", ":"), allow_nan=True))
 
     def load(self, spec: JobSpec) -> dict[str, Any] | None:
@@ -36,8 +42,13 @@ class ResultStore:
             doc = json.loads(self.path(spec).read_text())
         except (OSError, ValueError):
             return None
-        if not isinstance(doc, dict) or doc.get("format") != RESULT_FORMAT or doc.get("key") != spec.key \
-                or doc.get("spec") != spec.to_dict() or not isinstance(doc.get("result"), dict):
+        if (
+            not isinstance(doc, dict)
+            or doc.get("format") != RESULT_FORMAT
+            or doc.get("key") != spec.key
+            or doc.get("spec") != spec.to_dict()
+            or not isinstance(doc.get("result"), dict)
+        ):
             return None
         return doc["result"]
 

@@ -26,11 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from core.events import route_energy
 from core.experiments.protocol import TableProtocol
-from core.game import ALGORITHM_LABELS
-from core.params import UavParams
-from core.scenario import Scenario
+from core.game.events import route_energy
+from core.game.game import ALGORITHM_LABELS
+from core.model.params import UavParams
+from core.model.scenario import Scenario
 
 AVERAGE_FRACTION = 0.1
 """Share of a run's last NOP epochs over which its average energy is taken."""
@@ -106,18 +106,28 @@ def average_energy(greedy_energies: np.ndarray, fraction: float = AVERAGE_FRACTI
 def run_summary(result: dict[str, Any]) -> RunSummary:
     """Summarise a training job's result document (``solve(..., keep_history=True)``)."""
     return RunSummary(
-        algo=result["algo"], learning_rate_nop=float(result["learning_rate_nop"]), instance=result["instance"],
-        seed=int(result["seed"]), average_energy_j=average_energy(nop_energies(result, "greedy_tour_length")),
-        best_energy_j=float(result["energy_j"]), wall_s=float(result["wall_s"]),
-        train_wall_s=float(result["train_wall_s"]), env_steps=int(result["env_steps"]),
-        nop_epochs=int(result["nop_epochs"]), num_clusters=len(result["cluster_ids"]))
+        algo=result["algo"],
+        learning_rate_nop=float(result["learning_rate_nop"]),
+        instance=result["instance"],
+        seed=int(result["seed"]),
+        average_energy_j=average_energy(nop_energies(result, "greedy_tour_length")),
+        best_energy_j=float(result["energy_j"]),
+        wall_s=float(result["wall_s"]),
+        train_wall_s=float(result["train_wall_s"]),
+        env_steps=int(result["env_steps"]),
+        nop_epochs=int(result["nop_epochs"]),
+        num_clusters=len(result["cluster_ids"]),
+    )
 
 
 def reference_summary(result: dict[str, Any]) -> ReferenceSummary:
-    return ReferenceSummary(instance=result["instance"], seed=int(result["seed"]),
-                            reference_energy_j=float(result["reference"]["energy_j"]),
-                            central_energy_j=float(result["central"]["energy_j"]),
-                            reference_wall_s=float(result["reference"]["wall_s"]))
+    return ReferenceSummary(
+        instance=result["instance"],
+        seed=int(result["seed"]),
+        reference_energy_j=float(result["reference"]["energy_j"]),
+        central_energy_j=float(result["central"]["energy_j"]),
+        reference_wall_s=float(result["reference"]["wall_s"]),
+    )
 
 
 def summarize(results: Iterable[dict[str, Any]]) -> tuple[list[RunSummary], list[ReferenceSummary]]:
@@ -168,7 +178,11 @@ def gap_percent(value: float, reference: float) -> float:
 
 
 def _mean_gap(runs: Sequence[RunSummary], refs: dict[str, ReferenceSummary], field: str) -> float:
-    gaps = [gap_percent(getattr(r, field), refs[r.instance].reference_energy_j) for r in runs if r.instance in refs]
+    gaps = [
+        gap_percent(getattr(r, field), refs[r.instance].reference_energy_j)
+        for r in runs
+        if r.instance in refs
+    ]
     return float(np.mean(gaps)) if gaps else math.nan
 
 
@@ -199,8 +213,9 @@ class ComparisonRow:
     method_best_gap_percent: float
 
 
-def comparison_rows(protocol: TableProtocol, runs: Sequence[RunSummary],
-                    refs: Sequence[ReferenceSummary]) -> list[ComparisonRow]:
+def comparison_rows(
+    protocol: TableProtocol, runs: Sequence[RunSummary], refs: Sequence[ReferenceSummary]
+) -> list[ComparisonRow]:
     """Aggregate run summaries into one row per learning rate of the protocol."""
     rows = []
     for lr in protocol.learning_rates:
@@ -210,59 +225,108 @@ def comparison_rows(protocol: TableProtocol, runs: Sequence[RunSummary],
         ref_by = {r.instance: r for r in refs if r.instance in instances}
         ba, ma = MeanStd.of(r.average_energy_j for r in base), MeanStd.of(r.average_energy_j for r in meth)
         bb, mb = MeanStd.of(r.best_energy_j for r in base), MeanStd.of(r.best_energy_j for r in meth)
-        rows.append(ComparisonRow(
-            learning_rate_nop=lr, seeds=len(instances),
-            baseline_average=ba, method_average=ma,
-            average_conserving_percent=energy_conserving_percent(ba.mean, ma.mean),
-            baseline_best=bb, method_best=mb, best_conserving_percent=energy_conserving_percent(bb.mean, mb.mean),
-            reference=MeanStd.of(r.reference_energy_j for r in ref_by.values()),
-            central=MeanStd.of(r.central_energy_j for r in ref_by.values()),
-            baseline_average_gap_percent=_mean_gap(base, ref_by, "average_energy_j"),
-            method_average_gap_percent=_mean_gap(meth, ref_by, "average_energy_j"),
-            baseline_best_gap_percent=_mean_gap(base, ref_by, "best_energy_j"),
-            method_best_gap_percent=_mean_gap(meth, ref_by, "best_energy_j"),
-        ))
+        rows.append(
+            ComparisonRow(
+                learning_rate_nop=lr,
+                seeds=len(instances),
+                baseline_average=ba,
+                method_average=ma,
+                average_conserving_percent=energy_conserving_percent(ba.mean, ma.mean),
+                baseline_best=bb,
+                method_best=mb,
+                best_conserving_percent=energy_conserving_percent(bb.mean, mb.mean),
+                reference=MeanStd.of(r.reference_energy_j for r in ref_by.values()),
+                central=MeanStd.of(r.central_energy_j for r in ref_by.values()),
+                baseline_average_gap_percent=_mean_gap(base, ref_by, "average_energy_j"),
+                method_average_gap_percent=_mean_gap(meth, ref_by, "average_energy_j"),
+                baseline_best_gap_percent=_mean_gap(base, ref_by, "best_energy_j"),
+                method_best_gap_percent=_mean_gap(meth, ref_by, "best_energy_j"),
+            )
+        )
     return rows
 
 
 def comparison_markdown(protocol: TableProtocol, rows: Sequence[ComparisonRow], *, note: str = "") -> str:
     """The table as Markdown: the paper's columns, then the reference columns, then the definitions."""
     b, m = ALGORITHM_LABELS[protocol.baseline], ALGORITHM_LABELS[protocol.method]
-    head = ["LR_NOP", f"Avg {b}", f"Avg {m} (ours)", "Energy Conserving (%)", f"Best {b}", f"Best {m} (ours)",
-            "Energy Conserving (%)", "PyVRP reference", "Central sinks, optimal order", f"Gap avg {b} (%)",
-            f"Gap avg {m} (%)", f"Gap best {b} (%)", f"Gap best {m} (%)"]
-    lines = [f"### {protocol.title}", "", "| " + " | ".join(head) + " |",
-             "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|"]
+    head = [
+        "LR_NOP",
+        f"Avg {b}",
+        f"Avg {m} (ours)",
+        "Energy Conserving (%)",
+        f"Best {b}",
+        f"Best {m} (ours)",
+        "Energy Conserving (%)",
+        "PyVRP reference",
+        "Central sinks, optimal order",
+        f"Gap avg {b} (%)",
+        f"Gap avg {m} (%)",
+        f"Gap best {b} (%)",
+        f"Gap best {m} (%)",
+    ]
+    lines = [
+        f"### {protocol.title}",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|",
+    ]
     u = ENERGY_UNIT
     for r in rows:
-        cells = [f"{r.learning_rate_nop:g}", r.baseline_average.format(u), r.method_average.format(u),
-                 _fmt(r.average_conserving_percent), r.baseline_best.format(u), r.method_best.format(u),
-                 _fmt(r.best_conserving_percent), r.reference.format(u), r.central.format(u),
-                 _fmt(r.baseline_average_gap_percent), _fmt(r.method_average_gap_percent),
-                 _fmt(r.baseline_best_gap_percent), _fmt(r.method_best_gap_percent)]
+        cells = [
+            f"{r.learning_rate_nop:g}",
+            r.baseline_average.format(u),
+            r.method_average.format(u),
+            _fmt(r.average_conserving_percent),
+            r.baseline_best.format(u),
+            r.method_best.format(u),
+            _fmt(r.best_conserving_percent),
+            r.reference.format(u),
+            r.central.format(u),
+            _fmt(r.baseline_average_gap_percent),
+            _fmt(r.method_average_gap_percent),
+            _fmt(r.baseline_best_gap_percent),
+            _fmt(r.method_best_gap_percent),
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", DEFINITIONS]
     if rows and math.isfinite(rows[0].central.mean) and math.isfinite(rows[0].reference.mean):
         c, ref = rows[0].central.mean, rows[0].reference.mean
-        lines += ["", (f"Sink choice vs order: through the central sinks the optimal order costs {c / u:.2f} "
-                      f"(mean); choosing the sinks too (the GTSP reference) saves another "
-                      f"{energy_conserving_percent(c, ref):.2f}% ({ref / u:.2f}). A central-sink baseline can "
-                      "gain at most its distance to the first figure by ordering better; only a method that "
-                      "chooses sinks can go below it.")]
+        lines += [
+            "",
+            (
+                f"Sink choice vs order: through the central sinks the optimal order costs {c / u:.2f} "
+                f"(mean); choosing the sinks too (the GTSP reference) saves another "
+                f"{energy_conserving_percent(c, ref):.2f}% ({ref / u:.2f}). A central-sink baseline can "
+                "gain at most its distance to the first figure by ordering better; only a method that "
+                "chooses sinks can go below it."
+            ),
+        ]
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"
 
 
 COMPARISON_CSV_COLUMNS = (
-    "learning_rate_nop", "seeds",
-    "baseline_average_energy_j_mean", "baseline_average_energy_j_std",
-    "method_average_energy_j_mean", "method_average_energy_j_std", "average_energy_conserving_percent",
-    "baseline_best_energy_j_mean", "baseline_best_energy_j_std",
-    "method_best_energy_j_mean", "method_best_energy_j_std", "best_energy_conserving_percent",
-    "reference_energy_j_mean", "reference_energy_j_std", "central_optimal_order_energy_j_mean",
-    "central_optimal_order_energy_j_std", "baseline_average_gap_percent", "method_average_gap_percent",
-    "baseline_best_gap_percent", "method_best_gap_percent",
+    "learning_rate_nop",
+    "seeds",
+    "baseline_average_energy_j_mean",
+    "baseline_average_energy_j_std",
+    "method_average_energy_j_mean",
+    "method_average_energy_j_std",
+    "average_energy_conserving_percent",
+    "baseline_best_energy_j_mean",
+    "baseline_best_energy_j_std",
+    "method_best_energy_j_mean",
+    "method_best_energy_j_std",
+    "best_energy_conserving_percent",
+    "reference_energy_j_mean",
+    "reference_energy_j_std",
+    "central_optimal_order_energy_j_mean",
+    "central_optimal_order_energy_j_std",
+    "baseline_average_gap_percent",
+    "method_average_gap_percent",
+    "baseline_best_gap_percent",
+    "method_best_gap_percent",
 )
 
 
@@ -271,20 +335,45 @@ def _csv(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
     for row in rows:
-        w.writerow(["" if isinstance(v, float) and math.isnan(v) else repr(float(v)) if isinstance(v, float) else v
-                    for v in row])
+        w.writerow(
+            [
+                ""
+                if isinstance(v, float) and math.isnan(v)
+                else repr(float(v))
+                if isinstance(v, float)
+                else v
+                for v in row
+            ]
+        )
     return buf.getvalue()
 
 
 def comparison_csv(protocol: TableProtocol, rows: Sequence[ComparisonRow]) -> str:
     """One line per learning rate, energies in J at full precision (empty cell = not defined)."""
+
     def line(r: ComparisonRow) -> list[Any]:
-        return [r.learning_rate_nop, r.seeds, r.baseline_average.mean, r.baseline_average.std,
-                r.method_average.mean, r.method_average.std, r.average_conserving_percent,
-                r.baseline_best.mean, r.baseline_best.std, r.method_best.mean, r.method_best.std,
-                r.best_conserving_percent, r.reference.mean, r.reference.std, r.central.mean, r.central.std,
-                r.baseline_average_gap_percent, r.method_average_gap_percent, r.baseline_best_gap_percent,
-                r.method_best_gap_percent]
+        return [
+            r.learning_rate_nop,
+            r.seeds,
+            r.baseline_average.mean,
+            r.baseline_average.std,
+            r.method_average.mean,
+            r.method_average.std,
+            r.average_conserving_percent,
+            r.baseline_best.mean,
+            r.baseline_best.std,
+            r.method_best.mean,
+            r.method_best.std,
+            r.best_conserving_percent,
+            r.reference.mean,
+            r.reference.std,
+            r.central.mean,
+            r.central.std,
+            r.baseline_average_gap_percent,
+            r.method_average_gap_percent,
+            r.baseline_best_gap_percent,
+            r.method_best_gap_percent,
+        ]
 
     return _csv(COMPARISON_CSV_COLUMNS, (line(r) for r in rows))
 
@@ -297,8 +386,12 @@ def runs_csv(runs: Sequence[RunSummary], refs: Sequence[ReferenceSummary]) -> st
 
     def line(r: RunSummary) -> list[Any]:
         ref = ref_by.get(r.instance)
-        return [*asdict(r).values(), r.steps_per_s, ref.reference_energy_j if ref else nan,
-                ref.central_energy_j if ref else nan]
+        return [
+            *asdict(r).values(),
+            r.steps_per_s,
+            ref.reference_energy_j if ref else nan,
+            ref.central_energy_j if ref else nan,
+        ]
 
     return _csv(header, (line(r) for r in sorted(runs, key=lambda r: (r.algo, -r.learning_rate_nop, r.seed))))
 
@@ -326,8 +419,13 @@ class ScalingRow:
     reference_wall_s: MeanStd
 
 
-def scaling_rows(runs: Sequence[RunSummary], refs: Sequence[ReferenceSummary], algos: Sequence[str],
-                 areas_km2: dict[int, float], sensors: dict[int, int]) -> list[ScalingRow]:
+def scaling_rows(
+    runs: Sequence[RunSummary],
+    refs: Sequence[ReferenceSummary],
+    algos: Sequence[str],
+    areas_km2: dict[int, float],
+    sensors: dict[int, int],
+) -> list[ScalingRow]:
     """One row per (K, algorithm), K ascending; ``areas_km2`` / ``sensors`` describe each K's instances."""
     rows = []
     ref_by = {r.instance: r for r in refs}
@@ -337,51 +435,129 @@ def scaling_rows(runs: Sequence[RunSummary], refs: Sequence[ReferenceSummary], a
             if not sel:
                 continue
             mine = {r.instance: ref_by[r.instance] for r in sel if r.instance in ref_by}
-            rows.append(ScalingRow(
-                num_clusters=k, num_sensors=sensors.get(k, 0), area_km2=areas_km2.get(k, math.nan), algo=algo,
-                seeds=len(sel), wall_s=MeanStd.of(r.wall_s for r in sel),
-                steps_per_s=MeanStd.of(r.steps_per_s for r in sel), nop_epochs=MeanStd.of(r.nop_epochs for r in sel),
-                best_energy=MeanStd.of(r.best_energy_j for r in sel),
-                average_energy=MeanStd.of(r.average_energy_j for r in sel),
-                best_gap_percent=_mean_gap(sel, mine, "best_energy_j"),
-                average_gap_percent=_mean_gap(sel, mine, "average_energy_j"),
-                reference=MeanStd.of(r.reference_energy_j for r in mine.values()),
-                reference_wall_s=MeanStd.of(r.reference_wall_s for r in mine.values()),
-            ))
+            rows.append(
+                ScalingRow(
+                    num_clusters=k,
+                    num_sensors=sensors.get(k, 0),
+                    area_km2=areas_km2.get(k, math.nan),
+                    algo=algo,
+                    seeds=len(sel),
+                    wall_s=MeanStd.of(r.wall_s for r in sel),
+                    steps_per_s=MeanStd.of(r.steps_per_s for r in sel),
+                    nop_epochs=MeanStd.of(r.nop_epochs for r in sel),
+                    best_energy=MeanStd.of(r.best_energy_j for r in sel),
+                    average_energy=MeanStd.of(r.average_energy_j for r in sel),
+                    best_gap_percent=_mean_gap(sel, mine, "best_energy_j"),
+                    average_gap_percent=_mean_gap(sel, mine, "average_energy_j"),
+                    reference=MeanStd.of(r.reference_energy_j for r in mine.values()),
+                    reference_wall_s=MeanStd.of(r.reference_wall_s for r in mine.values()),
+                )
+            )
     return rows
 
 
 def scaling_markdown(rows: Sequence[ScalingRow], *, note: str = "") -> str:
-    head = ["K", "sensors", "area (km²)", "algorithm", "wall (s)", "steps/s", "NOP epochs", "best energy",
-            "avg energy", "gap best (%)", "gap avg (%)", "PyVRP reference", "reference wall (s)"]
-    lines = ["### Scaling: cost and quality against the number of clusters", "",
-             "| " + " | ".join(head) + " |", "|" + "|".join(["---:"] * 3 + ["---"] + ["---:"] * 9) + "|"]
+    head = [
+        "K",
+        "sensors",
+        "area (km²)",
+        "algorithm",
+        "wall (s)",
+        "steps/s",
+        "NOP epochs",
+        "best energy",
+        "avg energy",
+        "gap best (%)",
+        "gap avg (%)",
+        "PyVRP reference",
+        "reference wall (s)",
+    ]
+    lines = [
+        "### Scaling: cost and quality against the number of clusters",
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "|".join(["---:"] * 3 + ["---"] + ["---:"] * 9) + "|",
+    ]
     u = ENERGY_UNIT
     for r in rows:
-        lines.append("| " + " | ".join([
-            str(r.num_clusters), str(r.num_sensors), _fmt(r.area_km2, 1), ALGORITHM_LABELS[r.algo],
-            r.wall_s.format(1, 1), r.steps_per_s.format(1, 0), r.nop_epochs.format(1, 0),
-            r.best_energy.format(u), r.average_energy.format(u), _fmt(r.best_gap_percent),
-            _fmt(r.average_gap_percent), r.reference.format(u), r.reference_wall_s.format(1, 1)]) + " |")
-    lines += ["", "Wall: the whole solve call per run; steps/s: environment steps (both partners) per second of "
-                  "training; gap (%) to PyVRP's near-optimal GTSP tour of the same instance, mean over seeds. "
-                  "Energies in 10^5 J. " + DEFINITIONS.split(". ", 1)[1]]
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    str(r.num_clusters),
+                    str(r.num_sensors),
+                    _fmt(r.area_km2, 1),
+                    ALGORITHM_LABELS[r.algo],
+                    r.wall_s.format(1, 1),
+                    r.steps_per_s.format(1, 0),
+                    r.nop_epochs.format(1, 0),
+                    r.best_energy.format(u),
+                    r.average_energy.format(u),
+                    _fmt(r.best_gap_percent),
+                    _fmt(r.average_gap_percent),
+                    r.reference.format(u),
+                    r.reference_wall_s.format(1, 1),
+                ]
+            )
+            + " |"
+        )
+    lines += [
+        "",
+        "Wall: the whole solve call per run; steps/s: environment steps (both partners) per second of "
+        "training; gap (%) to PyVRP's near-optimal GTSP tour of the same instance, mean over seeds. "
+        "Energies in 10^5 J. " + DEFINITIONS.split(". ", 1)[1],
+    ]
     if note:
         lines += ["", note]
     return "\n".join(lines) + "\n"
 
 
 SCALING_CSV_COLUMNS = (
-    "num_clusters", "num_sensors", "area_km2", "algo", "seeds", "wall_s_mean", "wall_s_std", "steps_per_s_mean",
-    "steps_per_s_std", "nop_epochs_mean", "best_energy_j_mean", "best_energy_j_std", "average_energy_j_mean",
-    "average_energy_j_std", "best_gap_percent", "average_gap_percent", "reference_energy_j_mean",
+    "num_clusters",
+    "num_sensors",
+    "area_km2",
+    "algo",
+    "seeds",
+    "wall_s_mean",
+    "wall_s_std",
+    "steps_per_s_mean",
+    "steps_per_s_std",
+    "nop_epochs_mean",
+    "best_energy_j_mean",
+    "best_energy_j_std",
+    "average_energy_j_mean",
+    "average_energy_j_std",
+    "best_gap_percent",
+    "average_gap_percent",
+    "reference_energy_j_mean",
     "reference_wall_s_mean",
 )
 
 
 def scaling_csv(rows: Sequence[ScalingRow]) -> str:
-    return _csv(SCALING_CSV_COLUMNS, ([
-        r.num_clusters, r.num_sensors, r.area_km2, r.algo, r.seeds, r.wall_s.mean, r.wall_s.std, r.steps_per_s.mean,
-        r.steps_per_s.std, r.nop_epochs.mean, r.best_energy.mean, r.best_energy.std, r.average_energy.mean,
-        r.average_energy.std, r.best_gap_percent, r.average_gap_percent, r.reference.mean, r.reference_wall_s.mean,
-    ] for r in rows))
+    return _csv(
+        SCALING_CSV_COLUMNS,
+        (
+            [
+                r.num_clusters,
+                r.num_sensors,
+                r.area_km2,
+                r.algo,
+                r.seeds,
+                r.wall_s.mean,
+                r.wall_s.std,
+                r.steps_per_s.mean,
+                r.steps_per_s.std,
+                r.nop_epochs.mean,
+                r.best_energy.mean,
+                r.best_energy.std,
+                r.average_energy.mean,
+                r.average_energy.std,
+                r.best_gap_percent,
+                r.average_gap_percent,
+                r.reference.mean,
+                r.reference_wall_s.mean,
+            ]
+            for r in rows
+        ),
+    )

@@ -56,8 +56,9 @@ def _inertia(points: np.ndarray, labels: np.ndarray, centres: np.ndarray) -> flo
     return float(((points - centres[labels]) ** 2).sum())
 
 
-def kmeans(points: np.ndarray, k: int, rng: np.random.Generator, *, n_init: int = 4,
-           max_iter: int = 300) -> np.ndarray:
+def kmeans(
+    points: np.ndarray, k: int, rng: np.random.Generator, *, n_init: int = 4, max_iter: int = 300
+) -> np.ndarray:
     """(N,) labels 0..K-1 of Lloyd's k-means, the best (least inertia) of ``n_init`` k-means++ starts.
 
     Args:
@@ -119,8 +120,9 @@ def capacitated_assignment(distances: np.ndarray) -> np.ndarray:
     return labels
 
 
-def balanced_kmeans(points: np.ndarray, k: int, rng: np.random.Generator, *,
-                    max_iter: int = 50) -> np.ndarray:
+def balanced_kmeans(
+    points: np.ndarray, k: int, rng: np.random.Generator, *, max_iter: int = 50
+) -> np.ndarray:
     """(N,) labels of K clusters whose sizes differ by at most one.
 
     Rule: start from ``kmeans``' centres; repeat { assign the points by ``capacitated_assignment`` (floor or

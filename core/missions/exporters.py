@@ -32,12 +32,12 @@ from typing import Any
 
 import numpy as np
 
-from core.atomic import write_text_atomic
-from core.energy import total_energy
 from core.missions import geo
 from core.missions.importers import METRIC_CRS
-from core.params import UavParams
-from core.scenario import Scenario, ScenarioError
+from core.model.energy import total_energy
+from core.model.params import UavParams
+from core.model.scenario import Scenario, ScenarioError
+from core.runs.atomic import write_text_atomic
 
 EXPORT_FORMATS = ("plan", "geojson", "csv")
 FORMAT_SUFFIXES = {".plan": "plan", ".geojson": "geojson", ".json": "geojson", ".csv": "csv"}
@@ -96,8 +96,11 @@ def _fail(source: str, message: str) -> ExportError:
 
 def _node_id_list(result: dict, key: str, k: int, source: str) -> list[int]:
     value = result.get(key)
-    if (not isinstance(value, list) or len(value) != k
-            or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+    if (
+        not isinstance(value, list)
+        or len(value) != k
+        or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+    ):
         raise _fail(source, f"'{key}' must be a list of K={k} integer node ids, got {json.dumps(value)[:60]}")
     return value
 
@@ -119,11 +122,16 @@ def check_result(result: Any, scenario: Scenario, source: str = "result") -> tup
     heads = np.empty(k, dtype=np.int64)
     for c, node_id in enumerate(heads_ids):
         if node_id not in index:
-            raise _fail(source, f"head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor "
-                                "of the scenario")
+            raise _fail(
+                source,
+                f"head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor of the scenario",
+            )
         if scenario.cluster[index[node_id]] != c:
-            raise _fail(source, f"head {node_id} is not in cluster {int(scenario.cluster_ids[c])} "
-                                "(heads follow the scenario's cluster order)")
+            raise _fail(
+                source,
+                f"head {node_id} is not in cluster {int(scenario.cluster_ids[c])} "
+                "(heads follow the scenario's cluster order)",
+            )
         heads[c] = index[node_id]
     tour = _node_id_list(result, "tour", k, source)
     position = {node_id: c for c, node_id in enumerate(heads_ids)}
@@ -167,8 +175,10 @@ def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
     if not isinstance(result["algo"], str):
         raise _fail(source, f"'algo' must be a string, got {json.dumps(result['algo'])[:40]}")
     if result["scenario"] is None:
-        raise _fail(source, "the result has no scenario (an explicit-distance instance): there are no "
-                            "coordinates to export")
+        raise _fail(
+            source,
+            "the result has no scenario (an explicit-distance instance): there are no coordinates to export",
+        )
     try:
         scenario = Scenario.from_dict(result["scenario"], source=f"{source} scenario")
     except ScenarioError as e:
@@ -221,8 +231,10 @@ def route_from_result(result: dict, scenario: Scenario, uav: UavParams) -> Missi
 
 def _require_origin(scenario: Scenario) -> tuple[float, float]:
     if scenario.origin_latlon is None:
-        raise ExportError("a .plan needs a geo-referenced scenario (origin lat/lon); this one is metric-only "
-                          "- export csv or geojson instead")
+        raise ExportError(
+            "a .plan needs a geo-referenced scenario (origin lat/lon); this one is metric-only "
+            "- export csv or geojson instead"
+        )
     return geo.check_origin(scenario.origin_latlon)
 
 
@@ -233,9 +245,17 @@ def _latlon(xy: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
 
 
 def _plan_item(seq: int, command: int, params: list, height: float) -> dict[str, Any]:
-    return {"AMSLAltAboveTerrain": None, "Altitude": height, "AltitudeMode": QGC_ALTITUDE_RELATIVE,
-            "autoContinue": True, "command": command, "doJumpId": seq, "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
-            "params": params, "type": "SimpleItem"}
+    return {
+        "AMSLAltAboveTerrain": None,
+        "Altitude": height,
+        "AltitudeMode": QGC_ALTITUDE_RELATIVE,
+        "autoContinue": True,
+        "command": command,
+        "doJumpId": seq,
+        "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        "params": params,
+        "type": "SimpleItem",
+    }
 
 
 def to_qgc_plan(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, Any]:
@@ -252,7 +272,7 @@ def to_qgc_plan(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, A
     origin = _require_origin(scenario)
     route = route_from_result(result, scenario, uav)
     h = route.height_m
-    (home_lat, home_lon), = _latlon(route.start_xy[None, :], origin).tolist()
+    ((home_lat, home_lon),) = _latlon(route.start_xy[None, :], origin).tolist()
     items = [_plan_item(1, MAV_CMD_NAV_TAKEOFF, [0, 0, 0, None, home_lat, home_lon, h], h)]
     for (lat, lon), hold in zip(_latlon(route.sink_xy, origin).tolist(), route.hold_s.tolist()):
         items.append(_plan_item(len(items) + 1, MAV_CMD_NAV_WAYPOINT, [hold, 0, 0, None, lat, lon, h], h))
@@ -298,35 +318,60 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
         return _latlon(xy, origin)[:, ::-1].tolist()  # [lon, lat]
 
     line = np.vstack([route.start_xy, route.sink_xy, route.start_xy])
-    features: list[dict[str, Any]] = [{
-        "type": "Feature",
-        "geometry": {"type": "LineString", "coordinates": coords(line)},
-        "properties": {"kind": "route", "algo": result.get("algo"), "energy_j": route.energy_j,
-                       "tour_length_m": route.tour_length_m, "flight_length_m": route.flight_length_m,
-                       "height_m": route.height_m},
-    }]
-    for i, (xy, c, node, hold, volume) in enumerate(zip(route.sink_xy, route.clusters.tolist(),
-                                                        route.nodes.tolist(), route.hold_s.tolist(),
-                                                        route.data_volume_bits.tolist())):
-        features.append({
+    features: list[dict[str, Any]] = [
+        {
             "type": "Feature",
-            "geometry": {"type": "Point", "coordinates": coords(xy)[0]},
-            "properties": {"kind": "sink", "cluster": int(scenario.cluster_ids[c]), "order": i,
-                           "node_id": int(scenario.node_ids[node]), "hold_s": hold,
-                           "data_volume_bits": volume},
-        })
+            "geometry": {"type": "LineString", "coordinates": coords(line)},
+            "properties": {
+                "kind": "route",
+                "algo": result.get("algo"),
+                "energy_j": route.energy_j,
+                "tour_length_m": route.tour_length_m,
+                "flight_length_m": route.flight_length_m,
+                "height_m": route.height_m,
+            },
+        }
+    ]
+    for i, (xy, c, node, hold, volume) in enumerate(
+        zip(
+            route.sink_xy,
+            route.clusters.tolist(),
+            route.nodes.tolist(),
+            route.hold_s.tolist(),
+            route.data_volume_bits.tolist(),
+        )
+    ):
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": coords(xy)[0]},
+                "properties": {
+                    "kind": "sink",
+                    "cluster": int(scenario.cluster_ids[c]),
+                    "order": i,
+                    "node_id": int(scenario.node_ids[node]),
+                    "hold_s": hold,
+                    "data_volume_bits": volume,
+                },
+            }
+        )
     if scenario.has_base:
-        features.append({"type": "Feature",
-                         "geometry": {"type": "Point", "coordinates": coords(route.start_xy)[0]},
-                         "properties": {"kind": "base"}})
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "Point", "coordinates": coords(route.start_xy)[0]},
+                "properties": {"kind": "base"},
+            }
+        )
     share = None if scenario.data_volume_bits is None else scenario.data_volume_bits / scenario.cluster_sizes
     sensors = zip(coords(scenario.positions), scenario.node_ids.tolist(), scenario.cluster.tolist())
     for xy, node_id, c in sensors:
         props = {"kind": "sensor", "id": node_id, "cluster": int(scenario.cluster_ids[c])}
         if share is not None:
             props["data_volume_bits"] = float(share[c])
-        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": xy},
-                         "properties": props})
+        features.append(
+            {"type": "Feature", "geometry": {"type": "Point", "coordinates": xy}, "properties": props}
+        )
     doc: dict[str, Any] = {"type": "FeatureCollection"}
     if origin is None:
         doc["crs"] = METRIC_CRS
@@ -352,16 +397,25 @@ def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
     rows: list[dict[str, Any]] = []
 
     def add(kind: str, xy: np.ndarray, cluster: Any, node_id: Any, alt: float, hold: float) -> None:
-        row = {"seq": len(rows), "kind": kind, "cluster": cluster, "node_id": node_id, "x_m": float(xy[0]),
-               "y_m": float(xy[1]), "alt_m": alt, "hold_s": hold}
+        row = {
+            "seq": len(rows),
+            "kind": kind,
+            "cluster": cluster,
+            "node_id": node_id,
+            "x_m": float(xy[0]),
+            "y_m": float(xy[1]),
+            "alt_m": alt,
+            "hold_s": hold,
+        }
         if origin is not None:
-            (row["lat"], row["lon"]), = _latlon(np.asarray(xy, dtype=float)[None, :], origin).tolist()
+            ((row["lat"], row["lon"]),) = _latlon(np.asarray(xy, dtype=float)[None, :], origin).tolist()
         rows.append(row)
 
     if route.has_base:
         add("base", route.start_xy, "", "", 0.0, 0.0)
-    for xy, c, node, hold in zip(route.sink_xy, route.clusters.tolist(), route.nodes.tolist(),
-                                 route.hold_s.tolist()):
+    for xy, c, node, hold in zip(
+        route.sink_xy, route.clusters.tolist(), route.nodes.tolist(), route.hold_s.tolist()
+    ):
         add("sink", xy, int(scenario.cluster_ids[c]), int(scenario.node_ids[node]), route.height_m, hold)
     if route.has_base:
         add("base", route.start_xy, "", "", 0.0, 0.0)
@@ -380,8 +434,9 @@ def format_for(path: str | Path, fmt: str | None = None) -> str:
         return fmt
     suffix = Path(path).suffix.lower()
     if suffix not in FORMAT_SUFFIXES:
-        raise ExportError(f"cannot tell the format from '{Path(path).name}'; give --format "
-                          f"{'|'.join(EXPORT_FORMATS)}")
+        raise ExportError(
+            f"cannot tell the format from '{Path(path).name}'; give --format {'|'.join(EXPORT_FORMATS)}"
+        )
     return FORMAT_SUFFIXES[suffix]
 
 

@@ -66,18 +66,21 @@ def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, height_m: ArrayLike
     h = np.asarray(height_m, dtype=float)
     sin_lat = np.sin(lat)
     n = WGS84_A / np.sqrt(1.0 - WGS84_E2 * sin_lat**2)  # prime-vertical radius of curvature
-    return np.stack(np.broadcast_arrays((n + h) * np.cos(lat) * np.cos(lon),
-                                        (n + h) * np.cos(lat) * np.sin(lon),
-                                        (n * (1.0 - WGS84_E2) + h) * sin_lat), axis=-1)
+    return np.stack(
+        np.broadcast_arrays(
+            (n + h) * np.cos(lat) * np.cos(lon),
+            (n + h) * np.cos(lat) * np.sin(lon),
+            (n * (1.0 - WGS84_E2) + h) * sin_lat,
+        ),
+        axis=-1,
+    )
 
 
 def enu_axes(origin: Origin) -> np.ndarray:
     """(3, 3) rows E, N, U: the unit east, north and up vectors of the origin in ECEF."""
     lat0, lon0 = (math.radians(v) for v in check_origin(origin))
     sl, cl, so, co = math.sin(lat0), math.cos(lat0), math.sin(lon0), math.cos(lon0)
-    return np.array([[-so, co, 0.0],
-                     [-sl * co, -sl * so, cl],
-                     [cl * co, cl * so, sl]])
+    return np.array([[-so, co, 0.0], [-sl * co, -sl * so, cl], [cl * co, cl * so, sl]])
 
 
 def to_enu(lat_deg: ArrayLike, lon_deg: ArrayLike, origin: Origin) -> np.ndarray:

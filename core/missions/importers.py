@@ -43,7 +43,7 @@ import numpy as np
 
 from core.missions import geo
 from core.missions.clustering import balanced_kmeans, kmeans
-from core.scenario import Scenario, ScenarioError
+from core.model.scenario import Scenario, ScenarioError
 
 METRIC_CRS = "local metric, metres"
 """Top-level ``crs`` member of a GeoJSON file whose coordinates are local metres (see ``exporters``)."""
@@ -52,8 +52,18 @@ MAX_ABS_METRES = 1.0e8
 CSV_SUFFIXES = (".csv", ".txt", ".tsv")
 GEOJSON_SUFFIXES = (".geojson", ".json")
 
-_ALIASES = {"x": "x", "y": "y", "lat": "lat", "latitude": "lat", "lon": "lon", "longitude": "lon",
-            "lng": "lon", "id": "id", "cluster": "cluster", "data_volume_bits": "data_volume_bits"}
+_ALIASES = {
+    "x": "x",
+    "y": "y",
+    "lat": "lat",
+    "latitude": "lat",
+    "lon": "lon",
+    "longitude": "lon",
+    "lng": "lon",
+    "id": "id",
+    "cluster": "cluster",
+    "data_volume_bits": "data_volume_bits",
+}
 _INT64 = 2**63
 
 
@@ -164,8 +174,9 @@ def _decode(path: Path) -> str:
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
-        raise SensorImportError(f"{path}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
-                                f"{e.start})") from None
+        raise SensorImportError(
+            f"{path}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start})"
+        ) from None
     if not text.strip():
         raise SensorImportError(f"{path}: file is empty")
     return text
@@ -190,25 +201,32 @@ def _read_csv(path: Path, text: str) -> _Table:
                     if key is None:
                         continue
                     if key in columns:
-                        raise SensorImportError(f"{path} line {line}: the header names '{key}' twice "
-                                                f"(columns {columns[key] + 1} and {i + 1})")
+                        raise SensorImportError(
+                            f"{path} line {line}: the header names '{key}' twice "
+                            f"(columns {columns[key] + 1} and {i + 1})"
+                        )
                     columns[key] = i
                 table = _table_for(path, columns)
                 continue
             if len(row) != len(header):
-                raise SensorImportError(f"{path} line {line}: {len(row)} fields, the header has "
-                                        f"{len(header)}")
+                raise SensorImportError(
+                    f"{path} line {line}: {len(row)} fields, the header has {len(header)}"
+                )
             where = f"line {line}"
             names = ("lat", "lon") if table.geographic else ("x", "y")
             labels = (f"column '{names[0]}'", f"column '{names[1]}'")
             try:
-                pair = _coordinate_pair(row[columns[names[0]]], row[columns[names[1]]], table.geographic,
-                                        labels)
+                pair = _coordinate_pair(
+                    row[columns[names[0]]], row[columns[names[1]]], table.geographic, labels
+                )
                 cell = {key: row[i] for key, i in columns.items()}
                 sensor_id = _integer(cell["id"], "column 'id'") if "id" in cell else None
                 cluster = _integer(cell["cluster"], "column 'cluster'") if "cluster" in cell else None
-                volume = (_volume(cell["data_volume_bits"], "column 'data_volume_bits'")
-                          if "data_volume_bits" in cell else None)
+                volume = (
+                    _volume(cell["data_volume_bits"], "column 'data_volume_bits'")
+                    if "data_volume_bits" in cell
+                    else None
+                )
             except ValueError as e:
                 raise SensorImportError(f"{path} {where}: {e}") from None
             _append(table, pair, where, sensor_id, cluster, volume)
@@ -227,16 +245,23 @@ def _table_for(path: Path, columns: dict[str, int]) -> _Table:
     if metric and geographic:
         raise SensorImportError(f"{path}: give either x,y (metres) or lat,lon (degrees), not both")
     if not metric and not geographic:
-        raise SensorImportError(f"{path}: missing columns: need x,y (metres) or lat,lon (degrees) in the "
-                                "header")
+        raise SensorImportError(
+            f"{path}: missing columns: need x,y (metres) or lat,lon (degrees) in the header"
+        )
     for name in ("lat", "lon") if geographic else ("x", "y"):
         if name not in columns:
             raise SensorImportError(f"{path}: missing column '{name}'")
     return _Table(geographic=geographic)
 
 
-def _append(table: _Table, pair: tuple[float, float], where: str, sensor_id: int | None, cluster: int | None,
-            volume: float | None) -> None:
+def _append(
+    table: _Table,
+    pair: tuple[float, float],
+    where: str,
+    sensor_id: int | None,
+    cluster: int | None,
+    volume: float | None,
+) -> None:
     table.coords.append(pair)
     table.where.append(where)
     table.ids.append(sensor_id)
@@ -252,8 +277,10 @@ def _read_geojson(path: Path, text: str) -> _Table:
     except RecursionError:
         raise SensorImportError(f"{path}: not valid JSON (nested too deeply)") from None
     if not isinstance(doc, dict):
-        raise SensorImportError(f"{path}: the top level must be a GeoJSON FeatureCollection object, "
-                                f"got a JSON {type(doc).__name__}")
+        raise SensorImportError(
+            f"{path}: the top level must be a GeoJSON FeatureCollection object, "
+            f"got a JSON {type(doc).__name__}"
+        )
     if doc.get("type") != "FeatureCollection":
         raise SensorImportError(f"{path}: GeoJSON type is {doc.get('type')!r}, expected 'FeatureCollection'")
     crs = doc.get("crs")
@@ -262,9 +289,11 @@ def _read_geojson(path: Path, text: str) -> _Table:
     elif isinstance(crs, dict) and any(tag in json.dumps(crs) for tag in ("CRS84", "4326")):
         geographic = True  # a GeoJSON-2008 crs naming WGS84 lon/lat
     else:
-        raise SensorImportError(f"{path}: unsupported crs {json.dumps(crs)[:60]}; coordinates must be "
-                                f"WGS84 [lon, lat] (RFC 7946) or the local metric frame "
-                                f"(\"crs\": \"{METRIC_CRS}\")")
+        raise SensorImportError(
+            f"{path}: unsupported crs {json.dumps(crs)[:60]}; coordinates must be "
+            f"WGS84 [lon, lat] (RFC 7946) or the local metric frame "
+            f'("crs": "{METRIC_CRS}")'
+        )
     features = doc.get("features")
     if not isinstance(features, list):
         raise SensorImportError(f"{path}: 'features' must be a list")
@@ -299,8 +328,10 @@ def _read_feature(table: _Table, feature: Any, where: str) -> None:
         raise ValueError(f"geometry is {geometry.get('type')!r}; only Point features are sensors")
     coords = geometry.get("coordinates")
     if not isinstance(coords, list) or len(coords) not in (2, 3):
-        raise ValueError(f"Point coordinates must be [{'lon, lat' if table.geographic else 'x, y'}], "
-                         f"got {json.dumps(coords)[:60]}")
+        raise ValueError(
+            f"Point coordinates must be [{'lon, lat' if table.geographic else 'x, y'}], "
+            f"got {json.dumps(coords)[:60]}"
+        )
     if table.geographic:
         pair = _coordinate_pair(coords[1], coords[0], True, ("latitude", "longitude"))
     else:
@@ -313,8 +344,11 @@ def _read_feature(table: _Table, feature: Any, where: str) -> None:
     raw_id = props.get("id", feature.get("id"))
     sensor_id = None if raw_id is None else _integer(raw_id, "property 'id'")
     cluster = None if props.get("cluster") is None else _integer(props["cluster"], "property 'cluster'")
-    volume = (None if props.get("data_volume_bits") is None
-              else _volume(props["data_volume_bits"], "property 'data_volume_bits'"))
+    volume = (
+        None
+        if props.get("data_volume_bits") is None
+        else _volume(props["data_volume_bits"], "property 'data_volume_bits'")
+    )
     _append(table, pair, where, sensor_id, cluster, volume)
 
 
@@ -332,9 +366,15 @@ def read_format(path: str | Path) -> str:
     return "geojson" if _decode(p).lstrip().startswith("{") else "csv"
 
 
-def import_sensors(path: str | Path, *, num_clusters: int | None = None, seed: int = 0,
-                   balanced: bool = False, base_station: Sequence[float] | None = None,
-                   flight_height_m: float = 100.0) -> Scenario:
+def import_sensors(
+    path: str | Path,
+    *,
+    num_clusters: int | None = None,
+    seed: int = 0,
+    balanced: bool = False,
+    base_station: Sequence[float] | None = None,
+    flight_height_m: float = 100.0,
+) -> Scenario:
     """A Scenario from a CSV or GeoJSON file of sensor positions (formats: see the module docstring).
 
     Args:
@@ -354,8 +394,15 @@ def import_sensors(path: str | Path, *, num_clusters: int | None = None, seed: i
     fmt = read_format(p)
     text = _decode(p)
     table = _read_csv(p, text) if fmt == "csv" else _read_geojson(p, text)
-    return _build(p, table, num_clusters=num_clusters, seed=seed, balanced=balanced,
-                  base_station=base_station, flight_height_m=flight_height_m)
+    return _build(
+        p,
+        table,
+        num_clusters=num_clusters,
+        seed=seed,
+        balanced=balanced,
+        base_station=base_station,
+        flight_height_m=flight_height_m,
+    )
 
 
 def _plural(where: str) -> str:
@@ -374,8 +421,16 @@ def _all_or_none(p: Path, table: _Table, values: list, name: str) -> bool:
     raise SensorImportError(f"{p} {first_missing}: no '{name}' while other sensors have one")
 
 
-def _build(p: Path, table: _Table, *, num_clusters: int | None, seed: int, balanced: bool,
-           base_station: Sequence[float] | None, flight_height_m: float) -> Scenario:
+def _build(
+    p: Path,
+    table: _Table,
+    *,
+    num_clusters: int | None,
+    seed: int,
+    balanced: bool,
+    base_station: Sequence[float] | None,
+    flight_height_m: float,
+) -> Scenario:
     n = len(table.coords)
     coords = np.array(table.coords, dtype=float)
 
@@ -385,8 +440,10 @@ def _build(p: Path, table: _Table, *, num_clusters: int | None, seed: int, balan
         seen: dict[int, str] = {}
         for sensor_id, where in zip(table.ids, table.where):
             if sensor_id in seen:
-                raise SensorImportError(f"{p}: duplicate sensor id {sensor_id} "
-                                        f"({_plural(seen[sensor_id])} and {where.partition(' ')[2]})")
+                raise SensorImportError(
+                    f"{p}: duplicate sensor id {sensor_id} "
+                    f"({_plural(seen[sensor_id])} and {where.partition(' ')[2]})"
+                )
             seen[sensor_id] = where
     else:
         ids = np.arange(n, dtype=np.int64)
@@ -401,41 +458,52 @@ def _build(p: Path, table: _Table, *, num_clusters: int | None, seed: int, balan
         radius = np.hypot(x, y)
         far = int(np.argmax(radius))
         if radius[far] > geo.MAX_RADIUS_M:
-            raise SensorImportError(f"{p} {table.where[far]}: {radius[far] / 1000:.1f} km from the sensors' "
-                                    f"centroid; a local metric frame is accurate only within "
-                                    f"{geo.MAX_RADIUS_M / 1000:g} km (split the deployment)")
+            raise SensorImportError(
+                f"{p} {table.where[far]}: {radius[far] / 1000:.1f} km from the sensors' "
+                f"centroid; a local metric frame is accurate only within "
+                f"{geo.MAX_RADIUS_M / 1000:g} km (split the deployment)"
+            )
         if base_from_file is not None:
             bx, by = geo.to_local(base_from_file[0], base_from_file[1], origin)
             if math.hypot(bx, by) > geo.MAX_RADIUS_M:
-                raise SensorImportError(f"{p} {table.base_where}: the base station is more than "
-                                        f"{geo.MAX_RADIUS_M / 1000:g} km from the sensors' centroid")
+                raise SensorImportError(
+                    f"{p} {table.base_where}: the base station is more than "
+                    f"{geo.MAX_RADIUS_M / 1000:g} km from the sensors' centroid"
+                )
             base_from_file = (float(bx), float(by))
     else:
         positions = coords
 
     # clusters
     rng = np.random.default_rng(seed)
-    if num_clusters is not None and (isinstance(num_clusters, bool)
-                                     or not isinstance(num_clusters, (int, np.integer))):
+    if num_clusters is not None and (
+        isinstance(num_clusters, bool) or not isinstance(num_clusters, (int, np.integer))
+    ):
         raise SensorImportError(f"{p}: num_clusters must be an integer, got {num_clusters!r}")
     if _all_or_none(p, table, table.clusters, "cluster"):
         cluster_ids = np.array(sorted(set(table.clusters)), dtype=np.int64)
         k = len(cluster_ids)
         if k < 2:
-            raise SensorImportError(f"{p}: every sensor is in cluster {int(cluster_ids[0])}; a scenario "
-                                    "needs at least 2 clusters")
+            raise SensorImportError(
+                f"{p}: every sensor is in cluster {int(cluster_ids[0])}; a scenario needs at least 2 clusters"
+            )
         if num_clusters is not None and num_clusters != k:
-            raise SensorImportError(f"{p}: the file defines {k} clusters but num_clusters={num_clusters} was "
-                                    "asked for (drop one of the two)")
+            raise SensorImportError(
+                f"{p}: the file defines {k} clusters but num_clusters={num_clusters} was "
+                "asked for (drop one of the two)"
+            )
         if balanced:
-            raise SensorImportError(f"{p}: balanced clustering applies only when the importer forms the "
-                                    "clusters, but the file gives them")
+            raise SensorImportError(
+                f"{p}: balanced clustering applies only when the importer forms the "
+                "clusters, but the file gives them"
+            )
         index = {int(c): i for i, c in enumerate(cluster_ids)}
         labels = np.array([index[c] for c in table.clusters], dtype=np.int64)
     else:
         if num_clusters is None:
-            raise SensorImportError(f"{p}: the file gives no clusters; give num_clusters (--clusters K) to "
-                                    "form them by k-means")
+            raise SensorImportError(
+                f"{p}: the file gives no clusters; give num_clusters (--clusters K) to form them by k-means"
+            )
         k = int(num_clusters)
         if k < 2:
             raise SensorImportError(f"{p}: num_clusters must be >= 2, got {k}")
@@ -458,16 +526,26 @@ def _build(p: Path, table: _Table, *, num_clusters: int | None, seed: int, balan
         except (TypeError, ValueError):
             base = np.array([np.nan])
         if base.shape != (2,) or not np.all(np.isfinite(base)):
-            raise SensorImportError(f"{p}: base_station must be two finite numbers (x, y) in metres, "
-                                    f"got {base_station!r}")
+            raise SensorImportError(
+                f"{p}: base_station must be two finite numbers (x, y) in metres, got {base_station!r}"
+            )
     elif base_from_file is not None:
         base = np.array(base_from_file, dtype=float)
     else:
         base = positions.mean(axis=0)
 
     try:
-        return Scenario(positions=positions, cluster=labels, node_ids=ids, cluster_ids=cluster_ids,
-                            base_station=base, flight_height_m=flight_height_m, data_volume_bits=volumes,
-                            distance="euclidean", origin_latlon=origin, name=p.stem)
+        return Scenario(
+            positions=positions,
+            cluster=labels,
+            node_ids=ids,
+            cluster_ids=cluster_ids,
+            base_station=base,
+            flight_height_m=flight_height_m,
+            data_volume_bits=volumes,
+            distance="euclidean",
+            origin_latlon=origin,
+            name=p.stem,
+        )
     except (ScenarioError, TypeError, ValueError) as e:
         raise SensorImportError(f"{p}: {e}") from None

@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from core.params import GameParams
-from core.scenario import paper_scenario
+from core.model.params import GameParams
+from core.model.scenario import paper_scenario
 from dashboard.app import DashboardApp, DashboardConfig
 
 pytestmark = pytest.mark.browser

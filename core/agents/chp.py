@@ -1,0 +1,204 @@
+"""The cluster head processor (CHP, section 4.1): K head choosers, one per cluster, as one batched network.
+
+State of chooser i: its local one-hot head choice S_Li and the global state S_G = (S_L1, ..., S_LK), both
+padded to the largest cluster. Action: which node of cluster i becomes its head (padding masked out).
+Reward (eq 11, see Model notes): the energy the tour saves when chooser i moves its head to the chosen
+node while the other heads and the NOP's visiting order stay as they are, in units of one mean leg. It
+rises with UT_UAV, and it gives each chooser its own credit (eq 13's best response).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from core.agents.networks import BatchedQNetwork, DeepQLearner, masked_argmax, masked_max
+from core.agents.replay import ReplayBuffer
+from core.agents.schedule import AnnealedEpsilon
+from core.model.params import AgentParams
+from core.model.scenario import Scenario
+
+
+class ClusterHeadProcessor(DeepQLearner):
+    """K deep Q-learners (DQN or Dueling) stepping together; one forward pass serves all K choosers."""
+
+    LEARNING_STARTS = 32
+    """Joint transitions in memory before the first learning step (minibatches are drawn with replacement)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        params: AgentParams,
+        epsilon: AnnealedEpsilon,
+        rng: np.random.Generator,
+        double_q: bool = False,
+        all_actions: bool = True,
+    ) -> None:
+        self.scenario = scenario
+        self.all_actions = all_actions
+        self.params = params
+        self.epsilon = epsilon
+        self.rng = rng
+        self.double_q = double_q
+        k = scenario.num_clusters
+        sizes = scenario.cluster_sizes
+        self.k = k
+        self.n_max = int(sizes.max())
+        self.sizes = sizes
+        self.member_idx = np.zeros((k, self.n_max), dtype=np.int64)
+        self.valid = np.zeros((k, self.n_max), dtype=bool)
+        for i, idx in enumerate(scenario.members):
+            self.member_idx[i, : len(idx)] = idx
+            self.member_idx[i, len(idx) :] = idx[0]
+            self.valid[i, : len(idx)] = True
+        self._valid_t = torch.from_numpy(self.valid)
+        in_dim = self.n_max * (k + 1)
+        self.online = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
+        self.target = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
+        self.target.load_state_dict(self.online.state_dict())
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate)
+        self.memory = ReplayBuffer(
+            params.memory_capacity, {"state": ((k,), np.int64), "action": ((k,), np.int64)}
+        )
+        self.distances = scenario.distance_matrix
+        self.state = self.local_index(scenario.central_nodes)
+        self.set_order(np.arange(k))
+        self.learn_steps = 0
+        self.env_steps = 0
+        self.last_loss = float("nan")
+
+    # ------------------------------------------------------------------ conversions
+
+    def local_index(self, heads: np.ndarray) -> np.ndarray:
+        """(K,) node indices -> (K,) positions within each cluster."""
+        out = np.empty(self.k, dtype=np.int64)
+        for i in range(self.k):
+            out[i] = int(np.flatnonzero(self.member_idx[i, : self.sizes[i]] == heads[i])[0])
+        return out
+
+    def heads_of(self, state: np.ndarray) -> np.ndarray:
+        """(..., K) local positions -> (..., K) node indices."""
+        return self.member_idx[np.arange(self.k), state]
+
+    def set_order(self, order: np.ndarray) -> None:
+        """The NOP's visiting order, fixed during a CHP phase."""
+        self.order = np.asarray(order, dtype=np.int64)
+        k = self.k
+        pos = np.empty(k, dtype=np.int64)
+        pos[self.order] = np.arange(k)
+        self._prev = self.order[(pos - 1) % k]  # cluster visited before cluster i
+        self._next = self.order[(pos + 1) % k]
+        self._first, self._last = int(self.order[0]), int(self.order[-1])
+        legs = self.k + (1 if self.scenario.has_base else 0)
+        self._unit = max(float(self.route_lengths(self.heads_of(self.state)[None])[0]) / legs, 1e-9)
+
+    # ------------------------------------------------------------------ rewards
+
+    def _neighbours(self, heads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(B, K) heads -> node indices before and after each cluster's head in the tour, (B, K) each."""
+        prev = heads[:, self._prev].copy()
+        nxt = heads[:, self._next].copy()
+        if self.scenario.has_base:
+            base = self.scenario.base_index
+            prev[:, self._first] = base
+            nxt[:, self._last] = base
+        return prev, nxt
+
+    def route_lengths(self, heads: np.ndarray) -> np.ndarray:
+        """(B, K) heads -> (B,) closed-tour lengths in the current order."""
+        seq = heads[:, self.order]
+        d = self.distances
+        total = d[seq[:, :-1], seq[:, 1:]].sum(axis=1)
+        if self.scenario.has_base:
+            b = self.scenario.base_index
+            return total + d[b, seq[:, 0]] + d[seq[:, -1], b]
+        return total + d[seq[:, -1], seq[:, 0]]
+
+    def marginal_rewards(self, state: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """(B, K) states and actions -> (B, K) rewards: leg units saved when only chooser i moves."""
+        heads = self.heads_of(state)
+        new = self.heads_of(action)
+        prev, nxt = self._neighbours(heads)
+        d = self.distances
+        saved = d[prev, heads] + d[heads, nxt] - d[prev, new] - d[new, nxt]
+        return saved / self._unit
+
+    # ------------------------------------------------------------------ acting and learning
+
+    def all_action_rewards(self, state: np.ndarray) -> np.ndarray:
+        """(B, K) states -> (B, K, n_max) rewards of every candidate head of every chooser (padding: 0)."""
+        heads = self.heads_of(state)
+        prev, nxt = self._neighbours(heads)
+        d = self.distances
+        cand = self.member_idx[None]  # (1, K, n_max)
+        stay = d[prev, heads] + d[heads, nxt]
+        saved = stay[..., None] - d[prev[..., None], cand] - d[cand, nxt[..., None]]
+        return np.where(self.valid[None], saved, 0.0) / self._unit
+
+    def _encode(self, state: np.ndarray) -> torch.Tensor:
+        """(B, K) local positions -> (K, B, K + 1) indices of the ones in each chooser's input.
+
+        The input of chooser i is [local one-hot S_Li (n_max) | global one-hot S_G (K n_max)]; index 0 of the
+        last axis is the local one, indices 1..K the global ones (the same for every chooser).
+        """
+        b, k, n = len(state), self.k, self.n_max
+        s = torch.from_numpy(np.ascontiguousarray(state))
+        global_idx = n + torch.arange(k)[None, :] * n + s  # (B, K)
+        local_idx = s.T[:, :, None]  # (K, B, 1)
+        return torch.cat([local_idx, global_idx[None].expand(k, b, k)], dim=2)
+
+    def greedy(self, state: np.ndarray | None = None) -> np.ndarray:
+        """(K,) greedy local choices of every chooser in ``state`` (default: the current state)."""
+        s = self.state if state is None else state
+        with torch.no_grad():
+            q = self.online(self._encode(s[None]))[:, 0]
+        return masked_argmax(q, self._valid_t).numpy()
+
+    def step(self, train: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """One CHP epoch: every chooser decides once (ε-greedy), the joint choice becomes the new state.
+
+        Returns (new heads (K,) node indices, greedy heads (K,) node indices for the state before the move).
+        """
+        greedy = self.greedy()
+        action = greedy.copy()
+        if train:
+            explore = self.rng.random(self.k) >= self.epsilon.value
+            for i in np.flatnonzero(explore):
+                action[i] = self.rng.integers(self.sizes[i])
+            self.memory.add(state=self.state, action=action)
+            self.env_steps += self.k
+            if len(self.memory) >= min(self.LEARNING_STARTS, self.params.memory_capacity):
+                self.learn()
+            self.epsilon.advance(self.k)  # epsilon_dis applies per chooser decision (see Model notes)
+        self.state = action
+        return self.heads_of(action), self.heads_of(greedy)
+
+    def learn(self) -> float:
+        """One TD step for all K choosers: y_i = r_i + γ max_a' Q_target_i(s', a'), with s' = a.
+
+        With ``all_actions`` every candidate head j of chooser i is updated, y_ij = r_i(s, j) + γ V_i(s'):
+        the CHP knows the NOP's order, so it can price every candidate, not only the one it tried.
+        """
+        p = self.params
+        batch = self.memory.sample(p.batch_size, self.rng)
+        s, a = batch["state"], batch["action"]
+        xs, xn = self._encode(s), self._encode(a)
+        mask = self._valid_t[:, None, :].expand(self.k, len(s), self.n_max)
+        with torch.no_grad():
+            q_next = self.target(xn)
+            if self.double_q:
+                a_star = masked_argmax(self.online(xn), mask)
+                v_next = q_next.gather(2, a_star[..., None])[..., 0]
+            else:
+                v_next = masked_max(q_next, mask)
+        if self.all_actions:
+            r_all = torch.from_numpy(self.all_action_rewards(s).transpose(1, 0, 2).astype(np.float32))
+            y = r_all + p.gamma * v_next[..., None]  # (K, B, n_max)
+            q = self.online(xs)
+            loss = torch.nn.functional.smooth_l1_loss(q[mask], y[mask])
+        else:
+            r = torch.from_numpy(self.marginal_rewards(s, a).T.astype(np.float32))  # (K, B)
+            y = r + p.gamma * v_next
+            q = self.online(xs).gather(2, torch.from_numpy(a.T.copy())[..., None])[..., 0]
+            loss = torch.nn.functional.smooth_l1_loss(q, y)
+        return self.apply_loss(loss)

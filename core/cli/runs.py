@@ -1,0 +1,115 @@
+"""``python -m core resume RUN_DIR`` (continue a recorded run from its last checkpoint) and ``python -m core
+runs [ROOT]`` (list recent runs)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from datetime import datetime
+
+from core.cli.args import positive_float, positive_int
+from core.cli.solve import ProgressBar
+from core.runs.atomic import write_text_atomic
+from core.runs.recorder import list_runs, resume_run
+from core.solve import game_document, torch_threads
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "resume",
+        help="continue a recorded run from its last checkpoint",
+        description="Continue a run recorded with `solve --run-dir` from its last checkpoint, "
+        "to the end of its epoch budget, recording into the same folder.",
+    )
+    p.add_argument("run_dir", help="the run folder (e.g. runs/20250101-120000-gf-dueling-seed0)")
+    p.add_argument(
+        "--time-limit",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="stop after S seconds (the run stays resumable)",
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="epochs between checkpoints (default: the run's own)",
+    )
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", default=None, help="result JSON path (default: print a summary only)")
+    p.set_defaults(handler=_resume)
+
+    r = sub.add_parser(
+        "runs",
+        help="list recent recorded runs",
+        description="List the most recently modified run folders under ROOT.",
+    )
+    r.add_argument("root", nargs="?", default="runs", help="folder holding the run folders (default runs)")
+    r.add_argument("--limit", type=positive_int, default=10, help="how many (default 10)")
+    r.add_argument("--json", action="store_true", help="one JSON object per run instead of a table")
+    r.set_defaults(handler=_list)
+
+
+def _resume(args: argparse.Namespace) -> int:
+    torch_threads(args.threads)
+    game, recorder = resume_run(args.run_dir, checkpoint_every=args.checkpoint_every)
+    start = game.epoch
+    bar = None
+    if not game.done and not args.quiet and sys.stderr.isatty():
+        bar = ProgressBar(game.params.nop_epochs, f"{game.algo} (resumed)")
+        game.subscribe(bar)
+    try:
+        with recorder:
+            game.run(time_limit_s=args.time_limit)
+    finally:
+        if bar is not None:
+            bar.close()
+    doc = game_document(game, instance=recorder.config.get("instance", ""))
+    doc["run_dir"] = str(recorder.run_dir)
+    if args.out:
+        write_text_atomic(args.out, json.dumps(doc, indent=1))
+    status = recorder.config["status"]
+    print(
+        f"{recorder.run_dir.name}: {status} after {game.epoch} epochs (resumed at {start}), "
+        f"tour {doc['tour_length']:.6g}, energy {doc['energy_j']:,.0f} J"
+        + (f" -> {args.out}" if args.out else "")
+    )
+    return 0
+
+
+def _list(args: argparse.Namespace) -> int:
+    runs = list_runs(args.root, limit=args.limit)
+    if args.json:
+        for r in runs:
+            print(
+                json.dumps(
+                    {
+                        "path": str(r.path),
+                        "name": r.name,
+                        "instance": r.instance,
+                        "algo": r.algo,
+                        "seed": r.seed,
+                        "status": r.status,
+                        "epochs": r.epochs,
+                        "checkpoint_epoch": r.checkpoint_epoch,
+                        "resumable": r.resumable,
+                        "best_energy_j": None if math.isnan(r.best_energy_j) else r.best_energy_j,
+                        "created": r.created,
+                        "modified": r.modified,
+                    }
+                )
+            )
+        return 0
+    if not runs:
+        print(f"no runs under {args.root}")
+        return 0
+    for r in runs:
+        when = datetime.fromtimestamp(r.modified).strftime("%Y-%m-%d %H:%M")
+        energy = "-" if math.isnan(r.best_energy_j) else f"{r.best_energy_j:,.0f} J"
+        ckpt = "" if r.checkpoint_epoch is None else f", checkpoint {r.checkpoint_epoch}"
+        print(f"{r.name}  {r.status:<11} {r.epochs:>6} epochs{ckpt}  best {energy}  {when}")
+    return 0

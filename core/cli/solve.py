@@ -1,0 +1,158 @@
+"""``python -m core solve INSTANCE --algo ... --seed N --out result.json``: the command-line face of ``core.solve``."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+
+from core.cli.args import positive_float, positive_int
+from core.game.events import Snapshot
+from core.model.params import GameParams
+from core.runs.atomic import write_text_atomic
+from core.solve import ALGORITHM_CHOICES, load_instance, solve, torch_threads
+
+
+class ProgressBar:
+    """A tqdm bar over NOP epochs, fed by game snapshots (a listener)."""
+
+    def __init__(self, total: int, label: str) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=total, desc=label, unit="epoch", file=sys.stderr, dynamic_ncols=True)
+        self._last = 0
+
+    def __call__(self, snap: Snapshot) -> None:
+        if snap.nop_epochs > self._last:
+            self._bar.update(snap.nop_epochs - self._last)
+            self._last = snap.nop_epochs
+        self._bar.set_postfix_str(
+            f"round {snap.round} {snap.partner} best {snap.best_energy_j:,.0f} J", refresh=False
+        )
+
+    def close(self) -> None:
+        self._bar.close()
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "solve",
+        help="solve one instance with one algorithm",
+        description="Solve one instance and write the result JSON.",
+    )
+    p.add_argument(
+        "instance",
+        help="'paper' (the generated paper scenario for --seed), a scenario .json, or a GTSPLIB .gtsp file",
+    )
+    p.add_argument(
+        "--algo",
+        required=True,
+        choices=ALGORITHM_CHOICES,
+        help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
+        "(the paper's baselines); reference: PyVRP near-optimal route",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--epochs", type=positive_int, default=None, help="NOP epoch budget (default 4000, Table 1)"
+    )
+    p.add_argument("--rounds", type=positive_int, default=None, help="game rounds (default 5)")
+    p.add_argument(
+        "--time-limit",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="wall-clock limit in seconds (reference: PyVRP search time, default 10)",
+    )
+    p.add_argument("--lr-nop", type=positive_float, default=None, help="NOP learning rate (default Table 1)")
+    p.add_argument("--lr-chp", type=positive_float, default=None, help="CHP learning rate (default 0.001)")
+    p.add_argument(
+        "--nop-reward",
+        choices=("negative_distance", "paper"),
+        default=None,
+        help="NOP reward: -d / mean leg (default) or eq (12) P_flight / d",
+    )
+    p.add_argument(
+        "--no-local-search",
+        action="store_true",
+        help="the paper's learners alone: no 2-opt/Or-opt or exact-sink polishing (Model note 15)",
+    )
+    p.add_argument(
+        "--stop-at-equilibrium",
+        action="store_true",
+        help="end at the first Nash equilibrium instead of playing on from a perturbed copy",
+    )
+    p.add_argument(
+        "--paper-method",
+        action="store_true",
+        help="both of the above: the method exactly as the paper describes it",
+    )
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument("--history", action="store_true", help="include the per-epoch history in the result")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", default=None, help="result JSON path (default: print a summary only)")
+    p.add_argument(
+        "--run-dir",
+        default=None,
+        metavar="DIR",
+        help="record the run in a new folder under DIR (config, history, best route, checkpoints); "
+        "continue a killed run with `python -m core resume DIR/<run>`",
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="epochs between checkpoints of a recorded run (default 200)",
+    )
+    p.set_defaults(handler=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    scenario = load_instance(args.instance, args.seed)
+    torch_threads(args.threads)
+    game = GameParams()
+    changes = {}
+    if args.rounds is not None:
+        changes["rounds"] = args.rounds
+    if args.nop_reward is not None:
+        changes["nop_reward"] = args.nop_reward
+    if args.no_local_search or args.paper_method:
+        changes["local_search"] = False
+    if args.stop_at_equilibrium or args.paper_method:
+        changes["restart_at_equilibrium"] = False
+    if changes:
+        game = dataclasses.replace(game, **changes)
+    bar = None
+    if args.algo != "reference" and not args.quiet and sys.stderr.isatty():
+        bar = ProgressBar(args.epochs or game.nop_epochs, args.algo)
+    try:
+        doc = solve(
+            scenario,
+            args.algo,
+            args.seed,
+            instance=args.instance,
+            epochs=args.epochs,
+            time_limit_s=args.time_limit,
+            game=game,
+            lr_nop=args.lr_nop,
+            lr_chp=args.lr_chp,
+            progress=bar,
+            keep_history=args.history,
+            run_dir=args.run_dir,
+            checkpoint_every=args.checkpoint_every,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.out:
+        write_text_atomic(args.out, json.dumps(doc, indent=1))
+    n_eq = doc.get("equilibria", 0)
+    eq = f" (Nash equilibrium{f', {n_eq} reached' if n_eq > 1 else ''})" if doc.get("equilibrium") else ""
+    print(
+        f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
+        f"energy {doc['energy_j']:,.0f} J, {doc['epochs']} epochs{eq}, {doc['wall_s']:.1f} s"
+        + (f" -> {args.out}" if args.out else "")
+        + (f" (run {doc['run_dir']})" if doc.get("run_dir") else "")
+    )
+    return 0

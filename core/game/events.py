@@ -1,0 +1,242 @@
+"""What the game publishes (snapshots) and what it accepts between steps (commands).
+
+The training thread owns the game. Listeners (a dashboard, a progress bar, a logger) receive an immutable
+``Snapshot`` after every epoch; other threads only ever ``post`` commands, which the game applies between
+two epochs. Nothing here knows about viser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from core.model.energy import total_energy
+from core.model.params import UavParams
+from core.model.scenario import Scenario
+
+Partner = Literal["CHP", "NOP"]
+
+# ---------------------------------------------------------------------------------------------- history
+
+HISTORY_FIELDS = (
+    "epoch",
+    "round",
+    "partner",
+    "tour_length",
+    "greedy_tour_length",
+    "best_tour_length",
+    "epsilon",
+    "loss",
+    "wall_s",
+)
+"""Per-epoch columns. ``partner``: 0 = CHP epoch, 1 = NOP epoch. Lengths are horizontal tour lengths in the
+instance's unit (the flight adds climb and descent, see ``Scenario.flight_length``): the epoch's training
+route, the partner's greedy route, the best route so far. ``epsilon`` = greedy probability of the partner
+that trained, ``loss`` = its last TD loss (nan before the first learning step), ``wall_s`` = seconds since
+the game started."""
+
+
+class History:
+    """Append-only per-epoch record. Rows below ``len`` never change, so views of it are immutable."""
+
+    def __init__(self, capacity: int = 1024) -> None:
+        self._cols = {name: np.full(capacity, np.nan) for name in HISTORY_FIELDS}
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def append(self, **row: float) -> None:
+        if self._n == len(self._cols["epoch"]):
+            # Grow into new arrays; views taken before keep the old ones, which nobody writes any more.
+            self._cols = {k: np.concatenate([v, np.full(len(v), np.nan)]) for k, v in self._cols.items()}
+        for k in HISTORY_FIELDS:
+            self._cols[k][self._n] = row.get(k, np.nan)
+        self._n += 1
+
+    def view(self) -> HistoryView:
+        return HistoryView(dict(self._cols), self._n)
+
+    @classmethod
+    def from_columns(cls, columns: dict[str, np.ndarray]) -> History:
+        n = len(columns["epoch"])
+        h = cls(max(1024, n))
+        for k in HISTORY_FIELDS:
+            h._cols[k][:n] = columns.get(k, np.full(n, np.nan))
+        h._n = n
+        return h
+
+
+@dataclass(frozen=True)
+class HistoryView:
+    """The first ``n`` rows of a ``History``; ``column(name)`` returns a read-only (n,) array."""
+
+    _cols: dict[str, np.ndarray]
+    n: int
+
+    def column(self, name: str) -> np.ndarray:
+        out = self._cols[name][: self.n]
+        out = out.view()
+        out.flags.writeable = False
+        return out
+
+    def as_dict(self) -> dict[str, list[float]]:
+        return {k: self.column(k).tolist() for k in HISTORY_FIELDS}
+
+
+# ---------------------------------------------------------------------------------------------- snapshot
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The state of the game after one epoch. All arrays are copies owned by the snapshot.
+
+    Node indices refer to ``scenario.positions``; ``order`` is a permutation of the K cluster indices.
+    """
+
+    scenario: Scenario
+    uav: UavParams
+    algo: str
+    round: int
+    """Game round (0-based): one CHP phase then one NOP phase."""
+    partner: Partner
+    """Which partner trained in the last epoch."""
+    epoch: int
+    """Epochs done so far, both partners together."""
+    chp_epochs: int
+    nop_epochs: int
+    nop_epoch_budget: int
+    epsilon_chp: float
+    """CHP's probability of acting greedily now."""
+    epsilon_nop: float
+    heads: np.ndarray
+    """(K,) the CHP's current (greedy) sink node of each cluster."""
+    order: np.ndarray
+    """(K,) the NOP's current (greedy) visiting order."""
+    tour_length: float
+    """Horizontal length of the current route (heads visited in order)."""
+    best_heads: np.ndarray
+    best_order: np.ndarray
+    best_tour_length: float
+    chp_utility: float
+    """CHP's utility at the end of its last phase (1/J)."""
+    nop_utility: float
+    """NOP's utility at the end of its last phase (1/J)."""
+    equilibrium: bool
+    """True once neither partner's utility changed by more than the tolerance over a round (at least once)."""
+    done: bool
+    paused: bool
+    steps_per_s: float
+    """Environment steps per second (both partners) over the recent epochs."""
+    learning_rate_chp: float
+    learning_rate_nop: float
+    epsilon_growth_chp: float
+    epsilon_growth_nop: float
+    history: HistoryView
+    error: str | None = None
+    """Set when the training thread stopped on an exception."""
+    notice: str | None = None
+    """Set when the last command was refused (bad value); the game goes on unchanged."""
+    central_heads: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    equilibria: int = 0
+    """Nash equilibria reached so far (the game plays on from a perturbed copy after each, budget allowing)."""
+
+    def energy(self, tour_length: float | np.ndarray) -> float | np.ndarray:
+        """E_total (J) of routes with these horizontal lengths, under the snapshot's UAV and height.
+
+        Vectorised: pass ``history.column("best_tour_length")`` to get the energy history.
+        """
+        return route_energy(self.scenario, self.uav, tour_length)
+
+    @property
+    def energy_j(self) -> float:
+        return float(self.energy(self.tour_length))
+
+    @property
+    def best_energy_j(self) -> float:
+        return float(self.energy(self.best_tour_length))
+
+
+def route_energy(scenario: Scenario, uav: UavParams, tour_length: float | np.ndarray) -> float | np.ndarray:
+    """E_total (J), eq (1), of routes of horizontal length ``tour_length`` in ``scenario`` (adds 2h climb)."""
+    climb = 2.0 * scenario.flight_height_m if scenario.has_base else 0.0
+    return total_energy(
+        np.asarray(tour_length, dtype=float) + climb, scenario.cluster_data_volume(uav.data_volume_bits), uav
+    )
+
+
+# ---------------------------------------------------------------------------------------------- commands
+
+
+@dataclass(frozen=True)
+class Pause:
+    """Stop training after the current epoch; the game waits for the next command."""
+
+
+@dataclass(frozen=True)
+class Resume:
+    """Continue training."""
+
+
+@dataclass(frozen=True)
+class Stop:
+    """End the game after the current epoch (``run`` returns)."""
+
+
+@dataclass(frozen=True)
+class StepRound:
+    """Train until the current game round ends, then pause."""
+
+
+@dataclass(frozen=True)
+class SetLearningRate:
+    """Change a partner's learning rate in place (the optimizer's param groups)."""
+
+    partner: Partner
+    value: float
+
+
+@dataclass(frozen=True)
+class SetEpsilonGrowth:
+    """Change a partner's epsilon_dis (greedy-probability growth factor per decision)."""
+
+    partner: Partner
+    value: float
+
+
+@dataclass(frozen=True)
+class SetAgentParam:
+    """Change ``gamma``, ``batch_size`` or ``target_update_interval`` of a partner."""
+
+    partner: Partner
+    name: str
+    value: float
+
+
+@dataclass(frozen=True)
+class SetUavParams:
+    """Replace the UAV parameters: every energy and reward is recomputed from now on."""
+
+    uav: UavParams
+
+
+@dataclass(frozen=True)
+class SetFlightHeight:
+    """Move the route to another flight height h (m)."""
+
+    height_m: float
+
+
+Command = (
+    Pause
+    | Resume
+    | Stop
+    | StepRound
+    | SetLearningRate
+    | SetEpsilonGrowth
+    | SetAgentParam
+    | SetUavParams
+    | SetFlightHeight
+)

@@ -1,0 +1,536 @@
+"""The Stackelberg game between the CHP and the NOP (section 4.3), as an importable, steppable loop.
+
+A game round is a CHP phase (the visiting order fixed, the K choosers train until their greedy route stops
+improving) followed by a NOP phase (the sinks fixed, the NOP trains for its share of the epoch budget).
+Each partner hands the other its result: the CHP its sinks, the NOP its visiting order. The game ends at a
+Nash equilibrium (neither partner's utility changed by more than ``tolerance`` over a round) or when the
+NOP's epoch budget is spent; with ``restart_at_equilibrium`` it plays on from a perturbed copy of the best
+route while budget is left. With ``local_search`` each partner's answer is finished by local search
+(``core.game.localsearch``): the learners propose, the local search polishes, the game keeps the best. The
+baselines of section 5.1 are the same loop with the CHP switched off and the sinks fixed to the central nodes.
+
+``step()`` runs one epoch and publishes a ``Snapshot`` to every listener; ``post()`` (thread-safe) queues a
+command that is applied before the next epoch; ``run()`` loops until done, honouring Pause/Resume/Stop.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+import torch
+
+from core.agents.chp import ClusterHeadProcessor
+from core.agents.nop import NavigationOrderEnv, NavigationOrderProcessor
+from core.agents.schedule import AnnealedEpsilon
+from core.game.events import (
+    Command,
+    History,
+    HistoryView,
+    Pause,
+    Resume,
+    SetAgentParam,
+    SetEpsilonGrowth,
+    SetFlightHeight,
+    SetLearningRate,
+    SetUavParams,
+    Snapshot,
+    StepRound,
+    Stop,
+    route_energy,
+)
+from core.game.localsearch import best_heads, double_bridge, improve_order
+from core.model.energy import flight_power
+from core.model.params import AgentParams, GameParams, UavParams, chp_defaults, nop_defaults
+from core.model.scenario import Scenario
+
+ALGORITHMS = {
+    # name: (CHP plays, Dueling networks)
+    "gf-dqn": (True, False),
+    "gf-dueling": (True, True),
+    "dqn": (False, False),
+    "dueling": (False, True),
+}
+ALGORITHM_LABELS = {"gf-dqn": "G-F DQN", "gf-dueling": "G-F Dueling", "dqn": "DQN", "dueling": "Dueling"}
+
+Listener = Callable[[Snapshot], None]
+
+
+@dataclass(frozen=True)
+class GameResult:
+    """The best route the game found, and how it got there."""
+
+    algo: str
+    heads: np.ndarray
+    """(K,) node index of each cluster's sink."""
+    order: np.ndarray
+    """(K,) visiting order (cluster indices)."""
+    tour_length: float
+    """Horizontal closed-tour length, in the instance's distance convention."""
+    flight_length_m: float
+    energy_j: float
+    epochs: int
+    chp_epochs: int
+    nop_epochs: int
+    rounds: int
+    equilibrium: bool
+    """The game reached a Nash equilibrium (at least once, when it plays on from perturbed ones)."""
+    equilibria: int
+    """Nash equilibria reached (more than one only with ``restart_at_equilibrium``)."""
+    wall_s: float
+    env_steps: int
+    history: HistoryView
+
+
+class StackelbergGame:
+    """The CHP/NOP game on one scenario. Build it, then ``run()`` or drive it with ``step()``.
+
+    Args:
+        scenario: the instance.
+        algo: one of ``ALGORITHMS`` ("gf-dqn", "gf-dueling", or the baselines "dqn", "dueling").
+        seed: seeds every random choice of this game (numpy Generator and the network initialisation).
+        uav, game, chp, nop: parameters; ``chp``/``nop`` default to Table 1 for the algorithm.
+        initial_order: the random visiting order the CHP starts from (default: drawn from the seed).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        algo: str = "gf-dueling",
+        seed: int = 0,
+        *,
+        uav: UavParams | None = None,
+        game: GameParams | None = None,
+        chp: AgentParams | None = None,
+        nop: AgentParams | None = None,
+        initial_order: np.ndarray | None = None,
+    ) -> None:
+        if algo not in ALGORITHMS:
+            raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {algo!r}")
+        self.algo = algo
+        self.plays_chp, dueling = ALGORITHMS[algo]
+        self.scenario = scenario
+        self.seed = seed
+        self.uav = uav or UavParams()
+        self.params = game or GameParams()
+        self.chp_params = chp or chp_defaults(dueling)
+        self.nop_params = nop or nop_defaults(dueling)
+        self.rng = np.random.default_rng(seed)
+        self._commands: queue.Queue[Command] = queue.Queue()
+        self._listeners: list[Listener] = []
+        self._lock = threading.Lock()
+        k = scenario.num_clusters
+        r = self.params.rounds
+        self.eps_chp = AnnealedEpsilon(self.chp_params.epsilon_start, self.chp_params.epsilon_growth, r)
+        self.eps_nop = AnnealedEpsilon(self.nop_params.epsilon_start, self.nop_params.epsilon_growth, r)
+        self.heads = scenario.central_nodes.copy()
+        if initial_order is None:
+            order = self.rng.permutation(k) if self.plays_chp else np.arange(k)
+            if not scenario.has_base:  # a cycle is rooted at cluster 0
+                order = np.concatenate([[0], order[order != 0]])
+        else:
+            order = np.asarray(initial_order, dtype=np.int64)
+        self.order = order
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self.chp = (
+                ClusterHeadProcessor(
+                    scenario,
+                    self.chp_params,
+                    self.eps_chp,
+                    self.rng,
+                    self.params.double_q,
+                    self.params.chp_all_actions,
+                )
+                if self.plays_chp
+                else None
+            )
+            env = NavigationOrderEnv(
+                scenario.head_distances(self.heads),
+                scenario.has_base,
+                self.params.nop_reward,
+                self._power_ratio(),
+            )
+            self.nop = NavigationOrderProcessor(
+                env, self.nop_params, self.eps_nop, self.rng, self.params.double_q
+            )
+        self.history = History()
+        self.best_heads, self.best_order = self.heads.copy(), self.order.copy()
+        self.best_length = scenario.tour_length(self.heads, self.order)
+        self.round = 0
+        self.phase: Literal["CHP", "NOP"] = "CHP"
+        self.epoch = self.chp_epochs = self.nop_epochs = 0
+        self.equilibrium = False
+        self.equilibria = 0
+        self.done = False
+        self.paused = False
+        self.error: str | None = None
+        self.notice: str | None = None
+        self._pause_at_round_end = False
+        self._utilities: list[tuple[float, float]] = []
+        self.chp_utility = self.nop_utility = float("nan")
+        self._t0: float | None = None
+        self._wall = 0.0
+        self._rate = (time.perf_counter(), 0, 0.0)  # (time, env steps, steps/s)
+        self._begin_round()
+
+    # ------------------------------------------------------------------ public API
+
+    def subscribe(self, listener: Listener) -> None:
+        """Call ``listener(snapshot)`` after every epoch (from the training thread)."""
+        self._listeners.append(listener)
+
+    def post(self, command: Command) -> None:
+        """Queue a command (any thread); the game applies it before its next epoch."""
+        self._commands.put(command)
+
+    @property
+    def nop_epochs_per_round(self) -> int:
+        return max(1, self.params.nop_epochs // self.params.rounds)
+
+    @property
+    def env_steps(self) -> int:
+        return self.nop.env_steps + (self.chp.env_steps if self.chp else 0)
+
+    def step(self) -> bool:
+        """Apply queued commands, then run one epoch of the partner in turn. Returns False once done.
+
+        ``step`` always runs its epoch (a caller stepping by hand decides when); ``run`` honours Pause.
+        """
+        self._apply_commands()
+        if self.done:
+            return False
+        if self._t0 is None:
+            self._t0 = time.perf_counter() - self._wall
+        if self.phase == "CHP":
+            self._chp_epoch()
+        else:
+            self._nop_epoch()
+        self._wall = time.perf_counter() - self._t0
+        self._publish()
+        return not self.done
+
+    def run(self, max_epochs: int | None = None, time_limit_s: float | None = None) -> GameResult:
+        """Step until done (or ``max_epochs`` more epochs, or ``time_limit_s``), waiting while paused."""
+        start = time.perf_counter()
+        ran = 0
+        while not self.done:
+            if max_epochs is not None and ran >= max_epochs:
+                break
+            if time_limit_s is not None and time.perf_counter() - start >= time_limit_s:
+                break
+            self._apply_commands()  # a Pause posted during the last epoch stops the very next one
+            if self.done:
+                break
+            if self.paused:
+                try:
+                    self._apply(self._commands.get(timeout=0.05))
+                except queue.Empty:
+                    pass
+                self._t0 = None  # time spent paused does not count as training time
+                continue
+            self.step()
+            ran += 1
+        return self.result()
+
+    def result(self) -> GameResult:
+        s = self.scenario
+        return GameResult(
+            algo=self.algo,
+            heads=self.best_heads.copy(),
+            order=self.best_order.copy(),
+            tour_length=float(self.best_length),
+            flight_length_m=float(s.flight_length(self.best_heads, self.best_order)),
+            energy_j=float(route_energy(s, self.uav, self.best_length)),
+            epochs=self.epoch,
+            chp_epochs=self.chp_epochs,
+            nop_epochs=self.nop_epochs,
+            rounds=self.round + (0 if self.done else 1),
+            equilibrium=self.equilibria > 0,
+            equilibria=self.equilibria,
+            wall_s=self._wall,
+            env_steps=self.env_steps,
+            history=self.history.view(),
+        )
+
+    def snapshot(self) -> Snapshot:
+        """An immutable picture of the game now."""
+        now = time.perf_counter()
+        t, steps, rate = self._rate
+        if now - t >= 0.5:
+            rate = (self.env_steps - steps) / (now - t)
+            self._rate = (now, self.env_steps, rate)
+        nop_opt = self.nop.optimizer.param_groups[0]["lr"]
+        chp_lr = self.chp.optimizer.param_groups[0]["lr"] if self.chp else self.chp_params.learning_rate
+        return Snapshot(
+            scenario=self.scenario,
+            uav=self.uav,
+            algo=self.algo,
+            round=self.round,
+            partner=self.phase,
+            epoch=self.epoch,
+            chp_epochs=self.chp_epochs,
+            nop_epochs=self.nop_epochs,
+            nop_epoch_budget=self.params.nop_epochs,
+            epsilon_chp=self.eps_chp.value,
+            epsilon_nop=self.eps_nop.value,
+            heads=self.heads.copy(),
+            order=self.order.copy(),
+            tour_length=self.scenario.tour_length(self.heads, self.order),
+            best_heads=self.best_heads.copy(),
+            best_order=self.best_order.copy(),
+            best_tour_length=float(self.best_length),
+            chp_utility=self.chp_utility,
+            nop_utility=self.nop_utility,
+            equilibrium=self.equilibria > 0,
+            done=self.done,
+            paused=self.paused,
+            steps_per_s=rate,
+            learning_rate_chp=chp_lr,
+            learning_rate_nop=nop_opt,
+            epsilon_growth_chp=self.eps_chp.growth,
+            epsilon_growth_nop=self.eps_nop.growth,
+            history=self.history.view(),
+            error=self.error,
+            notice=self.notice,
+            central_heads=self.scenario.central_nodes.copy(),
+            equilibria=self.equilibria,
+        )
+
+    def fail(self, message: str) -> None:
+        """Mark the game as stopped by an error (the dashboard's training thread calls this)."""
+        self.error = message
+        self.done = True
+        self._publish()
+
+    # ------------------------------------------------------------------ the two phases
+
+    def _begin_round(self) -> None:
+        self._phase_best: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._window: list[float] = []
+        self._candidates: dict[str, tuple[float, np.ndarray]] = {}  # CHP sink sets seen, for the look-ahead
+        self._phase_epochs = 0
+        if self.plays_chp:
+            self.phase = "CHP"
+            self.chp.set_order(self.order)
+            self.eps_chp.restart(self.round)
+            # The phase's answer is never worse than what it was handed (a best response includes "stay").
+            self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
+        else:
+            self._begin_nop()
+
+    def _begin_nop(self) -> None:
+        self.phase = "NOP"
+        self._phase_best = None
+        self._phase_epochs = 0
+        self.nop.env.set_distances(self.scenario.head_distances(self.heads))
+        self.eps_nop.restart(self.round)
+        self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
+
+    def _consider(self, heads: np.ndarray, order: np.ndarray, length: float) -> None:
+        if self._phase_best is None or length < self._phase_best[0]:
+            self._phase_best = (length, heads.copy(), order.copy())
+        if length < self.best_length - 1e-9:
+            self.best_length, self.best_heads, self.best_order = length, heads.copy(), order.copy()
+
+    def _chp_epoch(self) -> None:
+        s = self.scenario
+        new_heads, greedy_heads = self.chp.step(train=True)
+        length = s.tour_length(new_heads, self.order)
+        greedy_length = s.tour_length(greedy_heads, self.order)
+        self._consider(new_heads, self.order, length)
+        self._consider(greedy_heads, self.order, greedy_length)
+        if self.params.local_search:
+            for h, ln in ((new_heads, length), (greedy_heads, greedy_length)):
+                self._candidates.setdefault(h.tobytes().hex(), (ln, h.copy()))
+        self.heads = greedy_heads
+        self.chp_epochs += 1
+        self._phase_epochs += 1
+        self._record(0, length, greedy_length, self.eps_chp.value, self.chp.last_loss)
+        self._window.append(greedy_length)
+        p = self.params.chp_patience
+        window = self._window[-p:]
+        converged = len(self._window) >= p and (max(window) - min(window)) <= self.params.tolerance * min(
+            window
+        )
+        if converged or self._phase_epochs >= self.params.chp_max_epochs:
+            if self.params.local_search:
+                self._anticipate()
+            _, self.heads, self.order = self._phase_best
+            self.chp.state = self.chp.local_index(self.heads)
+            self.chp_utility = self._utility(s.tour_length(self.heads, self.order))
+            self._begin_nop()
+
+    def _nop_epoch(self) -> None:
+        """``nop_parallel_tours`` NOP epochs at once: that many tours flown in lockstep, then the greedy one."""
+        s = self.scenario
+        last_round = self.round == self.params.rounds - 1
+        quota = (
+            self.params.nop_epochs - self.nop_epochs_per_round * self.round
+            if last_round
+            else self.nop_epochs_per_round
+        )
+        n = max(1, min(self.params.nop_parallel_tours, quota - self._phase_epochs))
+        orders = self.nop.run_episodes(n, train=True)
+        greedy = self.nop.greedy_order()
+        greedy_length = s.tour_length(self.heads, greedy)
+        self._consider(self.heads, greedy, greedy_length)
+        lengths = [s.tour_length(self.heads, order) for order in orders]
+        if self.params.local_search:
+            ranked = np.argsort(lengths)[: self.params.local_search_tours]
+            self._polish([greedy, *(orders[i] for i in ranked)])
+        for order, length in zip(orders, lengths):
+            self._consider(self.heads, order, length)
+            self.nop_epochs += 1
+            self._phase_epochs += 1
+            self._record(1, length, greedy_length, self.eps_nop.value, self.nop.last_loss)
+        self.order = greedy
+        if self._phase_epochs >= quota:
+            self._end_round()
+
+    def _anticipate(self) -> None:
+        """The leader's look-ahead: price its best candidate sink sets by the NOP's polished reply."""
+        s = self.scenario
+        exact = best_heads(s, self.order)
+        self._consider(exact, self.order, s.tour_length(exact, self.order))
+        best = self._phase_best
+        ranked = sorted(self._candidates.values(), key=lambda c: c[0])[: self.params.local_search_candidates]
+        for _, heads in [(0.0, exact), *ranked]:
+            order = improve_order(s.head_distances(heads), self.order, s.has_base)
+            heads = best_heads(s, order)
+            length = s.tour_length(heads, order)
+            if length < best[0] - 1e-9:
+                best = (length, heads, order)
+        self._candidates = {}
+        self._consider(best[1], best[2], best[0])  # the NOP then starts its phase from the anticipated reply
+
+    def _polish(self, orders: list[np.ndarray]) -> None:
+        """The NOP's local search: 2-opt and Or-opt on its tours with the sinks fixed."""
+        d = self.nop.env.distances
+        for order in orders:
+            better = improve_order(d, order, self.scenario.has_base)
+            self._consider(self.heads, better, self.scenario.tour_length(self.heads, better))
+
+    def _end_round(self) -> None:
+        _, _, self.order = self._phase_best
+        self.nop_utility = self._utility(self.scenario.tour_length(self.heads, self.order))
+        chp_u = self.chp_utility if self.plays_chp else self.nop_utility
+        self._utilities.append((chp_u, self.nop_utility))
+        if self.plays_chp and len(self._utilities) >= 2:
+            (c0, n0), (c1, n1) = self._utilities[-2:]
+            tol = self.params.tolerance
+            self.equilibrium = abs(c1 - c0) <= tol * abs(c0) and abs(n1 - n0) <= tol * abs(n0)
+            self.equilibria += int(self.equilibrium)
+        if self._pause_at_round_end:
+            self._pause_at_round_end = False
+            self.paused = True
+        out_of_budget = self.round + 1 >= self.params.rounds or self.nop_epochs >= self.params.nop_epochs
+        if out_of_budget or (self.equilibrium and not self.params.restart_at_equilibrium):
+            self.done = True
+            return
+        if self.equilibrium:  # play on from a perturbed copy of the best route (see Model notes)
+            self.equilibrium = False
+            self._utilities = []
+            self.heads, self.order = (
+                self.best_heads.copy(),
+                double_bridge(self.best_order, self.rng, fixed_first=not self.scenario.has_base),
+            )
+        self.round += 1
+        self._begin_round()
+
+    def _utility(self, tour_length: float) -> float:
+        return 1.0 / float(route_energy(self.scenario, self.uav, tour_length))
+
+    def _record(self, partner: int, length: float, greedy_length: float, eps: float, loss: float) -> None:
+        self.epoch += 1
+        self.history.append(
+            epoch=self.epoch,
+            round=self.round,
+            partner=partner,
+            tour_length=length,
+            greedy_tour_length=greedy_length,
+            best_tour_length=self.best_length,
+            epsilon=eps,
+            loss=loss,
+            wall_s=self._wall_now(),
+        )
+
+    def _wall_now(self) -> float:
+        return time.perf_counter() - self._t0 if self._t0 is not None else self._wall
+
+    def _publish(self) -> None:
+        if not self._listeners:
+            return
+        snap = self.snapshot()
+        for listener in list(self._listeners):
+            listener(snap)
+
+    # ------------------------------------------------------------------ commands
+
+    def _power_ratio(self) -> float:
+        return flight_power(self.uav) / flight_power(UavParams())
+
+    def _apply_commands(self) -> None:
+        while True:
+            try:
+                cmd = self._commands.get_nowait()
+            except queue.Empty:
+                return
+            self._apply(cmd)
+
+    def _apply(self, cmd: Command) -> None:
+        """Apply one command; a bad value is reported in ``notice`` and changes nothing."""
+        try:
+            self._apply_unchecked(cmd)
+            self.notice = None
+        except ValueError as e:
+            self.notice = f"{type(cmd).__name__} refused: {e}"
+        self._publish()
+
+    def _agent(self, partner: str):
+        if partner == "NOP":
+            return self.nop, self.eps_nop
+        if partner == "CHP":
+            if self.chp is None:
+                raise ValueError(f"{ALGORITHM_LABELS[self.algo]} has no CHP")
+            return self.chp, self.eps_chp
+        raise ValueError(f"partner must be 'CHP' or 'NOP', got {partner!r}")
+
+    def _apply_unchecked(self, cmd: Command) -> None:
+        if isinstance(cmd, Pause):
+            self.paused = True
+        elif isinstance(cmd, Resume):
+            self.paused = False
+        elif isinstance(cmd, Stop):
+            self.done = True
+        elif isinstance(cmd, StepRound):
+            self.paused = False
+            self._pause_at_round_end = True
+        elif isinstance(cmd, SetLearningRate):
+            agent, _ = self._agent(cmd.partner)
+            agent.params = replace(agent.params, learning_rate=float(cmd.value))  # validates
+            agent.set_learning_rate(float(cmd.value))
+        elif isinstance(cmd, SetEpsilonGrowth):
+            agent, eps = self._agent(cmd.partner)
+            agent.params = replace(agent.params, epsilon_growth=float(cmd.value))
+            eps.growth = float(cmd.value)
+        elif isinstance(cmd, SetAgentParam):
+            agent, _ = self._agent(cmd.partner)
+            if cmd.name not in ("gamma", "batch_size", "target_update_interval"):
+                raise ValueError(f"cannot change {cmd.name!r} while training")
+            value = float(cmd.value) if cmd.name == "gamma" else int(cmd.value)
+            agent.params = replace(agent.params, **{cmd.name: value})
+        elif isinstance(cmd, SetUavParams):
+            self.uav = cmd.uav
+            self.nop.env.power_ratio = self._power_ratio()
+        elif isinstance(cmd, SetFlightHeight):
+            self.scenario = self.scenario.with_height(float(cmd.height_m))
+            if self.chp is not None:
+                self.chp.scenario = self.scenario
+        else:
+            raise ValueError(f"unknown command {cmd!r}")

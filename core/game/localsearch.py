@@ -1,0 +1,189 @@
+"""Tour improvement for the NOP: 2-opt and Or-opt on a closed tour through fixed sinks.
+
+The NOP's DQN learns a visiting order; its greedy tour is a good start but rarely 2-opt optimal. These
+moves polish an order with the sinks fixed (the NOP's side of the game only: they never change a sink).
+Both are steepest descent on a cycle of row indices into a distance matrix; each pass prices every move
+of one kind at once with numpy, so a pass over K = 100 clusters costs well under a millisecond.
+
+``improve_order`` is the entry point the game uses; ``two_opt`` and ``or_opt`` work on any cycle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+EPS = 1e-9
+
+
+def cycle_length(d: np.ndarray, cycle: np.ndarray) -> float:
+    """Length of the closed cycle ``cycle`` (row indices of ``d``)."""
+    return float(d[cycle, np.roll(cycle, -1)].sum())
+
+
+def two_opt(d: np.ndarray, cycle: np.ndarray, max_moves: int = 10_000) -> np.ndarray:
+    """Steepest-descent 2-opt on a cycle (symmetric ``d``). Position 0 stays first."""
+    t = np.asarray(cycle, dtype=np.int64).copy()
+    n = len(t)
+    if n < 4:
+        return t
+    i_idx, j_idx = np.triu_indices(n, k=2)
+    keep = ~((i_idx == 0) & (j_idx == n - 1))  # those two edges are adjacent on the cycle
+    i_idx, j_idx = i_idx[keep], j_idx[keep]
+    for _ in range(max_moves):
+        a, b = t, np.roll(t, -1)
+        delta = d[a[i_idx], a[j_idx]] + d[b[i_idx], b[j_idx]] - d[a[i_idx], b[i_idx]] - d[a[j_idx], b[j_idx]]
+        m = int(np.argmin(delta))
+        if delta[m] >= -EPS:
+            break
+        i, j = int(i_idx[m]), int(j_idx[m])
+        t[i + 1 : j + 1] = t[i + 1 : j + 1][::-1].copy()
+    return t
+
+
+def or_opt(
+    d: np.ndarray, cycle: np.ndarray, max_segment: int = 3, reverse: bool = True, max_moves: int = 10_000
+) -> np.ndarray:
+    """Steepest-descent Or-opt: move a run of 1..``max_segment`` nodes elsewhere (reversed too if allowed).
+
+    Position 0 (the start: base station or the rooted cluster) never moves.
+    """
+    t = np.asarray(cycle, dtype=np.int64).copy()
+    n = len(t)
+    for _ in range(max_moves):
+        best = (-EPS, None)
+        for seg in range(1, min(max_segment, n - 2) + 1):
+            # Segments start at positions 1..n-seg (never containing position 0).
+            starts = np.arange(1, n - seg + 1)
+            s0, s1 = t[starts], t[starts + seg - 1]
+            prev, nxt = t[starts - 1], t[(starts + seg) % n]
+            gain = d[prev, s0] + d[s1, nxt] - d[prev, nxt]  # (S,)
+            # Insert between x = t[p] and y = t[p+1] for every edge p not touching the segment.
+            p = np.arange(n)
+            x, y = t[p], t[(p + 1) % n]
+            ins = d[x[None, :], s0[:, None]] + d[s1[:, None], y[None, :]] - d[x, y][None, :]
+            if reverse:
+                ins_r = d[x[None, :], s1[:, None]] + d[s0[:, None], y[None, :]] - d[x, y][None, :]
+            else:
+                ins_r = np.full_like(ins, np.inf)
+            # Edge p is free when p is outside [start-1, start+seg-1] (cyclically).
+            off = (p[None, :] - (starts[:, None] - 1)) % n
+            free = off > seg
+            for r, cost in enumerate((ins, ins_r)):
+                delta = np.where(free, cost, np.inf) - gain[:, None]
+                m = np.unravel_index(int(np.argmin(delta)), delta.shape)
+                if delta[m] < best[0]:
+                    best = (float(delta[m]), (seg, int(starts[m[0]]), int(p[m[1]]), r == 1))
+        if best[1] is None:
+            break
+        seg, start, p, rev = best[1]
+        piece = t[start : start + seg].copy()
+        if rev:
+            piece = piece[::-1]
+        after = int(t[p])  # insert after this node, wherever it lands once the piece is out
+        rest = np.concatenate([t[:start], t[start + seg :]])
+        k = int(np.flatnonzero(rest == after)[0])
+        t = np.concatenate([rest[: k + 1], piece, rest[k + 1 :]])
+    return t
+
+
+def improve_cycle(d: np.ndarray, cycle: np.ndarray) -> np.ndarray:
+    """2-opt and Or-opt, alternated until neither improves (2-opt only when ``d`` is symmetric)."""
+    symmetric = bool(np.allclose(d, d.T))
+    t = np.asarray(cycle, dtype=np.int64).copy()
+    length = cycle_length(d, t)
+    while True:
+        if symmetric:
+            t = two_opt(d, t)
+        t = or_opt(d, t, reverse=symmetric)
+        new = cycle_length(d, t)
+        if new >= length - EPS:
+            return t
+        length = new
+
+
+def improve_order(head_distances: np.ndarray, order: np.ndarray, has_base: bool) -> np.ndarray:
+    """A visiting order at least as short as ``order`` through the same sinks.
+
+    Args:
+        head_distances: (K+1, K+1) from ``Scenario.head_distances`` (index K = the start).
+        order: (K,) cluster indices; without a base station it starts with cluster 0 (the rooted cycle).
+        has_base: whether the tour starts and ends at the base station (index K).
+    """
+    order = np.asarray(order, dtype=np.int64)
+    k = len(order)
+    if has_base:
+        cycle = improve_cycle(head_distances, np.concatenate([[k], order]))
+        return cycle[1:]
+    cycle = improve_cycle(head_distances[:k, :k], order)
+    return np.roll(cycle, -int(np.flatnonzero(cycle == order[0])[0]))
+
+
+def best_heads(scenario, order: np.ndarray) -> np.ndarray:
+    """The exact best sink of every cluster for a fixed visiting order (a shortest path through the layers).
+
+    With a base station the path runs base -> cluster order[0] -> ... -> order[-1] -> base. Without one the
+    tour is a cycle; it is cut at its smallest cluster and every node of that cluster is tried as the start.
+    Cost: sum of n_i n_(i+1) per start, a few milliseconds for the shared instances.
+    """
+    order = np.asarray(order, dtype=np.int64)
+    d = scenario.distance_matrix
+    members = scenario.members
+    if scenario.has_base:
+        starts, seq = [scenario.base_index], order
+    else:
+        cut = int(np.argmin([len(members[c]) for c in order]))
+        seq = np.roll(order, -cut)
+        starts, seq = list(members[seq[0]]), seq[1:]
+    best_cost, best = np.inf, None
+    for start in starts:
+        cost = np.zeros(1)
+        prev = np.array([start])
+        back = []
+        for c in seq:
+            cand = members[c]
+            total = cost[:, None] + d[np.ix_(prev, cand)]
+            back.append(total.argmin(axis=0))
+            cost = total.min(axis=0)
+            prev = cand
+        total = cost + d[prev, start]
+        j = int(total.argmin())
+        if total[j] < best_cost - EPS:
+            best_cost = float(total[j])
+            heads = np.empty(scenario.num_clusters, dtype=np.int64)
+            for c, arg in zip(seq[::-1], back[::-1]):
+                heads[c] = members[c][j]
+                j = int(arg[j])
+            if not scenario.has_base:
+                heads[order[np.flatnonzero(np.isin(order, seq, invert=True))[0]]] = start
+            best = heads
+    return best
+
+
+def double_bridge(order: np.ndarray, rng: np.random.Generator, fixed_first: bool = False) -> np.ndarray:
+    """The classic 4-opt kick A B C D -> A C B D on three random cut points (2-opt cannot undo it)."""
+    order = np.asarray(order, dtype=np.int64)
+    lo = 1 if fixed_first else 0
+    n = len(order)
+    if n - lo < 4:
+        return order.copy()
+    a, b, c = np.sort(rng.choice(np.arange(lo + 1, n), size=3, replace=False))
+    return np.concatenate([order[:a], order[b:c], order[a:b], order[c:]])
+
+
+def descend(
+    scenario, heads: np.ndarray, order: np.ndarray, fixed_heads: bool = False
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Alternate the two best replies (order by ``improve_order``, sinks by ``best_heads``) to a fixed point.
+
+    Returns (heads, order, tour length), never longer than the route given. ``fixed_heads``: order only.
+    """
+    heads = np.asarray(heads, dtype=np.int64)
+    order = np.asarray(order, dtype=np.int64)
+    length = scenario.tour_length(heads, order)
+    while True:
+        new_order = improve_order(scenario.head_distances(heads), order, scenario.has_base)
+        new_heads = heads if fixed_heads else best_heads(scenario, new_order)
+        new_length = scenario.tour_length(new_heads, new_order)
+        if new_length >= length - EPS * max(1.0, abs(length)):
+            return heads, order, length
+        heads, order, length = new_heads, new_order, new_length

@@ -1,0 +1,212 @@
+"""The classical near-optimal reference tour: the Generalized TSP solved with PyVRP's iterated local search.
+
+The GTSP maps onto PyVRP's client groups: every cluster is a required group of optional clients (one per
+node), so the solver visits exactly one node of each cluster.
+
+* With a base station the base is the depot and there is one vehicle.
+* Without one (GTSPLIB) there is no natural depot. Every node of the smallest cluster becomes a depot with its
+  own vehicle (one available, a fixed cost larger than any tour), and those nodes are not clients: the
+  solver then uses exactly one route, and its depot is that cluster's head.
+
+PyVRP works on integer edge weights. "euc_2d" and integral "explicit" instances use their own integers;
+"euclidean" instances (metres, floats) are scaled to integer millimetres. The reported ``tour_length`` is
+always recomputed with :meth:`Scenario.tour_length` in the instance's own convention.
+
+PyVRP's best route is then finished by ``core.game.localsearch.descend`` (2-opt/Or-opt on the order and the exact
+best sinks for it, alternated to a fixed point): on 39rat195 PyVRP stops at 859 (0.59 % above the optimum)
+with 10, 20 or 30 s and two seeds, and the descent takes it to 855 (0.12 %). ``pyvrp_tour_length`` keeps
+PyVRP's own figure.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pyvrp
+from pyvrp.stop import MaxRuntime
+
+from core.game.localsearch import descend
+from core.model.scenario import Scenario
+
+MILLIMETRES_PER_METRE = 1000
+"""Scale of the integer weights PyVRP sees for float ("euclidean", metre) instances."""
+
+
+@dataclass(frozen=True)
+class ReferenceResult:
+    """The best tour PyVRP found.
+
+    Attributes:
+        heads: (K,) node index of the visited node of each cluster.
+        order: (K,) cluster indices in visiting order (from the base station when there is one; a cycle
+            starting at the depot cluster when there is not).
+        tour_length: ``scenario.tour_length(heads, order)``, in the instance's distance convention.
+        solver_distance: PyVRP's route's length as PyVRP measured it, in its integer units
+            (``pyvrp_tour_length * weight_scale``, up to the rounding of the weights).
+        weight_scale: integer weight units per distance unit (1, or 1000 for metres -> millimetres).
+        iterations: iterations of PyVRP's iterated local search.
+        wall_s: wall-clock time of the whole call (model building, search, descent) (s).
+        pyvrp_tour_length: PyVRP's route's ``tour_length`` before the descent (>= ``tour_length``).
+    """
+
+    heads: np.ndarray
+    order: np.ndarray
+    tour_length: float
+    solver_distance: int
+    weight_scale: int
+    iterations: int
+    wall_s: float
+    pyvrp_tour_length: float
+
+
+def integer_weights(scenario: Scenario) -> tuple[np.ndarray, int]:
+    """The (N+1, N+1) ``distance_matrix`` as non-negative int64 weights for PyVRP, and the scale used.
+
+    "euclidean" instances and explicit ones with fractional weights are scaled by 1000 (metres to
+    millimetres) and rounded; integral ones are used as they are (scale 1).
+    """
+    d = scenario.distance_matrix
+    integral = scenario.distance != "euclidean" and bool(np.all(d == np.round(d)))
+    scale = 1 if integral else MILLIMETRES_PER_METRE
+    return np.rint(d * scale).astype(np.int64), scale
+
+
+def solve_reference(
+    scenario: Scenario,
+    heads_allowed: np.ndarray | None = None,
+    time_limit_s: float = 10.0,
+    seed: int = 0,
+) -> ReferenceResult:
+    """Solve the scenario's GTSP (or, with ``heads_allowed``, the TSP through fixed heads) with PyVRP.
+
+    Args:
+        scenario: the instance, with or without a base station.
+        heads_allowed: optional (K,) node indices, one per cluster: only these nodes may be visited, so the
+            problem is a plain TSP through them (e.g. "central sinks, optimal order").
+        time_limit_s: PyVRP's search budget (s); model building comes on top.
+        seed: seed of PyVRP's random number stream.
+
+    Returns:
+        The best tour found; see :class:`ReferenceResult`.
+
+    Raises:
+        ValueError: ``heads_allowed`` is not K node indices, one in each cluster, or the time limit is not > 0.
+        RuntimeError: PyVRP's best solution is infeasible or does not form one tour through every cluster.
+    """
+    start = time.perf_counter()
+    if not (isinstance(time_limit_s, (int, float)) and np.isfinite(time_limit_s) and time_limit_s > 0):
+        raise ValueError(f"time_limit_s must be a finite number > 0, got {time_limit_s!r}")
+    candidates = _candidates(scenario, heads_allowed)
+    weights, scale = integer_weights(scenario)
+
+    model = pyvrp.Model()
+    # location_node[l] is the scenario row (node index, or base_index) of PyVRP location l.
+    if scenario.has_base:
+        depot_cluster = -1
+        depot_nodes = np.array([scenario.base_index])
+    else:
+        depot_cluster = int(np.argmin([len(c) for c in candidates]))
+        depot_nodes = candidates[depot_cluster]
+    client_nodes = [c for k, c in enumerate(candidates) if k != depot_cluster]
+    location_node = np.concatenate([depot_nodes, *client_nodes])
+    points = np.vstack([scenario.positions, scenario.base_station if scenario.has_base else [0.0, 0.0]])
+    locations = [model.add_location(x=float(x), y=float(y)) for x, y in points[location_node]]
+
+    depots = [model.add_depot(locations[i]) for i in range(len(depot_nodes))]
+    # A second route would save at most one whole tour; a fixed cost above that keeps the solver on one.
+    fixed_cost = int(weights.max()) * (scenario.num_clusters + 1) + 1 if len(depots) > 1 else 0
+    for depot in depots:
+        model.add_vehicle_type(num_available=1, start_depot=depot, end_depot=depot, fixed_cost=fixed_cost)
+
+    next_location = len(depot_nodes)
+    for nodes in client_nodes:
+        group = model.add_client_group(required=True) if len(nodes) > 1 else None
+        for _ in nodes:
+            model.add_client(locations[next_location], required=group is None, group=group)
+            next_location += 1
+
+    # Model.add_edge takes one Python call per pair; the data object accepts the whole matrix at once.
+    data = model.data()
+    distances = weights[np.ix_(location_node, location_node)]
+    data = data.replace(distance_matrices=[distances], duration_matrices=[np.zeros_like(distances)])
+
+    result = pyvrp.solve(
+        data, stop=MaxRuntime(float(time_limit_s)), seed=int(seed), collect_stats=False, display=False
+    )
+    heads, order, solver_distance = _tour(scenario, result, location_node, len(depot_nodes), depot_cluster)
+    pyvrp_length = scenario.tour_length(heads, order)
+    heads, order, length = descend(scenario, heads, order, fixed_heads=heads_allowed is not None)
+    return ReferenceResult(
+        heads=heads,
+        order=order,
+        tour_length=length,
+        pyvrp_tour_length=pyvrp_length,
+        solver_distance=solver_distance,
+        weight_scale=scale,
+        iterations=int(result.num_iterations),
+        wall_s=time.perf_counter() - start,
+    )
+
+
+def reference_for_central(scenario: Scenario, time_limit_s: float = 10.0, seed: int = 0) -> ReferenceResult:
+    """The best tour PyVRP finds through the clusters' central nodes (``scenario.central_nodes``).
+
+    This is the "central sinks, optimal order" baseline: the heads are fixed, only the order is optimised.
+    """
+    return solve_reference(
+        scenario, heads_allowed=scenario.central_nodes, time_limit_s=time_limit_s, seed=seed
+    )
+
+
+def _candidates(scenario: Scenario, heads_allowed: np.ndarray | None) -> list[np.ndarray]:
+    """For every cluster, the node indices the tour may visit there: all members, or the one allowed head."""
+    if heads_allowed is None:
+        return list(scenario.members)
+    heads = np.asarray(heads_allowed)
+    k = scenario.num_clusters
+    if heads.shape != (k,) or not np.issubdtype(heads.dtype, np.integer):
+        raise ValueError(
+            f"heads_allowed must be {k} integer node indices, got shape {heads.shape} and dtype {heads.dtype}"
+        )
+    if np.any(heads < 0) or np.any(heads >= scenario.num_sensors):
+        raise ValueError(f"heads_allowed must be node indices in 0..{scenario.num_sensors - 1}")
+    wrong = np.flatnonzero(scenario.cluster[heads] != np.arange(k))
+    if len(wrong):
+        c = int(wrong[0])
+        raise ValueError(f"heads_allowed[{c}] = {int(heads[c])} is not a node of cluster {c}")
+    return [heads[c : c + 1].astype(np.int64) for c in range(k)]
+
+
+def _tour(
+    scenario: Scenario,
+    result: pyvrp.Result,
+    location_node: np.ndarray,
+    num_depots: int,
+    depot_cluster: int,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Turn PyVRP's best solution into (heads (K,), order (K,), route distance in integer units)."""
+    best = result.best
+    routes = best.routes()
+    if not best.is_feasible() or not best.is_complete() or len(routes) != 1:
+        raise RuntimeError(
+            f"PyVRP returned no feasible single tour for {scenario.name!r}: feasible={best.is_feasible()}, "
+            f"complete={best.is_complete()}, routes={len(routes)}, missing groups={best.num_missing_groups()}, "
+            f"missing clients={best.num_missing_clients()}"
+        )
+    route = routes[0]
+    # Client c sits at location num_depots + c.
+    visited = location_node[num_depots + np.array([a.idx for a in route if a.is_client()], dtype=np.int64)]
+    if depot_cluster >= 0:
+        visited = np.concatenate([[location_node[route.start_depot()]], visited])
+    clusters = scenario.cluster[visited]
+    k = scenario.num_clusters
+    if len(visited) != k or len(np.unique(clusters)) != k:
+        raise RuntimeError(
+            f"PyVRP's tour for {scenario.name!r} visits {len(visited)} nodes in "
+            f"{len(np.unique(clusters))} of {k} clusters"
+        )
+    heads = np.empty(k, dtype=np.int64)
+    heads[clusters] = visited
+    return heads, clusters.astype(np.int64), int(route.distance())

@@ -1,0 +1,1 @@
+"""Persistent runs: the recorder (config, history, best route, checkpoints), checkpoint files, atomic writes."""

@@ -1,0 +1,696 @@
+"""Persistent, crash-safe training runs: one folder per run, resumable after a crash or a kill.
+
+A run folder, ``<root>/<YYYYmmdd-HHMMSS>-<algo>-seed<N>/``::
+
+    config.json     what runs (instance, algo, seed, parameters, scenario document), created/updated
+                    times, ``status`` and the epoch of the last checkpoint; rewritten atomically
+    history.jsonl   one JSON object per epoch (``HISTORY_FIELDS`` plus ``best_energy_j``), appended in
+                    batches, each flushed and fsynced; non-finite numbers are written as null
+    best.json       the best route so far as a result document (what ``solve --out`` writes, so
+                    ``python -m core export`` reads it); rewritten atomically when the best improves
+    checkpoint.pt   the whole game (``core.runs.checkpoint``) at the start, every ``checkpoint_every``
+                    epochs and at the end; rewritten atomically
+    .lock           held (``flock``) by the process recording the run; the OS drops it when that
+                    process dies, even by SIGKILL
+
+``RunRecorder`` is a game listener that writes the folder from the training thread; ``resume_run`` rebuilds
+the game from the last checkpoint, repairs the history (a torn last line, rows after the checkpoint) and
+records on into the same folder; ``list_runs`` lists recent runs for the dashboard.
+
+Status: ``running``, then ``finished`` (the game ended: Nash equilibrium or epoch budget), ``stopped``
+(Stop, a time limit or Ctrl-C: resumable) or ``failed`` (an exception; resumable from the last
+checkpoint). ``list_runs`` reports a ``running`` run whose recorder has died as ``interrupted``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import socket
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.game.events import HISTORY_FIELDS, HistoryView, Snapshot, route_energy
+from core.game.game import StackelbergGame
+from core.model.params import UavParams
+from core.model.scenario import Scenario
+from core.runs.atomic import write_text_atomic
+from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: runs still work, without the guard against two recorders
+    fcntl = None
+
+RUN_FORMAT = "uav-wsn-run"
+RUN_VERSION = 1
+CONFIG, HISTORY, BEST, CHECKPOINT, LOCK = (
+    "config.json",
+    "history.jsonl",
+    "best.json",
+    "checkpoint.pt",
+    ".lock",
+)
+STATUSES = ("running", "finished", "stopped", "failed")
+DEFAULT_CHECKPOINT_EVERY = 200
+ROW_FIELDS = (*HISTORY_FIELDS, "best_energy_j")
+"""The keys of a history.jsonl row: the game's history columns and the best energy so far (J)."""
+_INT_FIELDS = ("epoch", "round", "partner")
+
+
+class RunError(ValueError):
+    """A run folder that cannot be used (missing, foreign, busy); the message names the problem."""
+
+
+def finished(game: StackelbergGame) -> bool:
+    """True when the game ended by itself (Nash equilibrium or NOP budget), not by Stop or an error."""
+    return (
+        game.done
+        and game.error is None
+        and (game.equilibria > 0 or game.nop_epochs >= game.params.nop_epochs)
+    )
+
+
+# ---------------------------------------------------------------------------------------------- the recorder
+
+
+class RunRecorder:
+    """Writes a run folder while a game trains: subscribe it to the game (``create`` and ``resume_run`` do).
+
+    As a listener it is cheap: it notes how far the history has grown and writes the new rows every
+    ``flush_interval_s`` (or ``flush_rows`` rows); every ``checkpoint_every`` epochs it copies the game's state
+    (between two epochs, so the copy is consistent; about a millisecond) and a writer thread serialises and
+    saves it; it closes itself when the game is done or fails. Call ``close`` if
+    ``run()`` returned for another reason (``max_epochs``, ``time_limit_s``), or use it as a context manager:
+    an exception marks the run ``failed`` (``KeyboardInterrupt``: ``stopped``). Use it from the training
+    thread only.
+    """
+
+    def __init__(
+        self,
+        run_dir: Path,
+        game: StackelbergGame,
+        config: dict[str, Any],
+        *,
+        rows: int,
+        checkpoint_epoch: int,
+        lock: Any = None,
+        checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
+        flush_interval_s: float = 1.0,
+        flush_rows: int = 1000,
+    ) -> None:
+        if checkpoint_every < 1:
+            raise ValueError(f"checkpoint_every must be an integer >= 1, got {checkpoint_every!r}")
+        self.run_dir = run_dir
+        self.game = game
+        self.config = config
+        self.checkpoint_every = int(checkpoint_every)
+        self.flush_interval_s = flush_interval_s
+        self.flush_rows = flush_rows
+        self.checkpoint_epoch = checkpoint_epoch
+        """Epoch of the last checkpoint written."""
+        self.closed = False
+        self._lock = lock
+        self._written = rows  # history rows in the file
+        self._rows = rows  # history rows seen (written or pending)
+        self._view: HistoryView | None = None  # the newest view: it holds every pending row
+        self._sources: list[
+            tuple[int, Scenario, UavParams]
+        ] = []  # (first row, scenario, UAV) of the pending rows
+        self._best_written = float("inf")
+        self._best_dirty = False
+        self._last_flush = time.monotonic()
+        self._file = open(run_dir / HISTORY, "ab", buffering=0)  # noqa: SIM115 (open while recording)
+        self._config_lock = threading.Lock()
+        self._writer = _BackgroundWriter(f"run-writer {run_dir.name}")
+
+    @classmethod
+    def create(
+        cls,
+        root: str | Path,
+        game: StackelbergGame,
+        *,
+        instance: str = "",
+        name: str | None = None,
+        checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
+        **options: Any,
+    ) -> RunRecorder:
+        """Make a new run folder under ``root`` for ``game``, write its config and first checkpoint, and
+        subscribe the recorder to the game. ``options``: ``flush_interval_s``, ``flush_rows``."""
+        run_dir = _new_run_dir(Path(root), name or f"{_stamp()}-{game.algo}-seed{game.seed}")
+        lock = _acquire_lock(run_dir)
+        scenario = game.scenario
+        config = {
+            "format": RUN_FORMAT,
+            "version": RUN_VERSION,
+            "name": run_dir.name,
+            "instance": instance or scenario.name,
+            "algo": game.algo,
+            "seed": int(game.seed),
+            "created": _now_iso(),
+            "updated": _now_iso(),
+            "status": "running",
+            "error": None,
+            "host": socket.gethostname(),
+            "pid": os.getpid(),
+            "checkpoint_every": int(checkpoint_every),
+            "checkpoint_epoch": None,
+            "resumed": [],
+            "uav": dataclasses.asdict(game.uav),
+            "game": dataclasses.asdict(game.params),
+            "chp": dataclasses.asdict(game.chp_params) if game.chp is not None else None,
+            "nop": dataclasses.asdict(game.nop_params),
+            "scenario": None if scenario.distance == "explicit" else scenario.to_dict(),
+        }
+        recorder = cls(
+            run_dir,
+            game,
+            config,
+            rows=0,
+            checkpoint_epoch=-1,
+            lock=lock,
+            checkpoint_every=checkpoint_every,
+            **options,
+        )
+        recorder._take(game.history.view(), game.scenario, game.uav, game.best_length)  # trained before
+        recorder._best_dirty = True  # the starting route is the first best
+        recorder._write_config()  # at once: the folder is a run from now on
+        recorder.checkpoint()
+        game.subscribe(recorder)
+        return recorder
+
+    # ------------------------------------------------------------------ the listener
+
+    def __call__(self, snap: Snapshot) -> None:
+        if self.closed:
+            return  # a finished game still publishes when it applies commands
+        self._take(snap.history, snap.scenario, snap.uav, snap.best_tour_length)
+        if snap.error is not None:
+            self.close("failed", error=snap.error)
+        elif snap.done:
+            self.close()
+        elif snap.epoch - self.checkpoint_epoch >= self.checkpoint_every:
+            self.checkpoint()
+        elif (
+            self._rows - self._written >= self.flush_rows
+            or time.monotonic() - self._last_flush >= self.flush_interval_s
+        ):
+            self.flush()
+
+    def _take(self, history: HistoryView, scenario: Scenario, uav: UavParams, best_length: float) -> None:
+        """Note the rows of ``history`` not seen yet (their energies use ``scenario`` and ``uav``)."""
+        if history.n <= self._rows:
+            return
+        if not self._sources or self._sources[-1][1] is not scenario or self._sources[-1][2] is not uav:
+            self._sources.append((self._rows, scenario, uav))
+        self._view = history
+        self._rows = history.n
+        if best_length < self._best_written:
+            self._best_dirty = True
+
+    # ------------------------------------------------------------------ writing
+
+    def flush(self) -> None:
+        """Append the pending rows (one ``write``; the writer thread fsyncs it) and, if the best improved,
+        have the writer thread rewrite best.json."""
+        if self._rows > self._written:
+            self._file.write(_format_rows(self._pending_columns()).encode("utf-8"))
+            self._written = self._rows
+            self._sources.clear()
+            fd = self._file.fileno()
+            self._writer.submit("history", lambda: os.fsync(fd))
+        if self._best_dirty:
+            from core.solve import game_document
+
+            doc = game_document(self.game, instance=self.config["instance"])
+            doc["run"] = self.run_dir.name
+            self._writer.submit("best", lambda: write_text_atomic(self.run_dir / BEST, json.dumps(doc)))
+            self._best_written = float(self.game.best_length)
+            self._best_dirty = False
+        self._last_flush = time.monotonic()
+
+    def _pending_columns(self) -> dict[str, np.ndarray]:
+        """The rows seen but not written, as ``ROW_FIELDS`` columns."""
+        start, stop = self._written, self._rows
+        cols = {name: np.array(self._view.column(name)[start:stop]) for name in HISTORY_FIELDS}
+        energy = np.empty(stop - start)
+        bounds = [first for first, _, _ in self._sources[1:]] + [stop]
+        for (first, scenario, uav), end in zip(self._sources, bounds):
+            a, b = first - start, end - start
+            energy[a:b] = route_energy(scenario, uav, cols["best_tour_length"][a:b])
+        cols["best_energy_j"] = energy
+        return cols
+
+    def checkpoint(self) -> None:
+        """Flush, copy the whole game's state, and have the writer thread save it (call between two epochs:
+        from the listener or after ``run``). A checkpoint still waiting to be written is superseded."""
+        self.flush()
+        state, epoch = game_state(self.game), self.game.epoch
+
+        def save() -> None:
+            save_checkpoint(self.run_dir / CHECKPOINT, state)
+            self._write_config(checkpoint_epoch=epoch)
+
+        self._writer.submit("checkpoint", save)
+        self.checkpoint_epoch = epoch
+
+    def wait(self) -> None:
+        """Block until everything handed to the writer thread is on disk (re-raises a failed write)."""
+        self._writer.drain()
+
+    def close(
+        self, status: str | None = None, *, error: str | None = None, checkpoint: bool | None = None
+    ) -> None:
+        """Write everything, a last checkpoint (unless failed), and the final status; then stop recording.
+
+        ``status`` defaults to ``finished`` if the game ended by itself, else ``stopped``. ``checkpoint``
+        defaults to True except for ``failed`` (the state after an exception may be half an epoch).
+        """
+        if self.closed:
+            return
+        status = status or ("finished" if finished(self.game) else "stopped")
+        if status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
+        if checkpoint is None:
+            checkpoint = status != "failed"
+        try:
+            if checkpoint:
+                self.checkpoint()
+            else:
+                self.flush()
+            self._writer.drain()
+            self._write_config(status=status, error=error)
+        finally:
+            self.closed = True
+            self._writer.close()
+            self._file.close()
+            _release_lock(self._lock)
+            self._lock = None
+
+    def __enter__(self) -> RunRecorder:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close()
+        elif issubclass(exc_type, KeyboardInterrupt):
+            self.close("stopped", checkpoint=False)  # interrupted mid-epoch: keep the last good checkpoint
+        else:
+            self.close("failed", error=f"{exc_type.__name__}: {exc}")
+
+    def _write_config(self, **changes: Any) -> None:
+        with self._config_lock:  # the training thread and the checkpoint writer
+            self.config.update(changes, updated=_now_iso())
+            write_text_atomic(self.run_dir / CONFIG, json.dumps(self.config, indent=1))
+
+
+class _BackgroundWriter:
+    """One thread doing a recorder's disk work in order, off the training thread. A job still waiting is
+    replaced by a newer one with the same key (each rewrites a whole file or syncs one, so only the newest
+    matters). An exception in a job is raised again by the next ``submit`` or ``drain``."""
+
+    def __init__(self, name: str) -> None:
+        self._jobs: dict[str, Callable[[], None]] = {}
+        self._cond = threading.Condition()
+        self._busy = False
+        self._stop = False
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._main, name=name, daemon=True)
+        self._thread.start()
+
+    def submit(self, key: str, job: Callable[[], None]) -> None:
+        with self._cond:
+            self._raise()
+            self._jobs.pop(key, None)
+            self._jobs[key] = job
+            self._cond.notify_all()
+
+    def drain(self) -> None:
+        with self._cond:
+            while self._jobs or self._busy:
+                self._cond.wait()
+            self._raise()
+
+    def close(self) -> None:
+        try:
+            self.drain()
+        finally:
+            with self._cond:
+                self._stop = True
+                self._cond.notify_all()
+            self._thread.join()
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def _main(self) -> None:
+        while True:
+            with self._cond:
+                while not self._jobs and not self._stop:
+                    self._cond.wait()
+                if not self._jobs:
+                    return
+                job = self._jobs.pop(next(iter(self._jobs)))
+                self._busy = True
+            try:
+                job()
+            except BaseException as e:  # noqa: BLE001 (handed to the training thread)
+                with self._cond:
+                    self._error = e
+            finally:
+                with self._cond:
+                    self._busy = False
+                    self._cond.notify_all()
+
+
+# ---------------------------------------------------------------------------------------------- resuming
+
+
+def resume_run(
+    run_dir: str | Path, *, checkpoint_every: int | None = None, **options: Any
+) -> tuple[StackelbergGame, RunRecorder]:
+    """Rebuild a run's game from its last checkpoint and go on recording into the same folder.
+
+    The history file is repaired first: a torn last line and every row after the checkpoint's epoch are cut
+    (rows missing up to it are rewritten from the checkpoint), so the resumed rows continue it with no gap
+    and no duplicate. A ``stopped`` or ``failed`` game trains on; a ``finished`` one is returned done. The
+    recorder is already subscribed to the game: call ``game.run()``. Raises ``RunError`` if the folder is
+    not a run or another process is still recording it.
+    """
+    path = Path(run_dir)
+    config = read_config(path)
+    lock = _acquire_lock(path)
+    try:
+        if not (path / CHECKPOINT).exists():
+            raise RunError(f"{path}: no {CHECKPOINT} to resume from")
+        for stale in path.glob(".*.tmp"):  # a write the kill interrupted (we hold the lock: nobody writes)
+            stale.unlink(missing_ok=True)
+        game = restore_game(load_checkpoint(path / CHECKPOINT))
+        done = finished(game)
+        game.done = done  # a stopped game (Stop, time limit) trains on
+        kept = repair_history(path / HISTORY, game.epoch)
+        every = int(checkpoint_every or config.get("checkpoint_every") or DEFAULT_CHECKPOINT_EVERY)
+        config["checkpoint_every"] = every
+        config["resumed"] = [*config.get("resumed", []), {"at": _now_iso(), "epoch": game.epoch}]
+        config.update(
+            status="finished" if done else "running", error=None, host=socket.gethostname(), pid=os.getpid()
+        )
+        recorder = RunRecorder(
+            path,
+            game,
+            config,
+            rows=kept,
+            checkpoint_epoch=game.epoch,
+            lock=lock,
+            checkpoint_every=every,
+            **options,
+        )
+    except BaseException:
+        _release_lock(lock)
+        raise
+    recorder._best_dirty = True  # best.json may hold a route found after the checkpoint: match the game
+    recorder._take(game.history.view(), game.scenario, game.uav, game.best_length)  # rows the file lost
+    recorder.flush()
+    recorder._write_config()
+    if done:
+        recorder.close("finished", checkpoint=False)
+    else:
+        game.subscribe(recorder)
+    return game, recorder
+
+
+def repair_history(path: str | Path, upto_epoch: int | None = None) -> int:
+    """Cut ``history.jsonl`` after its last good row (with ``epoch <= upto_epoch``); return the rows kept.
+
+    A good row is a complete line (ending in a newline) holding a JSON object whose epoch follows the
+    previous row's. Everything from the first bad line on (a torn write, garbage after a power cut) goes.
+    """
+    p = Path(path)
+    if not p.exists():
+        p.touch()
+        return 0
+    data = p.read_bytes()
+    rows, end = _good_rows(data, upto_epoch)
+    if end < len(data):
+        with open(p, "r+b") as f:
+            f.truncate(end)
+            f.flush()
+            os.fsync(f.fileno())
+    return len(rows)
+
+
+def read_history(run_dir: str | Path) -> dict[str, np.ndarray]:
+    """The run's history as (epochs,) float columns (``ROW_FIELDS``; null -> nan), ignoring a torn end."""
+    p = Path(run_dir) / HISTORY
+    rows, _ = _good_rows(p.read_bytes() if p.exists() else b"", None)
+    return {
+        name: np.array([np.nan if r.get(name) is None else r[name] for r in rows], dtype=float)
+        for name in ROW_FIELDS
+    }
+
+
+def read_config(run_dir: str | Path) -> dict[str, Any]:
+    """The run's config.json; raises ``RunError`` if the folder is not a run."""
+    path = Path(run_dir)
+    if not path.is_dir():
+        raise RunError(f"{path}: no such run folder")
+    try:
+        config = json.loads((path / CONFIG).read_text())
+    except FileNotFoundError:
+        raise RunError(f"{path}: not a run folder (no {CONFIG})") from None
+    except (OSError, ValueError) as e:
+        raise RunError(f"{path / CONFIG}: unreadable ({e})") from None
+    if not isinstance(config, dict) or config.get("format") != RUN_FORMAT:
+        raise RunError(f"{path / CONFIG}: not a run config")
+    return config
+
+
+# ---------------------------------------------------------------------------------------------- listing
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """One run folder as the dashboard lists it."""
+
+    path: Path
+    name: str
+    instance: str
+    algo: str
+    seed: int
+    status: str
+    """``running``, ``finished``, ``stopped``, ``failed``, or ``interrupted`` (running, recorder gone)."""
+    epochs: int
+    """Epochs in the history file."""
+    checkpoint_epoch: int | None
+    """Epoch a resume starts from (None: no checkpoint)."""
+    best_energy_j: float
+    """Energy of the best route so far (J; nan before the first row)."""
+    best_tour_length: float
+    created: str
+    """ISO 8601 time the run began."""
+    modified: float
+    """Seconds since the epoch of the last write to the folder."""
+
+    @property
+    def resumable(self) -> bool:
+        """A resume would train on: a checkpoint exists and the run neither finished nor is still running."""
+        return self.checkpoint_epoch is not None and self.status in ("stopped", "failed", "interrupted")
+
+
+def list_runs(root: str | Path, limit: int | None = 10) -> list[RunInfo]:
+    """The ``limit`` most recently modified runs under ``root``, newest first (unreadable folders skipped)."""
+    base = Path(root)
+    if not base.is_dir():
+        return []
+    folders = [(m, d) for d in base.iterdir() if d.is_dir() and (m := _modified(d)) is not None]
+    folders.sort(key=lambda md: md[0], reverse=True)  # stat only; read configs of the newest alone
+    infos = []
+    for _, d in folders:
+        if limit is not None and len(infos) >= limit:
+            break
+        try:
+            infos.append(run_info(d))
+        except (RunError, OSError, ValueError, KeyError, TypeError):
+            continue
+    return infos
+
+
+def run_info(run_dir: str | Path) -> RunInfo:
+    """What ``list_runs`` shows of one run folder (reads config.json, best.json and the history's end)."""
+    path = Path(run_dir)
+    config = read_config(path)
+    status = config.get("status", "running")
+    if status == "running" and not _is_locked(path):
+        status = "interrupted"
+    last = _last_row(path / HISTORY)
+    best_length = (
+        float("nan")
+        if last is None or last.get("best_tour_length") is None
+        else float(last["best_tour_length"])
+    )
+    best_energy = (
+        float("nan") if last is None or last.get("best_energy_j") is None else float(last["best_energy_j"])
+    )
+    ckpt = config.get("checkpoint_epoch") if (path / CHECKPOINT).exists() else None
+    modified = _modified(path) or 0.0
+    return RunInfo(
+        path=path,
+        name=config.get("name", path.name),
+        instance=str(config.get("instance", "")),
+        algo=str(config.get("algo", "")),
+        seed=int(config.get("seed", 0)),
+        status=status,
+        epochs=0 if last is None else int(last["epoch"]),
+        checkpoint_epoch=ckpt,
+        best_energy_j=best_energy,
+        best_tour_length=best_length,
+        created=str(config.get("created", "")),
+        modified=modified,
+    )
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+
+
+_ROW_TEMPLATE = "{" + ",".join(f'"{name}":%s' for name in ROW_FIELDS) + "}\n"
+
+
+def _format_rows(cols: dict[str, np.ndarray]) -> str:
+    """JSON lines of ``ROW_FIELDS`` columns: integers for ``_INT_FIELDS``, exact (repr) floats, null for
+    non-finite numbers (strict JSON)."""
+    texts = []
+    for name in ROW_FIELDS:
+        values = cols[name].tolist()
+        if name in _INT_FIELDS:
+            texts.append([str(int(v)) if math.isfinite(v) else "null" for v in values])
+        else:
+            texts.append([repr(float(v)) if math.isfinite(v) else "null" for v in values])
+    return "".join(_ROW_TEMPLATE % row for row in zip(*texts))
+
+
+def _good_rows(data: bytes, upto_epoch: int | None) -> tuple[list[dict], int]:
+    """Parse complete, consecutive rows from the start of ``data``; return them and the byte offset after."""
+    rows: list[dict] = []
+    end = 0
+    while True:
+        nl = data.find(b"\n", end)
+        if nl < 0:
+            break  # no newline: a torn last line (or nothing)
+        try:
+            row = json.loads(data[end:nl])
+        except ValueError:
+            break
+        if not isinstance(row, dict) or row.get("epoch") != len(rows) + 1:
+            break
+        if upto_epoch is not None and row["epoch"] > upto_epoch:
+            break
+        rows.append(row)
+        end = nl + 1
+    return rows, end
+
+
+def _last_row(path: Path) -> dict | None:
+    """The last complete row of a history file, read from its end."""
+    if not path.exists():
+        return None
+    with open(path, "rb") as f:
+        size = f.seek(0, os.SEEK_END)
+        block = 4096
+        while True:
+            start = max(0, size - block)
+            f.seek(start)
+            data = f.read(size - start)
+            lines = data.split(b"\n")[:-1]  # drop what follows the last newline (torn or empty)
+            if start > 0:
+                lines = lines[1:]  # the first may be cut
+            for line in reversed(lines):
+                try:
+                    row = json.loads(line)
+                except ValueError:
+                    continue
+                if isinstance(row, dict) and isinstance(row.get("epoch"), int):
+                    return row
+            if start == 0:
+                return None
+            block *= 4
+
+
+def _modified(run_dir: Path) -> float | None:
+    """Newest modification time of a run's files (None: no config.json, not a run)."""
+    times = []
+    for name in (CONFIG, HISTORY, CHECKPOINT):
+        try:
+            times.append((run_dir / name).stat().st_mtime)
+        except OSError:
+            if name == CONFIG:
+                return None
+    return max(times)
+
+
+def _stamp() -> str:
+    return time.strftime("%Y%m%d-%H%M%S")
+
+
+def _now_iso() -> str:
+    return datetime.now().astimezone().isoformat(timespec="seconds")
+
+
+def _new_run_dir(root: Path, name: str) -> Path:
+    root.mkdir(parents=True, exist_ok=True)
+    for i in range(1, 1000):
+        path = root / (name if i == 1 else f"{name}-{i}")
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise RunError(f"{root}: cannot make a new run folder named {name!r}")
+
+
+def _acquire_lock(run_dir: Path) -> Any:
+    """Hold the run's lock file for this process (released by the OS if the process dies)."""
+    if fcntl is None:
+        return None
+    f = open(run_dir / LOCK, "a+b")  # noqa: SIM115 (held until the recorder closes)
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        raise RunError(f"{run_dir}: this run is being recorded (by another process, or this one)") from None
+    return f
+
+
+def _release_lock(lock: Any) -> None:
+    if lock is not None:
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
+        finally:
+            lock.close()
+
+
+def _is_locked(run_dir: Path) -> bool:
+    """True if a live process holds the run's lock (without fcntl: assume the recorded status is true)."""
+    if fcntl is None:
+        return True
+    try:
+        f = open(run_dir / LOCK, "rb")  # noqa: SIM115 (closed by the with below)
+    except FileNotFoundError:
+        return False
+    with f:
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+        return False

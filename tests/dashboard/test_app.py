@@ -1,0 +1,382 @@
+"""The dashboard server without a browser: scene handles, GUI values, commands reaching the game, security.
+
+Each test starts a real ``DashboardApp`` on a free port (port=0) with a tiny scenario and budget. GUI
+elements are driven the way viser drives them: assigning ``handle.value`` runs the element's callbacks.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import socket
+import time
+from types import SimpleNamespace
+
+import msgspec
+import numpy as np
+import pytest
+
+from core.model.params import GameParams, ScenarioParams
+from core.model.scenario import generate_scenario
+from dashboard.app import DashboardApp, DashboardConfig
+
+
+def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval)
+    raise AssertionError(f"timed out after {timeout}s waiting for {predicate}")
+
+
+def small_scenario(seed: int = 0):
+    return generate_scenario(
+        ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed), name="small"
+    )
+
+
+@pytest.fixture
+def app():
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            scenario=small_scenario(),
+            game=GameParams(nop_epochs=200, rounds=2),
+            autostart=False,
+            baseline_time_limit_s=0.2,
+        )
+    )
+    assert a.trainer.wait_ready(30)
+    yield a
+    a.close()
+
+
+def best_energy_kj(app) -> float:
+    match = re.search(r"Best energy: \*\*([\d,.]+) kJ", app.panel.status.content)
+    assert match, app.panel.status.content
+    return float(match.group(1).replace(",", ""))
+
+
+def epoch_shown(app) -> int:
+    match = re.search(r"Epoch: \*\*(\d+)\*\*", app.panel.status.content)
+    return int(match.group(1)) if match else -1
+
+
+# ---------------------------------------------------------------------------------------------- security
+
+
+def listening_addresses(port: int) -> set[str]:
+    """Local addresses (hex, as /proc/net/tcp writes them) of sockets listening on ``port``."""
+    out = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = open(table).read().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            local, state = line.split()[1], line.split()[3]
+            addr, p = local.rsplit(":", 1)
+            if int(p, 16) == port and state == "0A":  # LISTEN
+                out.add(addr)
+    return out
+
+
+def test_binds_127_0_0_1_only(app):
+    assert app.server.get_host() == "127.0.0.1"
+    assert app.url == f"http://127.0.0.1:{app.port}"
+    assert listening_addresses(app.port) == {"0100007F"}  # 127.0.0.1, and no 0.0.0.0 / :: socket
+    with socket.create_connection(("127.0.0.1", app.port), timeout=2):
+        pass
+
+
+def test_no_browser_message_can_open_a_share_tunnel(app, monkeypatch):
+    import viser
+    import viser._viser as viser_module
+    from websockets.sync.client import connect
+
+    created = []
+    monkeypatch.setattr(
+        viser_module, "ViserTunnel", lambda *a, **k: created.append(a) or pytest.fail("tunnel")
+    )
+    # The share button is hidden in the theme every client receives.
+    themes = [
+        m
+        for m in app.server._websock_server._broadcast_buffer.message_from_id.values()
+        if type(m).__name__ == "ThemeConfigurationMessage"
+    ]
+    assert themes and all(not m.show_share_button for m in themes)
+    # A client sends what the share button would send, straight over the websocket.
+    with connect(
+        f"ws://127.0.0.1:{app.port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None
+    ) as ws:
+        ws.send(msgspec.msgpack.encode({"type": "ShareUrlRequest"}))
+        ws.send(msgspec.msgpack.encode({"type": "ShareUrlRequest"}))
+        wait_for(lambda: app.share_guard.refused >= 2, timeout=10)
+        ws.send(msgspec.msgpack.encode({"type": "ShareUrlDisconnect"}))
+        time.sleep(0.3)
+    assert app.server.request_share_url() is None
+    assert created == [] and app.server._share_tunnel is None
+
+
+# ---------------------------------------------------------------------------------------------- scene
+
+
+def test_scene_has_the_stable_nodes(app):
+    s = app.scene
+    assert s.sensors.name == "/wsn/sensors" and len(s.sensors.points) == 40
+    assert s.sensors.points.dtype == np.float32
+    assert s.route.name == "/uav/route" and s.drops.name == "/uav/drops"
+    assert s.sinks.name == "/wsn/sinks" and s.uav.name == "/uav/model"
+    assert s.baseline_route.name == "/baseline/route" and s.central.name == "/wsn/central"
+
+
+def test_route_points_change_after_a_few_training_steps(app):
+    wait_for(lambda: app.frames > 3)
+    before = np.array(app.scene.route.points, copy=True)
+    app.start()
+    wait_for(lambda: not np.array_equal(np.asarray(app.scene.route.points), before) and app.latest.epoch >= 5)
+    pts = np.asarray(app.scene.route.points)
+    assert pts.shape == (app.latest.scenario.num_clusters + 3, 2, 3)  # base up, K+1 legs at h, base down
+
+
+def test_flight_height_moves_the_route(app):
+    frame = app.scene.frame
+    app.panel.height.value = 250.0
+    wait_for(lambda: app.latest.scenario.flight_height_m == 250.0)
+    z = frame.z(250.0)
+    k = app.latest.scenario.num_clusters
+
+    def drawn_at(points, n):
+        points = np.asarray(points)
+        return len(points) == n and np.isclose(points[:, 0, 2], z).all()
+
+    wait_for(lambda: drawn_at(app.scene.route.points[1:-1], k + 1) and drawn_at(app.scene.drops.points, k))
+
+
+def test_central_route_is_shown_on_request(app):
+    wait_for(lambda: app.baseline.result(app.latest.scenario) is not None, timeout=30)
+    assert app.scene.baseline_route.visible is False
+    app.panel.show_routes.value = "Both"
+    wait_for(lambda: app.scene.baseline_route.visible and app.scene.route.visible)
+    assert app.panel.show_central.value is True
+    app.panel.show_routes.value = "Central"
+    wait_for(lambda: not app.scene.route.visible)
+
+
+# ---------------------------------------------------------------------------------------------- controls
+
+
+def test_lr_nop_control_changes_the_optimizers_learning_rate(app):
+    slider, number = app.panel.lr["NOP"]
+    for value in (0.0004, 0.00004, 0.002):  # the paper's values, exactly
+        number.value = value
+        wait_for(lambda: app.trainer.game.nop.optimizer.param_groups[0]["lr"] == value)
+        assert slider.value == pytest.approx(np.log10(value), abs=0.006)
+    slider.value = -2.4  # log10: 10^-2.4 = 0.00398 -> shown and applied as 0.004
+    wait_for(lambda: app.trainer.game.nop.optimizer.param_groups[0]["lr"] == 0.004)
+    assert number.value == 0.004
+    assert app.settings.nop.learning_rate == 0.004  # Reset keeps it
+
+
+def test_lr_chp_and_epsilon_decay_apply_in_place(app):
+    game = app.trainer.game
+    app.panel.lr["CHP"][1].value = 0.01
+    app.panel.eps_growth["NOP"].value = 1.0002
+    wait_for(lambda: app.latest.learning_rate_chp == 0.01 and app.latest.epsilon_growth_nop == 1.0002)
+    assert app.trainer.game is game  # no restart
+
+
+def test_changing_the_uav_mass_changes_the_energy_shown(app):
+    wait_for(lambda: "Best energy" in app.panel.status.content)
+    before = best_energy_kj(app)
+    app.panel.uav["mass_kg"].value = 5.0
+    wait_for(lambda: app.latest.uav.mass_kg == 5.0)
+    wait_for(lambda: best_energy_kj(app) != before)
+    assert best_energy_kj(app) > before
+    assert app.settings.uav.mass_kg == 5.0
+
+
+def test_bad_input_is_explained_and_leaves_the_run_untouched(app):
+    game, uav = app.trainer.game, app.latest.uav
+    app.panel.uav["mass_kg"].value = -1.0
+    assert "mass_kg" in app.panel.uav_message.content and "-1" in app.panel.uav_message.content
+    app.panel.uav["mass_kg"].value = 2.0  # back to valid, then another bad field
+    app.panel.uav["speed_mps"].value = 0.0
+    assert "speed_mps must be a finite number > 0" in app.panel.uav_message.content
+    app.panel.lr["NOP"][1].value = 5.0
+    assert "learning_rate" in app.panel.learning_message.content
+    fields = app.panel.scenario_fields
+    fields["num_clusters"].value = 1
+    app.panel.new_scenario.value = True
+    assert "num_clusters must be an integer >= 2" in app.panel.scenario_message.content
+    fields["num_clusters"].value = 300
+    app.panel.new_scenario.value = True
+    assert "num_sensors must be >= num_clusters (300)" in app.panel.scenario_message.content
+    time.sleep(0.3)
+    assert app.trainer.game is game and app.latest.uav == uav
+    assert app.trainer.game.nop.optimizer.param_groups[0]["lr"] == app.latest.learning_rate_nop != 5.0
+
+
+def test_pause_stops_the_epoch_counter_shown(app):
+    app.panel.start.value = True  # a click
+    wait_for(lambda: epoch_shown(app) >= 5)
+    app.panel.pause.value = True
+    wait_for(lambda: "paused" in app.panel.status.content)
+    time.sleep(0.4)
+    stopped = epoch_shown(app)
+    time.sleep(0.8)
+    assert epoch_shown(app) == stopped
+    app.panel.resume.value = True
+    wait_for(lambda: epoch_shown(app) > stopped)
+
+
+def test_step_one_round_pauses_at_the_end_of_the_round(app):
+    app.panel.step_round.value = True
+    wait_for(lambda: app.latest.round == 1 and app.latest.paused, timeout=30)
+
+
+def test_a_training_error_is_shown_and_reset_works(app):
+    app.start()
+    wait_for(lambda: app.latest.epoch >= 3)
+
+    def broken_step():
+        raise RuntimeError("simulated failure")
+
+    app.trainer.game.step = broken_step
+    wait_for(lambda: "simulated failure" in app.panel.status.content)
+    assert "stopped by an error" in app.panel.status.content
+    assert app.server.get_port() == app.port  # still serving
+    app.panel.reset.value = True
+    wait_for(
+        lambda: "ready" in app.panel.status.content and "simulated failure" not in app.panel.status.content
+    )
+    app.panel.start.value = True
+    wait_for(lambda: app.latest.epoch >= 3 and not app.latest.error)
+
+
+def test_reset_builds_the_game_from_the_current_settings(app):
+    app.panel.algo.value = "G-F DQN"
+    app.panel.seed.value = 7
+    app.panel.nop_epochs.value = 120
+    old = app.trainer.game
+    app.panel.reset.value = True
+    wait_for(lambda: app.trainer.game is not old)
+    game = app.trainer.game
+    assert game.algo == "gf-dqn" and game.seed == 7 and game.params.nop_epochs == 120
+    assert game.nop.optimizer.param_groups[0]["lr"] == 0.004  # Table 1, DQN column
+
+
+def test_new_scenario_rebuilds_the_deployment_and_resets(app):
+    f = app.panel.scenario_fields
+    f["num_sensors"].value = 30
+    f["num_clusters"].value = 5
+    f["width_m"].value = 3000.0
+    app.panel.new_scenario.value = True
+    wait_for(lambda: app.latest.scenario.num_clusters == 5)
+    wait_for(lambda: len(app.scene.sensors.points) == 30)
+    assert np.asarray(app.scene.sensors.points)[:, 0].max() <= 3.0 + 1e-6  # km: the 3 km wide area
+    wait_for(lambda: app.baseline.result(app.latest.scenario) is not None, timeout=30)
+
+
+def test_comparison_panel_shows_both_energies_the_saving_and_moved_sinks(app):
+    app.start()
+    wait_for(lambda: "Energy saving of the game's best route: **" in app.panel.comparison.content, timeout=30)
+    text = app.panel.comparison.content
+    assert re.search(r"\| Energy E_total \| [\d,.]+ kJ \| \*\*[\d,.]+ kJ\*\* \|", text)
+    assert re.search(r"\*\*\d+ of 8\*\* clusters moved their sink", text)
+    assert len(re.findall(r"^\| C\d+ \|", text, flags=re.MULTILINE)) == 8
+
+
+# ---------------------------------------------------------------------------------------------- files
+
+
+def upload_event(name: str, content: bytes):
+    return SimpleNamespace(
+        client=None, target=SimpleNamespace(value=SimpleNamespace(name=name, content=content))
+    )
+
+
+def test_load_scenario_json_from_the_browser(app):
+    other = small_scenario(seed=5)
+    app.panel._on_load_scenario(upload_event("mine.json", json.dumps(other.to_dict()).encode()))
+    wait_for(lambda: np.array_equal(app.latest.scenario.positions, other.positions))
+    assert "40 sensors, 8 clusters" in app.panel.scenario_message.content
+
+
+def test_load_gtsp_file(app):
+    pytest.importorskip("core.model.gtsplib")
+    text = "\n".join(
+        [
+            "NAME : tiny",
+            "TYPE : GTSP",
+            "DIMENSION : 6",
+            "GTSP_SETS : 3",
+            "EDGE_WEIGHT_TYPE : EUC_2D",
+            "NODE_COORD_SECTION",
+            "1 0 0",
+            "2 10 0",
+            "3 50 50",
+            "4 60 50",
+            "5 0 90",
+            "6 10 90",
+            "GTSP_SET_SECTION",
+            "1 1 2 -1",
+            "2 3 4 -1",
+            "3 5 6 -1",
+            "EOF",
+            "",
+        ]
+    )
+    app.panel._on_load_scenario(upload_event("tiny.gtsp", text.encode()))
+    wait_for(lambda: app.latest.scenario.num_clusters == 3 and not app.latest.scenario.has_base)
+
+
+def test_bad_uploads_are_refused_with_a_message(app):
+    scenario = app.latest.scenario
+    app.panel._on_load_scenario(upload_event("broken.json", b"{not json"))
+    assert (
+        "broken.json" in app.panel.scenario_message.content and "JSON" in app.panel.scenario_message.content
+    )
+    assert "/tmp" not in app.panel.scenario_message.content
+    app.panel._on_load_sensors(upload_event("big.csv", b"x" * (app.config.max_upload_bytes + 1)))
+    assert "limit" in app.panel.scenario_message.content
+    time.sleep(0.2)
+    assert app.latest.scenario is scenario
+
+
+def test_load_sensors_csv_clusters_them(app):
+    pytest.importorskip("core.missions.importers")
+    rng = np.random.default_rng(1)
+    pts = np.vstack([c + rng.normal(0, 30, (6, 2)) for c in ([0, 0], [1000, 0], [0, 1000], [1000, 1000])])
+    csv = "x,y\n" + "\n".join(f"{x:.1f},{y:.1f}" for x, y in pts)
+    app.panel.scenario_fields["num_clusters"].value = 4
+    app.panel._on_load_sensors(upload_event("field.csv", csv.encode()))
+    wait_for(lambda: app.latest.scenario.num_sensors == 24 and app.latest.scenario.num_clusters == 4)
+
+
+def test_export_plan_downloads_the_best_route(app):
+    pytest.importorskip("core.missions.exporters")
+    name, data = app.export_plan("geojson")
+    assert name.endswith(".geojson")
+    doc = json.loads(data)
+    kinds = [f["properties"]["kind"] for f in doc["features"]]
+    assert kinds.count("sink") == 8 and "route" in kinds
+    csv_name, csv = app.export_plan("csv")
+    assert csv_name.endswith(".csv") and csv.count(b"\n") >= 9
+    app.panel.export_format.value = "plan"  # the generated scenario has no lat/lon origin
+    app.panel.export_plan.value = True
+    assert "geo-referenced" in app.panel.export_message.content
+
+
+def test_local_search_switches_apply_on_reset(app):
+    game = app.trainer.game
+    assert game.params.local_search and game.params.restart_at_equilibrium
+    app.panel.local_search.value = False
+    app.panel.play_on.value = False
+    assert app.settings.game.local_search is False and app.settings.game.restart_at_equilibrium is False
+    assert app.trainer.game is game and game.params.local_search  # the running game is untouched
+    app.reset()
+    wait_for(lambda: app.trainer.game is not game)
+    assert not app.trainer.game.params.local_search and not app.trainer.game.params.restart_at_equilibrium

@@ -1,0 +1,89 @@
+"""Texts of the status block and the "Limbic vs central" panel (pure functions of a snapshot)."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+
+from core.game.game import StackelbergGame
+from core.model.energy import energy_conserving_percent
+from core.model.params import GameParams, ScenarioParams, UavParams
+from core.model.scenario import generate_scenario
+from dashboard.baseline import central_baseline
+from dashboard.gui import (
+    PAPER_LEARNING_RATES,
+    comparison_markdown,
+    format_energy,
+    format_rate,
+    status_markdown,
+    training_state,
+)
+
+
+@pytest.fixture(scope="module")
+def game():
+    s = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
+    g = StackelbergGame(s, "gf-dueling", seed=0, game=GameParams(nop_epochs=200, rounds=2))
+    g.run(max_epochs=120)
+    return g
+
+
+def test_status_names_round_partner_epoch_epsilon_best_energy_equilibrium_and_speed(game):
+    snap = game.snapshot()
+    text = status_markdown(snap)
+    assert f"Epoch: **{snap.epoch}**" in text
+    assert f"training: **{snap.partner}**" in text and "Game round: **1**" in text
+    assert f"Best energy: **{format_energy(snap.best_energy_j)}**" in text
+    assert "Nash equilibrium: **not yet**" in text and "Steps/s:" in text
+    eps = snap.epsilon_chp if snap.partner == "CHP" else snap.epsilon_nop
+    assert f"ε now: **{eps:.3f}**" in text
+    assert "Nash equilibrium: **reached**" in status_markdown(dataclasses.replace(snap, equilibrium=True))
+
+
+def test_status_shows_errors_and_refused_commands(game):
+    snap = dataclasses.replace(
+        game.snapshot(), error="RuntimeError: boom", done=True, notice="SetX refused: bad"
+    )
+    text = status_markdown(snap)
+    assert "stopped by an error" in text and "RuntimeError: boom" in text and "SetX refused: bad" in text
+    assert training_state(snap) == "error"
+    assert "could not be built" in status_markdown(None, build_error="ValueError: algo")
+
+
+def test_comparison_reports_both_energies_the_saving_and_every_cluster(game):
+    snap = game.snapshot()
+    base = central_baseline(snap.scenario, time_limit_s=0.2)
+    text = comparison_markdown(snap, base)
+    central_j = float(snap.energy(base.tour_length))
+    assert format_energy(central_j) in text and format_energy(snap.best_energy_j) in text
+    saving = energy_conserving_percent(central_j, snap.best_energy_j)
+    assert f"**{saving:+.2f} %**" in text
+    moved = int((snap.best_heads != snap.scenario.central_nodes).sum())
+    assert f"**{moved} of 8** clusters moved" in text
+    rows = re.findall(r"^\| C(\d+) \| (\d+) \| (.+) \|$", text, flags=re.MULTILINE)
+    assert len(rows) == 8
+    for (cid, node, where), head, central in zip(rows, snap.best_heads, snap.scenario.central_nodes):
+        assert int(node) == snap.scenario.node_ids[head]
+        assert ("off centre" in where) == (head != central)
+
+
+def test_comparison_follows_the_uav_and_waits_for_the_baseline(game):
+    snap = game.snapshot()
+    assert "computing…" in comparison_markdown(snap, None)
+    base = central_baseline(snap.scenario, time_limit_s=0.2)
+    heavy = dataclasses.replace(snap, uav=UavParams(mass_kg=5.0))
+    assert comparison_markdown(heavy, base) != comparison_markdown(snap, base)
+
+
+def test_learning_rates_of_the_paper_are_written_exactly():
+    assert [format_rate(v) for v in PAPER_LEARNING_RATES] == [
+        "0.01",
+        "0.004",
+        "0.002",
+        "0.001",
+        "0.0004",
+        "0.00004",
+    ]

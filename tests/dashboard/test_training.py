@@ -1,0 +1,110 @@
+"""The training thread: owns the game, applies posted commands, survives errors, rebuilds on reset."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from core.game.events import Pause, Resume, SetLearningRate, SetUavParams
+from core.model.params import GameParams, ScenarioParams, UavParams
+from core.model.scenario import generate_scenario
+from dashboard.training import GameSettings, TrainingThread
+
+
+def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval)
+    raise AssertionError(f"timed out after {timeout}s waiting for {predicate}")
+
+
+@pytest.fixture
+def settings():
+    s = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
+    return GameSettings(scenario=s, algo="gf-dueling", seed=0, game=GameParams(nop_epochs=200, rounds=2))
+
+
+@pytest.fixture
+def trainer(settings):
+    t = TrainingThread(settings, autostart=False)
+    assert t.wait_ready(30)
+    yield t
+    t.close()
+    assert not t.alive
+
+
+def test_waits_for_start_then_trains(trainer):
+    snap = trainer.latest
+    assert snap is not None and snap.paused and snap.epoch == 0
+    time.sleep(0.3)
+    assert trainer.latest.epoch == 0
+    trainer.start()
+    wait_for(lambda: trainer.latest.epoch >= 20)
+
+
+def test_pause_stops_the_epoch_counter_and_resume_continues(trainer):
+    trainer.start()
+    wait_for(lambda: trainer.latest.epoch >= 5)
+    trainer.post(Pause())
+    wait_for(lambda: trainer.latest.paused)
+    time.sleep(0.3)  # the game finishes the epoch it had begun when it applied Pause
+    stopped = trainer.latest.epoch
+    time.sleep(0.5)
+    assert trainer.latest.epoch == stopped
+    trainer.post(Resume())
+    wait_for(lambda: trainer.latest.epoch > stopped)
+
+
+def test_commands_apply_while_paused_and_after_the_game_ended(trainer):
+    trainer.post(SetLearningRate("NOP", 0.0004))
+    wait_for(lambda: trainer.latest.learning_rate_nop == 0.0004)
+    assert trainer.game.nop.optimizer.param_groups[0]["lr"] == 0.0004
+    trainer.start()
+    wait_for(lambda: trainer.latest.done, timeout=60)
+    before = trainer.latest.best_energy_j
+    trainer.post(SetUavParams(UavParams(mass_kg=4.0)))
+    wait_for(lambda: trainer.latest.uav.mass_kg == 4.0)
+    assert trainer.latest.best_energy_j > before
+
+
+def test_an_exception_stops_the_game_is_reported_and_reset_recovers(trainer, settings):
+    trainer.start()
+    wait_for(lambda: trainer.latest.epoch >= 3)
+    game = trainer.game
+
+    def broken_step():
+        raise RuntimeError("simulated failure in the training loop")
+
+    game.step = broken_step  # the next epoch of run() raises
+    snap = wait_for(lambda: trainer.latest if trainer.latest.error else None)
+    assert "simulated failure" in snap.error and snap.done
+    assert trainer.alive  # the thread itself survives
+    trainer.reset(settings, autostart=True)
+    wait_for(lambda: trainer.game is not game and trainer.latest.epoch >= 3 and not trainer.latest.error)
+
+
+def test_reset_replaces_a_running_game_and_ignores_its_late_snapshots(trainer, settings):
+    trainer.start()
+    wait_for(lambda: trainer.latest.epoch >= 5)
+    old = trainer.game
+    trainer.reset(settings, autostart=False)
+    wait_for(lambda: trainer.game is not old)
+    time.sleep(0.3)
+    snap = trainer.latest
+    assert snap.epoch == 0 and snap.paused  # nothing from the old game leaked in
+    assert old.done
+
+
+def test_a_bad_reset_is_reported_without_killing_the_thread(trainer, settings):
+    import dataclasses
+
+    trainer.reset(dataclasses.replace(settings, algo="no-such-algorithm"))
+    wait_for(lambda: trainer.build_error)
+    assert "no-such-algorithm" in trainer.build_error
+    trainer.reset(settings, autostart=True)
+    wait_for(lambda: trainer.build_error is None and trainer.latest.epoch >= 2)
