@@ -78,6 +78,11 @@ class UavParams:
     """r_trans: sensor-to-UAV data rate (bit/s)."""
     data_volume_bits: float = 2.0e7
     """c_data: data volume collected at each cluster's sink (bits), used where a scenario gives none."""
+    battery_wh: float = 129.96
+    """Energy of one full battery (Wh): a 6S 5700 mAh pack at 22.8 V (DJI TB48D, the Matrice 100's, whose
+    take-off mass with it is 2.43 kg); see the README's Model notes."""
+    reserve_percent: float = 20.0
+    """Share of the battery kept in reserve and never planned for (%, in [0, 100))."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -93,6 +98,13 @@ class UavParams:
             _finite_positive(name, getattr(self, name))
         for name in ("idle_power_w", "data_volume_bits"):
             _finite_nonnegative(name, getattr(self, name))
+        _finite_positive("battery_wh", self.battery_wh)
+        _check(
+            isinstance(self.reserve_percent, (int, float)) and 0 <= self.reserve_percent < 100,
+            "reserve_percent",
+            self.reserve_percent,
+            "a number in [0, 100)",
+        )
         _positive_int("num_propellers", self.num_propellers)
         _check(
             self.speed_mps <= self.max_speed_mps,
@@ -106,6 +118,16 @@ class UavParams:
             self.idle_power_w,
             f"<= max_power_w ({self.max_power_w})",
         )
+
+    @property
+    def battery_j(self) -> float:
+        """Energy of one full battery (J)."""
+        return self.battery_wh * 3600.0
+
+    @property
+    def usable_energy_j(self) -> float:
+        """Energy one sortie may plan for (J): the battery less its reserve."""
+        return self.battery_j * (1.0 - self.reserve_percent / 100.0)
 
 
 @dataclass(frozen=True)

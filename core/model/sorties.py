@@ -1,0 +1,295 @@
+"""Battery-feasible sorties: the exact optimal split of a visiting order into flights from and to the base.
+
+A route that needs more energy than one battery holds is flown as several *sorties*, each leaving the base,
+visiting a contiguous run of the order's sinks and coming back (the battery is swapped in between). For a
+given visiting order the best split is a shortest path over the order (route-first, cluster-second: Beasley
+1983, "Route first - cluster second methods for vehicle routing", Omega 11(4)): node i of the path is "the
+first i stops are served", and an arc i -> j is the sortie base -> stop i -> ... -> stop j-1 -> base, allowed
+when its energy fits the usable battery (``UavParams.usable_energy_j``). Every sortie climbs to h and
+descends at the base (2h, Model note 2) and hovers c_i / r_trans at each of its sinks (eq 6).
+
+With M UAVs flying in parallel every UAV flies a contiguous stretch of the order (possibly none), split into
+its own sorties; a UAV's time is the sum of its sorties' flight and hover times (battery swaps take no time).
+
+* ``objective="energy"``: the least total energy. Sorties are independent, so that is the one-UAV split,
+  whatever M; the sorties are then dealt to the UAVs in contiguous runs with the shortest longest UAV time.
+* ``objective="makespan"``: the shortest longest UAV time, exactly (a DP over the stretches). The hover time
+  of a stretch does not depend on its split, and a sortie's time and energy are both affine in its length,
+  so each stretch's time-optimal split is also its energy-optimal one.
+
+A stop that cannot be served even alone (out and back exceeds the usable battery) makes the plan infeasible:
+it is then flown alone, and ``SortiePlan.feasible`` is False.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from core.model.energy import flight_power, hover_power
+from core.model.params import UavParams
+
+OBJECTIVES = ("energy", "makespan")
+
+
+@dataclass(frozen=True)
+class Sortie:
+    """One flight from the base and back: the stops ``order[start:stop]`` of the visiting order.
+
+    Attributes:
+        start, stop: the half-open range of visit positions it serves.
+        uav: which UAV flies it (0-based).
+        length_m: flown length, climb and descent included (m).
+        energy_j: its energy, eq (1) (J).
+        time_s: its flight plus hover time (s).
+        battery_used: ``energy_j`` over the full battery's energy (a fraction; the reserve is not usable).
+    """
+
+    start: int
+    stop: int
+    uav: int
+    length_m: float
+    energy_j: float
+    time_s: float
+    battery_used: float
+
+
+@dataclass(frozen=True)
+class SortiePlan:
+    """Sorties in flying order, UAV by UAV (UAV 0's first, ...).
+
+    Attributes:
+        sorties: the sorties; they partition the visiting order, in order.
+        energy_j: total energy of all sorties (J).
+        makespan_s: the longest UAV's time (s).
+        feasible: every sortie fits the usable battery.
+        usable_energy_j: the limit each sortie was held to (J).
+        uavs: number of UAVs planned for.
+        objective: "energy" or "makespan".
+    """
+
+    sorties: tuple[Sortie, ...]
+    energy_j: float
+    makespan_s: float
+    feasible: bool
+    usable_energy_j: float
+    uavs: int
+    objective: str
+
+    @property
+    def battery_used_max(self) -> float:
+        """The largest share of a full battery any sortie uses."""
+        return max((s.battery_used for s in self.sorties), default=0.0)
+
+
+class _Costs:
+    """Length, energy and time of every candidate sortie order[i:j], from cumulative sums (O(1) each)."""
+
+    def __init__(self, to_base, legs, hold_s, climb_m: float, uav: UavParams) -> None:
+        self.to_base = np.asarray(to_base, dtype=float)
+        self.legs_cum = np.concatenate([[0.0], np.cumsum(np.asarray(legs, dtype=float))])
+        self.hold_cum = np.concatenate([[0.0], np.cumsum(np.asarray(hold_s, dtype=float))])
+        self.climb = float(climb_m)
+        self.j_per_m = flight_power(uav) / uav.speed_mps
+        self.p_hover = hover_power(uav)
+        self.speed = uav.speed_mps
+        self.limit = uav.usable_energy_j
+        self.battery = uav.battery_j
+
+    def length(self, i: int, j: int) -> float:
+        return self.to_base[i] + (self.legs_cum[j - 1] - self.legs_cum[i]) + self.to_base[j - 1] + self.climb
+
+    def hold(self, i: int, j: int) -> float:
+        return self.hold_cum[j] - self.hold_cum[i]
+
+    def energy(self, i: int, j: int) -> float:
+        return self.j_per_m * self.length(i, j) + self.p_hover * self.hold(i, j)
+
+    def time(self, i: int, j: int) -> float:
+        return self.length(i, j) / self.speed + self.hold(i, j)
+
+    def allowed(self, i: int, j: int) -> bool:
+        """A sortie may be planned if it fits the battery; a single stop always may (flagged infeasible)."""
+        return j - i == 1 or self.energy(i, j) <= self.limit
+
+    def sortie(self, i: int, j: int, uav: int) -> Sortie:
+        e = self.energy(i, j)
+        return Sortie(i, j, uav, self.length(i, j), e, self.time(i, j), e / self.battery)
+
+
+def _paths(costs: _Costs, lo: int, hi: int, cost) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest paths from stop ``lo`` over the stops lo..hi-1, arc (i, j) = sortie i..j-1 at ``cost(i, j)``.
+
+    Returns (best, prev): best[j - lo] is the least summed cost of serving stops lo..j-1 and prev[j - lo] the
+    start of its last sortie, for every j in lo..hi. Ties (equal to rounding) go to fewer sorties.
+    """
+    n = hi - lo
+    best = np.full(n + 1, np.inf)
+    best[0] = 0.0
+    count = np.zeros(n + 1, dtype=np.int64)
+    prev = np.zeros(n + 1, dtype=np.int64)
+    for j in range(1, n + 1):
+        for i in range(j - 1, -1, -1):
+            if not costs.allowed(lo + i, lo + j):
+                continue
+            value = best[i] + cost(lo + i, lo + j)
+            tol = 1e-9 * max(1.0, abs(value))
+            if value < best[j] - tol or (abs(value - best[j]) <= tol and count[i] + 1 < count[j]):
+                best[j], prev[j], count[j] = value, i, count[i] + 1
+    return best, prev + lo
+
+
+def _segments(prev: np.ndarray, lo: int, hi: int) -> list[tuple[int, int]]:
+    """The sorties (i, j) of the shortest path from ``lo`` to ``hi`` found by ``_paths``."""
+    segments = []
+    j = hi
+    while j > lo:
+        i = int(prev[j - lo])
+        segments.append((i, j))
+        j = i
+    return segments[::-1]
+
+
+def _deal(times: list[float], uavs: int) -> list[int]:
+    """Cut a sequence of sortie times into at most ``uavs`` contiguous runs with the least longest run.
+
+    Returns the UAV of each sortie (0-based, non-decreasing).
+    """
+    n = len(times)
+    cum = np.concatenate([[0.0], np.cumsum(times)])
+    f = np.full((uavs + 1, n + 1), np.inf)
+    arg = np.zeros((uavs + 1, n + 1), dtype=np.int64)
+    f[0, 0] = 0.0
+    for m in range(1, uavs + 1):
+        for j in range(n + 1):
+            for i in range(j + 1):
+                value = max(f[m - 1, i], cum[j] - cum[i])
+                if value < f[m, j]:
+                    f[m, j], arg[m, j] = value, i
+    owner = [0] * n
+    j, m = n, uavs
+    while m > 0:
+        i = int(arg[m, j])
+        for s in range(i, j):
+            owner[s] = m - 1
+        j, m = i, m - 1
+    # Renumber so that the UAVs that fly are 0, 1, ... in order.
+    used = sorted(set(owner))
+    return [used.index(o) for o in owner]
+
+
+def split_order(
+    to_base_m: ArrayLike,
+    legs_m: ArrayLike,
+    hold_s: ArrayLike,
+    uav: UavParams,
+    climb_m: float = 0.0,
+    uavs: int = 1,
+    objective: str = "energy",
+) -> SortiePlan:
+    """The exact optimal split of a visiting order into battery-feasible sorties (module docstring).
+
+    Args:
+        to_base_m: (K,) distance between the base and each stop, in visiting order (m).
+        legs_m: (K-1,) distance from each stop to the next (m).
+        hold_s: (K,) hover time at each stop (s).
+        uav: the UAV (power model and battery).
+        climb_m: extra length every sortie flies (climb and descent at the base, 2h) (m).
+        uavs: M, the number of UAVs flying in parallel.
+        objective: "energy" (least total energy) or "makespan" (shortest longest UAV time).
+    """
+    to_base = np.asarray(to_base_m, dtype=float)
+    k = len(to_base)
+    if k == 0:
+        raise ValueError("a visiting order needs at least one stop")
+    if np.shape(legs_m) != (k - 1,) or np.shape(hold_s) != (k,):
+        raise ValueError(f"legs_m must have K-1 = {k - 1} entries and hold_s K = {k}")
+    if not (isinstance(uavs, int) and not isinstance(uavs, bool) and uavs >= 1):
+        raise ValueError(f"uavs must be an integer >= 1, got {uavs!r}")
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    costs = _Costs(to_base, legs_m, hold_s, climb_m, uav)
+
+    if objective == "energy" or uavs == 1:
+        _, prev = _paths(costs, 0, k, costs.energy)
+        segments = _segments(prev, 0, k)
+        owners = _deal([costs.time(i, j) for i, j in segments], uavs)
+    else:
+        # time[i, j]: the least time of one UAV flying stops i..j-1 (0 for none); prevs[i] its paths from i.
+        time = np.zeros((k + 1, k + 1))
+        prevs = []
+        for i in range(k + 1):
+            best, prev = _paths(costs, i, k, costs.time)
+            time[i, i:] = best
+            prevs.append(prev)
+        f = np.full((uavs + 1, k + 1), np.inf)
+        arg = np.zeros((uavs + 1, k + 1), dtype=np.int64)
+        f[0, 0] = 0.0
+        for m in range(1, uavs + 1):
+            for j in range(k + 1):
+                for i in range(j + 1):
+                    value = max(f[m - 1, i], time[i, j])
+                    if value < f[m, j] - 1e-9 * max(1.0, value):
+                        f[m, j], arg[m, j] = value, i
+        runs = []
+        j, m = k, uavs
+        while m > 0:
+            i = int(arg[m, j])
+            if i < j:
+                runs.append(_segments(prevs[i], i, j))
+            j, m = i, m - 1
+        segments, owners = [], []
+        for u, run in enumerate(runs[::-1]):
+            segments += run
+            owners += [u] * len(run)
+    sorties = tuple(costs.sortie(i, j, u) for (i, j), u in zip(segments, owners))
+    times = np.zeros(uavs)
+    for s in sorties:
+        times[s.uav] += s.time_s
+    return SortiePlan(
+        sorties=sorties,
+        energy_j=float(sum(s.energy_j for s in sorties)),
+        makespan_s=float(times.max()),
+        feasible=all(s.energy_j <= costs.limit for s in sorties),
+        usable_energy_j=costs.limit,
+        uavs=uavs,
+        objective=objective,
+    )
+
+
+def split_route(
+    scenario,
+    heads: ArrayLike,
+    order: ArrayLike,
+    uav: UavParams,
+    uavs: int = 1,
+    objective: str = "energy",
+) -> SortiePlan:
+    """``split_order`` for a scenario's route: the sinks ``heads[order]`` from the base, hold c_i / r_trans.
+
+    A scenario without a base station (a GTSPLIB cycle) cannot be split: its one sortie is the whole cycle,
+    feasible if it fits the battery.
+    """
+    heads = np.asarray(heads, dtype=np.int64)
+    order = np.asarray(order, dtype=np.int64)
+    stops = heads[order]
+    hold = scenario.cluster_data_volume(uav.data_volume_bits)[order] / uav.transmission_rate_bps
+    d = scenario.distance_matrix
+    if not scenario.has_base:
+        length = scenario.tour_length(heads, order)
+        e = flight_power(uav) / uav.speed_mps * length + hover_power(uav) * float(hold.sum())
+        t = length / uav.speed_mps + float(hold.sum())
+        sortie = Sortie(0, len(order), 0, length, e, t, e / uav.battery_j)
+        return SortiePlan((sortie,), e, t, e <= uav.usable_energy_j, uav.usable_energy_j, uavs, objective)
+    base = scenario.base_index
+    return split_order(
+        d[base, stops],
+        d[stops[:-1], stops[1:]],
+        hold,
+        uav,
+        climb_m=2.0 * scenario.flight_height_m,
+        uavs=uavs,
+        objective=objective,
+    )
