@@ -118,16 +118,22 @@ def improve_order(head_distances: np.ndarray, order: np.ndarray, has_base: bool)
     return np.roll(cycle, -int(np.flatnonzero(cycle == order[0])[0]))
 
 
-def best_heads(scenario, order: np.ndarray) -> np.ndarray:
+def best_heads(scenario, order: np.ndarray, fixed: dict[int, int] | None = None) -> np.ndarray:
     """The exact best sink of every cluster for a fixed visiting order (a shortest path through the layers).
 
     With a base station the path runs base -> cluster order[0] -> ... -> order[-1] -> base. Without one the
     tour is a cycle; it is cut at its smallest cluster and every node of that cluster is tried as the start.
     Cost: sum of n_i n_(i+1) per start, a few milliseconds for the shared instances.
+
+    ``fixed`` (cluster -> node index) pins those clusters' sinks: their layer holds that one node.
     """
     order = np.asarray(order, dtype=np.int64)
     d = scenario.distance_matrix
     members = scenario.members
+    if fixed:
+        members = list(members)
+        for c, node in fixed.items():
+            members[c] = np.array([node], dtype=np.int64)
     if scenario.has_base:
         starts, seq = [scenario.base_index], order
     else:
@@ -171,18 +177,23 @@ def double_bridge(order: np.ndarray, rng: np.random.Generator, fixed_first: bool
 
 
 def descend(
-    scenario, heads: np.ndarray, order: np.ndarray, fixed_heads: bool = False
+    scenario,
+    heads: np.ndarray,
+    order: np.ndarray,
+    fixed_heads: bool = False,
+    fixed: dict[int, int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Alternate the two best replies (order by ``improve_order``, sinks by ``best_heads``) to a fixed point.
 
-    Returns (heads, order, tour length), never longer than the route given. ``fixed_heads``: order only.
+    Returns (heads, order, tour length), never longer than the route given. ``fixed_heads``: order only;
+    ``fixed`` (cluster -> node index): those sinks stay, the others are chosen (``heads`` should hold them).
     """
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
     length = scenario.tour_length(heads, order)
     while True:
         new_order = improve_order(scenario.head_distances(heads), order, scenario.has_base)
-        new_heads = heads if fixed_heads else best_heads(scenario, new_order)
+        new_heads = heads if fixed_heads else best_heads(scenario, new_order, fixed)
         new_length = scenario.tour_length(new_heads, new_order)
         if new_length >= length - EPS * max(1.0, abs(length)):
             return heads, order, length
