@@ -7,12 +7,13 @@
         status text at status_hz, plotly charts at chart_hz (decimated histories)
 
 Security: the server binds ``config.host`` (127.0.0.1 unless the person asks otherwise), the share-URL
-button is hidden and the server-side share handlers are replaced, so no message from a browser can open a
-public tunnel (``disable_share_url``).
+button is hidden and the server never opens a share tunnel, so no message from a browser can open a public
+one (``LocalViserServer``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import sys
 import tempfile
@@ -24,14 +25,13 @@ from pathlib import Path
 
 import numpy as np
 import viser
-import viser._messages as viser_messages
 
 from core.game.events import Command, Resume, SetFlightHeight, Snapshot
 from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
 from core.runs.recorder import RunError, RunInfo, list_runs, run_info
 from dashboard.baseline import BaselineWorker
-from dashboard.gui import ControlPanel
+from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView, ViewOptions
 from dashboard.training import GameSettings, TrainingThread
 
@@ -67,8 +67,8 @@ class DashboardConfig:
     """PyVRP's budget for the central-sink tour (background thread, once per deployment)."""
     max_upload_bytes: int = 5_000_000
     runs_root: Path | None = None
-    """Record every game as a run folder under it (``core.runs.recorder``) and list them in the Runs tab; None:
-    record nothing (``run_dashboard.py`` defaults to ``runs/``)."""
+    """Record every game as a run folder under it (``core.runs.recorder``) and list them in the Runs tab;
+    None: record nothing (``run_dashboard.py`` defaults to ``runs/``)."""
     resume_from: Path | None = None
     """Start by resuming this run folder from its last checkpoint instead of building a new game."""
     runs_hz: float = 0.2
@@ -77,37 +77,24 @@ class DashboardConfig:
     """Let viser log every connection."""
 
 
-class ShareGuard:
-    """Replaces viser's share-URL handlers: every request from a browser is counted and refused."""
+class LocalViserServer(viser.ViserServer):
+    """A viser server that never opens a public share tunnel, whatever a browser sends.
 
-    def __init__(self) -> None:
-        self.refused = 0
-
-    def refuse(self, client_id: int, message: object) -> None:
-        self.refused += 1
-
-
-def disable_share_url(server: viser.ViserServer) -> ShareGuard:
-    """Make sure nothing can open a public share tunnel for ``server``.
-
-    * the theme hides the share button;
-    * the websocket handlers for ``ShareUrlRequest`` / ``ShareUrlDisconnect`` (which would call
-      ``request_share_url`` on a pool thread) are removed, and a refusing handler takes the request's place;
-    * ``server.request_share_url`` itself is replaced by one that returns None, for any other caller.
+    viser's websocket handlers for the share button call ``self.request_share_url()`` at the time of the
+    request, so overriding that public method (and ``disconnect_share_url``) is enough: every request is
+    counted in ``share_refused`` and answered None. The theme hides the button as well (``ControlPanel``).
     """
-    guard = ShareGuard()
-    websock = server._websock_server
-    for message_cls in (viser_messages.ShareUrlRequest, viser_messages.ShareUrlDisconnect):
-        if message_cls in websock._incoming_handlers:
-            websock.unregister_handler(message_cls)
-    websock.register_handler(viser_messages.ShareUrlRequest, guard.refuse)
 
-    def no_share_url(*args: object, **kwargs: object) -> None:
-        guard.refused += 1
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        self.share_refused = 0
+        super().__init__(*args, **kwargs)  # type: ignore[arg-type]
 
-    server.request_share_url = no_share_url  # type: ignore[method-assign]
-    server.gui.configure_theme(show_share_button=False)
-    return guard
+    def request_share_url(self, verbose: bool = True) -> str | None:
+        self.share_refused += 1
+        return None
+
+    def disconnect_share_url(self) -> None:
+        return None
 
 
 def load_scenario_file(path: str | Path) -> Scenario:
@@ -135,8 +122,7 @@ class DashboardApp:
             scenario=scenario, algo=config.algo, seed=config.seed, uav=config.uav, game=config.game
         )
         self.view = ViewOptions()
-        self.server = viser.ViserServer(host=config.host, port=config.port, verbose=config.verbose)
-        self.share_guard = disable_share_url(self.server)
+        self.server = LocalViserServer(host=config.host, port=config.port, verbose=config.verbose)
         self.baseline = BaselineWorker(config.baseline_time_limit_s, seed=config.seed)
         self.baseline.request(scenario)
         first = dataclasses.replace(self.settings, resume_from=config.resume_from)
@@ -149,7 +135,11 @@ class DashboardApp:
             with self.server.atomic():
                 self.scene.set_scenario(scenario, self.view)
             self._frame_camera()
-            self.panel = ControlPanel(self.server, self)
+            self.panel = ControlPanel(
+                self.server,
+                self,
+                PanelConfig(config.scenario_seed, config.max_upload_bytes, config.runs_root),
+            )
         except BaseException:
             self.trainer.close()
             self.server.stop()
@@ -402,10 +392,8 @@ class DashboardApp:
 
     def _notify_all(self, title: str, body: str) -> None:
         for client in list(self.server.get_clients().values()):
-            try:
+            with contextlib.suppress(Exception):  # a client that just closed its tab
                 client.add_notification(title, body, color="red", with_close_button=True)
-            except Exception:
-                pass
 
     # ------------------------------------------------------------------ end
 
@@ -428,7 +416,7 @@ __all__ = [
     "LOCALHOST",
     "DashboardApp",
     "DashboardConfig",
-    "disable_share_url",
+    "LocalViserServer",
     "load_scenario_file",
     "scenario_summary",
 ]

@@ -133,17 +133,28 @@ class SceneView:
         )
 
     def set_scenario(self, scenario: Scenario, options: ViewOptions) -> sb.SceneFrame:
-        """(Re)build the ground, the sensors, the outlines, the central nodes and the base for ``scenario``."""
+        """(Re)build the ground, sensors, outlines, labels, central nodes and base for ``scenario``."""
         frame = sb.scene_frame(scenario, options.vertical_exaggeration)
         self.frame = frame
         self._scenario_key = scenario.positions
         self._exaggeration = options.vertical_exaggeration
         self._route_key = self._baseline_key = None
-        scene = self.scene
+        width, depth = frame.size
+        marker = max(width, depth) / 160.0  # sizes relative to the ground keep any deployment legible
+        self._draw_ground(frame)
+        self._draw_axes(frame)
+        self._draw_sensors(scenario, frame, marker, options)
+        self._draw_base(scenario, frame, marker)
+        self.uav.remove()
+        self.uav = self._add_uav(max(width, depth) * UAV_SIZE_SCENE_FRACTION)
+        self.uav.visible = options.show_uav
+        return frame
+
+    def _draw_ground(self, frame: sb.SceneFrame) -> None:
+        """The grid (cells and sections in the deployment's unit) under the whole area."""
         width, depth = frame.size
         cell = frame.cell / frame.units_per_scene
-        centre = frame.centre
-        scene.add_grid(
+        self.scene.add_grid(
             "/ground/grid",
             width=width,
             height=depth,
@@ -157,37 +168,30 @@ class SceneView:
             plane_color=(246, 248, 251),
             plane_opacity=1.0,
             shadow_opacity=0.0,
-            position=(centre[0], centre[1], -0.001),
+            position=(frame.centre[0], frame.centre[1], -0.001),
         )
+
+    def _draw_axes(self, frame: sb.SceneFrame) -> None:
+        """Tick labels along two edges, the axis names and a scale bar."""
+        scene = self.scene
+        cell = frame.cell / frame.units_per_scene
         for h in self._tick_handles:
             h.remove()
-        self._tick_handles = []
-        for i, (text, pos) in enumerate(sb.ground_ticks(frame)):
-            self._tick_handles.append(
-                scene.add_label(
-                    f"/ground/ticks/t{i}", text, position=pos, anchor="center-center", font_screen_scale=0.75
-                )
+        self._tick_handles = [
+            scene.add_label(
+                f"/ground/ticks/t{i}", text, position=pos, anchor="center-center", font_screen_scale=0.75
             )
+            for i, (text, pos) in enumerate(sb.ground_ticks(frame))
+        ]
         x0, y0 = frame.xy(np.array([frame.extent[:2]]))[0]
         x1, y1 = frame.xy(np.array([frame.extent[2:]]))[0]
-        self._tick_handles.append(
-            scene.add_label(
-                "/ground/axis_x",
-                f"x ({frame.unit_label})",
-                position=((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0),
-                anchor="center-center",
-                font_screen_scale=0.8,
+        for name, text, position in (
+            ("/ground/axis_x", f"x ({frame.unit_label})", ((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0)),
+            ("/ground/axis_y", f"y ({frame.unit_label})", (x0 - 0.75 * cell * 2, (y0 + y1) / 2 - cell, 0.0)),
+        ):
+            self._tick_handles.append(
+                scene.add_label(name, text, position=position, anchor="center-center", font_screen_scale=0.8)
             )
-        )
-        self._tick_handles.append(
-            scene.add_label(
-                "/ground/axis_y",
-                f"y ({frame.unit_label})",
-                position=(x0 - 0.75 * cell * 2, (y0 + y1) / 2 - cell, 0.0),
-                anchor="center-center",
-                font_screen_scale=0.8,
-            )
-        )
         segs, label_pos, label = sb.scale_bar(frame)
         scene.add_line_segments(
             "/ground/scale_bar", segs, (30, 30, 30), thickness=3.0, thickness_units="screen"
@@ -196,7 +200,11 @@ class SceneView:
             "/ground/scale_bar/label", label, position=label_pos, anchor="top-center", font_screen_scale=0.85
         )
 
-        marker = max(width, depth) / 160.0  # sizes relative to the ground keep any deployment legible
+    def _draw_sensors(
+        self, scenario: Scenario, frame: sb.SceneFrame, marker: float, options: ViewOptions
+    ) -> None:
+        """Sensors coloured by cluster, the clusters' outlines and labels, rings on the central nodes."""
+        scene = self.scene
         layout = sb.layout_positions(scenario)
         # Point sprites face the camera: lift them by half their size, or the ground hides their lower half.
         self._sink_lift = marker * 1.0
@@ -220,18 +228,17 @@ class SceneView:
         )
         for h in self._label_handles:
             h.remove()
-        self._label_handles = []
-        for k, pos in enumerate(sb.cluster_label_positions(scenario, frame)):
-            self._label_handles.append(
-                scene.add_label(
-                    f"/wsn/labels/c{k}",
-                    f"C{int(scenario.cluster_ids[k])}",
-                    position=pos,
-                    anchor="bottom-center",
-                    font_screen_scale=0.7,
-                    visible=options.show_labels,
-                )
+        self._label_handles = [
+            scene.add_label(
+                f"/wsn/labels/c{k}",
+                f"C{int(scenario.cluster_ids[k])}",
+                position=pos,
+                anchor="bottom-center",
+                font_screen_scale=0.7,
+                visible=options.show_labels,
             )
+            for k, pos in enumerate(sb.cluster_label_positions(scenario, frame))
+        ]
         central_xy = frame.xy(layout[scenario.central_nodes])
         self.central = scene.add_line_segments(
             "/wsn/central",
@@ -241,24 +248,11 @@ class SceneView:
             thickness_units="screen",
         )
         self.sinks.point_size = marker * 1.9
-        if scenario.has_base:
-            b = frame.lift(scenario.base_station[None, :], 0.0)[0]
-            scene.add_box(
-                "/wsn/base",
-                color=(35, 35, 35),
-                dimensions=(marker * 3, marker * 3, marker * 3),
-                position=(b[0], b[1], marker * 1.5),
-                cast_shadow=False,
-                receive_shadow=False,
-            )
-            scene.add_label(
-                "/wsn/base/label",
-                "Base station",
-                position=(marker * 2.0, marker * 3.0, marker * 2.0),
-                anchor="bottom-left",
-                font_screen_scale=0.85,
-            )
-        else:
+
+    def _draw_base(self, scenario: Scenario, frame: sb.SceneFrame, marker: float) -> None:
+        """The base station's box and label (an invisible box keeps the node when there is none)."""
+        scene = self.scene
+        if not scenario.has_base:
             scene.add_box(
                 "/wsn/base",
                 color=(35, 35, 35),
@@ -267,10 +261,23 @@ class SceneView:
                 cast_shadow=False,
                 receive_shadow=False,
             )
-        self.uav.remove()
-        self.uav = self._add_uav(max(width, depth) * UAV_SIZE_SCENE_FRACTION)
-        self.uav.visible = options.show_uav
-        return frame
+            return
+        b = frame.lift(scenario.base_station[None, :], 0.0)[0]
+        scene.add_box(
+            "/wsn/base",
+            color=(35, 35, 35),
+            dimensions=(marker * 3, marker * 3, marker * 3),
+            position=(b[0], b[1], marker * 1.5),
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        scene.add_label(
+            "/wsn/base/label",
+            "Base station",
+            position=(marker * 2.0, marker * 3.0, marker * 2.0),
+            anchor="bottom-left",
+            font_screen_scale=0.85,
+        )
 
     def camera_pose(
         self,
@@ -283,8 +290,8 @@ class SceneView:
 
         Solved numerically: the smallest distance at which every corner of the ground (with a margin for the
         axis labels) projects inside ``view_box`` (xmin, xmax, ymin, ymax in normalised device coordinates of
-        an ``aspect``:1 view of vertical field ``fov_deg``), the target shifted to centre the ground in it. The
-        default box keeps the lower part of the view free for the floating chart panels.
+        an ``aspect``:1 view of vertical field ``fov_deg``), the target shifted to centre the ground in it.
+        The default box keeps the lower part of the view free for the floating chart panels.
         """
         assert self.frame is not None
         width, depth = self.frame.size
@@ -337,7 +344,7 @@ class SceneView:
         )
 
     def update(self, snapshot: Snapshot, baseline: CentralBaseline | None, options: ViewOptions) -> bool:
-        """Refresh the route, drops, sinks and baseline from ``snapshot``; True if the scenario was rebuilt."""
+        """Refresh route, drops, sinks and baseline from ``snapshot``; True if the scenario was rebuilt."""
         scenario = snapshot.scenario
         rebuilt = False
         if self.needs_scenario(scenario, options):

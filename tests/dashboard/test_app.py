@@ -10,6 +10,7 @@ import json
 import re
 import socket
 import time
+from pathlib import Path
 from types import SimpleNamespace
 
 import msgspec
@@ -72,7 +73,7 @@ def listening_addresses(port: int) -> set[str]:
     out = set()
     for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         try:
-            lines = open(table).read().splitlines()[1:]
+            lines = Path(table).read_text().splitlines()[1:]
         except OSError:
             continue
         for line in lines:
@@ -113,7 +114,7 @@ def test_no_browser_message_can_open_a_share_tunnel(app, monkeypatch):
     ) as ws:
         ws.send(msgspec.msgpack.encode({"type": "ShareUrlRequest"}))
         ws.send(msgspec.msgpack.encode({"type": "ShareUrlRequest"}))
-        wait_for(lambda: app.share_guard.refused >= 2, timeout=10)
+        wait_for(lambda: app.server.share_refused >= 2, timeout=10)
         ws.send(msgspec.msgpack.encode({"type": "ShareUrlDisconnect"}))
         time.sleep(0.3)
     assert app.server.request_share_url() is None
@@ -143,7 +144,7 @@ def test_route_points_change_after_a_few_training_steps(app):
 
 def test_flight_height_moves_the_route(app):
     frame = app.scene.frame
-    app.panel.height.value = 250.0
+    app.panel.uav.height.value = 250.0
     wait_for(lambda: app.latest.scenario.flight_height_m == 250.0)
     z = frame.z(250.0)
     k = app.latest.scenario.num_clusters
@@ -158,10 +159,10 @@ def test_flight_height_moves_the_route(app):
 def test_central_route_is_shown_on_request(app):
     wait_for(lambda: app.baseline.result(app.latest.scenario) is not None, timeout=30)
     assert app.scene.baseline_route.visible is False
-    app.panel.show_routes.value = "Both"
+    app.panel.results.show_routes.value = "Both"
     wait_for(lambda: app.scene.baseline_route.visible and app.scene.route.visible)
-    assert app.panel.show_central.value is True
-    app.panel.show_routes.value = "Central"
+    assert app.panel.view.show_central.value is True
+    app.panel.results.show_routes.value = "Central"
     wait_for(lambda: not app.scene.route.visible)
 
 
@@ -169,7 +170,8 @@ def test_central_route_is_shown_on_request(app):
 
 
 def test_lr_nop_control_changes_the_optimizers_learning_rate(app):
-    slider, number = app.panel.lr["NOP"]
+    agent = app.panel.learning.agents["NOP"]
+    slider, number = agent.lr_slider, agent.lr
     for value in (0.0004, 0.00004, 0.002):  # the paper's values, exactly
         number.value = value
         wait_for(lambda: app.trainer.game.nop.optimizer.param_groups[0]["lr"] == value)
@@ -182,8 +184,8 @@ def test_lr_nop_control_changes_the_optimizers_learning_rate(app):
 
 def test_lr_chp_and_epsilon_decay_apply_in_place(app):
     game = app.trainer.game
-    app.panel.lr["CHP"][1].value = 0.01
-    app.panel.eps_growth["NOP"].value = 1.0002
+    app.panel.learning.agents["CHP"].lr.value = 0.01
+    app.panel.learning.agents["NOP"].eps_growth.value = 1.0002
     wait_for(lambda: app.latest.learning_rate_chp == 0.01 and app.latest.epsilon_growth_nop == 1.0002)
     assert app.trainer.game is game  # no restart
 
@@ -191,7 +193,7 @@ def test_lr_chp_and_epsilon_decay_apply_in_place(app):
 def test_changing_the_uav_mass_changes_the_energy_shown(app):
     wait_for(lambda: "Best energy" in app.panel.status.content)
     before = best_energy_kj(app)
-    app.panel.uav["mass_kg"].value = 5.0
+    app.panel.uav.fields["mass_kg"].value = 5.0
     wait_for(lambda: app.latest.uav.mass_kg == 5.0)
     wait_for(lambda: best_energy_kj(app) != before)
     assert best_energy_kj(app) > before
@@ -200,40 +202,40 @@ def test_changing_the_uav_mass_changes_the_energy_shown(app):
 
 def test_bad_input_is_explained_and_leaves_the_run_untouched(app):
     game, uav = app.trainer.game, app.latest.uav
-    app.panel.uav["mass_kg"].value = -1.0
-    assert "mass_kg" in app.panel.uav_message.content and "-1" in app.panel.uav_message.content
-    app.panel.uav["mass_kg"].value = 2.0  # back to valid, then another bad field
-    app.panel.uav["speed_mps"].value = 0.0
-    assert "speed_mps must be a finite number > 0" in app.panel.uav_message.content
-    app.panel.lr["NOP"][1].value = 5.0
-    assert "learning_rate" in app.panel.learning_message.content
-    fields = app.panel.scenario_fields
+    app.panel.uav.fields["mass_kg"].value = -1.0
+    assert "mass_kg" in app.panel.uav.message.content and "-1" in app.panel.uav.message.content
+    app.panel.uav.fields["mass_kg"].value = 2.0  # back to valid, then another bad field
+    app.panel.uav.fields["speed_mps"].value = 0.0
+    assert "speed_mps must be a finite number > 0" in app.panel.uav.message.content
+    app.panel.learning.agents["NOP"].lr.value = 5.0
+    assert "learning_rate" in app.panel.learning.message.content
+    fields = app.panel.scenario.fields
     fields["num_clusters"].value = 1
-    app.panel.new_scenario.value = True
-    assert "num_clusters must be an integer >= 2" in app.panel.scenario_message.content
+    app.panel.scenario.new_scenario.value = True
+    assert "num_clusters must be an integer >= 2" in app.panel.scenario.message.content
     fields["num_clusters"].value = 300
-    app.panel.new_scenario.value = True
-    assert "num_sensors must be >= num_clusters (300)" in app.panel.scenario_message.content
+    app.panel.scenario.new_scenario.value = True
+    assert "num_sensors must be >= num_clusters (300)" in app.panel.scenario.message.content
     time.sleep(0.3)
     assert app.trainer.game is game and app.latest.uav == uav
     assert app.trainer.game.nop.optimizer.param_groups[0]["lr"] == app.latest.learning_rate_nop != 5.0
 
 
 def test_pause_stops_the_epoch_counter_shown(app):
-    app.panel.start.value = True  # a click
+    app.panel.run.start.value = True  # a click
     wait_for(lambda: epoch_shown(app) >= 5)
-    app.panel.pause.value = True
+    app.panel.run.pause.value = True
     wait_for(lambda: "paused" in app.panel.status.content)
     time.sleep(0.4)
     stopped = epoch_shown(app)
     time.sleep(0.8)
     assert epoch_shown(app) == stopped
-    app.panel.resume.value = True
+    app.panel.run.resume.value = True
     wait_for(lambda: epoch_shown(app) > stopped)
 
 
 def test_step_one_round_pauses_at_the_end_of_the_round(app):
-    app.panel.step_round.value = True
+    app.panel.run.step_round.value = True
     wait_for(lambda: app.latest.round == 1 and app.latest.paused, timeout=30)
 
 
@@ -248,20 +250,20 @@ def test_a_training_error_is_shown_and_reset_works(app):
     wait_for(lambda: "simulated failure" in app.panel.status.content)
     assert "stopped by an error" in app.panel.status.content
     assert app.server.get_port() == app.port  # still serving
-    app.panel.reset.value = True
+    app.panel.run.reset.value = True
     wait_for(
         lambda: "ready" in app.panel.status.content and "simulated failure" not in app.panel.status.content
     )
-    app.panel.start.value = True
+    app.panel.run.start.value = True
     wait_for(lambda: app.latest.epoch >= 3 and not app.latest.error)
 
 
 def test_reset_builds_the_game_from_the_current_settings(app):
-    app.panel.algo.value = "G-F DQN"
-    app.panel.seed.value = 7
-    app.panel.nop_epochs.value = 120
+    app.panel.run.algo.value = "G-F DQN"
+    app.panel.run.seed.value = 7
+    app.panel.run.nop_epochs.value = 120
     old = app.trainer.game
-    app.panel.reset.value = True
+    app.panel.run.reset.value = True
     wait_for(lambda: app.trainer.game is not old)
     game = app.trainer.game
     assert game.algo == "gf-dqn" and game.seed == 7 and game.params.nop_epochs == 120
@@ -269,11 +271,11 @@ def test_reset_builds_the_game_from_the_current_settings(app):
 
 
 def test_new_scenario_rebuilds_the_deployment_and_resets(app):
-    f = app.panel.scenario_fields
+    f = app.panel.scenario.fields
     f["num_sensors"].value = 30
     f["num_clusters"].value = 5
     f["width_m"].value = 3000.0
-    app.panel.new_scenario.value = True
+    app.panel.scenario.new_scenario.value = True
     wait_for(lambda: app.latest.scenario.num_clusters == 5)
     wait_for(lambda: len(app.scene.sensors.points) == 30)
     assert np.asarray(app.scene.sensors.points)[:, 0].max() <= 3.0 + 1e-6  # km: the 3 km wide area
@@ -282,8 +284,11 @@ def test_new_scenario_rebuilds_the_deployment_and_resets(app):
 
 def test_comparison_panel_shows_both_energies_the_saving_and_moved_sinks(app):
     app.start()
-    wait_for(lambda: "Energy saving of the game's best route: **" in app.panel.comparison.content, timeout=30)
-    text = app.panel.comparison.content
+    wait_for(
+        lambda: "Energy saving of the game's best route: **" in app.panel.results.comparison.content,
+        timeout=30,
+    )
+    text = app.panel.results.comparison.content
     assert re.search(r"\| Energy E_total \| [\d,.]+ kJ \| \*\*[\d,.]+ kJ\*\* \|", text)
     assert re.search(r"\*\*\d+ of 8\*\* clusters moved their sink", text)
     assert len(re.findall(r"^\| C\d+ \|", text, flags=re.MULTILINE)) == 8
@@ -300,9 +305,9 @@ def upload_event(name: str, content: bytes):
 
 def test_load_scenario_json_from_the_browser(app):
     other = small_scenario(seed=5)
-    app.panel._on_load_scenario(upload_event("mine.json", json.dumps(other.to_dict()).encode()))
+    app.panel.scenario._on_load_scenario(upload_event("mine.json", json.dumps(other.to_dict()).encode()))
     wait_for(lambda: np.array_equal(app.latest.scenario.positions, other.positions))
-    assert "40 sensors, 8 clusters" in app.panel.scenario_message.content
+    assert "40 sensors, 8 clusters" in app.panel.scenario.message.content
 
 
 def test_load_gtsp_file(app):
@@ -329,19 +334,19 @@ def test_load_gtsp_file(app):
             "",
         ]
     )
-    app.panel._on_load_scenario(upload_event("tiny.gtsp", text.encode()))
+    app.panel.scenario._on_load_scenario(upload_event("tiny.gtsp", text.encode()))
     wait_for(lambda: app.latest.scenario.num_clusters == 3 and not app.latest.scenario.has_base)
 
 
 def test_bad_uploads_are_refused_with_a_message(app):
     scenario = app.latest.scenario
-    app.panel._on_load_scenario(upload_event("broken.json", b"{not json"))
+    app.panel.scenario._on_load_scenario(upload_event("broken.json", b"{not json"))
     assert (
-        "broken.json" in app.panel.scenario_message.content and "JSON" in app.panel.scenario_message.content
+        "broken.json" in app.panel.scenario.message.content and "JSON" in app.panel.scenario.message.content
     )
-    assert "/tmp" not in app.panel.scenario_message.content
-    app.panel._on_load_sensors(upload_event("big.csv", b"x" * (app.config.max_upload_bytes + 1)))
-    assert "limit" in app.panel.scenario_message.content
+    assert "/tmp" not in app.panel.scenario.message.content
+    app.panel.scenario._on_load_sensors(upload_event("big.csv", b"x" * (app.config.max_upload_bytes + 1)))
+    assert "limit" in app.panel.scenario.message.content
     time.sleep(0.2)
     assert app.latest.scenario is scenario
 
@@ -351,8 +356,8 @@ def test_load_sensors_csv_clusters_them(app):
     rng = np.random.default_rng(1)
     pts = np.vstack([c + rng.normal(0, 30, (6, 2)) for c in ([0, 0], [1000, 0], [0, 1000], [1000, 1000])])
     csv = "x,y\n" + "\n".join(f"{x:.1f},{y:.1f}" for x, y in pts)
-    app.panel.scenario_fields["num_clusters"].value = 4
-    app.panel._on_load_sensors(upload_event("field.csv", csv.encode()))
+    app.panel.scenario.fields["num_clusters"].value = 4
+    app.panel.scenario._on_load_sensors(upload_event("field.csv", csv.encode()))
     wait_for(lambda: app.latest.scenario.num_sensors == 24 and app.latest.scenario.num_clusters == 4)
 
 
@@ -365,16 +370,16 @@ def test_export_plan_downloads_the_best_route(app):
     assert kinds.count("sink") == 8 and "route" in kinds
     csv_name, csv = app.export_plan("csv")
     assert csv_name.endswith(".csv") and csv.count(b"\n") >= 9
-    app.panel.export_format.value = "plan"  # the generated scenario has no lat/lon origin
-    app.panel.export_plan.value = True
-    assert "geo-referenced" in app.panel.export_message.content
+    app.panel.mission.export_format.value = "plan"  # the generated scenario has no lat/lon origin
+    app.panel.mission.export_plan.value = True
+    assert "geo-referenced" in app.panel.mission.message.content
 
 
 def test_local_search_switches_apply_on_reset(app):
     game = app.trainer.game
     assert game.params.local_search and game.params.restart_at_equilibrium
-    app.panel.local_search.value = False
-    app.panel.play_on.value = False
+    app.panel.run.local_search.value = False
+    app.panel.run.play_on.value = False
     assert app.settings.game.local_search is False and app.settings.game.restart_at_equilibrium is False
     assert app.trainer.game is game and game.params.local_search  # the running game is untouched
     app.reset()

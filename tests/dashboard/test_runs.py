@@ -69,16 +69,18 @@ def test_resume_selected_continues_from_the_checkpoint(app, tmp_path):
     checkpoint_epoch = json.loads((first / CONFIG).read_text())["checkpoint_epoch"]
     assert checkpoint_epoch >= 30
     panel = app.panel
-    panel.refresh_runs_button.value = True  # a click
-    assert first.name in panel.runs_table.content and "stopped" in panel.runs_table.content
-    assert set(panel.run_choice.options) == {first.name, only_new(tmp_path, first).name}
-    panel.run_choice.value = only_new(tmp_path, first).name  # the new game's run is running: not resumable
-    assert panel.resume_selected.disabled
-    panel.run_choice.value = first.name
-    assert not panel.resume_selected.disabled
+    panel.runs.refresh_button.value = True  # a click
+    assert first.name in panel.runs.table.content and "stopped" in panel.runs.table.content
+    assert set(panel.runs.run_choice.options) == {first.name, only_new(tmp_path, first).name}
+    panel.runs.run_choice.value = only_new(
+        tmp_path, first
+    ).name  # the new game's run is running: not resumable
+    assert panel.runs.resume_selected.disabled
+    panel.runs.run_choice.value = first.name
+    assert not panel.runs.resume_selected.disabled
     rows, old = history_rows(first), app.trainer.game
-    panel.resume_selected.value = True
-    assert "Resuming" in panel.runs_message.content, panel.runs_message.content
+    panel.runs.resume_selected.value = True
+    assert "Resuming" in panel.runs.message.content, panel.runs.message.content
     resumed = wait_for(lambda: app.trainer.game if app.trainer.game is not old else None)
     assert resumed.epoch >= checkpoint_epoch  # it starts at the checkpoint's epoch, not at 0
     wait_for(lambda: app.latest.epoch > checkpoint_epoch and app.latest.history.n == app.latest.epoch)
@@ -96,16 +98,16 @@ def only_new(root, old):
 def test_a_run_that_cannot_resume_is_refused_and_the_game_runs_on(app, tmp_path):
     first = stopped_run(app, tmp_path)
     panel = app.panel
-    panel.refresh_runs_button.value = True
-    panel.run_choice.value = first.name
+    panel.runs.refresh_button.value = True
+    panel.runs.run_choice.value = first.name
     game = app.trainer.game
     app.start()
     (first / CHECKPOINT).unlink()  # gone between the listing and the click
-    panel.resume_selected.value = True
-    assert "no checkpoint" in panel.runs_message.content
+    panel.runs.resume_selected.value = True
+    assert "no checkpoint" in panel.runs.message.content
     shutil.rmtree(first)
-    panel.resume_selected.value = True
-    assert "no such run folder" in panel.runs_message.content
+    panel.runs.resume_selected.value = True
+    assert "no such run folder" in panel.runs.message.content
     with pytest.raises(ValueError, match="not a run folder"):
         app.resume_run(tmp_path)
     time.sleep(0.3)
@@ -128,6 +130,6 @@ def test_no_runs_root_records_nothing(tmp_path, monkeypatch):
     try:
         assert a.trainer.wait_ready(30)
         assert a.runs() == [] and list(tmp_path.iterdir()) == []
-        assert "Recording is off" in a.panel.runs_table.content
+        assert "Recording is off" in a.panel.runs.table.content
     finally:
         a.close()

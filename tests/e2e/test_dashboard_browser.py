@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import re
 import shutil
 import time
@@ -91,10 +92,8 @@ def epoch_in_page(page) -> int:
 
 def close_notifications(page) -> None:
     for button in page.locator(".mantine-Notification-closeButton").all():
-        try:
+        with contextlib.suppress(Exception):
             button.click(timeout=2000)
-        except Exception:
-            pass
 
 
 def test_scene_nodes_exist_and_the_route_changes_while_training(app, page, tmp_path):
@@ -165,7 +164,7 @@ def test_nothing_offers_to_share(app, page):
     connected(page)
     page.get_by_text("Energy per epoch (E_total, kJ)").first.wait_for()
     assert page.get_by_role("button", name=re.compile("share", re.IGNORECASE)).count() == 0
-    assert app.share_guard.refused == 0
+    assert app.server.share_refused == 0
 
 
 def test_typing_a_learning_rate_in_the_browser_reaches_the_optimizer(app, page):

@@ -1,4 +1,4 @@
-"""Texts of the status block and the "Limbic vs central" panel (pure functions of a snapshot)."""
+"""The panel's texts: status block, "Limbic vs central" and formats (pure functions of a snapshot)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from core.model.energy import energy_conserving_percent
 from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import generate_scenario
 from dashboard.baseline import central_baseline
-from dashboard.gui import (
+from dashboard.texts import (
     PAPER_LEARNING_RATES,
     comparison_markdown,
     format_energy,
@@ -87,3 +87,12 @@ def test_learning_rates_of_the_paper_are_written_exactly():
         "0.0004",
         "0.00004",
     ]
+
+
+def test_the_texts_need_no_viser():
+    """The panel's texts are pure: importing them loads no GUI library."""
+    import subprocess
+    import sys
+
+    code = "import sys, dashboard.texts; assert 'viser' not in sys.modules, 'viser imported'"
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -1,0 +1,159 @@
+"""The Run tab: Start / Pause / Resume / Step / Reset, and the settings that apply on Reset."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import viser
+
+from core.game.events import Pause, StepRound
+from core.game.game import ALGORITHM_LABELS
+from core.model.params import AgentParams, chp_defaults, nop_defaults
+from dashboard.panel.controller import Controller
+from dashboard.panel.widgets import Feedback
+from dashboard.texts import format_rate
+from dashboard.training import GameSettings
+
+DASHBOARD_ALGORITHMS = ("gf-dueling", "gf-dqn")
+"""The game's two variants (the CHP plays); the baselines of section 5.1 are drawn as the central route."""
+
+
+class RunTab:
+    """Buttons that drive the game and the run settings (algorithm, seed, budget, rounds, two switches)."""
+
+    def __init__(self, gui: viser.GuiApi, app: Controller, feedback: Feedback) -> None:
+        self.app = app
+        self.feedback = feedback
+        settings = app.settings
+        self.start: viser.GuiButtonHandle = gui.add_button(
+            "Start", color="green", icon=viser.Icon.PLAYER_PLAY
+        )
+        self.pause: viser.GuiButtonHandle = gui.add_button(
+            "Pause", color="yellow", icon=viser.Icon.PLAYER_PAUSE
+        )
+        self.resume: viser.GuiButtonHandle = gui.add_button("Resume", icon=viser.Icon.PLAYER_PLAY)
+        self.step_round: viser.GuiButtonHandle = gui.add_button(
+            "Step one game round", icon=viser.Icon.PLAYER_SKIP_FORWARD
+        )
+        self.reset: viser.GuiButtonHandle = gui.add_button("Reset", color="red", icon=viser.Icon.REFRESH)
+        self.start.on_click(lambda e: app.start())
+        self.pause.on_click(lambda e: app.post(Pause()))
+        self.resume.on_click(lambda e: app.resume())
+        self.step_round.on_click(lambda e: app.post(StepRound()))
+        self.reset.on_click(self._on_reset)
+
+        self.algo: viser.GuiDropdownHandle[str] = gui.add_dropdown(
+            "Algorithm",
+            [ALGORITHM_LABELS[a] for a in DASHBOARD_ALGORITHMS],
+            initial_value=ALGORITHM_LABELS[settings.algo],
+        )
+        self.algo.on_update(feedback.guarded(self._on_algo))
+        self.seed: viser.GuiNumberHandle[int] = gui.add_number("Seed", int(settings.seed), step=1)
+        self.nop_epochs: viser.GuiNumberHandle[int] = gui.add_number(
+            "NOP epoch budget", int(settings.game.nop_epochs), step=1
+        )
+        self.rounds: viser.GuiNumberHandle[int] = gui.add_number(
+            "Game rounds", int(settings.game.rounds), step=1
+        )
+        self.local_search: viser.GuiCheckboxHandle = gui.add_checkbox(
+            "Local search",
+            bool(settings.game.local_search),
+            hint="Finish each partner's answer by 2-opt/Or-opt and exact sinks "
+            "(off: the paper's learners alone)",
+        )
+        self.play_on: viser.GuiCheckboxHandle = gui.add_checkbox(
+            "Play on after an equilibrium",
+            bool(settings.game.restart_at_equilibrium),
+            hint="Restart from a perturbed copy of the best route while budget is left "
+            "(off: stop at the first)",
+        )
+        for handle in (self.seed, self.nop_epochs, self.rounds, self.local_search, self.play_on):
+            handle.on_update(feedback.guarded(self._on_run_settings))
+        gui.add_markdown(
+            "Algorithm, seed, budget, rounds and the two switches apply on **Reset** "
+            "(or Start after the end)."
+        )
+        self.message: viser.GuiMarkdownHandle = gui.add_markdown("")
+        self.on_lr_defaults: list = []
+        """Called with the new NOP learning rate when the algorithm changes it (the Learning tab shows it)."""
+
+    def _on_reset(self, event: viser.GuiEvent) -> None:
+        try:
+            self._run_settings_from_fields()
+        except ValueError as e:
+            self.feedback.report(self.message, str(e), event)
+            return
+        self.message.content = ""
+        self.app.reset()
+
+    def _run_settings_from_fields(self) -> None:
+        seed = as_int(self.seed.value, "seed")
+        if seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {seed}")
+        game = dataclasses.replace(
+            self.app.settings.game,
+            nop_epochs=as_int(self.nop_epochs.value, "nop_epochs"),
+            rounds=as_int(self.rounds.value, "rounds"),
+            local_search=bool(self.local_search.value),
+            restart_at_equilibrium=bool(self.play_on.value),
+        )  # validates
+        self.app.update_settings(seed=seed, game=game)
+
+    def _on_run_settings(self, event: viser.GuiEvent) -> None:
+        try:
+            self._run_settings_from_fields()
+        except ValueError as e:
+            self.feedback.report(self.message, str(e), event)
+            return
+        self.message.content = "Applies on Reset."
+
+    def _on_algo(self, event: viser.GuiEvent) -> None:
+        label = self.algo.value
+        algo = next(a for a in DASHBOARD_ALGORITHMS if ALGORITHM_LABELS[a] == label)
+        dueling = algo == "gf-dueling"
+        # Table 1's values for the new algorithm (the NOP's LR differs); they take effect on Reset.
+        chp, nop = chp_defaults(dueling), nop_defaults(dueling)
+        old = self.app.settings
+        chp = carry_agent(old.chp, chp)
+        nop = dataclasses.replace(carry_agent(old.nop, nop), learning_rate=nop.learning_rate)
+        self.app.update_settings(algo=algo, chp=chp, nop=nop)
+        for show in self.on_lr_defaults:
+            show(float(nop.learning_rate))
+        self.message.content = (
+            f"{label}: applies on Reset (LR_NOP set to Table 1's {format_rate(nop.learning_rate)})."
+        )
+
+    def show_settings(self, settings: GameSettings) -> None:
+        """Show a game's run settings (a resumed run brings its own)."""
+        quiet = self.feedback.set_quietly
+        if settings.algo in DASHBOARD_ALGORITHMS:
+            quiet(self.algo, ALGORITHM_LABELS[settings.algo])
+        quiet(self.seed, int(settings.seed))
+        quiet(self.nop_epochs, int(settings.game.nop_epochs))
+        quiet(self.rounds, int(settings.game.rounds))
+
+
+def as_int(value: object, name: str) -> int:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or float(value) != int(value)
+    ):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    return int(value)
+
+
+def carry_agent(old: AgentParams | None, new: AgentParams) -> AgentParams:
+    """Table 1's ``new`` with the person's own gamma, batch, interval, LR and epsilon from ``old``."""
+    if old is None:
+        return new
+    return dataclasses.replace(
+        new,
+        learning_rate=old.learning_rate,
+        gamma=old.gamma,
+        batch_size=old.batch_size,
+        target_update_interval=old.target_update_interval,
+        epsilon_growth=old.epsilon_growth,
+    )

@@ -1,0 +1,41 @@
+"""The View tab: which layers the scene draws, the UAV animation, the height exaggeration, the legend."""
+
+from __future__ import annotations
+
+import viser
+
+from dashboard.panel.controller import Controller
+from dashboard.texts import LEGEND
+
+
+class ViewTab:
+    def __init__(self, gui: viser.GuiApi, app: Controller) -> None:
+        v = app.view
+        self.show_game: viser.GuiCheckboxHandle = gui.add_checkbox("Game route", v.show_game_route)
+        self.show_central: viser.GuiCheckboxHandle = gui.add_checkbox(
+            "Central-sink route (baseline)", v.show_central_route
+        )
+        self.show_hulls: viser.GuiCheckboxHandle = gui.add_checkbox("Cluster outlines", v.show_hulls)
+        self.show_labels: viser.GuiCheckboxHandle = gui.add_checkbox("Cluster labels", v.show_labels)
+        self.show_uav: viser.GuiCheckboxHandle = gui.add_checkbox("UAV model", v.show_uav)
+        self.route_shown: viser.GuiDropdownHandle[str] = gui.add_dropdown(
+            "Route drawn", ("current", "best"), initial_value=v.route
+        )
+        self.animation_speed: viser.GuiSliderHandle[float] = gui.add_slider(
+            "UAV animation (× real speed)", min=1.0, max=1000.0, step=1.0, initial_value=v.animation_speed
+        )
+        self.exaggeration: viser.GuiSliderHandle[float] = gui.add_slider(
+            "Height exaggeration ×", min=1.0, max=10.0, step=0.5, initial_value=v.vertical_exaggeration
+        )
+        gui.add_markdown(LEGEND)
+        for handle, field in (
+            (self.show_game, "show_game_route"),
+            (self.show_central, "show_central_route"),
+            (self.show_hulls, "show_hulls"),
+            (self.show_labels, "show_labels"),
+            (self.show_uav, "show_uav"),
+            (self.route_shown, "route"),
+            (self.animation_speed, "animation_speed"),
+            (self.exaggeration, "vertical_exaggeration"),
+        ):
+            handle.on_update(lambda e, f=field: app.set_view(**{f: e.target.value}))

@@ -1,0 +1,175 @@
+"""The panel's texts: pure functions of a snapshot (status, "Limbic vs central", runs) and the formats.
+
+Nothing here imports viser, so every text the dashboard shows can be tested without a server.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from core.game.events import Snapshot
+from core.game.game import ALGORITHM_LABELS
+from core.model.energy import energy_conserving_percent
+from core.runs.recorder import RunInfo
+from dashboard.baseline import CentralBaseline
+from dashboard.scene import sink_offsets_m
+
+PAPER_LEARNING_RATES = (0.01, 0.004, 0.002, 0.001, 0.0004, 0.00004)
+"""Every learning rate of the paper's Table 1 and section 5 (slider marks; typed exactly in the fields)."""
+NO_RUNS = "(no runs)"
+"""The runs dropdown's only option while no run is recorded."""
+
+
+def format_energy(joules: float | None) -> str:
+    """'123.4 kJ' (or MJ above 10 MJ); '-' when unknown."""
+    if joules is None or not np.isfinite(joules):
+        return "–"
+    if abs(joules) >= 1e7:
+        return f"{joules / 1e6:,.2f} MJ"
+    return f"{joules / 1e3:,.1f} kJ"
+
+
+def format_length(length: float, unit_is_metre: bool = True) -> str:
+    if not np.isfinite(length):
+        return "–"
+    if unit_is_metre:
+        return f"{length / 1000:,.2f} km" if length >= 1000 else f"{length:,.0f} m"
+    return f"{length:,.0f}"
+
+
+def format_rate(value: float) -> str:
+    """A learning rate as typed: 0.004, 0.0004, 4e-05 -> '0.00004'."""
+    return f"{value:.8f}".rstrip("0").rstrip(".") if value >= 1e-8 else f"{value:g}"
+
+
+def training_state(snapshot: Snapshot | None, build_error: str | None = None) -> str:
+    """One of 'error', 'finished', 'paused', 'training', 'waiting'."""
+    if build_error:
+        return "error"
+    if snapshot is None:
+        return "waiting"
+    if snapshot.error:
+        return "error"
+    if snapshot.done:
+        return "finished"
+    if snapshot.paused:
+        return "paused" if snapshot.epoch else "ready"
+    return "training"
+
+
+_STATE_TEXT = {
+    "error": "⛔ **stopped by an error**",
+    "finished": "✅ **finished**",
+    "paused": "⏸ **paused**",
+    "ready": "⏹ **ready**: press Start",
+    "training": "▶️ **training**",
+    "waiting": "… building the game",
+}
+
+
+def status_markdown(snapshot: Snapshot | None, build_error: str | None = None) -> str:
+    """The status block: state, round, partner, epoch, epsilon, best energy, equilibrium, steps/s."""
+    state = training_state(snapshot, build_error)
+    lines = [f"State: {_STATE_TEXT[state]}"]
+    if build_error:
+        lines.append(f"\nThe game could not be built: `{build_error}`. Fix the settings and press Reset.")
+    if snapshot is None:
+        return "\n\n".join(lines)
+    s = snapshot
+    eps_now = s.epsilon_chp if s.partner == "CHP" else s.epsilon_nop
+    metric = s.scenario.distance == "euclidean"
+    lines += [
+        f"Game round: **{s.round + 1}** · training: **{s.partner}** ({ALGORITHM_LABELS.get(s.algo, s.algo)})",
+        f"Epoch: **{s.epoch}** (CHP {s.chp_epochs} · NOP {s.nop_epochs} / {s.nop_epoch_budget})",
+        f"ε now: **{eps_now:.3f}** (CHP {s.epsilon_chp:.3f} · NOP {s.epsilon_nop:.3f})",
+        f"Best energy: **{format_energy(s.best_energy_j)}** "
+        f"(tour {format_length(s.best_tour_length, metric)}) · current {format_energy(s.energy_j)}",
+        f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
+        + (
+            f" ({s.equilibria}; playing on from a perturbed copy)"
+            if s.equilibria > 1 or (s.equilibria and not s.done)
+            else ""
+        ),
+        f"Steps/s: **{s.steps_per_s:,.0f}** · LR_CHP {format_rate(s.learning_rate_chp)}"
+        f" · LR_NOP {format_rate(s.learning_rate_nop)}",
+    ]
+    if s.error:
+        lines.append(f"⛔ Error: `{s.error}` (the server keeps running; press Reset)")
+    if s.notice:
+        lines.append(f"⚠️ {s.notice}")
+    return "\n\n".join(lines)
+
+
+def comparison_markdown(
+    snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None = None
+) -> str:
+    """Central-sink route (baseline) vs the game's best route: energies, saving, sinks moved per cluster."""
+    if snapshot is None:
+        return "…"
+    s = snapshot
+    metric = s.scenario.distance == "euclidean"
+    game_j = s.best_energy_j
+    if baseline is None:
+        central = "error: " + baseline_error if baseline_error else "computing…"
+        saving = "–"
+        central_len = "–"
+    else:
+        central_j = float(s.energy(baseline.tour_length))
+        central = format_energy(central_j)
+        central_len = format_length(baseline.tour_length, metric)
+        saving = f"**{energy_conserving_percent(central_j, game_j):+.2f} %**"
+    offsets = sink_offsets_m(s.scenario, s.best_heads)
+    moved = s.best_heads != s.scenario.central_nodes
+    unit = "m" if metric else "units"
+    rows = []
+    for k in range(s.scenario.num_clusters):
+        where = f"moved {offsets[k]:,.0f} {unit} off centre" if moved[k] else "at the central node"
+        rows.append(
+            f"| C{int(s.scenario.cluster_ids[k])} | {int(s.scenario.node_ids[s.best_heads[k]])} | {where} |"
+        )
+    method = f" ({baseline.method})" if baseline is not None else ""
+    return "\n".join(
+        [
+            "| | Central sinks (baseline) | Game's sinks (limbic) |",
+            "|:--|--:|--:|",
+            f"| Energy E_total | {central} | **{format_energy(game_j)}** |",
+            f"| Tour length | {central_len} | {format_length(s.best_tour_length, metric)} |",
+            "",
+            f"Energy saving of the game's best route: {saving}",
+            "",
+            f"Central-sink route: the best tour through every cluster's central node{method}; same UAV and "
+            "height. The game's side is its best route so far.",
+            "",
+            f"**{int(moved.sum())} of {len(moved)}** clusters moved their sink off the centre:",
+            "",
+            "| Cluster | Sink node | Where |",
+            "|:--|:-:|:--|",
+            *rows,
+        ]
+    )
+
+
+def runs_markdown(runs: list[RunInfo]) -> str:
+    """The Runs tab's table: name, status, epochs, best energy and last write of each run, newest first."""
+    if not runs:
+        return "No runs recorded yet."
+    rows = [
+        f"| {r.name} | {r.status} | {r.epochs} | {format_energy(r.best_energy_j)} | "
+        f"{time.strftime('%m-%d %H:%M:%S', time.localtime(r.modified))} |"
+        for r in runs
+    ]
+    return "\n".join(["| Run | Status | Epochs | Best energy | Modified |", "|:--|:--|--:|--:|:--|", *rows])
+
+
+LEGEND = (
+    '<span style="color:#1f5ad2">━━</span> UAV route (game) at height h, with drop lines to the sinks<br/>\n'
+    '<span style="color:#7d7d7d">━━</span> central-sink route (baseline)<br/>\n'
+    '<span style="color:#e1143c">◆</span> sink moved off the centre (red line: how far) · '
+    '<span style="color:#282828">◆</span> sink at the centre<br/>\n'
+    '<span style="color:#6e6e6e">◯</span> the cluster\'s central node · '
+    "● sensors, coloured by cluster, with their outline<br/>\n"
+    "■ base station · grid: 500 m cells, 1 km sections · "
+    "heights drawn × the View tab's exaggeration (default 3)\n"
+)
