@@ -4,7 +4,8 @@
     python bench/bench_core.py --part gtsplib   # shared GTSPLIB instances of 76-200 nodes: gap to the optimum
     python bench/bench_core.py --part unseen    # new WSN-like instances (20-30 clusters, equal / mixed sizes)
     python bench/bench_core.py --part reward --seeds 3   # NOP reward: eq (12) vs negative distance
-    add --paper-method to any part: the paper's learners alone (no local search, stop at the first equilibrium)
+    add --paper-method to any part: the paper's learners alone (no local search, stop at the first
+    equilibrium)
 
 Every run uses the default settings (no per-instance tuning), one torch thread, runs one after another.
 """
@@ -104,7 +105,8 @@ def part_paper(seeds: int, ref_time: float, algo: str) -> None:
             flush=True,
         )
     print(
-        f"\nmedian over {seeds} seeds: wall {statistics.median(walls):.1f} s, {statistics.median(rates):,.0f} env "
+        f"\nmedian over {seeds} seeds: wall {statistics.median(walls):.1f} s, "
+        f"{statistics.median(rates):,.0f} env "
         f"steps/s, gap {statistics.median(gaps):.2f} %; peak RSS {peak_rss_mib():.0f} MiB"
     )
 

@@ -1,6 +1,7 @@
 """Benchmark the dashboard: training speed with a browser attached, GUI-to-training latency, memory over time.
 
-    python bench/bench_dashboard.py                    # paper scenario, 600 epochs, 3 minutes of memory samples
+    python bench/bench_dashboard.py                    # paper scenario, 600 epochs, 3 minutes of memory
+    samples
     python bench/bench_dashboard.py --minutes 10 --epochs 1000
     python bench/bench_dashboard.py --no-browser       # the server's own overhead, no Chromium
 
@@ -130,7 +131,7 @@ def main(argv: list[str] | None = None) -> None:
         f"{args.torch_threads}, {os.cpu_count()} CPUs, browser: {'chromium' if use_browser else 'none'}, "
         f"scene {args.fps:g} fps"
     )
-    print(f"load average at start: {open('/proc/loadavg').read().split()[:3]}\n")
+    print(f"load average at start: {Path('/proc/loadavg').read_text().split()[:3]}\n")
 
     # ------------------------------------------------------------------ 1. speed
     headless = StackelbergGame(scenario, args.algo, args.seed, game=game_params)
@@ -181,7 +182,8 @@ def main(argv: list[str] | None = None) -> None:
             f"{steps / dash_wall:,.0f} |"
         )
         print(
-            f"\nratio: **{100 * head_wall / dash_wall:.0f} %** of the headless speed ({n} epochs, {steps} env "
+            f"\nratio: **{100 * head_wall / dash_wall:.0f} %** of the headless speed ({n} epochs, "
+            f"{steps} env "
             f"steps). During the dashboard run: server process {100 * (s1 - s0) / (t1 - t0):.0f} % CPU"
             + (f", Chromium {100 * (c1 - c0) / (t1 - t0):.0f} % CPU" if use_browser else "")
             + ".\n"
@@ -298,7 +300,8 @@ def main(argv: list[str] | None = None) -> None:
             mt, mr = statistics.fmean(ts), statistics.fmean(rs)
             slope = sum((a - mt) * (b - mr) for a, b in warm) / max(1e-9, sum((a - mt) ** 2 for a in ts))
             print(
-                f"\nafter the first minute: {min(rs):.1f} .. {max(rs):.1f} MB, slope {60 * slope:+.2f} MB/min; "
+                f"\nafter the first minute: {min(rs):.1f} .. {max(rs):.1f} MB, slope {60 * slope:+.2f} "
+                "MB/min; "
                 f"epochs {app.latest.epoch}, games restarted {restarts}, frames drawn {app.frames}"
             )
     finally:

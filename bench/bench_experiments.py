@@ -5,7 +5,8 @@
 
 Runs the same jobs (G-F DQN and DQN at the three learning rates, plus one reference job per seed) twice into
 fresh folders: ``--workers 1`` (in this process) and a pool of ``--workers`` processes (default
-os.cpu_count()). Prints total wall time, jobs per minute, the pool's speed-up and how many cores were busy (CPU seconds
+os.cpu_count()). Prints total wall time, jobs per minute, the pool's speed-up and how many cores were busy
+(CPU seconds
 of this process and its workers / wall seconds), and checks that both runs gave the same results. Figures
 only, no timed assertions. ``--epochs`` shortens every run's NOP budget and ``--rounds`` the game (the G-F
 runs' cost is mostly the CHP phases, one per round); say which you used when you quote the figures.
@@ -77,8 +78,10 @@ def main(argv: list[str] | None = None) -> None:
     )
     epochs = jobs[0].epochs
     print(
-        f"Table 2 protocol: {args.seeds} seeds x 3 learning rates x (G-F DQN, DQN) + {args.seeds} reference jobs "
-        f"= {len(jobs)} jobs; {epochs} NOP epochs, {game.rounds} rounds per run, PyVRP {args.ref_time_limit:g} s "
+        f"Table 2 protocol: {args.seeds} seeds x 3 learning rates x (G-F DQN, DQN) + {args.seeds} "
+        "reference jobs "
+        f"= {len(jobs)} jobs; {epochs} NOP epochs, {game.rounds} rounds per run, PyVRP "
+        f"{args.ref_time_limit:g} s "
         f"per reference; {os.cpu_count()} cores\n",
         flush=True,
     )
@@ -113,7 +116,8 @@ def main(argv: list[str] | None = None) -> None:
         pair = rows[i - i % 2 : i - i % 2 + 2]
         base = next(r[2] for r in pair if r[1] == 1)
         print(
-            f"| {label} | {workers} | {i // 2 + 1} | {wall:.1f} | {per_min:.2f} | {base / wall:.2f}x | {busy:.2f} "
+            f"| {label} | {workers} | {i // 2 + 1} | {wall:.1f} | {per_min:.2f} | {base / wall:.2f}x | "
+            f"{busy:.2f} "
             f"| {in_flight:.2f} |"
         )
     for label, _ in runners:
@@ -121,7 +125,8 @@ def main(argv: list[str] | None = None) -> None:
             f"\n{label}: median wall {statistics.median(r[2] for r in rows if r[0] == label):.1f} s", end=""
         )
     print(
-        "\n\ncores busy = CPU seconds of this process and its workers / wall seconds (2.00 = both cores); jobs in "
+        "\n\ncores busy = CPU seconds of this process and its workers / wall seconds (2.00 = both "
+        "cores); jobs in "
         "flight = the jobs' own wall seconds summed / the sweep's wall seconds (how many ran at once)"
     )
     seq, pool = results.values()
@@ -129,11 +134,13 @@ def main(argv: list[str] | None = None) -> None:
         keys = [j.key for j in jobs if j.kind == kind]
         same = sum(_comparable(seq[k]) == _comparable(pool[k]) for k in keys)
         print(
-            f"\n{kind} jobs with identical results in both runs (up to wall-clock fields): {same}/{len(keys)}",
+            f"\n{kind} jobs with identical results in both runs (up to wall-clock fields): "
+            f"{same}/{len(keys)}",
             end="",
         )
     print(
-        "\n(PyVRP's search is time-bounded: a reference repeats exactly once it has converged within the limit)"
+        "\n(PyVRP's search is time-bounded: a reference repeats exactly once it has converged within the "
+        "limit)"
     )
 
 

@@ -48,7 +48,8 @@ def main(argv: list[str] | None = None) -> None:
         pgap = "" if optimum is None else f"{100.0 * (r.pyvrp_tour_length - optimum) / optimum:.2f}"
         print(
             f"| {s.name} | {s.num_sensors} | {s.num_clusters} | {optimum if optimum is not None else ''} "
-            f"| {r.pyvrp_tour_length:g} | {pgap} | {r.tour_length:g} | {gap} | {r.wall_s:.1f} | {r.iterations} |",
+            f"| {r.pyvrp_tour_length:g} | {pgap} | {r.tour_length:g} | {gap} | {r.wall_s:.1f} | "
+            f"{r.iterations} |",
             flush=True,
         )
 

@@ -54,8 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "experiment",
         help="run Table 2 / Table 3 / the scaling study as resumable jobs",
-        description="Run one of the paper's experiments (or the scaling study) as independent, resumable jobs "
-        "and write its table (Markdown, CSV) and figure (plotly HTML) into --out.",
+        description="Run one of the paper's experiments (or the scaling study) as independent, resumable "
+        "jobs and write its table (Markdown, CSV) and figure (plotly HTML) into --out.",
     )
     p.add_argument(
         "name",

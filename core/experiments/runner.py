@@ -174,7 +174,8 @@ def _pool(specs: list[JobSpec], execute: Execute, workers: int) -> Iterator[tupl
 
 
 def check_ray_address(address: str, timeout_s: float = 5.0) -> None:
-    """Fail fast on a ``host:port`` (or ``ray://host:port``) nobody listens on; Ray itself retries for minutes."""
+    """Fail fast on a ``host:port`` (or ``ray://host:port``) nobody listens on; Ray itself retries for
+    minutes."""
     if address in ("auto", "local"):
         return
     parsed = urllib.parse.urlsplit(address if "://" in address else f"//{address}")
@@ -246,7 +247,8 @@ class SweepProgress:
         if isinstance(result, JobFailed):
             what = f"FAILED {result}"
         elif result.get("kind") == "reference":
-            what = f"ref {result['reference']['energy_j']:,.0f} J, central {result['central']['energy_j']:,.0f} J"
+            ref, central = result["reference"]["energy_j"], result["central"]["energy_j"]
+            what = f"ref {ref:,.0f} J, central {central:,.0f} J"
         else:
             what = f"best {result['energy_j']:,.0f} J, {result['wall_s']:.1f} s"
         s = self.stream or sys.stderr

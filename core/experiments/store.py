@@ -1,6 +1,7 @@
 """One JSON file per finished job, written atomically as the job completes: a killed sweep loses nothing.
 
-``<out>/jobs/<job key>.json`` holds ``{"format", "version", "key", "code", "spec", "result"}``. A file whose key or spec does
+``<out>/jobs/<job key>.json`` holds ``{"format", "version", "key", "code", "spec", "result"}``. A file whose
+key or spec does
 not match the job (or that cannot be read) counts as missing, so the job runs again and replaces it.
 """
 

@@ -1,1 +1,2 @@
-"""The Stackelberg game of the two partners, its snapshots and commands, the local search and the reference."""
+"""The Stackelberg game of the two partners, its snapshots and commands, the local search and the
+reference."""

@@ -1,4 +1,5 @@
-"""Read GTSPLIB instances (TSPLIB files with a ``GTSP_SET_SECTION``) into a :class:`~core.model.scenario.Scenario`.
+"""Read GTSPLIB instances (TSPLIB files with a ``GTSP_SET_SECTION``) into a
+:class:`~core.model.scenario.Scenario`.
 
 A file is a TSPLIB header of ``KEY : VALUE`` lines (``NAME``, ``TYPE : GTSP``, ``DIMENSION``, ``GTSP_SETS``,
 ``EDGE_WEIGHT_TYPE``, ``EDGE_WEIGHT_FORMAT``, ``COMMENT``), then the data sections:
@@ -53,7 +54,8 @@ Salazar-Gonzalez & Toth 1997)."""
 
 
 class GtspError(ScenarioError):
-    """A GTSPLIB file cannot be read or is malformed; the one-line message names the file, line and problem."""
+    """A GTSPLIB file cannot be read or is malformed; the one-line message names the file, line and
+    problem."""
 
 
 @dataclass
@@ -224,7 +226,8 @@ class _Reader:
             raise self._error(str(e)) from None
 
     def _coordinates(self, name: str, n: int) -> np.ndarray:
-        """(N, 2) coordinates of a NODE_COORD_SECTION or DISPLAY_DATA_SECTION: one ``id x y`` line per node."""
+        """(N, 2) coordinates of a NODE_COORD_SECTION or DISPLAY_DATA_SECTION: one ``id x y`` line per
+        node."""
         section = self.raw.sections[name]
         for lineno, tokens in section.lines:
             if len(tokens) != 3:

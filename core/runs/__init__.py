@@ -1,1 +1,2 @@
-"""Persistent runs: the recorder (config, history, best route, checkpoints), checkpoint files, atomic writes."""
+"""Persistent runs: the recorder (config, history, best route, checkpoints), checkpoint files, atomic
+writes."""

@@ -233,9 +233,9 @@ def test_a_killed_sweep_loses_no_finished_job(tmp_path):
     script = textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(tmp_path)!r})
-        sys.path.insert(0, {str(REPO / "tests")!r})
+        sys.path.insert(0, {str(REPO)!r})
         import slowjobs
-        from test_experiments_runner import tiny_jobs
+        from tests.experiments.test_runner import tiny_jobs
         from core.experiments.runner import run_sweep
         if __name__ == "__main__":
             run_sweep(tiny_jobs(3), {str(tmp_path / "out")!r}, execute=slowjobs.execute, workers=2)
