@@ -4,7 +4,7 @@
     python bench/bench_reference.py --all --time-limit 5
 
 Prints a Markdown table (instance, nodes, sets, optimum, found, gap %, wall s, iterations). Figures only, no
-assertions: the pass/fail checks live in tests/test_reference.py.
+assertions: the pass/fail checks live in tests/game/test_reference.py.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ from core.model.params import GameParams, UavParams
 from tests.conftest import brute_force_optimum, limbic_scenario
 
 # The learning tests play the paper's method alone (no local search, stop at the first equilibrium), so they
-# test the learners; tests/test_localsearch.py covers the default game with local search.
+# test the learners; tests/game/test_localsearch.py covers the default game with local search.
 SMALL = GameParams.paper_method(nop_epochs=1000, rounds=5, chp_max_epochs=200, chp_patience=30)
 
 

@@ -95,7 +95,7 @@ SMALL = GameParams(nop_epochs=400, rounds=4, chp_max_epochs=100, chp_patience=20
 
 def test_game_with_local_search_finds_the_brute_force_optimum():
     """Exact on 7 of the 8 tiny instances and within 0.5 % on the other (measured: seed 6 at 0.11 %). The
-    paper's learners alone miss by up to 5.9 % on the same instances (tests/test_game.py)."""
+    paper's learners alone miss by up to 5.9 % on the same instances (tests/game/test_game.py)."""
     exact = 0
     for scenario_seed in range(8):
         s = limbic_scenario(seed=scenario_seed)
