@@ -42,6 +42,12 @@ def build_parser() -> argparse.ArgumentParser:
         "with its controls, to everyone who can reach this machine",
     )
     parser.add_argument(
+        "--control-token",
+        metavar="TOKEN",
+        help="only pages that type TOKEN (their Presenter folder) can change the run, the scenario or the "
+        "files; the others watch. Default: none on 127.0.0.1, a generated one (printed) with --host",
+    )
+    parser.add_argument(
         "--scenario",
         metavar="FILE",
         help="a scenario JSON (the core's format) or a GTSPLIB .gtsp file; default: the paper's "
@@ -112,6 +118,11 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--fps must be > 0, got {args.fps}")
         if args.torch_threads < 1:
             raise ValueError(f"--torch-threads must be >= 1, got {args.torch_threads}")
+        token = args.control_token
+        if token is not None:
+            from dashboard.access import check_token
+
+            token = check_token(token)
         resume = None
         if args.resume:
             from core.runs.recorder import run_info
@@ -136,9 +147,13 @@ def main(argv: list[str] | None = None) -> int:
     from dashboard.app import LOCALHOST, DashboardApp, DashboardConfig, scenario_summary
 
     if args.host != LOCALHOST:
+        if token is None:
+            from dashboard.access import new_token
+
+            token = new_token()
         print(
-            f"WARNING: binding {args.host}: the dashboard and its controls are exposed to the network "
-            "(anyone who can reach this port can start, stop and change training). Use the default "
+            f"WARNING: binding {args.host}: the dashboard is exposed to the network. Pages watch only "
+            "until the control token is typed into their Presenter folder. Use the default "
             f"--host {LOCALHOST} unless you mean it.",
             file=sys.stderr,
         )
@@ -156,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
             uav_hz=args.fps,
             runs_root=None if args.no_record else Path(args.runs_root),
             resume_from=resume,
+            control_token=token,
         )
     )
     if resume is not None:
@@ -167,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     if not args.no_record:
         print(f"Recording runs under {Path(args.runs_root).resolve()}")
+    if token is not None:
+        print(f"Control token: {token}   (type it into a page's Presenter folder to control the run)")
     print(f"Dashboard: {app.url}   (Ctrl-C to stop)", flush=True)
     try:
         while True:

@@ -30,6 +30,7 @@ from core.game.events import Command, Resume, SetFlightHeight, Snapshot
 from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
 from core.runs.recorder import RunError, RunInfo, list_runs, run_info
+from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView, ViewOptions
@@ -75,6 +76,9 @@ class DashboardConfig:
     """Most re-reads of the runs list per second (it reads a few files of each listed run)."""
     verbose: bool = False
     """Let viser log every connection."""
+    control_token: str | None = None
+    """With a token, only pages that typed it (their Presenter folder) can change the run; the others watch
+    (``dashboard.access``). None: every page controls the run."""
 
 
 class LocalViserServer(viser.ViserServer):
@@ -140,6 +144,8 @@ class DashboardApp:
                 self,
                 PanelConfig(config.scenario_seed, config.max_upload_bytes, config.runs_root),
             )
+            self.access = ControlGuard(self.server, config.control_token)
+            self.access.install()
         except BaseException:
             self.trainer.close()
             self.server.stop()

@@ -1,0 +1,256 @@
+"""Presenter and audience: with a control token, only pages that entered it can change the run.
+
+Without a token (the default on 127.0.0.1) every page controls the run, as before. With one
+(``run_dashboard.py --control-token TOKEN``, or a generated one when ``--host`` exposes the page) a page is
+a *watcher* until the person types the token into its "Presenter" folder: it gets everything the server
+draws (scene, charts, status, replay) and keeps its own per-page view settings, which live in
+``client.gui`` (per browser tab), but the shared controls in ``server.gui`` (Start/Pause, parameters,
+scenario, uploads, exports, the runs list) refuse it.
+
+The refusal happens where viser receives the browser's messages: the server-level handlers of every
+message that acts on a shared GUI element (value updates, button presses and holds, form submits, file
+upload parts, command-palette triggers) are wrapped, so a watcher's message never reaches a callback,
+never changes the shared value and is never broadcast to the other pages. Its own page is told the value
+in force again (so the widget springs back), gets a notification, and the server logs the attempt on
+stderr and in ``ControlGuard.refused``. Per-tab widgets (``client.gui``) are handled by each client's own
+connection and are not affected.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hmac
+import inspect
+import secrets
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import viser
+import viser._messages as viser_messages
+
+GATED_MESSAGES = (
+    viser_messages.GuiUpdateMessage,
+    viser_messages.GuiButtonHoldMessage,
+    viser_messages.GuiFormSubmitMessage,
+    viser_messages.FileTransferStartUpload,
+    viser_messages.FileTransferPart,
+    viser_messages.CommandTriggerMessage,
+)
+"""Browser -> server messages that act on the shared GUI (the server-level handlers of these are gated)."""
+
+NOTIFY_EVERY_S = 3.0
+
+
+def new_token() -> str:
+    """A random control token, short enough to read aloud (12 URL-safe characters)."""
+    return secrets.token_urlsafe(9)
+
+
+def check_token(token: str) -> str:
+    """The token itself, or ValueError in one line when it could not be typed into the page."""
+    if not token or token != token.strip() or any(c.isspace() for c in token):
+        raise ValueError("--control-token must be a non-empty word without spaces")
+    if len(token) < 4:
+        raise ValueError("--control-token must have at least 4 characters")
+    return token
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """One refused attempt: when, which page (viser client id) and what it tried."""
+
+    time: float
+    client_id: int
+    what: str
+
+
+class ControlGuard:
+    """Decides which pages may change the run and refuses the others' messages (see the module doc).
+
+    Args:
+        server: the viser server; ``install`` wraps its handlers.
+        token: the control token; None lets every page control the run (nothing is gated).
+        log: where refusals are written (one line each; stderr by default).
+    """
+
+    def __init__(
+        self, server: viser.ViserServer, token: str | None, log: Callable[[str], None] | None = None
+    ):
+        self.server = server
+        self.token = None if token is None else check_token(token)
+        self.log = log or (lambda line: print(line, file=sys.stderr, flush=True))
+        self.refused: list[Refusal] = []
+        self._lock = threading.Lock()
+        self._controllers: set[int] = set()
+        self._notified: dict[int, float] = {}
+        self._status: dict[int, viser.GuiMarkdownHandle] = {}
+
+    @property
+    def enabled(self) -> bool:
+        return self.token is not None
+
+    def may_control(self, client_id: int) -> bool:
+        """Whether the page ``client_id`` may change the run."""
+        if self.token is None:
+            return True
+        with self._lock:
+            return int(client_id) in self._controllers
+
+    def unlock(self, client_id: int, token: str) -> bool:
+        """Give page ``client_id`` control if ``token`` is right (constant-time compare); log a wrong one."""
+        if self.token is None:
+            return True
+        if hmac.compare_digest(str(token).encode(), self.token.encode()):
+            with self._lock:
+                self._controllers.add(int(client_id))
+            self.log(f"dashboard: client {client_id} entered the control token and controls the run")
+            return True
+        self._refuse(int(client_id), "a wrong control token")
+        return False
+
+    def lock(self, client_id: int) -> None:
+        """Make page ``client_id`` a watcher again."""
+        with self._lock:
+            self._controllers.discard(int(client_id))
+
+    @property
+    def controllers(self) -> set[int]:
+        with self._lock:
+            return set(self._controllers)
+
+    # ------------------------------------------------------------------ wiring
+
+    def install(self) -> None:
+        """Gate the shared GUI's message handlers and add a Presenter folder to every page that connects."""
+        if self.token is None:
+            return
+        websock = self.server._websock_server  # noqa: SLF001  (viser exposes no hook for incoming messages)
+        handlers = websock._incoming_handlers  # noqa: SLF001
+        for message_cls in GATED_MESSAGES:
+            handlers[message_cls] = [self._gate(message_cls, cb) for cb in handlers.get(message_cls, [])]
+        self.server.on_client_connect(self._add_presenter_folder)
+        self.server.on_client_disconnect(self._forget)
+
+    def _gate(self, message_cls: type, callback: Callable) -> Callable:
+        guard = self
+        if inspect.iscoroutinefunction(callback):
+
+            async def gated(client_id, message):
+                if guard.may_control(client_id) or not guard._targets_shared(message):
+                    return await callback(client_id, message)
+                guard._refuse_message(client_id, message)
+
+        else:
+
+            def gated(client_id, message):
+                if guard.may_control(client_id) or not guard._targets_shared(message):
+                    return callback(client_id, message)
+                guard._refuse_message(client_id, message)
+
+        return gated
+
+    # ------------------------------------------------------------------ refusing
+
+    def _targets_shared(self, message: object) -> bool:
+        """Whether ``message`` acts on the shared GUI (``server.gui``), not on a page's own widgets."""
+        gui = self.server.gui
+        if isinstance(message, viser_messages.FileTransferPart):
+            return False  # parts of an upload whose start was refused are ignored by viser anyway
+        if isinstance(message, viser_messages.GuiFormSubmitMessage):
+            return message.uuid in gui._container_handle_from_uuid  # noqa: SLF001
+        if isinstance(message, viser_messages.CommandTriggerMessage):
+            return message.uuid in gui._command_handle_from_uuid  # noqa: SLF001
+        return self._handle_of(message) is not None
+
+    def _refuse_message(self, client_id: int, message: object) -> None:
+        handle = self._handle_of(message)
+        label = getattr(handle, "label", None) or type(message).__name__
+        if isinstance(message, viser_messages.FileTransferStartUpload):
+            what = f"an upload of {message.filename!r} ({label})"
+        elif isinstance(message, viser_messages.GuiUpdateMessage) and "value" in message.updates:
+            value = message.updates["value"]
+            what = f"{label!r}" if _is_button(handle) else f"{label!r} = {value!r}"
+        else:
+            what = f"{label!r}"
+        self._refuse(client_id, what)
+        if isinstance(message, viser_messages.GuiUpdateMessage) and handle is not None:
+            self._restore(client_id, message, handle)
+
+    def _refuse(self, client_id: int, what: str) -> None:
+        now = time.time()
+        with self._lock:
+            self.refused.append(Refusal(now, int(client_id), what))
+            notify = now - self._notified.get(int(client_id), 0.0) >= NOTIFY_EVERY_S
+            if notify:
+                self._notified[int(client_id)] = now
+        self.log(f"dashboard: refused {what} from client {client_id} (no control token)")
+        client = self.server.get_clients().get(client_id)
+        if client is not None and notify:
+            with contextlib.suppress(Exception):
+                client.add_notification(
+                    "This page only watches",
+                    "Changing the run needs the control token: type it in the Presenter folder.",
+                    color="yellow",
+                    with_close_button=True,
+                    auto_close_seconds=5.0,
+                )
+
+    def _handle_of(self, message: object):
+        uuid = getattr(message, "uuid", None) or getattr(message, "source_component_uuid", None)
+        if uuid is None:
+            return None
+        return self.server.gui._gui_input_handle_from_uuid.get(uuid)  # noqa: SLF001
+
+    def _restore(self, client_id: int, message: viser_messages.GuiUpdateMessage, handle) -> None:
+        """Tell the refused page the values in force, so its widget shows them again."""
+        if _is_button(handle):
+            return
+        impl = handle._impl  # noqa: SLF001
+        current = {k: getattr(impl, k) for k in message.updates if hasattr(impl, k)}
+        client = self.server.get_clients().get(client_id)
+        if client is None or not current:
+            return
+        with contextlib.suppress(Exception):  # the page may have just closed
+            connection = client._websock_connection  # noqa: SLF001  (to that one page only)
+            connection.queue_message(viser_messages.GuiUpdateMessage(message.uuid, current))
+
+    # ------------------------------------------------------------------ the Presenter folder
+
+    def _add_presenter_folder(self, client: viser.ClientHandle) -> None:
+        with client.gui.add_folder("Presenter", order=-1000.0):
+            status = client.gui.add_markdown(_status_text(False))
+            field = client.gui.add_text("Control token", initial_value="")
+            unlock = client.gui.add_button("Unlock controls")
+        self._status[client.client_id] = status
+
+        @unlock.on_click
+        def _(event: viser.GuiEvent) -> None:
+            ok = self.unlock(client.client_id, field.value)
+            field.value = ""
+            status.content = _status_text(self.may_control(client.client_id), tried=not ok)
+
+    def _forget(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self._controllers.discard(client.client_id)
+            self._notified.pop(client.client_id, None)
+            self._status.pop(client.client_id, None)
+
+
+def _is_button(handle: object) -> bool:
+    return bool(getattr(getattr(handle, "_impl", None), "is_button", False))
+
+
+def _status_text(controls: bool, tried: bool = False) -> str:
+    if controls:
+        return "**This page controls the run.**"
+    lead = "Wrong token. " if tried else ""
+    return (
+        f"{lead}**This page watches.** It sees everything and keeps its own view settings; to change the "
+        "run, the scenario or the files, type the control token printed by `run_dashboard.py`."
+    )
+
+
+__all__ = ["ControlGuard", "Refusal", "check_token", "new_token"]
