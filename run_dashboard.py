@@ -20,7 +20,7 @@ from pathlib import Path
 from core.model.params import GameParams
 
 DASHBOARD_ALGORITHMS = {"gf-dueling": "G-F Dueling", "gf-dqn": "G-F DQN"}
-"""The game's two variants (names as core.game.game.ALGORITHMS spells them; labels as the paper writes them)."""
+"""The game's two variants (names as core.game.game.ALGORITHMS spells them, labels as the paper's)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -177,8 +177,9 @@ def main(argv: list[str] | None = None) -> int:
     if resume is not None:
         print(f"resuming {resume}" + (" (press Start)" if args.no_train else ""))
     else:
+        label = DASHBOARD_ALGORITHMS[args.algo]
         print(
-            f"{scenario_summary(app.settings.scenario)}; {DASHBOARD_ALGORITHMS[args.algo]}, seed {args.seed}, "
+            f"{scenario_summary(app.settings.scenario)}; {label}, seed {args.seed}, "
             f"{args.epochs} NOP epochs" + (" (press Start)" if args.no_train else "")
         )
     if not args.no_record:

@@ -80,9 +80,8 @@ def test_only_the_page_with_the_token_controls_the_run(app, browser):
 
         # A wrong token does not unlock; the right one does, for the presenter's page only.
         # viser's text inputs are not tied to their label (for= names another id): find it next to the label
-        field = presenter.locator(
-            "xpath=//label[text()='Control token']/ancestor::div[contains(@class,'mantine-Flex-root')][1]//input"
-        )
+        row = "xpath=//label[text()='Control token']/ancestor::div[contains(@class,'mantine-Flex-root')][1]"
+        field = presenter.locator(row).locator("input")
         field.click()
         presenter.keyboard.type("guess-0000")
         presenter.get_by_role("button", name="Unlock controls").click()
