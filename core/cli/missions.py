@@ -2,7 +2,8 @@
 
     python -m core import sensors.csv --out scenario.json --clusters 20 [--balanced] [--seed N]
                           [--height H] [--base X,Y]
-    python -m core export result.json --format plan|geojson|csv --out mission.plan
+    python -m core export result.json --format plan|geojson|csv|waypoints --out mission.plan
+                          [--allow-over-battery]
 
 Both print one summary line; input errors end as one line on stderr with exit code 2 (``core.cli.main``).
 """
@@ -10,10 +11,19 @@ Both print one summary line; input errors end as one line on stderr with exit co
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from core.missions.exporters import EXPORT_FORMATS, format_for, load_result, route_from_result, write_export
-from core.missions.importers import import_sensors
+from core.missions.exporters import (
+    EXPORT_FORMATS,
+    battery_line,
+    format_for,
+    load_result,
+    sortie_paths,
+    sorties_from_result,
+    write_export,
+)
+from core.missions.importers import import_regions, import_sensors
 
 
 def _xy(text: str) -> tuple[float, float]:
@@ -61,25 +71,68 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="base station in metres in the scenario frame, east and north of the origin for "
         "lat/lon input (default: the sensors' centroid; write --base=-5,3 for a negative X)",
     )
+    p.add_argument(
+        "--split-regions",
+        action="store_true",
+        help="a lat/lon deployment wider than the local frame's 100 km: write one scenario per region "
+        "(OUT-1.json, OUT-2.json, ...) instead of refusing it; --clusters is shared in proportion",
+    )
     p.set_defaults(handler=run_import)
 
     e = subparsers.add_parser(
         "export",
-        help="write a solved route as a QGroundControl .plan, GeoJSON or waypoint CSV",
-        description="Export a result written by `python -m core solve --out result.json`.",
+        help="write a solved route as QGroundControl .plan files, GeoJSON, CSV or QGC WPL .waypoints",
+        description="Export a result written by `python -m core solve --out result.json`. A route that one "
+        "battery cannot fly is split into sorties from the base and back (the result's own, or the optimal "
+        "split of its tour); .plan and .waypoints then write one file per sortie: mission-1.plan, "
+        "mission-2.plan, ... for --out mission.plan.",
     )
     e.add_argument("result", type=Path, help="solver result JSON")
     e.add_argument(
         "--format",
         choices=EXPORT_FORMATS,
         default=None,
-        help="plan (QGroundControl), geojson or csv (default: from the --out suffix)",
+        help="plan (QGroundControl), geojson, csv or waypoints (QGC WPL 110); default: from the --out suffix",
     )
     e.add_argument("--out", type=Path, required=True, help="file to write")
+    e.add_argument(
+        "--allow-over-battery",
+        action="store_true",
+        help="write a sortie that needs more than the usable battery anyway (with a warning); "
+        "without it such an export is refused",
+    )
     e.set_defaults(handler=run_export)
 
 
+def _summary(scenario, out: Path) -> str:
+    sizes = scenario.cluster_sizes
+    if scenario.origin_latlon is None:
+        where = "metric-only (no lat/lon origin)"
+    else:
+        where = f"geo-referenced at origin {scenario.origin_latlon[0]:.6f}, {scenario.origin_latlon[1]:.6f}"
+    return (
+        f"{scenario.num_sensors} sensors, {scenario.num_clusters} clusters "
+        f"(sizes {sizes.min()}-{sizes.max()}), {where}; wrote {out}"
+    )
+
+
 def run_import(args: argparse.Namespace) -> int:
+    if args.split_regions:
+        scenarios = import_regions(
+            args.file,
+            num_clusters=args.clusters,
+            seed=args.seed,
+            balanced=args.balanced,
+            base_station=args.base,
+            flight_height_m=args.height,
+        )
+        outs = [args.out] if len(scenarios) == 1 else sortie_paths(args.out, len(scenarios))
+        for scenario, out in zip(scenarios, outs):
+            scenario.save(out)
+        for r, (scenario, out) in enumerate(zip(scenarios, outs), start=1):
+            prefix = f"region {r} of {len(scenarios)}: " if len(scenarios) > 1 else ""
+            print(prefix + _summary(scenario, out))
+        return 0
     scenario = import_sensors(
         args.file,
         num_clusters=args.clusters,
@@ -89,25 +142,28 @@ def run_import(args: argparse.Namespace) -> int:
         flight_height_m=args.height,
     )
     scenario.save(args.out)
-    sizes = scenario.cluster_sizes
-    if scenario.origin_latlon is None:
-        where = "metric-only (no lat/lon origin)"
-    else:
-        where = f"geo-referenced at origin {scenario.origin_latlon[0]:.6f}, {scenario.origin_latlon[1]:.6f}"
-    print(
-        f"{scenario.num_sensors} sensors, {scenario.num_clusters} clusters "
-        f"(sizes {sizes.min()}-{sizes.max()}), {where}; wrote {args.out}"
-    )
+    print(_summary(scenario, args.out))
     return 0
 
 
 def run_export(args: argparse.Namespace) -> int:
     fmt = format_for(args.out, args.format)
     result, scenario, uav = load_result(args.result)
-    write_export(args.out, fmt, result, scenario, uav)
-    route = route_from_result(result, scenario, uav)
+    written = write_export(args.out, fmt, result, scenario, uav, allow_over_battery=args.allow_over_battery)
+    routes = sorties_from_result(result, scenario, uav)
+    over = [r.sortie + 1 for r in routes if r.over_battery]
+    if over:
+        print(
+            f"warning: sortie(s) {', '.join(map(str, over))} need more than the usable battery "
+            f"({uav.usable_energy_j / 3600:.1f} Wh); written because of --allow-over-battery",
+            file=sys.stderr,
+        )
+    sinks = sum(len(r.nodes) for r in routes)
+    length = sum(r.flight_length_m for r in routes)
+    energy = sum(r.energy_j for r in routes)
+    names = ", ".join(str(p) for p in written)
     print(
-        f"{fmt}: {len(route.nodes)} sinks, {route.flight_length_m:.1f} m, {route.energy_j:.0f} J, "
-        f"h = {route.height_m:g} m; wrote {args.out}"
+        f"{fmt}: {sinks} sinks, {length:.1f} m, {energy:.0f} J, {battery_line(routes, uav)}, "
+        f"h = {routes[0].height_m:g} m; wrote {names}"
     )
     return 0

@@ -21,8 +21,12 @@ on WGS84 (tests/test_geo.py) at latitudes -33..70 degrees:
     10 km x 10 km             <= 3.9 m      <= 4e-7 relative, <= 1.7 mm
     20 km x 20 km             <= 14.5 m     <= 1.3e-6 relative, <= 1.6 cm
 
-The round trip lat/lon -> xy -> lat/lon is exact to about 3e-9 m (3e-14 degrees). The importers refuse
-points more than ``MAX_RADIUS_M`` = 100 km from the origin, where the distance error reaches ~1e-4.
+The round trip lat/lon -> xy -> lat/lon is exact to about 3e-9 m (3e-14 degrees). The frame is PROJ's
+ellipsoidal orthographic projection (``+proj=ortho +ellps=WGS84`` at the origin):
+tests/missions/test_regions.py checks both directions against pyproj to a micrometre, and
+``bench/bench_missions.py`` times both. The importers refuse points more than ``MAX_RADIUS_M`` = 100 km
+from the origin, where the distance error reaches ~1e-4 (``import --split-regions`` splits such a
+deployment into regions that each fit).
 
 Inputs and outputs are numpy arrays of any (broadcast) shape; angles are degrees, lengths metres.
 """

@@ -30,6 +30,7 @@ the Scenario is built only after the whole file has been read and checked.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -123,10 +124,8 @@ def _integer(raw: Any, label: str) -> int:
         raise ValueError(f"{label} is empty")
     value: int | None = raw if isinstance(raw, int) and not isinstance(raw, bool) else None
     if value is None and text:
-        try:
+        with contextlib.suppress(ValueError):
             value = int(raw.strip())
-        except ValueError:
-            pass
     if value is None:
         try:
             f = _number(raw, label)
@@ -405,6 +404,90 @@ def import_sensors(
     )
 
 
+def import_regions(
+    path: str | Path,
+    *,
+    num_clusters: int | None = None,
+    seed: int = 0,
+    balanced: bool = False,
+    base_station: Sequence[float] | None = None,
+    flight_height_m: float = 100.0,
+) -> list[Scenario]:
+    """``import_sensors``, split into regions when the deployment is wider than one local frame allows.
+
+    A geographic deployment with a sensor more than ``geo.MAX_RADIUS_M`` from the centroid is grouped into
+    the fewest regions R = 2, 3, ... (k-means on the sensors' Earth-centred coordinates, seeded by ``seed``;
+    whole clusters when the file gives them) such that every region lies within the limit of its own
+    centroid; each region becomes a scenario of its own (origin and base station at its centroid, named
+    ``<stem>-region<r>``) with ``num_clusters`` shared in proportion to its sensors (at least 2). Any other
+    deployment gives one scenario, exactly as ``import_sensors``.
+
+    Raises ``SensorImportError``: as ``import_sensors``; a ``base_station`` with a split (each region has its
+    own frame), or no split into regions of at least 2 sensors fits.
+    """
+    p = Path(path)
+    fmt = read_format(p)
+    text = _decode(p)
+    table = _read_csv(p, text) if fmt == "csv" else _read_geojson(p, text)
+    kwargs = dict(seed=seed, balanced=balanced, flight_height_m=flight_height_m)
+    coords = np.array(table.coords, dtype=float)
+    if table.geographic and len(coords):
+        origin = geo.geographic_centroid(coords[:, 0], coords[:, 1])
+        x, y = geo.to_local(coords[:, 0], coords[:, 1], origin)
+        wide = float(np.hypot(x, y).max()) > geo.MAX_RADIUS_M
+    else:
+        wide = False
+    if not wide:
+        return [_build(p, table, num_clusters=num_clusters, base_station=base_station, **kwargs)]
+    if base_station is not None:
+        raise SensorImportError(f"{p}: --base cannot be given when the deployment is split into regions")
+    regions = _regions(p, table, coords, seed)
+    n = len(coords)
+    out = []
+    for r, members in enumerate(regions, start=1):
+        sub = _Table(geographic=True)
+        for i in members:
+            _append(sub, table.coords[i], table.where[i], table.ids[i], table.clusters[i], table.volumes[i])
+        k = (
+            None
+            if num_clusters is None
+            else max(2, min(len(members), round(num_clusters * len(members) / n)))
+        )
+        out.append(_build(p, sub, num_clusters=k, base_station=None, name=f"{p.stem}-region{r}", **kwargs))
+    return out
+
+
+def _regions(p: Path, table: _Table, coords: np.ndarray, seed: int) -> list[np.ndarray]:
+    """Sensor indices of the fewest k-means regions each within ``geo.MAX_RADIUS_M`` of its centroid."""
+    ecef = geo.geodetic_to_ecef(coords[:, 0], coords[:, 1])
+    given = all(c is not None for c in table.clusters)
+    if given:  # group whole clusters by their mean position
+        labels_of = np.array(table.clusters)
+        units = sorted(set(table.clusters))
+        points = np.array([ecef[labels_of == c].mean(axis=0) for c in units])
+        members_of = [np.flatnonzero(labels_of == c) for c in units]
+    else:
+        points = ecef
+        members_of = [np.array([i]) for i in range(len(coords))]
+    for r in range(2, len(points) // 2 + 1):
+        labels = kmeans(points, r, np.random.default_rng(seed))
+        regions = [np.concatenate([members_of[u] for u in np.flatnonzero(labels == g)]) for g in range(r)]
+        if any(len(m) < 2 for m in regions):
+            continue
+        fits = True
+        for m in regions:
+            origin = geo.geographic_centroid(coords[m, 0], coords[m, 1])
+            x, y = geo.to_local(coords[m, 0], coords[m, 1], origin)
+            if float(np.hypot(x, y).max()) > geo.MAX_RADIUS_M:
+                fits = False
+                break
+        if fits:
+            return [np.sort(m) for m in regions]
+    raise SensorImportError(
+        f"{p}: no split into regions of at least 2 sensors fits within {geo.MAX_RADIUS_M / 1000:g} km each"
+    )
+
+
 def _plural(where: str) -> str:
     kind, _, number = where.partition(" ")
     return f"{kind}s {number}"
@@ -430,6 +513,7 @@ def _build(
     balanced: bool,
     base_station: Sequence[float] | None,
     flight_height_m: float,
+    name: str | None = None,
 ) -> Scenario:
     n = len(table.coords)
     coords = np.array(table.coords, dtype=float)
@@ -461,7 +545,7 @@ def _build(
             raise SensorImportError(
                 f"{p} {table.where[far]}: {radius[far] / 1000:.1f} km from the sensors' "
                 f"centroid; a local metric frame is accurate only within "
-                f"{geo.MAX_RADIUS_M / 1000:g} km (split the deployment)"
+                f"{geo.MAX_RADIUS_M / 1000:g} km (--split-regions writes one scenario per region)"
             )
         if base_from_file is not None:
             bx, by = geo.to_local(base_from_file[0], base_from_file[1], origin)
@@ -545,7 +629,7 @@ def _build(
             data_volume_bits=volumes,
             distance="euclidean",
             origin_latlon=origin,
-            name=p.stem,
+            name=p.stem if name is None else name,
         )
     except (ScenarioError, TypeError, ValueError) as e:
         raise SensorImportError(f"{p}: {e}") from None

@@ -298,7 +298,9 @@ def test_waypoints_csv(geo_scenario, metric_scenario):
         "lon",
         "alt_m",
         "hold_s",
+        "sortie",
     ]
+    assert {r["sortie"] for r in rows} == {"1"}
     assert [r["kind"] for r in rows] == ["base"] + ["sink"] * 5 + ["base"]
     assert [int(r["seq"]) for r in rows] == list(range(7))
     sinks = rows[1:-1]
