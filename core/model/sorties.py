@@ -123,7 +123,8 @@ def _paths(costs: _Costs, lo: int, hi: int, cost) -> tuple[np.ndarray, np.ndarra
     """Shortest paths from stop ``lo`` over the stops lo..hi-1, arc (i, j) = sortie i..j-1 at ``cost(i, j)``.
 
     Returns (best, prev): best[j - lo] is the least summed cost of serving stops lo..j-1 and prev[j - lo] the
-    start of its last sortie, for every j in lo..hi. Ties (equal to rounding) go to fewer sorties.
+    start of its last sortie, for every j in lo..hi. Ties (equal to rounding) go to fewer sorties. ``cost``
+    takes an array of starts and one end (numpy, one vector step per end).
     """
     n = hi - lo
     best = np.full(n + 1, np.inf)
@@ -131,13 +132,13 @@ def _paths(costs: _Costs, lo: int, hi: int, cost) -> tuple[np.ndarray, np.ndarra
     count = np.zeros(n + 1, dtype=np.int64)
     prev = np.zeros(n + 1, dtype=np.int64)
     for j in range(1, n + 1):
-        for i in range(j - 1, -1, -1):
-            if not costs.allowed(lo + i, lo + j):
-                continue
-            value = best[i] + cost(lo + i, lo + j)
-            tol = 1e-9 * max(1.0, abs(value))
-            if value < best[j] - tol or (abs(value - best[j]) <= tol and count[i] + 1 < count[j]):
-                best[j], prev[j], count[j] = value, i, count[i] + 1
+        starts = np.arange(lo, lo + j)
+        allowed = (starts == lo + j - 1) | (costs.energy(starts, lo + j) <= costs.limit)
+        values = np.where(allowed, best[:j] + cost(starts, lo + j), np.inf)
+        least = float(values.min())
+        ties = np.flatnonzero(values <= least + 1e-9 * max(1.0, abs(least)))
+        i = int(ties[np.argmin(count[ties])])
+        best[j], prev[j], count[j] = values[i], i, count[i] + 1
     return best, prev + lo
 
 
