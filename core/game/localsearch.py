@@ -118,7 +118,9 @@ def improve_order(head_distances: np.ndarray, order: np.ndarray, has_base: bool)
     return np.roll(cycle, -int(np.flatnonzero(cycle == order[0])[0]))
 
 
-def best_heads(scenario, order: np.ndarray, fixed: dict[int, int] | None = None) -> np.ndarray:
+def best_heads(
+    scenario, order: np.ndarray, fixed: dict[int, int] | None = None, candidates: np.ndarray | None = None
+) -> np.ndarray:
     """The exact best sink of every cluster for a fixed visiting order (a shortest path through the layers).
 
     With a base station the path runs base -> cluster order[0] -> ... -> order[-1] -> base. Without one the
@@ -126,10 +128,13 @@ def best_heads(scenario, order: np.ndarray, fixed: dict[int, int] | None = None)
     Cost: sum of n_i n_(i+1) per start, a few milliseconds for the shared instances.
 
     ``fixed`` (cluster -> node index) pins those clusters' sinks: their layer holds that one node.
+    ``candidates`` ((N,) bool, e.g. the radio-range mask) keeps every other layer to those nodes.
     """
     order = np.asarray(order, dtype=np.int64)
     d = scenario.distance_matrix
     members = scenario.members
+    if candidates is not None:
+        members = [m[candidates[m]] if candidates[m].any() else m for m in members]
     if fixed:
         members = list(members)
         for c, node in fixed.items():
@@ -182,18 +187,20 @@ def descend(
     order: np.ndarray,
     fixed_heads: bool = False,
     fixed: dict[int, int] | None = None,
+    candidates: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Alternate the two best replies (order by ``improve_order``, sinks by ``best_heads``) to a fixed point.
 
     Returns (heads, order, tour length), never longer than the route given. ``fixed_heads``: order only;
     ``fixed`` (cluster -> node index): those sinks stay, the others are chosen (``heads`` should hold them).
+    ``candidates`` ((N,) bool): sinks are chosen among these nodes only (``best_heads``).
     """
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
     length = scenario.tour_length(heads, order)
     while True:
         new_order = improve_order(scenario.head_distances(heads), order, scenario.has_base)
-        new_heads = heads if fixed_heads else best_heads(scenario, new_order, fixed)
+        new_heads = heads if fixed_heads else best_heads(scenario, new_order, fixed, candidates)
         new_length = scenario.tour_length(new_heads, new_order)
         if new_length >= length - EPS * max(1.0, abs(length)):
             return heads, order, length

@@ -12,10 +12,10 @@ PyVRP works on integer edge weights. "euc_2d" and integral "explicit" instances 
 "euclidean" instances (metres, floats) are scaled to integer millimetres. The reported ``tour_length`` is
 always recomputed with :meth:`Scenario.tour_length` in the instance's own convention.
 
-PyVRP's best route is then finished by ``core.game.localsearch.descend`` (2-opt/Or-opt on the order and the exact
-best sinks for it, alternated to a fixed point): on 39rat195 PyVRP stops at 859 (0.59 % above the optimum)
-with 10, 20 or 30 s and two seeds, and the descent takes it to 855 (0.12 %). ``pyvrp_tour_length`` keeps
-PyVRP's own figure.
+PyVRP's best route is then finished by ``core.game.localsearch.descend`` (2-opt/Or-opt on the order and the
+exact best sinks for it, alternated to a fixed point): on 39rat195 PyVRP stops at 859 (0.59 % above the
+optimum) with 10, 20 or 30 s and two seeds, and the descent takes it to 855 (0.12 %).
+``pyvrp_tour_length`` keeps PyVRP's own figure.
 """
 
 from __future__ import annotations
@@ -78,6 +78,7 @@ def solve_reference(
     heads_allowed: np.ndarray | None = None,
     time_limit_s: float = 10.0,
     seed: int = 0,
+    candidates: np.ndarray | None = None,
 ) -> ReferenceResult:
     """Solve the scenario's GTSP (or, with ``heads_allowed``, the TSP through fixed heads) with PyVRP.
 
@@ -87,18 +88,30 @@ def solve_reference(
             problem is a plain TSP through them (e.g. "central sinks, optimal order").
         time_limit_s: PyVRP's search budget (s); model building comes on top.
         seed: seed of PyVRP's random number stream.
+        candidates: optional (N,) bool mask of the nodes that may be sinks (the radio-range candidates,
+            ``core.model.radio.sink_candidates``): each cluster's group holds only these; the descent keeps
+            to them too. Ignored with ``heads_allowed``.
 
     Returns:
         The best tour found; see :class:`ReferenceResult`.
 
     Raises:
-        ValueError: ``heads_allowed`` is not K node indices, one in each cluster, or the time limit is not > 0.
+        ValueError: ``heads_allowed`` is not K node indices, one in each cluster; a cluster has no candidate;
+            the time limit is not > 0.
         RuntimeError: PyVRP's best solution is infeasible or does not form one tour through every cluster.
     """
     start = time.perf_counter()
     if not (isinstance(time_limit_s, (int, float)) and np.isfinite(time_limit_s) and time_limit_s > 0):
         raise ValueError(f"time_limit_s must be a finite number > 0, got {time_limit_s!r}")
+    mask = None if candidates is None or heads_allowed is not None else np.asarray(candidates, dtype=bool)
     candidates = _candidates(scenario, heads_allowed)
+    if mask is not None:
+        if mask.shape != (scenario.num_sensors,):
+            raise ValueError(f"candidates must be a mask of {scenario.num_sensors} nodes, got {mask.shape}")
+        candidates = [c[mask[c]] for c in candidates]
+        empty = [k for k, c in enumerate(candidates) if not len(c)]
+        if empty:
+            raise ValueError(f"cluster {int(scenario.cluster_ids[empty[0]])} has no sink candidate")
     weights, scale = integer_weights(scenario)
 
     model = pyvrp.Model()
@@ -137,7 +150,10 @@ def solve_reference(
     )
     heads, order, solver_distance = _tour(scenario, result, location_node, len(depot_nodes), depot_cluster)
     pyvrp_length = scenario.tour_length(heads, order)
-    heads, order, length = descend(scenario, heads, order, fixed_heads=heads_allowed is not None)
+    if mask is None:
+        heads, order, length = descend(scenario, heads, order, fixed_heads=heads_allowed is not None)
+    else:
+        heads, order, length = descend(scenario, heads, order, candidates=mask)
     return ReferenceResult(
         heads=heads,
         order=order,
@@ -192,7 +208,8 @@ def _tour(
     if not best.is_feasible() or not best.is_complete() or len(routes) != 1:
         raise RuntimeError(
             f"PyVRP returned no feasible single tour for {scenario.name!r}: feasible={best.is_feasible()}, "
-            f"complete={best.is_complete()}, routes={len(routes)}, missing groups={best.num_missing_groups()}, "
+            f"complete={best.is_complete()}, routes={len(routes)}, "
+            f"missing groups={best.num_missing_groups()}, "
             f"missing clients={best.num_missing_clients()}"
         )
     route = routes[0]
