@@ -17,10 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from core.algorithms import GAME_ALGORITHMS, algorithm
 from core.model.params import GameParams
-
-DASHBOARD_ALGORITHMS = {"gf-dueling": "G-F Dueling", "gf-dqn": "G-F DQN"}
-"""The game's two variants (names as core.game.game.ALGORITHMS spells them, labels as the paper's)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,9 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--scenario-seed", type=int, default=0, help="seed of the generated default scenario")
     parser.add_argument(
         "--algo",
-        choices=DASHBOARD_ALGORITHMS,
-        default="gf-dueling",
-        help="; ".join(f"{a}: {label}" for a, label in DASHBOARD_ALGORITHMS.items()),
+        choices=GAME_ALGORITHMS,
+        default=GAME_ALGORITHMS[0],
+        help="; ".join(f"{a}: {algorithm(a).label}" for a in GAME_ALGORITHMS),
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the game (networks, exploration)")
     parser.add_argument(
@@ -125,18 +123,14 @@ def main(argv: list[str] | None = None) -> int:
             token = check_token(token)
         resume = None
         if args.resume:
-            from core.runs.recorder import run_info
+            from core.runs.recorder import resumable_run
 
-            info = run_info(args.resume)  # RunError (a ValueError) in one line
-            if not info.resumable:
-                why = "it has no checkpoint" if info.checkpoint_epoch is None else f"it is {info.status}"
-                raise ValueError(f"--resume {args.resume}: cannot resume, {why}")
-            resume = info.path
+            resume = resumable_run(args.resume, label=f"--resume {args.resume}").path  # RunError in one line
         scenario = None
         if args.scenario:
-            from dashboard.app import load_scenario_file
+            from core.solve import load_instance
 
-            scenario = load_scenario_file(args.scenario)
+            scenario = load_instance(args.scenario)
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -177,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     if resume is not None:
         print(f"resuming {resume}" + (" (press Start)" if args.no_train else ""))
     else:
-        label = DASHBOARD_ALGORITHMS[args.algo]
+        label = algorithm(args.algo).label
         print(
             f"{scenario_summary(app.settings.scenario)}; {label}, seed {args.seed}, "
             f"{args.epochs} NOP epochs" + (" (press Start)" if args.no_train else "")

@@ -81,9 +81,9 @@ def part_paper(seeds: int, ref_time: float, algo: str) -> None:
     gaps, walls, rates = [], [], []
     for seed in range(seeds):
         s = paper_scenario(seed)
-        gf = solve(s, algo, seed, game=GAME)
-        base = solve(s, "dueling", seed, game=GAME)
-        ref_doc = solve(s, "reference", seed, time_limit_s=ref_time)
+        gf = solve(s, algo, seed, game=GAME).to_dict()
+        base = solve(s, "dueling", seed, game=GAME).to_dict()
+        ref_doc = solve(s, "reference", seed, time_limit_s=ref_time).to_dict()
         gap = (gf["tour_length"] / ref_doc["tour_length"] - 1) * 100
         rate = gf["env_steps"] / gf["train_wall_s"]
         gaps.append(gap)
@@ -136,7 +136,7 @@ def part_gtsplib(ref_time: float, algo: str, lo: int, hi: int) -> None:
         if not lo <= s.num_sensors <= hi:
             continue
         opt = KNOWN_OPTIMA[s.name]
-        gf = solve(s, algo, 0, game=GAME)
+        gf = solve(s, algo, 0, game=GAME).to_dict()
         ref = solve_reference(s, time_limit_s=ref_time, seed=0)
         gap = (gf["tour_length"] / opt - 1) * 100
         ref_gap = (ref.tour_length / opt - 1) * 100
@@ -172,7 +172,7 @@ def part_unseen(ref_time: float, algo: str, seeds: int) -> None:
     for seed in range(seeds):
         for clusters, mixed in ((20, False), (25, True), (30, False), (30, True)):
             s = wsn_instance(seed, clusters, mixed)
-            gf = solve(s, algo, seed, game=GAME)
+            gf = solve(s, algo, seed, game=GAME).to_dict()
             ref = solve_reference(s, time_limit_s=ref_time, seed=seed)
             gap = (gf["tour_length"] / ref.tour_length - 1) * 100
             gaps.append(gap)
@@ -202,7 +202,7 @@ def part_reward(ref_time: float, algo: str, seeds: int) -> None:
         s = paper_scenario(seed)
         ref = solve_reference(s, time_limit_s=ref_time, seed=seed)
         for reward in gaps:
-            doc = solve(s, algo, seed, game=dataclasses.replace(GAME, nop_reward=reward))
+            doc = solve(s, algo, seed, game=dataclasses.replace(GAME, nop_reward=reward)).to_dict()
             gap = (doc["tour_length"] / ref.tour_length - 1) * 100
             gaps[reward].append(gap)
             print(

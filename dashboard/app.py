@@ -27,9 +27,13 @@ import numpy as np
 import viser
 
 from core.game.events import Command, Resume, SetFlightHeight, Snapshot
+from core.missions.exporters import render
+from core.missions.importers import import_sensors
 from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
-from core.runs.recorder import RunError, RunInfo, list_runs, run_info
+from core.results import RouteResult
+from core.runs.recorder import RunInfo, list_runs, resumable_run
+from core.solve import load_instance
 from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker
 from dashboard.panel import ControlPanel, PanelConfig
@@ -37,7 +41,6 @@ from dashboard.scene_view import SceneView, ViewOptions
 from dashboard.training import GameSettings, TrainingThread
 
 LOCALHOST = "127.0.0.1"
-EXPORT_SUFFIX = {"plan": "plan", "geojson": "geojson", "csv": "csv"}
 
 
 @dataclass(frozen=True)
@@ -99,20 +102,6 @@ class LocalViserServer(viser.ViserServer):
 
     def disconnect_share_url(self) -> None:
         return None
-
-
-def load_scenario_file(path: str | Path) -> Scenario:
-    """A scenario JSON (the core's format) or a GTSPLIB file (``.gtsp``); raises ValueError in one line."""
-    p = Path(path)
-    if p.suffix.lower() in (".gtsp", ".tsp"):
-        try:
-            from core.model.gtsplib import read_gtsp
-        except ImportError:
-            raise ValueError(
-                "reading GTSPLIB files needs core.model.gtsplib, which this checkout lacks"
-            ) from None
-        return read_gtsp(p)
-    return Scenario.load(p)
 
 
 class DashboardApp:
@@ -207,10 +196,7 @@ class DashboardApp:
         The run is checked first; one that cannot be resumed raises ``ValueError`` (``RunError``) in one
         line and the current game is untouched.
         """
-        info = run_info(run_dir)
-        if not info.resumable:
-            why = "it has no checkpoint" if info.checkpoint_epoch is None else f"it is {info.status}"
-            raise RunError(f"{info.name}: cannot resume, {why}")
+        info = resumable_run(run_dir)
         self.trainer.reset(dataclasses.replace(self.settings, resume_from=info.path), autostart=True)
         return info
 
@@ -263,7 +249,7 @@ class DashboardApp:
             path = Path(tmp) / safe
             path.write_bytes(content)
             try:
-                scenario = load_scenario_file(path)
+                scenario = load_instance(str(path))
             except (ValueError, OSError) as e:
                 raise ValueError(str(e).replace(f"{tmp}/", "")) from None
         self.use_scenario(scenario)
@@ -271,12 +257,6 @@ class DashboardApp:
 
     def load_sensors_bytes(self, name: str, content: bytes, num_clusters: int, seed: int = 0) -> Scenario:
         """Sensor positions (CSV / GeoJSON) uploaded from the browser, clustered by k-means if needed."""
-        try:
-            from core.missions.importers import import_sensors
-        except ImportError:
-            raise ValueError(
-                "loading sensor files needs core.missions.importers, which this checkout lacks"
-            ) from None
         safe = Path(name).name or "sensors.csv"
         h = self.settings.scenario.flight_height_m
         with tempfile.TemporaryDirectory(prefix="dashboard-upload-") as tmp:
@@ -294,40 +274,20 @@ class DashboardApp:
         self.use_scenario(scenario)
         return scenario
 
-    def result_document(self) -> dict:
-        """The game's best route as the solver's result document (``core.missions.exporters`` reads it)."""
+    def result(self) -> RouteResult:
+        """The game's best route as the solver's result (``core.missions.exporters`` reads its document)."""
         snap = self.trainer.latest
         if snap is None:
             raise ValueError("no route yet")
-        s = snap.scenario
-        heads, order = snap.best_heads, snap.best_order
-        return {
-            "instance": s.name,
-            "algo": snap.algo,
-            "seed": self.trainer.settings.seed,
-            "heads": [int(s.node_ids[h]) for h in heads],
-            "cluster_ids": [int(c) for c in s.cluster_ids],
-            "tour": [int(s.node_ids[heads[c]]) for c in order],
-            "tour_length": float(snap.best_tour_length),
-            "flight_length_m": float(s.flight_length(heads, order)),
-            "energy_j": float(snap.best_energy_j),
-            "epochs": int(snap.epoch),
-            "equilibrium": bool(snap.equilibrium),
-            "uav": dataclasses.asdict(snap.uav),
-            "scenario": s.to_dict() if s.distance != "explicit" else None,
-        }
+        return RouteResult.from_snapshot(snap)
 
     def export_plan(self, fmt: str) -> tuple[str, bytes]:
         """(file name, bytes) of the best route in ``fmt`` ("plan", "geojson" or "csv")."""
-        try:
-            from core.missions.exporters import render
-        except ImportError:
-            raise ValueError("exporting needs core.missions.exporters, which this checkout lacks") from None
-        result = self.result_document()
+        result = self.result()
         snap = self.trainer.latest
-        text = render(fmt, result, snap.scenario, snap.uav)
+        text = render(fmt, result.to_dict(), snap.scenario, snap.uav)
         stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in snap.scenario.name)
-        return f"{stem}-{snap.algo}.{EXPORT_SUFFIX[fmt]}", text.encode("utf-8")
+        return f"{stem}-{snap.algo}.{fmt}", text.encode("utf-8")
 
     # ------------------------------------------------------------------ drawing loop
 
@@ -423,6 +383,5 @@ __all__ = [
     "DashboardApp",
     "DashboardConfig",
     "LocalViserServer",
-    "load_scenario_file",
     "scenario_summary",
 ]

@@ -11,9 +11,10 @@ from datetime import datetime
 
 from core.cli.args import positive_float, positive_int
 from core.cli.solve import ProgressBar
+from core.results import RouteResult
 from core.runs.atomic import write_text_atomic
 from core.runs.recorder import list_runs, resume_run
-from core.solve import game_document, torch_threads
+from core.solve import torch_threads
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -68,8 +69,8 @@ def _resume(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    doc = game_document(game, instance=recorder.config.get("instance", ""))
-    doc["run_dir"] = str(recorder.run_dir)
+    result = RouteResult.from_game(game, instance=recorder.config.get("instance", ""))
+    doc = result.with_run(run_dir=str(recorder.run_dir)).to_dict()
     if args.out:
         write_text_atomic(args.out, json.dumps(doc, indent=1))
     status = recorder.config["status"]

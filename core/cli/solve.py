@@ -1,4 +1,4 @@
-"""``python -m core solve INSTANCE --algo ... --seed N --out result.json``: the command-line face of ``core.solve``."""
+"""``python -m core solve INSTANCE --algo ... --seed N --out result.json``: the CLI face of ``core.solve``."""
 
 from __future__ import annotations
 
@@ -7,11 +7,12 @@ import dataclasses
 import json
 import sys
 
+from core.algorithms import ALGORITHMS, algorithm
 from core.cli.args import positive_float, positive_int
 from core.game.events import Snapshot
 from core.model.params import GameParams
 from core.runs.atomic import write_text_atomic
-from core.solve import ALGORITHM_CHOICES, load_instance, solve, torch_threads
+from core.solve import load_instance, solve, torch_threads
 
 
 class ProgressBar:
@@ -48,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--algo",
         required=True,
-        choices=ALGORITHM_CHOICES,
+        choices=tuple(ALGORITHMS),
         help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
         "(the paper's baselines); reference: PyVRP near-optimal route",
     )
@@ -124,7 +125,7 @@ def _run(args: argparse.Namespace) -> int:
     if changes:
         game = dataclasses.replace(game, **changes)
     bar = None
-    if args.algo != "reference" and not args.quiet and sys.stderr.isatty():
+    if algorithm(args.algo).is_rl and not args.quiet and sys.stderr.isatty():
         bar = ProgressBar(args.epochs or game.nop_epochs, args.algo)
     try:
         doc = solve(
@@ -141,7 +142,7 @@ def _run(args: argparse.Namespace) -> int:
             keep_history=args.history,
             run_dir=args.run_dir,
             checkpoint_every=args.checkpoint_every,
-        )
+        ).to_dict()
     finally:
         if bar is not None:
             bar.close()

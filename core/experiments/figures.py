@@ -20,13 +20,18 @@ import numpy as np
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from core.algorithms import algorithm
 from core.experiments.protocol import TableProtocol
 from core.experiments.tables import ENERGY_UNIT, ReferenceSummary, ScalingRow, nop_energies
-from core.game.game import ALGORITHM_LABELS
 from core.runs.atomic import write_text_atomic
 
 MAX_POINTS = 1000
-COLOURS = {"dqn": "#d62728", "dueling": "#d62728", "gf-dqn": "#1f77b4", "gf-dueling": "#1f77b4"}
+GAME_COLOUR, BASELINE_COLOUR = "#1f77b4", "#d62728"
+"""The game framework's curves in blue, the central-sink baselines' in red."""
+
+
+def curve_colour(algo: str) -> str:
+    return GAME_COLOUR if algorithm(algo).plays_chp else BASELINE_COLOUR
 
 
 @dataclass(frozen=True)
@@ -133,7 +138,7 @@ def comparison_figure(
             curve = epoch_curve(runs)
             if curve is None:
                 continue
-            colour, label, first = COLOURS[algo], ALGORITHM_LABELS[algo], col == 1
+            colour, label, first = curve_colour(algo), algorithm(algo).label, col == 1
             x = curve.epoch
             if curve.seeds > 1:
                 _band(fig, x, curve.route_mean, curve.route_std, colour, 0.08, label, col)
@@ -206,7 +211,7 @@ def scaling_figure(rows: Sequence[ScalingRow]) -> go.Figure:
     for algo in dict.fromkeys(r.algo for r in rows):
         sel = [r for r in rows if r.algo == algo]
         k = [r.num_clusters for r in sel]
-        colour, label = COLOURS.get(algo), ALGORITHM_LABELS[algo]
+        colour, label = curve_colour(algo), algorithm(algo).label
         fig.add_trace(
             go.Scatter(
                 x=k,

@@ -9,8 +9,8 @@ the paper's 20-cluster instances it does well inside the default 10 s.)
 The key of a job names it readably and ends in a digest of everything that defines it, defaults included:
 the scenario parameters, the game parameters (the NOP epoch budget among them), the UAV, the learning
 rates, the agents' Table 1 settings as the code resolves them now, and a fingerprint of the source of the
-modules that compute a result (``code_fingerprint``). Changing ``--epochs``, a default in ``core.model.params`` or
-the learners' code gives new keys, so a stale result is never reused.
+modules that compute a result (``code_fingerprint``). Changing ``--epochs``, a default in
+``core.model.params`` or the learners' code gives new keys, so a stale result is never reused.
 """
 
 from __future__ import annotations
@@ -27,8 +27,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from core.game.game import ALGORITHM_LABELS, ALGORITHMS
-from core.model.params import GameParams, ScenarioParams, UavParams, chp_defaults, nop_defaults
+from core.algorithms import algorithm
+from core.model.params import GameParams, ScenarioParams, UavParams, chp_defaults
 from core.model.scenario import Scenario, generate_scenario, paper_scenario
 
 JOB_FORMAT_VERSION = 1
@@ -50,6 +50,8 @@ COMPUTING_MODULES = (
     "game/events.py",
     "game/localsearch.py",
     "game/reference.py",
+    "algorithms.py",
+    "results.py",
     "solve.py",
 )
 """The ``core`` modules whose source decides a job's result (paths under ``core/``): editing one gives every
@@ -118,7 +120,7 @@ class JobSpec:
     seed: int
     """Run seed (the game's random choices; PyVRP's seed for a reference job)."""
     algo: str = "reference"
-    """One of ``core.game.game.ALGORITHMS`` for a training run."""
+    """One of ``core.algorithms.RL_ALGORITHMS`` for a training run."""
     learning_rate_nop: float | None = None
     learning_rate_chp: float | None = None
     game: GameParams | None = None
@@ -129,8 +131,7 @@ class JobSpec:
 
     def __post_init__(self) -> None:
         if self.kind == "train":
-            if self.algo not in ALGORITHMS:
-                raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {self.algo!r}")
+            algorithm(self.algo, rl=True)  # raises for an unknown name
             if self.game is None or self.learning_rate_nop is None:
                 raise ValueError("a training job needs game parameters and a NOP learning rate")
         elif self.kind == "reference":
@@ -149,7 +150,8 @@ class JobSpec:
         """A short human label for progress lines."""
         if self.kind == "reference":
             return f"reference {self.instance.label}"
-        return f"{ALGORITHM_LABELS[self.algo]} lr {self.learning_rate_nop:g} {self.instance.label} seed {self.seed}"
+        label = algorithm(self.algo).label
+        return f"{label} lr {self.learning_rate_nop:g} {self.instance.label} seed {self.seed}"
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as JSON data (stored with every result)."""
@@ -182,10 +184,10 @@ class JobSpec:
     def _key_material(self) -> dict[str, Any]:
         material = {"format": JOB_FORMAT_VERSION, "code": code_fingerprint(), **self.to_dict()}
         if self.kind == "train":
-            dueling = ALGORITHMS[self.algo][1]
+            spec = algorithm(self.algo)
             material["agents"] = {
-                "chp": dataclasses.asdict(chp_defaults(dueling)),
-                "nop": dataclasses.asdict(nop_defaults(dueling)),
+                "chp": dataclasses.asdict(chp_defaults(spec.dueling)),
+                "nop": dataclasses.asdict(spec.nop_defaults()),
             }
         return material
 
@@ -207,7 +209,7 @@ class JobSpec:
         """Rough relative cost, for starting the longest jobs first (G-F runs train the CHP too)."""
         if self.kind == "reference":
             return 1
-        return 2 if ALGORITHMS[self.algo][0] else 0
+        return 2 if algorithm(self.algo).plays_chp else 0
 
 
 # ---------------------------------------------------------------------------------------------- tables 2-3
@@ -269,9 +271,9 @@ def train_job(
     uav: UavParams,
 ) -> JobSpec:
     """A training job with every default resolved (learning rates from Table 1 unless given)."""
-    dueling = ALGORITHMS[algo][1]
-    lr_nop = nop_defaults(dueling).learning_rate if learning_rate_nop is None else float(learning_rate_nop)
-    lr_chp = chp_defaults(dueling).learning_rate if ALGORITHMS[algo][0] else None
+    spec = algorithm(algo, rl=True)
+    lr_nop = spec.nop_defaults().learning_rate if learning_rate_nop is None else float(learning_rate_nop)
+    lr_chp = spec.chp_defaults().learning_rate if spec.plays_chp else None
     return JobSpec("train", instance, seed, algo, lr_nop, lr_chp, game, uav)
 
 

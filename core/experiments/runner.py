@@ -34,7 +34,7 @@ Execute = Callable[[JobSpec], dict[str, Any]]
 def execute_job(spec: JobSpec) -> dict[str, Any]:
     """Run one job in this process (torch on one thread) and return its result document.
 
-    A training job returns ``core.solve.solve``'s document with the history. A reference job returns
+    A training job returns ``core.solve.solve``'s result document with the history. A reference job returns
     ``{"kind": "reference", "instance", "seed", "reference": {...}, "central": {...}}`` where each part has
     ``tour_length``, ``energy_j``, ``heads`` and ``order`` (ids as in the solve document), ``iterations`` and
     ``wall_s``: PyVRP's near-optimal GTSP tour and its tour through the central nodes.
@@ -44,7 +44,7 @@ def execute_job(spec: JobSpec) -> dict[str, Any]:
     torch_threads(1)
     scenario = spec.instance.build()
     if spec.kind == "train":
-        doc = solve(
+        result = solve(
             scenario,
             spec.algo,
             spec.seed,
@@ -55,18 +55,20 @@ def execute_job(spec: JobSpec) -> dict[str, Any]:
             lr_chp=spec.learning_rate_chp,
             keep_history=True,
         )
-        return {"kind": "train", **doc}
+        return {"kind": "train", **result.to_dict()}
 
-    from core.game.events import route_energy
     from core.game.reference import reference_for_central, solve_reference
+    from core.results import RouteResult
 
     def part(ref) -> dict[str, Any]:
-        ids = scenario.node_ids
+        r = RouteResult.from_route(
+            scenario, spec.uav, "reference", spec.seed, ref.heads, ref.order, ref.tour_length
+        )
         return {
-            "tour_length": float(ref.tour_length),
-            "energy_j": float(route_energy(scenario, spec.uav, ref.tour_length)),
-            "heads": [int(ids[h]) for h in ref.heads],
-            "order": [int(scenario.cluster_ids[c]) for c in ref.order],
+            "tour_length": r.tour_length,
+            "energy_j": r.energy_j,
+            "heads": list(r.heads),
+            "order": list(r.order),
             "iterations": int(ref.iterations),
             "wall_s": float(ref.wall_s),
         }

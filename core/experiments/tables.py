@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from core.algorithms import algorithm
 from core.experiments.protocol import TableProtocol
 from core.game.events import route_energy
-from core.game.game import ALGORITHM_LABELS
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 
@@ -248,7 +248,7 @@ def comparison_rows(
 
 def comparison_markdown(protocol: TableProtocol, rows: Sequence[ComparisonRow], *, note: str = "") -> str:
     """The table as Markdown: the paper's columns, then the reference columns, then the definitions."""
-    b, m = ALGORITHM_LABELS[protocol.baseline], ALGORITHM_LABELS[protocol.method]
+    b, m = algorithm(protocol.baseline).label, algorithm(protocol.method).label
     head = [
         "LR_NOP",
         f"Avg {b}",
@@ -487,7 +487,7 @@ def scaling_markdown(rows: Sequence[ScalingRow], *, note: str = "") -> str:
                     str(r.num_clusters),
                     str(r.num_sensors),
                     _fmt(r.area_km2, 1),
-                    ALGORITHM_LABELS[r.algo],
+                    algorithm(r.algo).label,
                     r.wall_s.format(1, 1),
                     r.steps_per_s.format(1, 0),
                     r.nop_epochs.format(1, 0),

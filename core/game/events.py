@@ -13,7 +13,7 @@ from typing import Literal
 import numpy as np
 
 from core.model.energy import total_energy
-from core.model.params import UavParams
+from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
 
 Partner = Literal["CHP", "NOP"]
@@ -141,7 +141,15 @@ class Snapshot:
     """Set when the last command was refused (bad value); the game goes on unchanged."""
     central_heads: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     equilibria: int = 0
-    """Nash equilibria reached so far (the game plays on from a perturbed copy after each, budget allowing)."""
+    """Nash equilibria reached so far (the game plays on from a perturbed copy of each, budget allowing)."""
+    seed: int = 0
+    """The game's seed."""
+    env_steps: int = 0
+    """Environment steps so far (both partners)."""
+    wall_s: float = 0.0
+    """Training time so far (s), pauses excluded."""
+    params: GameParams = field(default_factory=GameParams)
+    """The game's parameters."""
 
     def energy(self, tour_length: float | np.ndarray) -> float | np.ndarray:
         """E_total (J) of routes with these horizontal lengths, under the snapshot's UAV and height.

@@ -15,6 +15,7 @@ command that is applied before the next epoch; ``run()`` loops until done, honou
 
 from __future__ import annotations
 
+import contextlib
 import queue
 import threading
 import time
@@ -28,6 +29,7 @@ import torch
 from core.agents.chp import ClusterHeadProcessor
 from core.agents.nop import NavigationOrderEnv, NavigationOrderProcessor
 from core.agents.schedule import AnnealedEpsilon
+from core.algorithms import ALGORITHM_LABELS, algorithm  # noqa: F401 (dashboard/gui.py reads the labels here)
 from core.game.events import (
     Command,
     History,
@@ -46,17 +48,8 @@ from core.game.events import (
 )
 from core.game.localsearch import best_heads, double_bridge, improve_order
 from core.model.energy import flight_power
-from core.model.params import AgentParams, GameParams, UavParams, chp_defaults, nop_defaults
+from core.model.params import AgentParams, GameParams, UavParams, chp_defaults
 from core.model.scenario import Scenario
-
-ALGORITHMS = {
-    # name: (CHP plays, Dueling networks)
-    "gf-dqn": (True, False),
-    "gf-dueling": (True, True),
-    "dqn": (False, False),
-    "dueling": (False, True),
-}
-ALGORITHM_LABELS = {"gf-dqn": "G-F DQN", "gf-dueling": "G-F Dueling", "dqn": "DQN", "dueling": "Dueling"}
 
 Listener = Callable[[Snapshot], None]
 
@@ -92,7 +85,8 @@ class StackelbergGame:
 
     Args:
         scenario: the instance.
-        algo: one of ``ALGORITHMS`` ("gf-dqn", "gf-dueling", or the baselines "dqn", "dueling").
+        algo: one of ``core.algorithms.RL_ALGORITHMS`` ("gf-dqn", "gf-dueling", or the baselines "dqn",
+            "dueling").
         seed: seeds every random choice of this game (numpy Generator and the network initialisation).
         uav, game, chp, nop: parameters; ``chp``/``nop`` default to Table 1 for the algorithm.
         initial_order: the random visiting order the CHP starts from (default: drawn from the seed).
@@ -110,16 +104,15 @@ class StackelbergGame:
         nop: AgentParams | None = None,
         initial_order: np.ndarray | None = None,
     ) -> None:
-        if algo not in ALGORITHMS:
-            raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {algo!r}")
+        spec = algorithm(algo, rl=True)
         self.algo = algo
-        self.plays_chp, dueling = ALGORITHMS[algo]
+        self.plays_chp = spec.plays_chp
         self.scenario = scenario
         self.seed = seed
         self.uav = uav or UavParams()
         self.params = game or GameParams()
-        self.chp_params = chp or chp_defaults(dueling)
-        self.nop_params = nop or nop_defaults(dueling)
+        self.chp_params = chp or chp_defaults(spec.dueling)
+        self.nop_params = nop or spec.nop_defaults()
         self.rng = np.random.default_rng(seed)
         self._commands: queue.Queue[Command] = queue.Queue()
         self._listeners: list[Listener] = []
@@ -228,10 +221,8 @@ class StackelbergGame:
             if self.done:
                 break
             if self.paused:
-                try:
+                with contextlib.suppress(queue.Empty):
                     self._apply(self._commands.get(timeout=0.05))
-                except queue.Empty:
-                    pass
                 self._t0 = None  # time spent paused does not count as training time
                 continue
             self.step()
@@ -300,6 +291,10 @@ class StackelbergGame:
             notice=self.notice,
             central_heads=self.scenario.central_nodes.copy(),
             equilibria=self.equilibria,
+            seed=self.seed,
+            env_steps=self.env_steps,
+            wall_s=self._wall,
+            params=self.params,
         )
 
     def fail(self, message: str) -> None:
@@ -367,7 +362,7 @@ class StackelbergGame:
             self._begin_nop()
 
     def _nop_epoch(self) -> None:
-        """``nop_parallel_tours`` NOP epochs at once: that many tours flown in lockstep, then the greedy one."""
+        """``nop_parallel_tours`` NOP epochs at once: that many tours in lockstep, then the greedy tour."""
         s = self.scenario
         last_round = self.round == self.params.rounds - 1
         quota = (
@@ -497,7 +492,7 @@ class StackelbergGame:
             return self.nop, self.eps_nop
         if partner == "CHP":
             if self.chp is None:
-                raise ValueError(f"{ALGORITHM_LABELS[self.algo]} has no CHP")
+                raise ValueError(f"{algorithm(self.algo).label} has no CHP")
             return self.chp, self.eps_chp
         raise ValueError(f"partner must be 'CHP' or 'NOP', got {partner!r}")
 

@@ -1,6 +1,7 @@
 """Export a solved route for flight software and GIS: a QGroundControl .plan, GeoJSON, a waypoint CSV.
 
-A *result* is the JSON document the headless solver writes (``python -m core solve ... --out result.json``):
+A *result* is the JSON document of a ``core.results.RouteResult`` (what ``python -m core solve ... --out
+result.json`` writes; ``RouteResult.from_dict`` checks its fields):
 
     instance, algo, seed        what was solved, and how
     heads                       K node ids (``Scenario.node_ids``), one per cluster in the scenario's order
@@ -31,7 +32,6 @@ sink of the tour. The hold time at sink i is its cluster's data-collection time 
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
 import json
 from dataclasses import dataclass
@@ -46,6 +46,7 @@ from core.model.energy import total_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario, ScenarioError
 from core.model.sorties import split_route
+from core.results import RouteResult
 from core.runs.atomic import write_text_atomic
 
 EXPORT_FORMATS = ("plan", "geojson", "csv", "waypoints")
@@ -194,13 +195,10 @@ def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
         raise _fail(source, f"not valid JSON (line {e.lineno}: {e.msg})") from None
     except RecursionError:
         raise _fail(source, "not valid JSON (nested too deeply)") from None
-    if not isinstance(result, dict):
-        raise _fail(source, "a result must be a JSON object")
-    missing = [key for key in ("algo", "heads", "tour", "uav", "scenario") if key not in result]
-    if missing:
-        raise _fail(source, f"not a solver result: no '{missing[0]}'")
-    if not isinstance(result["algo"], str):
-        raise _fail(source, f"'algo' must be a string, got {json.dumps(result['algo'])[:40]}")
+    try:
+        typed = RouteResult.from_dict(result, source)  # every field of the document, typed
+    except ValueError as e:
+        raise ExportError(str(e)) from None
     if result["scenario"] is None:
         raise _fail(
             source,
@@ -210,23 +208,8 @@ def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
         scenario = Scenario.from_dict(result["scenario"], source=f"{source} scenario")
     except ScenarioError as e:
         raise ExportError(str(e)) from None
-    uav = uav_from_dict(result["uav"], source)
     check_result(result, scenario, source)
-    return result, scenario, uav
-
-
-def uav_from_dict(doc: Any, source: str = "result") -> UavParams:
-    """``UavParams`` from the result's ``uav`` object (missing fields take their defaults)."""
-    if not isinstance(doc, dict):
-        raise _fail(source, "'uav' must be an object of UavParams fields")
-    known = {f.name for f in dataclasses.fields(UavParams)}
-    unknown = sorted(set(doc) - known)
-    if unknown:
-        raise _fail(source, f"uav has an unknown field '{unknown[0]}'")
-    try:
-        return UavParams(**doc)
-    except (TypeError, ValueError) as e:
-        raise _fail(source, f"uav: {e}") from None
+    return result, scenario, typed.uav
 
 
 def _mission_route(

@@ -43,6 +43,7 @@ from core.game.events import HISTORY_FIELDS, HistoryView, Snapshot, route_energy
 from core.game.game import StackelbergGame
 from core.model.params import UavParams
 from core.model.scenario import Scenario
+from core.results import RouteResult
 from core.runs.atomic import write_text_atomic
 from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
 
@@ -87,10 +88,10 @@ class RunRecorder:
     """Writes a run folder while a game trains: subscribe it to the game (``create`` and ``resume_run`` do).
 
     As a listener it is cheap: it notes how far the history has grown and writes the new rows every
-    ``flush_interval_s`` (or ``flush_rows`` rows); every ``checkpoint_every`` epochs it copies the game's state
-    (between two epochs, so the copy is consistent; about a millisecond) and a writer thread serialises and
-    saves it; it closes itself when the game is done or fails. Call ``close`` if
-    ``run()`` returned for another reason (``max_epochs``, ``time_limit_s``), or use it as a context manager:
+    ``flush_interval_s`` (or ``flush_rows`` rows); every ``checkpoint_every`` epochs it copies the game's
+    state (between two epochs, so the copy is consistent; about a millisecond) and a writer thread
+    serialises and saves it; it closes itself when the game is done or fails. Call ``close`` if ``run()``
+    returned for another reason (``max_epochs``, ``time_limit_s``), or use it as a context manager:
     an exception marks the run ``failed`` (``KeyboardInterrupt``: ``stopped``). Use it from the training
     thread only.
     """
@@ -181,12 +182,23 @@ class RunRecorder:
             checkpoint_every=checkpoint_every,
             **options,
         )
-        recorder._take(game.history.view(), game.scenario, game.uav, game.best_length)  # trained before
-        recorder._best_dirty = True  # the starting route is the first best
-        recorder._write_config()  # at once: the folder is a run from now on
-        recorder.checkpoint()
+        recorder.catch_up(checkpoint=True)
         game.subscribe(recorder)
         return recorder
+
+    def catch_up(self, checkpoint: bool = False) -> None:
+        """Write what the folder lacks of the game now: the history rows it trained before (or that the file
+        lost), its best route (best.json may hold one found after the checkpoint), the config, and with
+        ``checkpoint`` a first checkpoint. A new or resumed recorder does this first."""
+        g = self.game
+        self._take(g.history.view(), g.scenario, g.uav, g.best_length)
+        self._best_dirty = True
+        if checkpoint:
+            self._write_config()  # at once: the folder is a run from now on
+            self.checkpoint()
+        else:
+            self.flush()
+            self._write_config()
 
     # ------------------------------------------------------------------ the listener
 
@@ -229,10 +241,8 @@ class RunRecorder:
             fd = self._file.fileno()
             self._writer.submit("history", lambda: os.fsync(fd))
         if self._best_dirty:
-            from core.solve import game_document
-
-            doc = game_document(self.game, instance=self.config["instance"])
-            doc["run"] = self.run_dir.name
+            result = RouteResult.from_game(self.game, instance=self.config["instance"])
+            doc = result.with_run(run=self.run_dir.name).to_dict()
             self._writer.submit("best", lambda: write_text_atomic(self.run_dir / BEST, json.dumps(doc)))
             self._best_written = float(self.game.best_length)
             self._best_dirty = False
@@ -419,10 +429,7 @@ def resume_run(
     except BaseException:
         _release_lock(lock)
         raise
-    recorder._best_dirty = True  # best.json may hold a route found after the checkpoint: match the game
-    recorder._take(game.history.view(), game.scenario, game.uav, game.best_length)  # rows the file lost
-    recorder.flush()
-    recorder._write_config()
+    recorder.catch_up()
     if done:
         recorder.close("finished", checkpoint=False)
     else:
@@ -506,6 +513,16 @@ class RunInfo:
     def resumable(self) -> bool:
         """A resume would train on: a checkpoint exists and the run neither finished nor is still running."""
         return self.checkpoint_epoch is not None and self.status in ("stopped", "failed", "interrupted")
+
+
+def resumable_run(run_dir: str | Path, label: str | None = None) -> RunInfo:
+    """``run_info`` of a run a resume would train on; else ``RunError`` naming it (``label``, default its
+    name) and why not."""
+    info = run_info(run_dir)
+    if not info.resumable:
+        why = "it has no checkpoint" if info.checkpoint_epoch is None else f"it is {info.status}"
+        raise RunError(f"{label or info.name}: cannot resume, {why}")
+    return info
 
 
 def list_runs(root: str | Path, limit: int | None = 10) -> list[RunInfo]:

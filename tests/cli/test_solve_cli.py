@@ -70,7 +70,7 @@ def test_gtsplib_ids_are_one_based(instances_dir, tmp_path):
 def test_identical_seeds_identical_results(tiny_scenario):
     a = solve(tiny_scenario, "gf-dqn", 3, epochs=64)
     b = solve(tiny_scenario, "gf-dqn", 3, epochs=64)
-    assert a["tour"] == b["tour"] and a["tour_length"] == b["tour_length"]
+    assert a.tour == b.tour and a.tour_length == b.tour_length
 
 
 @pytest.mark.parametrize(
@@ -95,12 +95,14 @@ def test_bad_options_one_line(args, word):
     "content,word",
     [
         (
-            "NAME : x\nTYPE : GTSP\nDIMENSION : 3\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : EUC_2D\nNODE_COORD_SECTION\n"
+            "NAME : x\nTYPE : GTSP\nDIMENSION : 3\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : EUC_2D\n"
+            "NODE_COORD_SECTION\n"
             "1 0 0\n2 1 nan\n3 2 2\nGTSP_SET_SECTION\n1 1 -1\n2 2 3 -1\nEOF\n",
             "",
         ),
         (
-            "NAME : x\nTYPE : GTSP\nDIMENSION : 3\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : EUC_2D\nNODE_COORD_SECTION\n"
+            "NAME : x\nTYPE : GTSP\nDIMENSION : 3\nGTSP_SETS : 2\nEDGE_WEIGHT_TYPE : EUC_2D\n"
+            "NODE_COORD_SECTION\n"
             "1 0 0\n2 1 1\n3 2 2\nGTSP_SET_SECTION\n1 1 2 -1\n2 2 3 -1\nEOF\n",
             "",
         ),

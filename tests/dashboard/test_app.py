@@ -311,7 +311,6 @@ def test_load_scenario_json_from_the_browser(app):
 
 
 def test_load_gtsp_file(app):
-    pytest.importorskip("core.model.gtsplib")
     text = "\n".join(
         [
             "NAME : tiny",
@@ -352,7 +351,6 @@ def test_bad_uploads_are_refused_with_a_message(app):
 
 
 def test_load_sensors_csv_clusters_them(app):
-    pytest.importorskip("core.missions.importers")
     rng = np.random.default_rng(1)
     pts = np.vstack([c + rng.normal(0, 30, (6, 2)) for c in ([0, 0], [1000, 0], [0, 1000], [1000, 1000])])
     csv = "x,y\n" + "\n".join(f"{x:.1f},{y:.1f}" for x, y in pts)
@@ -362,7 +360,9 @@ def test_load_sensors_csv_clusters_them(app):
 
 
 def test_export_plan_downloads_the_best_route(app):
-    pytest.importorskip("core.missions.exporters")
+    result = app.result().to_dict()  # the solver's document, training figures included
+    assert {"order", "wall_s", "equilibria", "env_steps"} <= set(result)
+    assert result["seed"] == app.trainer.settings.seed and result["algo"] == app.latest.algo
     name, data = app.export_plan("geojson")
     assert name.endswith(".geojson")
     doc = json.loads(data)

@@ -1,0 +1,74 @@
+"""The algorithms, listed once: every list of names, label and check in the code reads this registry.
+
+Four deep-RL algorithms (section 5.1 of the paper): the game framework with DQN or Dueling learners
+("gf-dqn", "gf-dueling": the CHP chooses the sinks and the NOP the order) and their baselines ("dqn",
+"dueling": the NOP alone, the sinks fixed to the central nodes); and "reference", PyVRP's near-optimal route
+for the same problem (``core.game.reference``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from core.model.params import AgentParams, chp_defaults, nop_defaults
+
+AlgorithmKind = Literal["rl", "reference"]
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    """One algorithm a solve, an experiment or the dashboard can run."""
+
+    name: str
+    """The name on the command line and in result documents ("gf-dueling")."""
+    label: str
+    """The name as the paper writes it ("G-F Dueling")."""
+    kind: AlgorithmKind
+    """"rl": a ``StackelbergGame`` trains; "reference": the classical PyVRP search."""
+    plays_chp: bool = False
+    """The CHP chooses the sinks (the game framework); False: the sinks stay the central nodes."""
+    dueling: bool = False
+    """Dueling networks (value + advantage) instead of plain DQN."""
+
+    @property
+    def is_rl(self) -> bool:
+        return self.kind == "rl"
+
+    def chp_defaults(self) -> AgentParams | None:
+        """Table 1's CHP agent for this algorithm (None: no CHP plays)."""
+        return chp_defaults(self.dueling) if self.plays_chp else None
+
+    def nop_defaults(self) -> AgentParams:
+        """Table 1's NOP agent for this algorithm."""
+        return nop_defaults(self.dueling)
+
+
+ALGORITHMS: dict[str, Algorithm] = {
+    a.name: a
+    for a in (
+        Algorithm("gf-dqn", "G-F DQN", "rl", plays_chp=True, dueling=False),
+        Algorithm("gf-dueling", "G-F Dueling", "rl", plays_chp=True, dueling=True),
+        Algorithm("dqn", "DQN", "rl", plays_chp=False, dueling=False),
+        Algorithm("dueling", "Dueling", "rl", plays_chp=False, dueling=True),
+        Algorithm("reference", "Reference (PyVRP)", "reference"),
+    )
+}
+"""Every algorithm by name, in the order the CLI lists them."""
+
+RL_ALGORITHMS = tuple(name for name, a in ALGORITHMS.items() if a.is_rl)
+"""The algorithms a ``StackelbergGame`` plays."""
+
+GAME_ALGORITHMS = ("gf-dueling", "gf-dqn")
+"""The game framework's two variants (the CHP plays), the default first: what the dashboard offers."""
+
+ALGORITHM_LABELS = {name: a.label for name, a in ALGORITHMS.items()}
+"""Name -> label, for tables and figures."""
+
+
+def algorithm(name: str, *, rl: bool = False) -> Algorithm:
+    """The registered algorithm ``name`` (``rl``: one a game plays); else ValueError in one line."""
+    names = RL_ALGORITHMS if rl else tuple(ALGORITHMS)
+    if name not in names:
+        raise ValueError(f"algo must be one of {', '.join(names)}, got {name!r}")
+    return ALGORITHMS[name]

@@ -1,0 +1,380 @@
+"""The result of one solve: a typed, frozen ``RouteResult`` and its JSON document.
+
+One route (a sink per cluster, visited in an order) with what found it. ``to_dict()`` is the document the
+CLI writes (``solve --out``), a recorded run keeps as ``best.json``, the experiments store and the exporters
+read; ``from_dict`` reads one back and names the first missing or ill-typed field in a one-line
+``ValueError``. Build one from a route (``from_route``), a game (``from_game``) or a snapshot of one
+(``from_snapshot``, what the dashboard exports).
+
+The document, in key order::
+
+    instance, algo, seed        what was solved, and how
+    heads                       K node ids (``Scenario.node_ids``), one per cluster in the scenario's order
+    cluster_ids                 the K cluster ids, in that order
+    order                       the cluster ids in visiting order
+    tour                        the heads' node ids in visiting order (closed implicitly; with a base
+                                station the UAV starts and ends at the base, which is not listed)
+    tour_length                 horizontal, in the instance's distance convention
+    flight_length_m, energy_j, wall_s, epochs
+    chp_epochs ... learning_rate_chp   the training figures (``Training``), for a game's result only
+    equilibrium                 a Nash equilibrium was reached (at least once)
+    run_dir, history            a recorded run's folder; the per-epoch history (both optional)
+    uav                         the ``UavParams`` fields
+    scenario                    the Scenario's ``to_dict()`` document (null for an explicit-distance instance)
+    run                         the run's name (``best.json`` of a recorded run only)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from core.algorithms import algorithm
+from core.game.events import Snapshot, route_energy
+from core.model.params import UavParams
+from core.model.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Training:
+    """How a game found its route (the figures a game's result carries besides the route)."""
+
+    chp_epochs: int
+    nop_epochs: int
+    rounds: int
+    equilibria: int
+    """Nash equilibria reached (more than one only when the game plays on from perturbed ones)."""
+    env_steps: int
+    train_wall_s: float
+    """Training time (s), pauses excluded."""
+    local_search: bool
+    restart_at_equilibrium: bool
+    learning_rate_nop: float
+    learning_rate_chp: float | None
+    """None: no CHP plays (the baselines)."""
+
+
+_TRAINING_TYPES = {
+    "chp_epochs": int,
+    "nop_epochs": int,
+    "rounds": int,
+    "equilibria": int,
+    "env_steps": int,
+    "train_wall_s": float,
+    "local_search": bool,
+    "restart_at_equilibrium": bool,
+    "learning_rate_nop": float,
+    "learning_rate_chp": (float, None),
+}
+
+
+@dataclass(frozen=True)
+class RouteResult:
+    """One route and what found it (see the module docstring for the document)."""
+
+    instance: str
+    algo: str
+    seed: int
+    heads: tuple[int, ...]
+    """Node ids of each cluster's sink, in the scenario's cluster order."""
+    cluster_ids: tuple[int, ...] | None
+    order: tuple[int, ...]
+    """Cluster ids in visiting order."""
+    tour: tuple[int, ...]
+    """The sinks' node ids in visiting order."""
+    tour_length: float
+    flight_length_m: float
+    energy_j: float
+    uav: UavParams
+    scenario: dict[str, Any] | None
+    """The scenario document (``Scenario.to_dict()``); None for an explicit-distance instance."""
+    wall_s: float = 0.0
+    epochs: int = 0
+    equilibrium: bool = False
+    training: Training | None = None
+    run_dir: str | None = None
+    history: dict[str, list[float]] | None = None
+    run: str | None = None
+
+    # ------------------------------------------------------------------ constructors
+
+    @classmethod
+    def from_route(
+        cls,
+        scenario: Scenario,
+        uav: UavParams,
+        algo: str,
+        seed: int,
+        heads: np.ndarray,
+        order: np.ndarray,
+        tour_length: float,
+        *,
+        instance: str = "",
+        wall_s: float = 0.0,
+        epochs: int = 0,
+        equilibrium: bool = False,
+        training: Training | None = None,
+    ) -> RouteResult:
+        """The result of a route: (K,) ``heads`` (node indices) visited in ``order`` (cluster indices)."""
+        ids, cids = scenario.node_ids, scenario.cluster_ids
+        heads = np.asarray(heads, dtype=np.int64)
+        order = np.asarray(order, dtype=np.int64)
+        return cls(
+            instance=instance or scenario.name,
+            algo=algo,
+            seed=int(seed),
+            heads=tuple(int(ids[h]) for h in heads),
+            cluster_ids=tuple(int(c) for c in cids),
+            order=tuple(int(cids[c]) for c in order),
+            tour=tuple(int(ids[h]) for h in heads[order]),
+            tour_length=float(tour_length),
+            flight_length_m=float(scenario.flight_length(heads, order)),
+            energy_j=float(route_energy(scenario, uav, tour_length)),
+            uav=uav,
+            scenario=None if scenario.distance == "explicit" else scenario.to_dict(),
+            wall_s=float(wall_s),
+            epochs=int(epochs),
+            equilibrium=bool(equilibrium),
+            training=training,
+        )
+
+    @classmethod
+    def from_game(cls, game, *, instance: str = "", wall_s: float | None = None) -> RouteResult:
+        """The best route a ``StackelbergGame`` has found so far (``wall_s``: default its training time)."""
+        res = game.result()
+        training = Training(
+            chp_epochs=res.chp_epochs,
+            nop_epochs=res.nop_epochs,
+            rounds=res.rounds,
+            equilibria=res.equilibria,
+            env_steps=res.env_steps,
+            train_wall_s=res.wall_s,
+            local_search=game.params.local_search,
+            restart_at_equilibrium=game.params.restart_at_equilibrium,
+            learning_rate_nop=game.nop.params.learning_rate,
+            learning_rate_chp=game.chp.params.learning_rate if game.chp is not None else None,
+        )
+        return cls.from_route(
+            game.scenario,
+            game.uav,
+            game.algo,
+            game.seed,
+            res.heads,
+            res.order,
+            res.tour_length,
+            instance=instance,
+            wall_s=res.wall_s if wall_s is None else wall_s,
+            epochs=res.epochs,
+            equilibrium=res.equilibrium,
+            training=training,
+        )
+
+    @classmethod
+    def from_snapshot(cls, snap: Snapshot, *, instance: str = "", wall_s: float | None = None) -> RouteResult:
+        """The best route of the game a ``Snapshot`` shows: what ``from_game`` gives for that game then."""
+        plays_chp = algorithm(snap.algo).plays_chp
+        training = Training(
+            chp_epochs=snap.chp_epochs,
+            nop_epochs=snap.nop_epochs,
+            rounds=snap.round + (0 if snap.done else 1),
+            equilibria=snap.equilibria,
+            env_steps=snap.env_steps,
+            train_wall_s=snap.wall_s,
+            local_search=snap.params.local_search,
+            restart_at_equilibrium=snap.params.restart_at_equilibrium,
+            learning_rate_nop=snap.learning_rate_nop,
+            learning_rate_chp=snap.learning_rate_chp if plays_chp else None,
+        )
+        return cls.from_route(
+            snap.scenario,
+            snap.uav,
+            snap.algo,
+            snap.seed,
+            snap.best_heads,
+            snap.best_order,
+            snap.best_tour_length,
+            instance=instance,
+            wall_s=snap.wall_s if wall_s is None else wall_s,
+            epochs=snap.epoch,
+            equilibrium=snap.equilibrium,
+            training=training,
+        )
+
+    def with_run(self, *, run_dir: str | None = None, run: str | None = None) -> RouteResult:
+        """This result marked as a recorded run's (``run_dir`` for solve, ``run`` for best.json)."""
+        return dataclasses.replace(self, run_dir=run_dir, run=run)
+
+    # ------------------------------------------------------------------ the document
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document (see the module docstring)."""
+        doc: dict[str, Any] = {
+            "instance": self.instance,
+            "algo": self.algo,
+            "seed": self.seed,
+            "heads": list(self.heads),
+        }
+        if self.cluster_ids is not None:
+            doc["cluster_ids"] = list(self.cluster_ids)
+        doc.update(
+            order=list(self.order),
+            tour=list(self.tour),
+            tour_length=self.tour_length,
+            flight_length_m=self.flight_length_m,
+            energy_j=self.energy_j,
+            wall_s=self.wall_s,
+            epochs=self.epochs,
+        )
+        if self.training is None:
+            doc["equilibrium"] = self.equilibrium
+        else:
+            t = dataclasses.asdict(self.training)
+            doc.update(
+                chp_epochs=t.pop("chp_epochs"),
+                nop_epochs=t.pop("nop_epochs"),
+                rounds=t.pop("rounds"),
+                equilibrium=self.equilibrium,
+                **t,
+            )
+        if self.run_dir is not None:
+            doc["run_dir"] = self.run_dir
+        if self.history is not None:
+            doc["history"] = self.history
+        doc["uav"] = dataclasses.asdict(self.uav)
+        doc["scenario"] = self.scenario
+        if self.run is not None:
+            doc["run"] = self.run
+        return doc
+
+    @classmethod
+    def from_dict(cls, doc: Any, source: str = "result") -> RouteResult:
+        """Read a result document. Raises ``ValueError`` in one line naming the first missing or bad field.
+
+        ``order`` may be missing (older documents): it is then read from ``tour`` and ``heads``. Whether the
+        route fits its scenario is the reader's check (``core.missions.exporters.check_result``).
+        """
+        if not isinstance(doc, dict):
+            raise ValueError(f"{source}: a result must be a JSON object")
+        missing = [key for key in _REQUIRED if key not in doc]
+        if missing:
+            raise ValueError(f"{source}: not a solver result: no '{missing[0]}'")
+        get = _Reader(doc, source)
+        heads = get.ids("heads")
+        tour = get.ids("tour")
+        cluster_ids = get.ids("cluster_ids", optional=True)
+        if "order" in doc:
+            order = get.ids("order")
+        elif cluster_ids is not None and len(heads) == len(cluster_ids) and set(tour) <= set(heads):
+            by_head = dict(zip(heads, cluster_ids))
+            order = tuple(by_head[h] for h in tour)
+        else:
+            order = ()
+        training = None
+        if any(key in doc for key in _TRAINING_TYPES):
+            training = Training(**{key: get.value(key, kind) for key, kind in _TRAINING_TYPES.items()})
+        scenario = doc["scenario"]
+        if scenario is not None and not isinstance(scenario, dict):
+            raise ValueError(f"{source}: 'scenario' must be an object or null, got {_show(scenario)}")
+        history = doc.get("history")
+        if history is not None and not isinstance(history, dict):
+            raise ValueError(f"{source}: 'history' must be an object of columns, got {_show(history)}")
+        return cls(
+            instance=get.value("instance", str),
+            algo=get.value("algo", str),
+            seed=get.value("seed", int),
+            heads=heads,
+            cluster_ids=cluster_ids,
+            order=order,
+            tour=tour,
+            tour_length=get.value("tour_length", float),
+            flight_length_m=get.value("flight_length_m", float),
+            energy_j=get.value("energy_j", float),
+            uav=uav_from_dict(doc["uav"], source),
+            scenario=scenario,
+            wall_s=get.value("wall_s", float, 0.0),
+            epochs=get.value("epochs", int, 0),
+            equilibrium=get.value("equilibrium", bool, False),
+            training=training,
+            run_dir=get.value("run_dir", (str, None), None),
+            history=history,
+            run=get.value("run", (str, None), None),
+        )
+
+
+_REQUIRED = (
+    "instance",
+    "algo",
+    "seed",
+    "heads",
+    "tour",
+    "tour_length",
+    "flight_length_m",
+    "energy_j",
+    "uav",
+    "scenario",
+)
+_MISSING = object()
+
+
+def uav_from_dict(doc: Any, source: str = "result") -> UavParams:
+    """``UavParams`` from a result's ``uav`` object (missing fields take their defaults)."""
+    if not isinstance(doc, dict):
+        raise ValueError(f"{source}: 'uav' must be an object of UavParams fields")
+    known = {f.name for f in dataclasses.fields(UavParams)}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise ValueError(f"{source}: uav has an unknown field '{unknown[0]}'")
+    try:
+        return UavParams(**doc)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{source}: uav: {e}") from None
+
+
+def _show(value: Any) -> str:
+    try:
+        return json.dumps(value)[:60]
+    except (TypeError, ValueError):
+        return repr(value)[:60]
+
+
+class _Reader:
+    """Typed access to a document's fields, each failure a one-line ``ValueError`` naming the field."""
+
+    def __init__(self, doc: dict, source: str) -> None:
+        self.doc, self.source = doc, source
+
+    def value(self, key: str, kind: Any, default: Any = _MISSING) -> Any:
+        if key not in self.doc:
+            if default is _MISSING:
+                raise ValueError(f"{self.source}: not a solver result: no '{key}'")
+            return default
+        v = self.doc[key]
+        kinds = kind if isinstance(kind, tuple) else (kind,)
+        if v is None and None in kinds:
+            return None
+        if bool in kinds and isinstance(v, bool):
+            return v
+        if int in kinds and isinstance(v, int) and not isinstance(v, bool):
+            return v
+        if float in kinds and isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+            return float(v)
+        if str in kinds and isinstance(v, str):
+            return v
+        names = " or ".join("null" if k is None else _TYPE_NAMES[k] for k in kinds)
+        raise ValueError(f"{self.source}: '{key}' must be {names}, got {_show(v)}")
+
+    def ids(self, key: str, optional: bool = False) -> tuple[int, ...] | None:
+        v = self.doc.get(key)
+        if v is None and optional:
+            return None
+        if not isinstance(v, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in v):
+            raise ValueError(f"{self.source}: '{key}' must be a list of integer ids, got {_show(v)}")
+        return tuple(v)
+
+
+_TYPE_NAMES = {bool: "true or false", int: "an integer", float: "a finite number", str: "a string"}

@@ -1,0 +1,69 @@
+"""The algorithm registry: one list that the game, the CLI, the experiments and the dashboard read."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from core.algorithms import ALGORITHM_LABELS, ALGORITHMS, GAME_ALGORITHMS, RL_ALGORITHMS, algorithm
+from core.experiments.protocol import TABLES, train_job
+from core.game.game import StackelbergGame
+from core.model.params import GameParams, chp_defaults, nop_defaults
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_the_paper_algorithms():
+    assert RL_ALGORITHMS == ("gf-dqn", "gf-dueling", "dqn", "dueling")
+    assert tuple(ALGORITHMS) == (*RL_ALGORITHMS, "reference")
+    assert ALGORITHM_LABELS["gf-dueling"] == "G-F Dueling" and ALGORITHM_LABELS["dqn"] == "DQN"
+    assert all(algorithm(a).plays_chp for a in GAME_ALGORITHMS)
+    assert not algorithm("reference").is_rl
+    for protocol in TABLES.values():
+        assert algorithm(protocol.method).plays_chp and not algorithm(protocol.baseline).plays_chp
+        assert algorithm(protocol.method).dueling == algorithm(protocol.baseline).dueling
+
+
+@pytest.mark.parametrize("name", RL_ALGORITHMS)
+def test_table1_defaults(name):
+    a = algorithm(name)
+    assert a.nop_defaults() == nop_defaults(a.dueling)
+    assert a.chp_defaults() == (chp_defaults(a.dueling) if a.plays_chp else None)
+    assert a.nop_defaults().learning_rate == (0.01 if a.dueling else 0.004)  # Table 1
+
+
+@pytest.mark.parametrize("name", RL_ALGORITHMS)
+def test_the_game_follows_the_registry(tiny_scenario, name):
+    a = algorithm(name)
+    g = StackelbergGame(tiny_scenario, name, 0, game=GameParams(nop_epochs=16, rounds=1))
+    assert g.plays_chp == a.plays_chp and (g.chp is not None) == a.plays_chp
+    assert g.nop_params == a.nop_defaults() and g.nop.online.dueling == a.dueling
+    job = train_job(None, name, 0, None, GameParams(), None)
+    assert (job.learning_rate_chp is not None) == a.plays_chp
+
+
+def test_unknown_names_are_refused_in_one_line(tiny_scenario):
+    with pytest.raises(ValueError, match="algo must be one of gf-dqn, gf-dueling, dqn, dueling, got 'ppo'"):
+        StackelbergGame(tiny_scenario, "ppo")
+    with pytest.raises(ValueError, match="got 'reference'"):
+        StackelbergGame(tiny_scenario, "reference")
+    with pytest.raises(ValueError, match="one of gf-dqn, gf-dueling, dqn, dueling, reference"):
+        algorithm("ppo")
+
+
+def test_cli_and_dashboard_offer_the_registry():
+    help_text = subprocess.run(
+        [sys.executable, "-m", "core", "solve", "--help"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    ).stdout
+    assert "{" + ",".join(ALGORITHMS) + "}" in help_text.replace("\n", "").replace(" ", "")
+    dash = subprocess.run(
+        [sys.executable, "run_dashboard.py", "--help"], cwd=REPO, capture_output=True, text=True, timeout=60
+    ).stdout
+    assert "{" + ",".join(GAME_ALGORITHMS) + "}" in dash.replace("\n", "").replace(" ", "")
