@@ -45,7 +45,7 @@ def test_help_documents_every_option():
 @pytest.mark.parametrize(
     "args, message",
     [
-        (("--scenario", "/no/such/file.json"), "cannot read"),
+        (("--scenario", "/no/such/file.json"), "no such file"),
         (("--epochs", "0"), "nop_epochs must be an integer >= 1"),
         (("--algo", "dqn"), "invalid choice"),
         (("--resume", "/no/such/run"), "no such run folder"),
