@@ -29,7 +29,7 @@ import torch
 from core.agents.chp import ClusterHeadProcessor
 from core.agents.nop import NavigationOrderEnv, NavigationOrderProcessor
 from core.agents.schedule import AnnealedEpsilon
-from core.algorithms import ALGORITHM_LABELS, algorithm  # noqa: F401 (dashboard/gui.py reads the labels here)
+from core.algorithms import ALGORITHM_LABELS, algorithm  # noqa: F401 (the dashboard reads the labels here)
 from core.game.events import (
     Command,
     History,

@@ -328,8 +328,8 @@ def test_waypoints_csv(geo_scenario, metric_scenario):
 def test_load_result_round_trip(geo_scenario, tmp_path):
     result = make_result(geo_scenario)
     loaded, scenario, uav = load_result(save_result(tmp_path, result))
-    assert loaded == RouteResult.from_dict(result) and uav == UAV
-    assert loaded.to_dict() == {**result, "order": [int(c) for c in geo_scenario.cluster_ids]}
+    assert loaded == result and uav == UAV
+    assert RouteResult.from_dict(result).order == tuple(int(c) for c in geo_scenario.cluster_ids)
     assert np.allclose(scenario.positions, geo_scenario.positions)
     assert scenario.origin_latlon == pytest.approx(geo_scenario.origin_latlon)
 
@@ -357,7 +357,7 @@ BAD_RESULTS = [
     (lambda r: _edit(r, uav={**r["uav"], "speed_mps": -1.0}), "uav: speed_mps must be a finite number > 0"),
     (lambda r: _edit(r, uav=None), "'uav' must be an object"),
     (lambda r: _edit(r, cluster_ids=[9, 8, 7, 6, 5]), "'cluster_ids' differ"),
-    (lambda r: _edit(r, order=r["cluster_ids"][::-1]), "'order' is not the clusters of the tour"),
+    (lambda r: _edit(r, seed="0"), "'seed' must be an integer"),
     (lambda r: _edit(r, scenario={"sensors": []}), "'sensors' must be a non-empty list"),
 ]
 
