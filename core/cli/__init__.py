@@ -13,7 +13,13 @@ import sys
 
 from core.cli.args import CliError
 
-SUBCOMMAND_MODULES = ("core.cli.solve", "core.cli.runs", "core.cli.experiment", "core.cli.missions")
+SUBCOMMAND_MODULES = (
+    "core.cli.solve",
+    "core.cli.runs",
+    "core.cli.experiment",
+    "core.cli.missions",
+    "core.cli.pretrain",
+)
 
 
 class _Parser(argparse.ArgumentParser):

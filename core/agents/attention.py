@@ -1,0 +1,339 @@
+"""An attention NOP: the Kool et al. (2019) encoder-decoder trained and used as in POMO (Kwon et al. 2020).
+
+The state is the map. A tour through the K current sinks is a tour through N points that starts and ends
+at point 0: the base station (N = K + 1), or, for a GTSPLIB cycle with no base station, cluster 0's sink
+(N = K, Model note 14). Each point's features are its coordinates, normalised into the unit square keeping
+the aspect ratio, and a flag that marks point 0 (the base station, or the cycle's root). The encoder
+(3 layers of multi-head attention and feed-forward, d = 128, 8 heads, 512 hidden, layer normalisation so a
+batch of one instance works) embeds the points; the decoder points to the next point, with the visited
+ones (and the start) masked out, so a revisit has probability zero. One policy serves every K.
+
+POMO: rollouts of one instance start with every possible first move (or a subset of them) and share their
+mean length as the REINFORCE baseline. Inference: those multi-starts times the 8 symmetries of the unit
+square, greedy, batched, under ``torch.inference_mode``.
+
+Point indices: ``points_for(scenario, heads)`` builds the (N, 2) points; ``order_from_tour`` maps a tour
+of point indices back to the visiting order of clusters.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+WEIGHTS_FORMAT = "uav-wsn-attention-policy"
+WEIGHTS_VERSION = 1
+LOGIT_CLIP = 10.0
+
+
+class WeightsError(ValueError):
+    """A policy weights file is missing, unreadable or not a policy of this project; one-line message."""
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Architecture of the attention policy (Kool et al. 2019's sizes)."""
+
+    embed_dim: int = 128
+    num_heads: int = 8
+    num_layers: int = 3
+    ff_hidden: int = 512
+
+    def __post_init__(self) -> None:
+        for name in ("embed_dim", "num_heads", "num_layers", "ff_hidden"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        if self.embed_dim % self.num_heads:
+            raise ValueError(
+                f"embed_dim ({self.embed_dim}) must be a multiple of num_heads ({self.num_heads})"
+            )
+
+
+# --------------------------------------------------------------------------------------------- geometry
+
+
+def normalise(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Points moved and scaled into the unit square, keeping the aspect ratio; returns (points, scale).
+
+    ``scale`` is the factor applied (lengths in the unit square times 1 / scale are instance lengths).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    lo = p.min(axis=0)
+    span = float((p.max(axis=0) - lo).max())
+    scale = 1.0 / span if span > 0 else 1.0
+    return (p - lo) * scale, scale
+
+
+def symmetries(xy: torch.Tensor) -> torch.Tensor:
+    """The 8 symmetries of the unit square applied to (B, N, 2) points: (8B, N, 2), symmetry-major."""
+    x, y = xy[..., :1], xy[..., 1:]
+    variants = [
+        (x, y),
+        (y, x),
+        (1 - x, y),
+        (x, 1 - y),
+        (1 - x, 1 - y),
+        (y, 1 - x),
+        (1 - y, x),
+        (1 - y, 1 - x),
+    ]
+    return torch.cat([torch.cat(v, dim=-1) for v in variants], dim=0)
+
+
+def random_symmetry(xy: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+    """Each instance of (B, N, 2) under one of the 8 symmetries, drawn at random (training augmentation)."""
+    b = xy.shape[0]
+    pick = torch.randint(0, 8, (b,), generator=generator)
+    return symmetries(xy).view(8, b, *xy.shape[1:])[pick, torch.arange(b)]
+
+
+def tour_lengths(xy: torch.Tensor, tours: torch.Tensor) -> torch.Tensor:
+    """Closed-tour lengths: (B, N, 2) points, (B, P, N-1) tours of points 1..N-1 from point 0 -> (B, P)."""
+    b, p, _ = tours.shape
+    zero = torch.zeros(b, p, 1, dtype=tours.dtype)
+    seq = torch.cat([zero, tours, zero], dim=2)  # (B, P, N+1)
+    pts = xy.gather(1, seq.reshape(b, -1, 1).expand(-1, -1, 2)).view(b, p, -1, 2)
+    return (pts[:, :, 1:] - pts[:, :, :-1]).norm(dim=-1).sum(-1)
+
+
+def points_for(scenario: Any, heads: np.ndarray) -> np.ndarray:
+    """The (N, 2) points of the tour through ``heads``: the base station first (N = K + 1), or cluster 0's
+    sink first for a cycle (N = K). Explicit-distance instances have no coordinates (ValueError)."""
+    if scenario.distance == "explicit":
+        raise ValueError("the attention NOP needs coordinates; an explicit-distance instance has none")
+    sinks = scenario.positions[np.asarray(heads, dtype=np.int64)]
+    if scenario.has_base:
+        return np.vstack([scenario.base_station[None, :], sinks])
+    return sinks
+
+
+def order_from_tour(tour: np.ndarray, has_base: bool) -> np.ndarray:
+    """Visiting order of clusters from a tour of points 1..N-1 (see ``points_for``)."""
+    tour = np.asarray(tour, dtype=np.int64)
+    if has_base:
+        return tour - 1
+    return np.concatenate([[0], tour])
+
+
+def tour_from_order(order: np.ndarray, has_base: bool) -> np.ndarray:
+    """The inverse of ``order_from_tour``: point indices 1..N-1 of a visiting order (cycles start at 0)."""
+    order = np.asarray(order, dtype=np.int64)
+    if has_base:
+        return order + 1
+    k = int(np.flatnonzero(order == 0)[0])
+    return np.roll(order, -k)[1:]
+
+
+# --------------------------------------------------------------------------------------------- network
+
+
+class _EncoderLayer(nn.Module):
+    def __init__(self, d: int, heads: int, ff: int) -> None:
+        super().__init__()
+        self.attn = nn.MultiheadAttention(d, heads, batch_first=True)
+        self.norm1 = nn.LayerNorm(d)
+        self.ff = nn.Sequential(nn.Linear(d, ff), nn.ReLU(), nn.Linear(ff, d))
+        self.norm2 = nn.LayerNorm(d)
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        h = self.norm1(h + self.attn(h, h, h, need_weights=False)[0])
+        return self.norm2(h + self.ff(h))
+
+
+@dataclass
+class Encoded:
+    """What the decoder needs of one batch of instances, computed once per batch."""
+
+    emb: torch.Tensor  # (B, N, d) node embeddings
+    glimpse_k: torch.Tensor  # (B, H, N, d/H)
+    glimpse_v: torch.Tensor  # (B, H, N, d/H)
+    logit_k: torch.Tensor  # (B, N, d)
+    fixed_q: torch.Tensor  # (B, 1, d): the graph and start part of the query
+
+
+class AttentionPolicy(nn.Module):
+    """Encoder-decoder pointer network over N points with point 0 as the fixed start and end."""
+
+    def __init__(self, config: PolicyConfig | None = None) -> None:
+        super().__init__()
+        self.config = config or PolicyConfig()
+        d, h = self.config.embed_dim, self.config.num_heads
+        self.embed = nn.Linear(3, d)  # x, y, start flag
+        self.layers = nn.ModuleList(
+            _EncoderLayer(d, h, self.config.ff_hidden) for _ in range(self.config.num_layers)
+        )
+        self.project_kv = nn.Linear(d, 3 * d, bias=False)
+        self.project_fixed = nn.Linear(2 * d, d, bias=False)  # [graph mean, start]
+        self.project_last = nn.Linear(d, d, bias=False)
+        self.project_out = nn.Linear(d, d, bias=False)
+
+    def encode(self, xy: torch.Tensor) -> Encoded:
+        """(B, N, 2) normalised points (point 0 = the start) -> the decoder's cache."""
+        b, n, _ = xy.shape
+        flag = torch.zeros(b, n, 1, dtype=xy.dtype)
+        flag[:, 0] = 1.0
+        emb = self.embed(torch.cat([xy, flag], dim=-1))
+        for layer in self.layers:
+            emb = layer(emb)
+        d, heads = self.config.embed_dim, self.config.num_heads
+        gk, gv, lk = self.project_kv(emb).chunk(3, dim=-1)
+        split = lambda t: t.view(b, n, heads, d // heads).transpose(1, 2)  # noqa: E731
+        fixed = self.project_fixed(torch.cat([emb.mean(dim=1), emb[:, 0]], dim=-1)).unsqueeze(1)
+        return Encoded(emb=emb, glimpse_k=split(gk), glimpse_v=split(gv), logit_k=lk, fixed_q=fixed)
+
+    def logits(
+        self, enc: Encoded, last: torch.Tensor, mask: torch.Tensor, adapter: nn.Module | None = None
+    ) -> torch.Tensor:
+        """Masked, clipped pointer logits (B, P, N) from the last points (B, P) and ``mask`` (B, P, N) where
+        True = not allowed."""
+        b, p = last.shape
+        d, heads = self.config.embed_dim, self.config.num_heads
+        h_last = enc.emb.gather(1, last.unsqueeze(-1).expand(-1, -1, d))
+        q = (enc.fixed_q + self.project_last(h_last)).view(b, p, heads, d // heads).transpose(1, 2)
+        glimpse = F.scaled_dot_product_attention(
+            q, enc.glimpse_k, enc.glimpse_v, attn_mask=~mask.unsqueeze(1)
+        )
+        glimpse = self.project_out(glimpse.transpose(1, 2).reshape(b, p, d))
+        if adapter is not None:
+            glimpse = glimpse + adapter(glimpse)
+        u = torch.matmul(glimpse, enc.logit_k.transpose(1, 2)) / math.sqrt(d)
+        return (LOGIT_CLIP * torch.tanh(u)).masked_fill(mask, float("-inf"))
+
+    def rollout(
+        self,
+        enc: Encoded,
+        first: torch.Tensor,
+        greedy: bool = False,
+        temperature: float = 1.0,
+        actions: torch.Tensor | None = None,
+        adapter: nn.Module | None = None,
+        generator: torch.Generator | None = None,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Decode P tours per instance from the given first moves (B, P) in 1..N-1.
+
+        ``actions`` (B, P, N-1) teacher-forces whole tours (their first column must equal ``first``).
+        Returns (tours (B, P, N-1) of points 1..N-1, summed log-probabilities (B, P) of moves 2..N-1).
+        """
+        b, p = first.shape
+        n = enc.emb.shape[1]
+        visited = torch.zeros(b, p, n, dtype=torch.bool)
+        visited[:, :, 0] = True
+        visited = visited.scatter(2, first.unsqueeze(-1), True)
+        last = first
+        steps = [first]
+        logp = torch.zeros(b, p, dtype=enc.emb.dtype)
+        for t in range(1, n - 1):
+            logits = self.logits(enc, last, visited, adapter)
+            lp = torch.log_softmax(logits / temperature, dim=-1)
+            if actions is not None:
+                a = actions[:, :, t]
+            elif greedy:
+                a = lp.argmax(dim=-1)
+            else:
+                a = torch.multinomial(lp.exp().view(b * p, n), 1, generator=generator).view(b, p)
+            logp = logp + lp.gather(2, a.unsqueeze(-1)).squeeze(-1)
+            visited = visited.scatter(2, a.unsqueeze(-1), True)
+            last = a
+            steps.append(a)
+        return torch.stack(steps, dim=2), logp
+
+
+def all_starts(batch: int, n: int) -> torch.Tensor:
+    """(B, N-1) first moves 1..N-1 for every instance: POMO's multi-start."""
+    return torch.arange(1, n).expand(batch, -1).contiguous()
+
+
+# --------------------------------------------------------------------------------------------- inference
+
+
+@torch.inference_mode()
+def policy_tour(
+    policy: AttentionPolicy, points: np.ndarray, augment: bool = True, adapter: nn.Module | None = None
+) -> tuple[np.ndarray, float]:
+    """The best greedy tour over every first move (and the 8 symmetries when ``augment``), batched.
+
+    Args:
+        points: (N, 2) with N >= 2; point 0 is the start and end (see ``points_for``).
+    Returns:
+        (tour (N-1,) of points 1..N-1, its length in the points' own unit).
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    n = len(pts)
+    if n < 2:
+        raise ValueError(f"a tour needs at least 2 points, got {n}")
+    if n == 2:
+        return np.array([1]), float(2 * np.linalg.norm(pts[1] - pts[0]))
+    xy, scale = normalise(pts)
+    xy = torch.as_tensor(xy, dtype=torch.float32).unsqueeze(0)
+    if augment:
+        xy = symmetries(xy)
+    enc = policy.encode(xy)
+    tours, _ = policy.rollout(enc, all_starts(xy.shape[0], n), greedy=True, adapter=adapter)
+    lengths = tour_lengths(xy, tours)
+    best = int(lengths.argmin())
+    tour = tours.view(-1, n - 1)[best].numpy().astype(np.int64)
+    seq = np.concatenate([[0], tour, [0]])
+    return tour, float(np.linalg.norm(pts[seq[1:]] - pts[seq[:-1]], axis=1).sum())
+
+
+# --------------------------------------------------------------------------------------------- weights
+
+
+def policy_document(policy: AttentionPolicy, meta: dict | None = None) -> dict:
+    """What a weights file holds: format, version, architecture, tensors and free-form metadata."""
+    return {
+        "format": WEIGHTS_FORMAT,
+        "version": WEIGHTS_VERSION,
+        "config": asdict(policy.config),
+        "state_dict": {k: v.detach().clone() for k, v in policy.state_dict().items()},
+        "meta": dict(meta or {}),
+    }
+
+
+def save_policy(policy: AttentionPolicy, path: str | Path, meta: dict | None = None) -> None:
+    """Write a weights file atomically."""
+    from core.runs.atomic import write_bytes_atomic
+
+    buf = io.BytesIO()
+    torch.save(policy_document(policy, meta), buf)
+    write_bytes_atomic(path, buf.getvalue())
+
+
+def policy_from_document(doc: Any, source: str = "weights") -> tuple[AttentionPolicy, dict]:
+    """Build the policy of a weights document; ``WeightsError`` names the problem."""
+    if not isinstance(doc, dict) or doc.get("format") != WEIGHTS_FORMAT:
+        raise WeightsError(f"{source}: not an attention policy weights file")
+    if doc.get("version") != WEIGHTS_VERSION:
+        raise WeightsError(f"{source}: weights version {doc.get('version')!r}, expected {WEIGHTS_VERSION}")
+    try:
+        policy = AttentionPolicy(PolicyConfig(**doc["config"]))
+        policy.load_state_dict(doc["state_dict"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise WeightsError(f"{source}: the weights do not fit the policy ({first})") from None
+    policy.eval()
+    return policy, dict(doc.get("meta") or {})
+
+
+def load_policy(path: str | Path) -> tuple[AttentionPolicy, dict]:
+    """Read a weights file; returns (policy in eval mode, metadata). Raises ``WeightsError`` (one line)."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise WeightsError(f"{p}: cannot read the policy weights ({e.strerror or e})") from None
+    try:
+        doc = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+    except Exception as e:  # noqa: BLE001 - torch raises many kinds on a damaged file
+        first = str(e).strip().splitlines()[0][:120] if str(e).strip() else type(e).__name__
+        raise WeightsError(f"{p}: not a readable policy weights file ({first})") from None
+    return policy_from_document(doc, str(p))

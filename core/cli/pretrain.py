@@ -1,0 +1,110 @@
+"""``python -m core pretrain --clusters 10-100 --minutes M --out FILE``: pretrain the attention NOP."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+from core.cli.args import CliError, positive_float, positive_int
+
+
+def cluster_range(text: str) -> tuple[int, int]:
+    """argparse type: 'MIN-MAX' (or one number) with 2 <= MIN <= MAX <= 500."""
+    parts = text.split("-")
+    try:
+        lo, hi = (int(parts[0]), int(parts[-1])) if len(parts) <= 2 else (None, None)
+    except ValueError:
+        lo = hi = None
+    if lo is None or not (2 <= lo <= hi <= 500):
+        raise argparse.ArgumentTypeError(f"expected MIN-MAX with 2 <= MIN <= MAX <= 500, got {text!r}")
+    return lo, hi
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "pretrain",
+        help="pretrain the attention NOP on generated WSN instances",
+        description="Train the attention NOP (POMO REINFORCE) on instances from the scenario generator, "
+        "validate it against the reference every few minutes and checkpoint so a killed run resumes. "
+        "Writes FILE (best weights), FILE.ckpt (resumable state) and FILE.valid.npz (validation set).",
+    )
+    p.add_argument("--clusters", type=cluster_range, default=(10, 100), metavar="MIN-MAX", help="K range")
+    p.add_argument(
+        "--minutes", type=positive_float, required=True, metavar="M", help="training minutes in all"
+    )
+    p.add_argument("--out", required=True, metavar="FILE", help="weights file to write")
+    p.add_argument("--resume", action="store_true", help="continue from FILE.ckpt")
+    p.add_argument("--lr", type=positive_float, default=2e-4, help="Adam learning rate (default 2e-4)")
+    p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    p.add_argument(
+        "--validate-every",
+        type=positive_float,
+        default=3.0,
+        metavar="MIN",
+        help="training minutes between validations and checkpoints (default 3)",
+    )
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_pretrain)
+
+
+def _pretrain(args: argparse.Namespace) -> int:
+    import torch
+    from tqdm import tqdm
+
+    from core.agents.pretrain import PretrainConfig, pretrain
+
+    out = Path(args.out)
+    ckpt = Path(f"{out}.ckpt")
+    if args.resume and not ckpt.exists():
+        raise CliError(f"--resume: {ckpt} does not exist")
+    if not args.resume and ckpt.exists():
+        raise CliError(f"{ckpt} exists: pass --resume to continue it, or choose another --out")
+    if out.parent and not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(args.threads)
+    config = PretrainConfig(
+        min_clusters=args.clusters[0],
+        max_clusters=args.clusters[1],
+        learning_rate=args.lr,
+        seed=args.seed,
+        validate_every_min=args.validate_every,
+        checkpoint_every_min=args.validate_every,
+    )
+    bar = (
+        None
+        if args.quiet
+        else tqdm(total=round(args.minutes * 60), unit="s", file=sys.stderr, dynamic_ncols=True)
+    )
+    done = [0]
+
+    def progress(state, info) -> None:
+        if bar is None:
+            return
+        sec = round(state.minutes * 60)
+        bar.update(max(0, sec - done[0]))
+        done[0] = max(done[0], sec)
+        last = state.curve[-1]["gap"] if state.curve else float("nan")
+        bar.set_postfix_str(f"step {state.step} K {info['k']} len {info['length']:.3f} val {last:.2f} %")
+
+    def log(msg: str) -> None:
+        (tqdm.write if bar is not None else print)(msg, file=sys.stderr)
+
+    command = "python -m core pretrain " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+    try:
+        state = pretrain(
+            out,
+            args.minutes,
+            config=None if args.resume else config,
+            resume=args.resume,
+            progress=progress,
+            command=command,
+            log=log,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"{out}: {state.step} steps, {state.minutes:.1f} min, best validation gap {state.best_gap:.3f} %")
+    return 0
