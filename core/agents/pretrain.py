@@ -283,9 +283,13 @@ def pretrain(
     valid_ks: tuple[int, ...] = VALIDATION_KS,
     valid_per_k: int = VALIDATION_PER_K,
     log: Callable[[str], None] | None = None,
+    max_steps: int | None = None,
 ) -> TrainState:
     """Train until ``minutes`` of training in all (resumed runs count what they had), validating and
-    checkpointing on the way; writes FILE, FILE.ckpt and FILE.valid.npz (see the module docstring)."""
+    checkpointing on the way; writes FILE, FILE.ckpt and FILE.valid.npz (see the module docstring).
+
+    ``max_steps`` also stops at that step count (in all), with a checkpoint (tests use it: minutes are
+    wall-clock and differ between machines)."""
     out = Path(out)
     ckpt_path = Path(f"{out}.ckpt")
     valid_path = Path(f"{out}.valid.npz")
@@ -357,7 +361,7 @@ def pretrain(
         checkpoint()
     last_valid = last_ckpt = state.minutes
     info: dict = {}
-    while state.minutes < minutes:
+    while state.minutes < minutes and (max_steps is None or state.step < max_steps):
         t0 = time.perf_counter()
         info = train_step(policy, opt, rng, gen, config)
         state.step += 1
@@ -367,7 +371,8 @@ def pretrain(
         if state.minutes - last_valid >= config.validate_every_min or state.minutes >= minutes:
             validate()
             last_valid = state.minutes
-        if state.minutes - last_ckpt >= config.checkpoint_every_min or state.minutes >= minutes:
+        done = state.minutes >= minutes or (max_steps is not None and state.step >= max_steps)
+        if state.minutes - last_ckpt >= config.checkpoint_every_min or done:
             checkpoint()
             last_ckpt = state.minutes
     return state

@@ -73,24 +73,20 @@ def _pretrain(args: argparse.Namespace) -> int:
         validate_every_min=args.validate_every,
         checkpoint_every_min=args.validate_every,
     )
-    bar = (
-        None
-        if args.quiet
-        else tqdm(total=round(args.minutes * 60), unit="s", file=sys.stderr, dynamic_ncols=True)
-    )
-    done = [0]
+    bar = []  # opened at the first step, so an input error prints no empty bar before its line
 
     def progress(state, info) -> None:
-        if bar is None:
+        if args.quiet:
             return
-        sec = round(state.minutes * 60)
-        bar.update(max(0, sec - done[0]))
-        done[0] = max(done[0], sec)
+        if not bar:
+            bar.append(tqdm(total=round(args.minutes * 60), unit="s", file=sys.stderr, dynamic_ncols=True))
+        sec = min(round(state.minutes * 60), bar[0].total)
+        bar[0].update(max(0, sec - bar[0].n))
         last = state.curve[-1]["gap"] if state.curve else float("nan")
-        bar.set_postfix_str(f"step {state.step} K {info['k']} len {info['length']:.3f} val {last:.2f} %")
+        bar[0].set_postfix_str(f"step {state.step} K {info['k']} len {info['length']:.3f} val {last:.2f} %")
 
     def log(msg: str) -> None:
-        (tqdm.write if bar is not None else print)(msg, file=sys.stderr)
+        (tqdm.write if bar else print)(msg, file=sys.stderr)
 
     command = "python -m core pretrain " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     try:
@@ -104,7 +100,7 @@ def _pretrain(args: argparse.Namespace) -> int:
             log=log,
         )
     finally:
-        if bar is not None:
-            bar.close()
+        if bar:
+            bar[0].close()
     print(f"{out}: {state.step} steps, {state.minutes:.1f} min, best validation gap {state.best_gap:.3f} %")
     return 0
