@@ -56,7 +56,7 @@ class ClusterHeadProcessor(DeepQLearner):
         self.online = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
         self.target = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
         self.target.load_state_dict(self.online.state_dict())
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate)
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate, foreach=True)
         self.memory = ReplayBuffer(
             params.memory_capacity, {"state": ((k,), np.int64), "action": ((k,), np.int64)}
         )

@@ -33,6 +33,35 @@ class QNetwork(nn.Module):
         return self.value(h) + a - a.mean(dim=-1, keepdim=True)
 
 
+class _RowSum(torch.autograd.Function):
+    """``embedding_bag(idx, weight, mode="sum")`` with a faster backward, bitwise the same gradient.
+
+    PyTorch's dense backward sorts all B x M indices before summing (most of a CHP learning step at K = 50).
+    Here every index column is scattered with ``index_add_`` in turn. In the CHP's inputs every weight row
+    is hit from one column only (column 0 = the local slots, column 1 + j = global slot j), so each row
+    receives its contributions in the same (increasing bag) order as the sorted dense backward: the same
+    floating-point sums. PyTorch sums in another order below ``FAST_MIN_INDICES`` indices, so smaller
+    inputs keep its own backward (tests check both sides bitwise).
+    """
+
+    FAST_MIN_INDICES = 32_768
+
+    @staticmethod
+    def forward(ctx, idx: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+        ctx.save_for_backward(idx)
+        ctx.weight_shape = weight.shape
+        return nn.functional.embedding_bag(idx, weight, mode="sum")
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor) -> tuple[None, torch.Tensor]:
+        (idx,) = ctx.saved_tensors
+        out = torch.zeros(ctx.weight_shape, dtype=grad.dtype)
+        grad = grad.contiguous()
+        for c in range(idx.shape[1]):
+            out.index_add_(0, idx[:, c], grad)
+        return None, out
+
+
 class BatchedQNetwork(nn.Module):
     """G independent Q-networks evaluated together. Input (G, B, in_dim) -> output (G, B, num_actions)."""
 
@@ -63,7 +92,11 @@ class BatchedQNetwork(nn.Module):
             g, b, m = x.shape
             in_dim = self.w1.shape[1]
             flat_idx = (x + (torch.arange(g) * in_dim)[:, None, None]).reshape(g * b, m)
-            first = nn.functional.embedding_bag(flat_idx, self.w1.reshape(g * in_dim, -1), mode="sum")
+            weight = self.w1.reshape(g * in_dim, -1)
+            if flat_idx.numel() > _RowSum.FAST_MIN_INDICES:
+                first = _RowSum.apply(flat_idx, weight)
+            else:
+                first = nn.functional.embedding_bag(flat_idx, weight, mode="sum")
             h = torch.relu(first.reshape(g, b, -1) + self.b1)
         else:
             h = torch.relu(torch.baddbmm(self.b1, x, self.w1))

@@ -1,0 +1,244 @@
+"""The attention NOP in the game: the pretrained policy, fine-tuned per instance (EAS, Hottung et al. 2022).
+
+Each NOP phase encodes the current sinks once (the 8 symmetries of the unit square), then every batch of
+tours is one fine-tuning step of *efficient active search* (EAS-Lay): a small residual layer inserted after
+the decoder's glimpse (``W2 relu(W1 x + b1) + b2``, W2 and b2 zero at the start, so the layer begins as the
+pretrained policy) is trained on this instance alone, by REINFORCE with the POMO baseline (the mean of the
+rollouts of one symmetry) plus ``imitation`` times the log-likelihood of the best tour found so far. The
+pretrained weights stay frozen; the layer keeps what it learnt from phase to phase as the CHP moves sinks.
+
+The NOP's fields keep their meaning: ``learning_rate`` is the Adam step of the fine-tuning, and ε (the
+greedy probability, 0.9 -> 1 over a phase, Model note 10) sets the sampling temperature
+``max(MIN_TEMPERATURE, (1 - ε) / 0.1)``: temperature 1 (the policy's own distribution) at ε = 0.9, colder as
+ε grows, so the saw-tooth of Fig. 3 still anneals exploration.
+
+``zero_shot`` is the untrained planner of ``--algo attention``: the policy's greedy order and the exact
+best sinks for it, alternated to a fixed point.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from core.agents.attention import (
+    AttentionPolicy,
+    Encoded,
+    load_policy,
+    normalise,
+    order_from_tour,
+    points_for,
+    policy_tour,
+    symmetries,
+    tour_from_order,
+    tour_lengths,
+)
+from core.agents.schedule import AnnealedEpsilon
+from core.model.params import AgentParams
+
+DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "assets" / "attention_nop.pt"
+MIN_TEMPERATURE = 0.3
+IMITATION = 0.01
+MAX_STARTS = 20
+"""First moves per symmetry in one fine-tuning batch (all of them for K <= 20): 8 x 20 = 160 tours."""
+
+_POLICIES: dict[str, AttentionPolicy] = {}
+
+
+def pretrained_policy(path: str | Path | None = None) -> AttentionPolicy:
+    """The shipped (or given) pretrained policy, loaded once per process; ``WeightsError`` if unusable."""
+    p = str(Path(path) if path is not None else DEFAULT_WEIGHTS)
+    if p not in _POLICIES:
+        policy, _ = load_policy(p)
+        for param in policy.parameters():
+            param.requires_grad_(False)
+        _POLICIES[p] = policy
+    return _POLICIES[p]
+
+
+def temperature_for(epsilon: float) -> float:
+    """Sampling temperature of a fine-tuning batch for the greedy probability ε."""
+    return max(MIN_TEMPERATURE, (1.0 - float(epsilon)) / 0.1)
+
+
+class Adapter(nn.Module):
+    """EAS-Lay's instance layer: residual, zero at the start (the policy is unchanged until it learns)."""
+
+    def __init__(self, d: int, hidden: int = 128) -> None:
+        super().__init__()
+        self.up = nn.Linear(d, hidden)
+        self.down = nn.Linear(hidden, d)
+        nn.init.zeros_(self.down.weight)
+        nn.init.zeros_(self.down.bias)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.down(torch.relu(self.up(x)))
+
+
+class AttentionNOP:
+    """The NOP of ``gf-attention``: same calls as ``NavigationOrderProcessor`` where the game uses them.
+
+    ``begin_phase(heads, order)`` encodes the new sinks and takes ``order`` as the incumbent;
+    ``run_episodes(n)`` samples n tours and takes one fine-tuning step; ``greedy_order()`` is the greedy
+    multi-start x 8-symmetry tour of the fine-tuned policy.
+    """
+
+    def __init__(
+        self,
+        scenario,
+        params: AgentParams,
+        epsilon: AnnealedEpsilon,
+        rng: np.random.Generator,
+        policy: AttentionPolicy | None = None,
+        seed: int = 0,
+    ) -> None:
+        self.scenario = scenario
+        self.params = params
+        self.epsilon = epsilon
+        self.rng = rng
+        self.policy = policy if policy is not None else pretrained_policy()
+        self.k = scenario.num_clusters
+        self.n_points = self.k + 1 if scenario.has_base else self.k
+        self.adapter = Adapter(self.policy.config.embed_dim)
+        self.optimizer = torch.optim.Adam(self.adapter.parameters(), lr=params.learning_rate)
+        self.generator = torch.Generator().manual_seed(int(seed))
+        self.env_steps = 0
+        self.learn_steps = 0
+        self.last_loss = float("nan")
+        self._enc: Encoded | None = None
+        self._xy: torch.Tensor | None = None
+        self._heads: np.ndarray | None = None
+        self._incumbent: tuple[float, np.ndarray] | None = None
+
+    @property
+    def batch_tours(self) -> int:
+        """Tours of one fine-tuning batch: 8 symmetries x up to ``MAX_STARTS`` first moves."""
+        return 8 * min(self.n_points - 1, MAX_STARTS)
+
+    def set_learning_rate(self, lr: float) -> None:
+        for g in self.optimizer.param_groups:
+            g["lr"] = lr
+
+    # ------------------------------------------------------------------ phases
+
+    def begin_phase(self, heads: np.ndarray, order: np.ndarray | None = None) -> None:
+        """New sinks (the CHP's answer): encode them once; ``order`` becomes the incumbent tour."""
+        self._heads = np.asarray(heads, dtype=np.int64).copy()
+        xy, _ = normalise(points_for(self.scenario, self._heads))
+        self._xy = symmetries(torch.as_tensor(xy, dtype=torch.float32).unsqueeze(0))
+        with torch.no_grad():
+            self._enc = self.policy.encode(self._xy)
+        self._incumbent = None
+        if order is not None:
+            self._offer(np.asarray(order, dtype=np.int64))
+
+    def _offer(self, order: np.ndarray) -> None:
+        length = self.scenario.tour_length(self._heads, order)
+        if self._incumbent is None or length < self._incumbent[0] - 1e-9:
+            self._incumbent = (length, order.copy())
+
+    def _need_phase(self) -> None:
+        if self._enc is None:
+            raise RuntimeError("AttentionNOP.begin_phase(heads) must come before tours are flown")
+
+    # ------------------------------------------------------------------ acting and learning
+
+    def run_episodes(self, n: int | None = None, train: bool = True) -> np.ndarray:
+        """Sample about ``n`` tours (whole first-move groups of the 8 symmetries); with ``train`` take one
+        EAS step on them. Returns (n', K) visiting orders, n' = 8 * ceil(n / 8) capped at ``batch_tours``."""
+        self._need_phase()
+        if not train:
+            return self.greedy_order()[None, :]
+        n = self.batch_tours if n is None else int(n)
+        n_first = self.n_points - 1
+        p = max(1, min(n_first, math.ceil(n / 8), MAX_STARTS))
+        if p >= n_first:
+            first = torch.arange(1, self.n_points).expand(8, -1).contiguous()
+        else:
+            pick = torch.randperm(n_first, generator=self.generator)[:p] + 1
+            first = pick.expand(8, -1).contiguous()
+        temperature = temperature_for(self.epsilon.value)
+        tours, logp = self.policy.rollout(
+            self._enc, first, temperature=temperature, adapter=self.adapter, generator=self.generator
+        )
+        lengths = tour_lengths(self._xy, tours)
+        loss = ((lengths - lengths.mean(dim=1, keepdim=True)).detach() * logp).mean()
+        flat = tours.reshape(-1, self.n_points - 1).numpy()
+        orders = np.stack([order_from_tour(t, self.scenario.has_base) for t in flat])
+        best = int(lengths.argmin())
+        self._offer(orders[best])
+        if self._incumbent is not None and IMITATION > 0:
+            inc = torch.as_tensor(tour_from_order(self._incumbent[1], self.scenario.has_base))
+            forced = inc.expand(8, 1, -1).contiguous()
+            _, inc_logp = self.policy.rollout(
+                self._enc, forced[:, :, 0], temperature=temperature, actions=forced, adapter=self.adapter
+            )
+            loss = loss - IMITATION * inc_logp.mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        self.last_loss = float(loss.detach())
+        self.learn_steps += 1
+        self.env_steps += len(orders) * self.k
+        self.epsilon.advance(len(orders))  # ε_dis per NOP epoch = per tour, as for the DQN NOP
+        return orders
+
+    def greedy_order(self) -> np.ndarray:
+        """(K,) the fine-tuned policy's best greedy tour over every first move and the 8 symmetries."""
+        self._need_phase()
+        with torch.inference_mode():
+            first = torch.arange(1, self.n_points).expand(8, -1).contiguous()
+            tours, _ = self.policy.rollout(self._enc, first, greedy=True, adapter=self.adapter)
+            lengths = tour_lengths(self._xy, tours)
+            tour = tours.reshape(-1, self.n_points - 1)[int(lengths.argmin())].numpy()
+        return order_from_tour(tour, self.scenario.has_base)
+
+    # ------------------------------------------------------------------ checkpoints
+
+    def state_dict(self) -> dict:
+        return {
+            "adapter": self.adapter.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "generator": self.generator.get_state(),
+            "env_steps": self.env_steps,
+            "learn_steps": self.learn_steps,
+            "last_loss": self.last_loss,
+            "heads": None if self._heads is None else self._heads.copy(),
+            "incumbent": None if self._incumbent is None else (self._incumbent[0], self._incumbent[1].copy()),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.adapter.load_state_dict(state["adapter"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.generator.set_state(state["generator"])
+        self.env_steps = int(state["env_steps"])
+        self.learn_steps = int(state["learn_steps"])
+        self.last_loss = float(state["last_loss"])
+        if state["heads"] is not None:
+            self.begin_phase(state["heads"])
+        inc = state["incumbent"]
+        self._incumbent = None if inc is None else (float(inc[0]), np.asarray(inc[1], dtype=np.int64))
+
+
+def zero_shot(scenario, policy: AttentionPolicy | None = None, max_rounds: int = 20):
+    """The attention NOP with no training: its greedy order and the exact best sinks for it (``best_heads``),
+    alternated from the central sinks to a fixed point. Returns (heads, order, tour length, rounds)."""
+    from core.game.localsearch import best_heads
+
+    policy = policy if policy is not None else pretrained_policy()
+    heads = scenario.central_nodes.copy()
+    best = None
+    for r in range(1, max_rounds + 1):
+        tour, _ = policy_tour(policy, points_for(scenario, heads))
+        order = order_from_tour(tour, scenario.has_base)
+        new_heads = best_heads(scenario, order)
+        length = scenario.tour_length(new_heads, order)
+        if best is not None and length >= best[2] - 1e-9 * max(1.0, best[2]):
+            return best[0], best[1], best[2], r
+        best = (new_heads, order, length)
+        heads = new_heads
+    return best[0], best[1], best[2], max_rounds
