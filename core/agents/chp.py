@@ -36,7 +36,6 @@ class ClusterHeadProcessor(DeepQLearner):
     ) -> None:
         self.scenario = scenario
         self.all_actions = all_actions
-        self.params = params
         self.epsilon = epsilon
         self.rng = rng
         self.double_q = double_q
@@ -57,6 +56,7 @@ class ClusterHeadProcessor(DeepQLearner):
         self.target = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
         self.target.load_state_dict(self.online.state_dict())
         self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate, foreach=True)
+        self.set_params(params)
         self.memory = ReplayBuffer(
             params.memory_capacity, {"state": ((k,), np.int64), "action": ((k,), np.int64)}
         )
@@ -66,6 +66,37 @@ class ClusterHeadProcessor(DeepQLearner):
         self.learn_steps = 0
         self.env_steps = 0
         self.last_loss = float("nan")
+
+    # ------------------------------------------------------------------ the game's entry points
+
+    def begin_phase(self, order: np.ndarray, round_index: int) -> None:
+        """A CHP phase starts with the NOP's visiting order (fixed during the phase); ε restarts."""
+        self.set_order(order)
+        self.epsilon.restart(round_index)
+
+    def set_heads(self, heads: np.ndarray) -> None:
+        """The sinks the game settled on (K node indices): the next phase starts from them."""
+        self.state = self.local_index(heads)
+
+    def set_scenario(self, scenario: Scenario) -> None:
+        """The same deployment at another flight height (the CHP's rewards are horizontal lengths)."""
+        self.scenario = scenario
+
+    # ------------------------------------------------------------------ state (torch-style)
+
+    def state_dict(self) -> dict:
+        return {
+            **self._learner_state(),
+            "state": self.state.copy(),
+            "order": self.order.copy(),
+            "unit": self._unit,  # measured on the state at the start of the phase, so saved, not recomputed
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self._load_learner_state(state)
+        self.set_order(np.array(state["order"], dtype=np.int64))
+        self.state = np.array(state["state"], dtype=np.int64)
+        self._unit = float(state["unit"])
 
     # ------------------------------------------------------------------ conversions
 
@@ -167,7 +198,7 @@ class ClusterHeadProcessor(DeepQLearner):
                 action[i] = self.rng.integers(self.sizes[i])
             self.memory.add(state=self.state, action=action)
             self.env_steps += self.k
-            if len(self.memory) >= min(self.LEARNING_STARTS, self.params.memory_capacity):
+            if len(self.memory) >= min(self.LEARNING_STARTS, self._params.memory_capacity):
                 self.learn()
             self.epsilon.advance(self.k)  # epsilon_dis applies per chooser decision (see Model notes)
         self.state = action
@@ -179,7 +210,7 @@ class ClusterHeadProcessor(DeepQLearner):
         With ``all_actions`` every candidate head j of chooser i is updated, y_ij = r_i(s, j) + γ V_i(s'):
         the CHP knows the NOP's order, so it can price every candidate, not only the one it tried.
         """
-        p = self.params
+        p = self._params
         batch = self.memory.sample(p.batch_size, self.rng)
         s, a = batch["state"], batch["action"]
         xs, xn = self._encode(s), self._encode(a)

@@ -6,10 +6,16 @@ as one forward pass (``torch.baddbmm``) instead of K Python objects.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import torch
 from torch import nn
+
+from core.model.params import AgentParams
+
+TRAINABLE_WHILE_RUNNING = ("gamma", "batch_size", "target_update_interval")
+"""The ``AgentParams`` a learner takes while it trains (besides the learning rate and the ε growth)."""
 
 
 class QNetwork(nn.Module):
@@ -120,11 +126,43 @@ def masked_max(q: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
 
 
 class DeepQLearner:
-    """What the CHP and the NOP share: an online and a target network, an optimiser and the update step.
+    """What the CHP and the NOP share: an online and a target network, an optimiser, an ε schedule and the
+    update step.
 
-    Subclasses set ``online``, ``target``, ``optimizer``, ``params`` (an ``AgentParams``),
-    ``learn_steps`` and ``last_loss``.
+    Subclasses set ``online``, ``target``, ``optimizer``, ``epsilon`` (an ``AnnealedEpsilon``), ``memory``,
+    ``learn_steps``, ``env_steps`` and ``last_loss``, and call ``set_params``. The learning rate lives in the
+    optimiser and the ε growth in the schedule, once each; ``params`` reads them back.
     """
+
+    @property
+    def params(self) -> AgentParams:
+        """The agent's parameters now (learning rate and ε growth as the optimiser and schedule hold them)."""
+        return dataclasses.replace(
+            self._params,
+            learning_rate=self.optimizer.param_groups[0]["lr"],
+            epsilon_growth=self.epsilon.growth,
+        )
+
+    def set_params(self, params: AgentParams) -> None:
+        """Take ``params``: the learning rate goes to the optimiser, the ε growth to the schedule."""
+        self._params = params
+        for g in self.optimizer.param_groups:
+            g["lr"] = params.learning_rate
+        self.epsilon.growth = params.epsilon_growth
+
+    def set_learning_rate(self, lr: float) -> None:
+        """Change the learning rate in place; training goes on. A bad value raises ValueError (no change)."""
+        self.set_params(dataclasses.replace(self.params, learning_rate=lr))
+
+    def set_epsilon_growth(self, growth: float) -> None:
+        """Change ε's growth per decision (validated like ``AgentParams.epsilon_growth``)."""
+        self.set_params(dataclasses.replace(self.params, epsilon_growth=growth))
+
+    def set_param(self, name: str, value: float) -> None:
+        """Change ``gamma``, ``batch_size`` or ``target_update_interval`` while training (validated)."""
+        if name not in TRAINABLE_WHILE_RUNNING:
+            raise ValueError(f"cannot change {name!r} while training")
+        self.set_params(dataclasses.replace(self.params, **{name: value}))
 
     def apply_loss(self, loss: torch.Tensor) -> float:
         """One gradient step on ``loss``; copies the online network to the target every NI steps."""
@@ -132,12 +170,30 @@ class DeepQLearner:
         loss.backward()
         self.optimizer.step()
         self.learn_steps += 1
-        if self.learn_steps % self.params.target_update_interval == 0:
+        if self.learn_steps % self._params.target_update_interval == 0:
             self.target.load_state_dict(self.online.state_dict())
         self.last_loss = float(loss.detach())
         return self.last_loss
 
-    def set_learning_rate(self, lr: float) -> None:
-        """Change the learning rate in place (the optimiser's param groups); training goes on."""
-        for g in self.optimizer.param_groups:
-            g["lr"] = lr
+    def _learner_state(self) -> dict:
+        """What every learner saves: parameters, networks, optimiser, replay memory and counters."""
+        return {
+            "params": dataclasses.asdict(self.params),
+            "online": self.online.state_dict(),
+            "target": self.target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "memory": self.memory.state_dict(),
+            "learn_steps": self.learn_steps,
+            "env_steps": self.env_steps,
+            "last_loss": self.last_loss,
+        }
+
+    def _load_learner_state(self, state: dict) -> None:
+        self.online.load_state_dict(state["online"])
+        self.target.load_state_dict(state["target"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self._params = AgentParams(**state["params"])  # the optimiser's state holds the same learning rate
+        self.memory.load_state_dict(state["memory"])
+        self.learn_steps = int(state["learn_steps"])
+        self.env_steps = int(state["env_steps"])
+        self.last_loss = float(state["last_loss"])

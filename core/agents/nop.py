@@ -1,23 +1,23 @@
 """The navigation order processor (NOP, section 4.2): one agent orders the visits to the K sinks.
 
-State: the paper's one-hot of the UAV's current position, plus the set of clusters already visited (the
-one-hot alone is not Markov for a tour). Action: the next cluster; visited clusters are masked out of the
-argmax and of the TD target. Reward: eq (12), ``P_flight / d`` (option ``"paper"``), or ``-d / d_mean``
-(option ``"negative_distance"``, the default; see the README's Model notes). The last move also flies back
-to the start, and its reward includes that leg.
+The tour MDP is defined once, in ``TourEnv``: n tours flown in lockstep (a vectorised environment, as
+Gymnasium's vector envs and rl4co batch theirs). State: the paper's one-hot of the UAV's current position,
+plus the set of clusters already visited (the one-hot alone is not Markov for a tour). Action: the next
+cluster; visited clusters are masked out of the argmax and of the TD target. Reward: eq (12),
+``P_flight / d`` (option ``"paper"``), or ``-d / d_mean`` (option ``"negative_distance"``, the default; see
+the README's Model notes). The last move also flies back to the start, and its reward includes that leg.
 """
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 import torch
-from gymnasium import spaces
 
 from core.agents.networks import DeepQLearner, QNetwork, masked_argmax, masked_max
 from core.agents.replay import ReplayBuffer
 from core.agents.schedule import AnnealedEpsilon
-from core.model.params import AgentParams
+from core.model.energy import flight_power
+from core.model.params import AgentParams, UavParams
 
 NOP_REWARDS = ("negative_distance", "paper")
 
@@ -34,17 +34,22 @@ def leg_reward(d: np.ndarray, mode: str, scale: float, power_ratio: float = 1.0)
     return power_ratio * scale / np.maximum(d, 1e-3 * scale)
 
 
-class NavigationOrderEnv(gym.Env):
-    """One episode = one closed tour through K sinks, given their (K+1, K+1) distance matrix.
+def power_ratio(uav: UavParams) -> float:
+    """P_flight of ``uav`` over that of the default UAV (the scale of eq (12)'s reward)."""
+    return flight_power(uav) / flight_power(UavParams())
+
+
+class TourEnv:
+    """n closed tours through K sinks flown in lockstep, given the sinks' (K+1, K+1) distance matrix.
 
     Index K of the matrix is the start: the base station, or (no base station) cluster 0's sink, in which
-    case cluster 0 counts as visited from the start and K-1 moves remain.
+    case cluster 0 counts as visited from the start and K-1 moves remain. ``reset(n)`` starts n tours;
+    ``step(actions)`` moves each to its next cluster and returns the (n,) rewards; a tour is done after
+    ``moves`` steps. ``rewards`` is the reward function itself (the replay recomputes stored moves with it).
 
-    Observation: float32 (2K+1,) = one-hot position over K clusters + start, then the visited mask (K,).
-    ``info["action_mask"]``: int8 (K,), 1 where the cluster is still to visit.
+    Observation of a tour: float32 (2K+1,) = one-hot position over K clusters + start, then the visited
+    mask (K,). ``action_mask()``: (n, K) True where the cluster is still to visit.
     """
-
-    metadata = {"render_modes": []}
 
     def __init__(
         self,
@@ -61,12 +66,14 @@ class NavigationOrderEnv(gym.Env):
         self.k = d.shape[0] - 1
         self.has_base = has_base
         self.reward_mode = reward
-        self.power_ratio = power_ratio
-        self.observation_space = spaces.Box(0.0, 1.0, shape=(2 * self.k + 1,), dtype=np.float32)
-        self.action_space = spaces.Discrete(self.k)
+        self.power_ratio = float(power_ratio)
         self.set_distances(d)
-        self._pos = self.k
-        self._visited = np.zeros(self.k, dtype=bool)
+        self.reset(0)
+
+    @property
+    def moves(self) -> int:
+        """Steps in one tour: K, or K-1 without a base station (cluster 0 is the start)."""
+        return self.k if self.has_base else self.k - 1
 
     def set_distances(self, distances: np.ndarray) -> None:
         """New sink positions (the CHP moved heads); the scale is the mean off-diagonal leg."""
@@ -75,68 +82,91 @@ class NavigationOrderEnv(gym.Env):
         off = self.distances[~np.eye(k1, dtype=bool)]
         self.scale = float(off.mean()) if off.size and off.mean() > 0 else 1.0
 
-    # ------------------------------------------------------------------ gymnasium API
+    def set_power_ratio(self, ratio: float) -> None:
+        """P_flight over that of the default UAV (the UAV changed; only the paper's reward uses it)."""
+        self.power_ratio = float(ratio)
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self._visited = np.zeros(self.k, dtype=bool)
-        if self.has_base:
-            self._pos = self.k
-        else:
-            self._pos = 0
-            self._visited[0] = True
-        return self._obs(), self._info()
+    # ------------------------------------------------------------------ the MDP
 
-    def step(self, action):
-        a = int(action)
-        if not (0 <= a < self.k) or self._visited[a]:
-            # Not reachable by a masked agent: penalise, stay put, so random probing cannot corrupt a tour.
-            return (
-                self._obs(),
-                float(-2.0 * self.distances.max() / self.scale),
-                False,
-                False,
-                {**self._info(), "invalid_action": True},
-            )
-        d = self.distances[self._pos, a]
-        self._visited[a] = True
-        self._pos = a
-        terminated = bool(self._visited.all())
-        reward = float(leg_reward(d, self.reward_mode, self.scale, self.power_ratio))
-        if terminated:
-            reward += float(
-                leg_reward(self.distances[a, self.k], self.reward_mode, self.scale, self.power_ratio)
-            )
-        return self._obs(), reward, terminated, False, self._info()
+    def reset(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Start ``n`` tours; returns their (n,) positions (K = the start) and (n, K) visited masks."""
+        self.pos = np.full(n, self.k if self.has_base else 0, dtype=np.int64)
+        self.visited = np.zeros((n, self.k), dtype=bool)
+        if not self.has_base:
+            self.visited[:, 0] = True
+        self.steps = 0
+        return self.pos, self.visited
 
-    def _obs(self) -> np.ndarray:
-        obs = np.zeros(2 * self.k + 1, dtype=np.float32)
-        obs[self._pos] = 1.0
-        obs[self.k + 1 :] = self._visited
-        return obs
+    def action_mask(self) -> np.ndarray:
+        """(n, K) True where a tour may go next (the clusters it has not visited)."""
+        return ~self.visited
 
-    def _info(self) -> dict:
-        return {"action_mask": (~self._visited).astype(np.int8)}
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """Move every tour to its next cluster; returns the (n,) rewards (the last move's includes the leg
+        back to the start). Raises ValueError for a visited cluster or a finished tour."""
+        a = np.asarray(actions, dtype=np.int64)
+        rows = np.arange(len(a))
+        if self.steps >= self.moves:
+            raise ValueError("the tours are complete: reset first")
+        if a.shape != self.pos.shape or np.any((a < 0) | (a >= self.k)) or self.visited[rows, a].any():
+            raise ValueError("every action must be a cluster its tour has not visited")
+        last = self.steps == self.moves - 1
+        reward = self.rewards(self.pos, a, np.full(len(a), last))
+        self.visited = self.visited.copy()
+        self.visited[rows, a] = True
+        self.pos = a
+        self.steps += 1
+        return reward
 
-    # ------------------------------------------------------------------ helpers for the learner
+    def rewards(self, pos: np.ndarray, action: np.ndarray, last: np.ndarray) -> np.ndarray:
+        """(B,) rewards of the moves ``pos -> action`` at the current sinks (``last``: it ends a tour)."""
+        d = self.distances
+        r = leg_reward(d[pos, action], self.reward_mode, self.scale, self.power_ratio)
+        return r + np.where(
+            last, leg_reward(d[action, self.k], self.reward_mode, self.scale, self.power_ratio), 0.0
+        )
 
-    def position_index(self) -> int:
-        """Row of the current position in ``distances`` (K = the base station)."""
-        return self._pos
+    def observe(self, pos: np.ndarray, visited: np.ndarray) -> np.ndarray:
+        """(B,) positions and (B, K) visited masks -> (B, 2K+1) float32 observations."""
+        b = len(pos)
+        x = np.zeros((b, 2 * self.k + 1), dtype=np.float32)
+        x[np.arange(b), pos] = 1.0
+        x[:, self.k + 1 :] = visited
+        return x
+
+    # ------------------------------------------------------------------ state
+
+    def state_dict(self) -> dict:
+        return {
+            "distances": self.distances.copy(),
+            "scale": self.scale,
+            "power_ratio": self.power_ratio,
+            "pos": self.pos.copy(),
+            "visited": self.visited.copy(),
+            "steps": self.steps,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.distances = np.array(state["distances"], dtype=float)
+        self.scale = float(state["scale"])
+        self.power_ratio = float(state["power_ratio"])
+        self.pos = np.array(state["pos"], dtype=np.int64)
+        self.visited = np.array(state["visited"], dtype=bool)
+        self.steps = int(state["steps"])
 
 
 class NavigationOrderProcessor(DeepQLearner):
-    """The NOP's learner: a (Dueling) DQN with replay and a target network, ε-greedy on the tour MDP.
+    """The NOP's learner: a (Dueling) DQN with replay and a target network, ε-greedy on ``TourEnv``.
 
     ``run_episodes(n)`` flies n tours in lockstep (one batched forward per move for all n) and takes one
     learning step per move. The replay stores (position, next cluster, visited-before, last-move flag);
-    rewards are recomputed from the current sink distances when a batch is drawn, so transitions stay
-    valid after the CHP moves a sink or the user changes the UAV.
+    rewards are recomputed with ``TourEnv.rewards`` at the current sinks when a batch is drawn, so
+    transitions stay valid after the CHP moves a sink or the user changes the UAV.
     """
 
     def __init__(
         self,
-        env: NavigationOrderEnv,
+        env: TourEnv,
         params: AgentParams,
         epsilon: AnnealedEpsilon,
         rng: np.random.Generator,
@@ -144,7 +174,6 @@ class NavigationOrderProcessor(DeepQLearner):
         train_every: int = 1,
     ) -> None:
         self.env = env
-        self.params = params
         self.epsilon = epsilon
         self.rng = rng
         self.double_q = double_q
@@ -155,6 +184,7 @@ class NavigationOrderProcessor(DeepQLearner):
         self.target = QNetwork(2 * k + 1, k, params.hidden, params.dueling)
         self.target.load_state_dict(self.online.state_dict())
         self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate, foreach=True)
+        self.set_params(params)
         self.memory = ReplayBuffer(
             params.memory_capacity,
             {"pos": ((), np.int64), "action": ((), np.int64), "visited": ((k,), bool), "last": ((), bool)},
@@ -164,15 +194,21 @@ class NavigationOrderProcessor(DeepQLearner):
         self._moves = 0
         self.last_loss = float("nan")
 
+    # ------------------------------------------------------------------ the game's entry points
+
+    def begin_phase(self, head_distances: np.ndarray, round_index: int) -> None:
+        """A NOP phase starts with the CHP's sinks: their (K+1, K+1) distances; ε restarts for the round."""
+        self.env.set_distances(head_distances)
+        self.epsilon.restart(round_index)
+
+    def set_uav(self, uav: UavParams) -> None:
+        """The UAV changed: the paper's reward (eq 12) scales with its flight power."""
+        self.env.set_power_ratio(power_ratio(uav))
+
     # ------------------------------------------------------------------ acting
 
     def _encode(self, pos: np.ndarray, visited: np.ndarray) -> torch.Tensor:
-        """(B,) positions (K = start) and (B, K) visited masks -> (B, 2K+1) observations."""
-        b = len(pos)
-        x = np.zeros((b, 2 * self.k + 1), dtype=np.float32)
-        x[np.arange(b), pos] = 1.0
-        x[:, self.k + 1 :] = visited
-        return torch.from_numpy(x)
+        return torch.from_numpy(self.env.observe(pos, visited))
 
     def run_episodes(self, n: int = 1, train: bool = True) -> np.ndarray:
         """Fly ``n`` tours in lockstep. ``train``: ε-greedy, store and learn; else greedy, no learning.
@@ -180,16 +216,12 @@ class NavigationOrderProcessor(DeepQLearner):
         Returns (n, K) visiting orders (cluster indices; with no base station each starts with cluster 0).
         """
         env, k = self.env, self.k
-        pos = np.full(n, k if env.has_base else 0, dtype=np.int64)
-        visited = np.zeros((n, k), dtype=bool)
-        if not env.has_base:
-            visited[:, 0] = True
-        moves = k - int(visited[0].sum())
+        pos, visited = env.reset(n)
+        moves = env.moves
         orders = np.zeros((n, k), dtype=np.int64)
         col = k - moves
-        rows = np.arange(n)
         for t in range(moves):
-            mask = torch.from_numpy(~visited)
+            mask = torch.from_numpy(env.action_mask())
             with torch.no_grad():
                 action = masked_argmax(self.online(self._encode(pos, visited)), mask).numpy()
             if train:
@@ -201,12 +233,11 @@ class NavigationOrderProcessor(DeepQLearner):
                 self.memory.add_batch(pos=pos, action=action, visited=visited, last=np.full(n, last))
                 self.env_steps += n
             orders[:, col + t] = action
-            visited = visited.copy()
-            visited[rows, action] = True
-            pos = action
+            env.step(action)
+            pos, visited = env.pos, env.visited
             if train:
                 self._moves += 1
-                if self._moves % self.train_every == 0 and len(self.memory) >= self.params.batch_size:
+                if self._moves % self.train_every == 0 and len(self.memory) >= self._params.batch_size:
                     self.learn()
         if train:
             self.epsilon.advance(n)  # epsilon_dis applies per NOP epoch = per tour (see Model notes)
@@ -220,14 +251,10 @@ class NavigationOrderProcessor(DeepQLearner):
 
     def learn(self) -> float:
         """One TD step on a replay minibatch: y = r + γ max_{a' unvisited} Q_target(s', a')."""
-        p = self.params
+        p = self._params
         batch = self.memory.sample(p.batch_size, self.rng)
         pos, act, visited, last = batch["pos"], batch["action"], batch["visited"], batch["last"]
-        env = self.env
-        r = leg_reward(env.distances[pos, act], env.reward_mode, env.scale, env.power_ratio)
-        r = r + np.where(
-            last, leg_reward(env.distances[act, self.k], env.reward_mode, env.scale, env.power_ratio), 0.0
-        )
+        r = self.env.rewards(pos, act, last)
         next_visited = visited.copy()
         next_visited[np.arange(len(act)), act] = True
         s = self._encode(pos, visited)
@@ -244,3 +271,19 @@ class NavigationOrderProcessor(DeepQLearner):
         q = self.online(s).gather(1, torch.from_numpy(act)[:, None])[:, 0]
         loss = torch.nn.functional.smooth_l1_loss(q, y)
         return self.apply_loss(loss)
+
+    # ------------------------------------------------------------------ state
+
+    def state_dict(self) -> dict:
+        return {
+            **self._learner_state(),
+            "moves": self._moves,
+            "train_every": self.train_every,
+            "env": self.env.state_dict(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self._load_learner_state(state)
+        self._moves = int(state["moves"])
+        self.train_every = int(state["train_every"])
+        self.env.load_state_dict(state["env"])

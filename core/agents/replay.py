@@ -43,10 +43,10 @@ class ReplayBuffer:
         idx = rng.integers(0, self._size, size=batch_size)
         return {name: col[idx] for name, col in self._cols.items()}
 
-    def state(self) -> dict:
+    def state_dict(self) -> dict:
         return {"cols": {k: v.copy() for k, v in self._cols.items()}, "next": self._next, "size": self._size}
 
-    def load_state(self, state: dict) -> None:
+    def load_state_dict(self, state: dict) -> None:
         for k, v in state["cols"].items():
             self._cols[k][...] = v
         self._next, self._size = int(state["next"]), int(state["size"])

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 @dataclass
 class AnnealedEpsilon:
-    """Greedy probability of one partner; mutable (the dashboard may change ``growth`` while it runs)."""
+    """Greedy probability of one partner; mutable (the learner owning it changes ``growth`` on request)."""
 
     start: float
     """epsilon_0: greedy probability of the first phase."""
@@ -38,3 +38,11 @@ class AnnealedEpsilon:
     def advance(self, decisions: int = 1) -> None:
         """Grow after ``decisions`` decisions."""
         self.value = min(1.0, self.value * self.growth**decisions)
+
+    def state_dict(self) -> dict:
+        """The schedule's state (``start`` and ``rounds`` are constructor arguments)."""
+        return {"value": self.value, "growth": self.growth}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.value = float(state["value"])
+        self.growth = float(state["growth"])

@@ -17,20 +17,21 @@ from __future__ import annotations
 
 import contextlib
 import queue
-import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 import torch
 
 from core.agents.chp import ClusterHeadProcessor
-from core.agents.nop import NavigationOrderEnv, NavigationOrderProcessor
+from core.agents.networks import TRAINABLE_WHILE_RUNNING
+from core.agents.nop import NavigationOrderProcessor, TourEnv, power_ratio
 from core.agents.schedule import AnnealedEpsilon
 from core.algorithms import ALGORITHM_LABELS, algorithm  # noqa: F401 (the dashboard reads the labels here)
 from core.game.events import (
+    HISTORY_FIELDS,
     Command,
     History,
     HistoryView,
@@ -47,7 +48,6 @@ from core.game.events import (
     route_energy,
 )
 from core.game.localsearch import best_heads, double_bridge, improve_order
-from core.model.energy import flight_power
 from core.model.params import AgentParams, GameParams, UavParams, chp_defaults
 from core.model.scenario import Scenario
 
@@ -116,7 +116,6 @@ class StackelbergGame:
         self.rng = np.random.default_rng(seed)
         self._commands: queue.Queue[Command] = queue.Queue()
         self._listeners: list[Listener] = []
-        self._lock = threading.Lock()
         k = scenario.num_clusters
         r = self.params.rounds
         self.eps_chp = AnnealedEpsilon(self.chp_params.epsilon_start, self.chp_params.epsilon_growth, r)
@@ -143,11 +142,11 @@ class StackelbergGame:
                 if self.plays_chp
                 else None
             )
-            env = NavigationOrderEnv(
+            env = TourEnv(
                 scenario.head_distances(self.heads),
                 scenario.has_base,
                 self.params.nop_reward,
-                self._power_ratio(),
+                power_ratio(self.uav),
             )
             self.nop = NavigationOrderProcessor(
                 env, self.nop_params, self.eps_nop, self.rng, self.params.double_q
@@ -256,8 +255,7 @@ class StackelbergGame:
         if now - t >= 0.5:
             rate = (self.env_steps - steps) / (now - t)
             self._rate = (now, self.env_steps, rate)
-        nop_opt = self.nop.optimizer.param_groups[0]["lr"]
-        chp_lr = self.chp.optimizer.param_groups[0]["lr"] if self.chp else self.chp_params.learning_rate
+        chp_lr = (self.chp.params if self.chp else self.chp_params).learning_rate
         return Snapshot(
             scenario=self.scenario,
             uav=self.uav,
@@ -283,7 +281,7 @@ class StackelbergGame:
             paused=self.paused,
             steps_per_s=rate,
             learning_rate_chp=chp_lr,
-            learning_rate_nop=nop_opt,
+            learning_rate_nop=self.nop.params.learning_rate,
             epsilon_growth_chp=self.eps_chp.growth,
             epsilon_growth_nop=self.eps_nop.growth,
             history=self.history.view(),
@@ -303,6 +301,83 @@ class StackelbergGame:
         self.done = True
         self._publish()
 
+    # ------------------------------------------------------------------ state (torch-style)
+
+    def state_dict(self) -> dict:
+        """Everything needed to continue this game exactly; call it between two epochs.
+
+        The values are the game's own (arrays and lists are not copied): serialise or copy them before the
+        game steps on (``core.runs.checkpoint`` does). Not included: the constructor's arguments (build the
+        game with them, then ``load_state_dict``), the user-interface state (paused, a pause pending at the
+        round's end, error, notice), the command queue, the listeners and the wall-clock anchors (the
+        training time so far is saved; the clock restarts from it).
+        """
+        return {
+            "heads": self.heads,
+            "order": self.order,
+            "best_heads": self.best_heads,
+            "best_order": self.best_order,
+            "best_length": self.best_length,
+            "round": self.round,
+            "phase": self.phase,
+            "epoch": self.epoch,
+            "chp_epochs": self.chp_epochs,
+            "nop_epochs": self.nop_epochs,
+            "equilibrium": self.equilibrium,
+            "equilibria": self.equilibria,
+            "done": self.done,
+            "chp_utility": self.chp_utility,
+            "nop_utility": self.nop_utility,
+            "phase_best": self._phase_best,
+            "window": self._window,
+            "candidates": self._candidates,
+            "phase_epochs": self._phase_epochs,
+            "utilities": self._utilities,
+            "wall_s": self._wall,
+            "rng": self.rng.bit_generator.state,
+            "eps_chp": self.eps_chp.state_dict(),
+            "eps_nop": self.eps_nop.state_dict(),
+            "chp": None if self.chp is None else self.chp.state_dict(),
+            "nop": self.nop.state_dict(),
+            "history": {name: self.history.view().column(name) for name in HISTORY_FIELDS},
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Continue from the ``state_dict()`` of a game built with the same arguments (the values are copied).
+
+        Raises ValueError, before changing anything, if the state does not fit this game.
+        """
+        if (self.chp is None) != (state["chp"] is None):
+            raise ValueError("the CHP state does not match the algorithm")
+        history = History.from_columns(state["history"])
+        if len(history) != state["epoch"]:
+            raise ValueError(f"{len(history)} history rows for {state['epoch']} epochs")
+        copy = _copied
+        self.heads, self.order = copy(state["heads"]), copy(state["order"])
+        self.best_heads, self.best_order = copy(state["best_heads"]), copy(state["best_order"])
+        self.best_length = state["best_length"]
+        self.round, self.phase, self.epoch = state["round"], state["phase"], state["epoch"]
+        self.chp_epochs, self.nop_epochs = state["chp_epochs"], state["nop_epochs"]
+        self.equilibrium, self.equilibria, self.done = (
+            state["equilibrium"],
+            state["equilibria"],
+            state["done"],
+        )
+        self.chp_utility, self.nop_utility = state["chp_utility"], state["nop_utility"]
+        self._phase_best = copy(state["phase_best"])
+        self._window = copy(state["window"])
+        self._candidates = copy(state["candidates"])
+        self._phase_epochs = state["phase_epochs"]
+        self._utilities = copy(state["utilities"])
+        self._wall = state["wall_s"]
+        self.rng.bit_generator.state = state["rng"]  # the learners share this generator object
+        self.eps_chp.load_state_dict(state["eps_chp"])
+        self.eps_nop.load_state_dict(state["eps_nop"])
+        if self.chp is not None:
+            self.chp.load_state_dict(state["chp"])
+        self.nop.load_state_dict(state["nop"])
+        self.history = history
+
     # ------------------------------------------------------------------ the two phases
 
     def _begin_round(self) -> None:
@@ -312,8 +387,7 @@ class StackelbergGame:
         self._phase_epochs = 0
         if self.plays_chp:
             self.phase = "CHP"
-            self.chp.set_order(self.order)
-            self.eps_chp.restart(self.round)
+            self.chp.begin_phase(self.order, self.round)
             # The phase's answer is never worse than what it was handed (a best response includes "stay").
             self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
         else:
@@ -323,8 +397,7 @@ class StackelbergGame:
         self.phase = "NOP"
         self._phase_best = None
         self._phase_epochs = 0
-        self.nop.env.set_distances(self.scenario.head_distances(self.heads))
-        self.eps_nop.restart(self.round)
+        self.nop.begin_phase(self.scenario.head_distances(self.heads), self.round)
         self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
 
     def _consider(self, heads: np.ndarray, order: np.ndarray, length: float) -> None:
@@ -357,7 +430,7 @@ class StackelbergGame:
             if self.params.local_search:
                 self._anticipate()
             _, self.heads, self.order = self._phase_best
-            self.chp.state = self.chp.local_index(self.heads)
+            self.chp.set_heads(self.heads)
             self.chp_utility = self._utility(s.tour_length(self.heads, self.order))
             self._begin_nop()
 
@@ -467,9 +540,6 @@ class StackelbergGame:
 
     # ------------------------------------------------------------------ commands
 
-    def _power_ratio(self) -> float:
-        return flight_power(self.uav) / flight_power(UavParams())
-
     def _apply_commands(self) -> None:
         while True:
             try:
@@ -487,13 +557,13 @@ class StackelbergGame:
             self.notice = f"{type(cmd).__name__} refused: {e}"
         self._publish()
 
-    def _agent(self, partner: str):
+    def _agent(self, partner: str) -> ClusterHeadProcessor | NavigationOrderProcessor:
         if partner == "NOP":
-            return self.nop, self.eps_nop
+            return self.nop
         if partner == "CHP":
             if self.chp is None:
                 raise ValueError(f"{algorithm(self.algo).label} has no CHP")
-            return self.chp, self.eps_chp
+            return self.chp
         raise ValueError(f"partner must be 'CHP' or 'NOP', got {partner!r}")
 
     def _apply_unchecked(self, cmd: Command) -> None:
@@ -507,25 +577,31 @@ class StackelbergGame:
             self.paused = False
             self._pause_at_round_end = True
         elif isinstance(cmd, SetLearningRate):
-            agent, _ = self._agent(cmd.partner)
-            agent.params = replace(agent.params, learning_rate=float(cmd.value))  # validates
-            agent.set_learning_rate(float(cmd.value))
+            self._agent(cmd.partner).set_learning_rate(float(cmd.value))  # validated
         elif isinstance(cmd, SetEpsilonGrowth):
-            agent, eps = self._agent(cmd.partner)
-            agent.params = replace(agent.params, epsilon_growth=float(cmd.value))
-            eps.growth = float(cmd.value)
+            self._agent(cmd.partner).set_epsilon_growth(float(cmd.value))
         elif isinstance(cmd, SetAgentParam):
-            agent, _ = self._agent(cmd.partner)
-            if cmd.name not in ("gamma", "batch_size", "target_update_interval"):
+            agent = self._agent(cmd.partner)
+            if cmd.name not in TRAINABLE_WHILE_RUNNING:
                 raise ValueError(f"cannot change {cmd.name!r} while training")
-            value = float(cmd.value) if cmd.name == "gamma" else int(cmd.value)
-            agent.params = replace(agent.params, **{cmd.name: value})
+            agent.set_param(cmd.name, float(cmd.value) if cmd.name == "gamma" else int(cmd.value))
         elif isinstance(cmd, SetUavParams):
             self.uav = cmd.uav
-            self.nop.env.power_ratio = self._power_ratio()
+            self.nop.set_uav(self.uav)
         elif isinstance(cmd, SetFlightHeight):
             self.scenario = self.scenario.with_height(float(cmd.height_m))
             if self.chp is not None:
-                self.chp.scenario = self.scenario
+                self.chp.set_scenario(self.scenario)
         else:
             raise ValueError(f"unknown command {cmd!r}")
+
+
+def _copied(value):
+    """A deep copy of plain state: arrays, lists, tuples and dicts of them (numbers, strings as they are)."""
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if isinstance(value, dict):
+        return {k: _copied(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_copied(v) for v in value)
+    return value

@@ -6,9 +6,10 @@ source file (sensor ids of a scenario JSON, 1-based ids of a GTSPLIB file) for e
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -55,7 +56,6 @@ class Scenario:
     explicit_distances: np.ndarray | None = None
     origin_latlon: tuple[float, float] | None = None
     name: str = "scenario"
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.positions, dtype=float)
@@ -211,7 +211,7 @@ class Scenario:
         return float(self.distance_matrix[seq[:-1], seq[1:]].sum())
 
     def flight_length(self, heads: np.ndarray, order: np.ndarray) -> float:
-        """Length the UAV flies (m): the horizontal tour at height h plus climb and descent (2h) at the base."""
+        """Length the UAV flies (m): the horizontal tour at height h, plus climb and descent (2h) at base."""
         climb = 2.0 * self.flight_height_m if self.has_base else 0.0
         return self.tour_length(heads, order) + climb
 
@@ -219,25 +219,7 @@ class Scenario:
 
     def with_height(self, flight_height_m: float) -> Scenario:
         """The same deployment at another flight height."""
-        return Scenario(**{**self._fields(), "flight_height_m": float(flight_height_m)})
-
-    def _fields(self) -> dict[str, Any]:
-        return {
-            k: getattr(self, k)
-            for k in (
-                "positions",
-                "cluster",
-                "node_ids",
-                "cluster_ids",
-                "base_station",
-                "flight_height_m",
-                "data_volume_bits",
-                "distance",
-                "explicit_distances",
-                "origin_latlon",
-                "name",
-            )
-        }
+        return dataclasses.replace(self, flight_height_m=float(flight_height_m))
 
     # ----------------------------------------------------------------- JSON
 

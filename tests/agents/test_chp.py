@@ -1,5 +1,7 @@
 """The CHP: batched choosers, marginal rewards and the one-hot fast path."""
 
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -131,3 +133,37 @@ def test_all_action_chp_reaches_the_exact_best_heads_for_an_order():
         _, greedy = chp.step()
         best = min(best, s.tour_length(greedy, order))
     assert best <= exact * 1.001
+
+
+def test_state_dict_round_trip(tiny_scenario):
+    """A CHP loaded with another's state (mid-phase, after learning) decides and learns exactly as it does."""
+    s = tiny_scenario
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(0)
+        a = _chp(s, greedy=0.5)
+        torch.manual_seed(1)
+        b = _chp(s, greedy=0.1)  # same architecture, other weights, schedule, order and state
+    a.begin_phase(np.array([3, 1, 0, 5, 2, 4]), 0)
+    for _ in range(40):
+        a.step(train=True)
+    a.set_heads(a.heads_of(a.greedy()))
+    b.load_state_dict(copy.deepcopy(a.state_dict()))
+    b.epsilon.load_state_dict(a.epsilon.state_dict())
+    b.rng.bit_generator.state = a.rng.bit_generator.state  # the game owns and saves the generator
+    assert b._unit == a._unit and np.array_equal(b.order, a.order) and np.array_equal(b.state, a.state)
+    for _ in range(20):
+        for x, y in zip(a.step(train=True), b.step(train=True)):
+            np.testing.assert_array_equal(x, y)
+    assert a.last_loss == b.last_loss and a.learn_steps == b.learn_steps > 0
+
+
+def test_epsilon_state_dict_round_trip():
+    a = AnnealedEpsilon(0.9, 1.01, 5)
+    a.restart(2)
+    a.advance(7)
+    b = AnnealedEpsilon(0.9, 1.2, 5)
+    b.load_state_dict(a.state_dict())
+    assert (b.value, b.growth) == (a.value, a.growth)
+    a.advance(3)
+    b.advance(3)
+    assert b.value == a.value

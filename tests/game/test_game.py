@@ -1,6 +1,7 @@
 """The Stackelberg game: finds the optimum of a tiny instance, beats central sinks, is reproducible,
 and applies commands between epochs."""
 
+import copy
 import itertools
 import threading
 import time
@@ -155,3 +156,19 @@ def test_pause_resume_stop_from_another_thread(tiny_scenario):
 def test_unknown_algorithm(tiny_scenario):
     with pytest.raises(ValueError, match="algo"):
         StackelbergGame(tiny_scenario, "ppo")
+
+
+def test_state_dict_round_trip():
+    """A game built with the same arguments and loaded with another's state goes on exactly as it does."""
+    s = limbic_scenario(seed=3)
+    params = GameParams(nop_epochs=200, rounds=3, chp_max_epochs=40, chp_patience=5, nop_parallel_tours=8)
+    a = StackelbergGame(s, "gf-dqn", seed=1, game=params)
+    a.run(max_epochs=70)
+    b = StackelbergGame(s, "gf-dqn", seed=1, game=params)
+    b.load_state_dict(copy.deepcopy(a.state_dict()))
+    ra, rb = a.run(max_epochs=60), b.run(max_epochs=60)
+    for name in ("epoch", "partner", "tour_length", "best_tour_length", "loss", "epsilon"):
+        np.testing.assert_array_equal(a.history.view().column(name), b.history.view().column(name))
+    assert ra.tour_length == rb.tour_length and ra.epochs == rb.epochs > 70
+    with pytest.raises(ValueError, match="CHP state"):
+        StackelbergGame(s, "dqn", seed=1, game=params).load_state_dict(a.state_dict())

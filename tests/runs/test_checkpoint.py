@@ -46,7 +46,7 @@ def rows(game: StackelbergGame) -> np.ndarray:
 
 def plain_attributes(game: StackelbergGame) -> dict:
     """Every plain-data attribute of the game, its learners, their environment and schedules, found by
-    ``vars`` (independently of the lists in core.runs.checkpoint, so new state in game.py shows up here)."""
+    ``vars`` (independently of the classes' ``state_dict``: state a class forgets to save shows up)."""
     objects = {
         "game": game,
         "chp": game.chp,
@@ -183,3 +183,14 @@ def test_a_foreign_or_torn_file_is_refused(tmp_path):
         load_checkpoint(tmp_path / "torn.pt")
     with pytest.raises(FileNotFoundError):
         load_checkpoint(tmp_path / "missing.pt")
+
+
+def test_an_older_checkpoint_is_refused_in_one_line(tmp_path):
+    state = game_state(tiny_game())
+    for version, word in ((2, "an older"), (99, "another")):
+        torch.save({**state, "version": version}, tmp_path / "old.pt")
+        with pytest.raises(ValueError) as info:
+            load_checkpoint(tmp_path / "old.pt")
+        message = str(info.value)
+        assert f"checkpoint version {version} was written by {word} version" in message
+        assert "reads version 3" in message and "\n" not in message
