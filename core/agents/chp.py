@@ -69,10 +69,9 @@ class ClusterHeadProcessor(DeepQLearner):
 
     # ------------------------------------------------------------------ the game's entry points
 
-    def begin_phase(self, order: np.ndarray, round_index: int) -> None:
-        """A CHP phase starts with the NOP's visiting order (fixed during the phase); ε restarts."""
+    def begin_phase(self, order: np.ndarray) -> None:
+        """A CHP phase starts with the NOP's visiting order (fixed during the phase)."""
         self.set_order(order)
-        self.epsilon.restart(round_index)
 
     def set_heads(self, heads: np.ndarray) -> None:
         """The sinks the game settled on (K node indices): the next phase starts from them."""

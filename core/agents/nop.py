@@ -196,10 +196,9 @@ class NavigationOrderProcessor(DeepQLearner):
 
     # ------------------------------------------------------------------ the game's entry points
 
-    def begin_phase(self, head_distances: np.ndarray, round_index: int) -> None:
-        """A NOP phase starts with the CHP's sinks: their (K+1, K+1) distances; ε restarts for the round."""
+    def begin_phase(self, head_distances: np.ndarray) -> None:
+        """A NOP phase starts with the CHP's sinks, as their (K+1, K+1) ``Scenario.head_distances``."""
         self.env.set_distances(head_distances)
-        self.epsilon.restart(round_index)
 
     def set_uav(self, uav: UavParams) -> None:
         """The UAV changed: the paper's reward (eq 12) scales with its flight power."""

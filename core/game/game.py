@@ -387,7 +387,8 @@ class StackelbergGame:
         self._phase_epochs = 0
         if self.plays_chp:
             self.phase = "CHP"
-            self.chp.begin_phase(self.order, self.round)
+            self.chp.begin_phase(self.order)
+            self.eps_chp.restart(self.round)
             # The phase's answer is never worse than what it was handed (a best response includes "stay").
             self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
         else:
@@ -397,7 +398,8 @@ class StackelbergGame:
         self.phase = "NOP"
         self._phase_best = None
         self._phase_epochs = 0
-        self.nop.begin_phase(self.scenario.head_distances(self.heads), self.round)
+        self.nop.begin_phase(self.scenario.head_distances(self.heads))
+        self.eps_nop.restart(self.round)
         self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
 
     def _consider(self, heads: np.ndarray, order: np.ndarray, length: float) -> None:

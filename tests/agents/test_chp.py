@@ -143,7 +143,7 @@ def test_state_dict_round_trip(tiny_scenario):
         a = _chp(s, greedy=0.5)
         torch.manual_seed(1)
         b = _chp(s, greedy=0.1)  # same architecture, other weights, schedule, order and state
-    a.begin_phase(np.array([3, 1, 0, 5, 2, 4]), 0)
+    a.begin_phase(np.array([3, 1, 0, 5, 2, 4]))
     for _ in range(40):
         a.step(train=True)
     a.set_heads(a.heads_of(a.greedy()))
