@@ -18,6 +18,7 @@ FILE.valid.npz (the validation instances and their reference lengths).
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import time
@@ -104,11 +105,8 @@ def sample_scenario(
     if cycle is not None:
         u = 0.9 if cycle else u * 0.85
     if u >= 0.6:
-        fields = sc._fields()  # noqa: SLF001 - same package family; a public copy helper would be wider
-        fields["base_station"] = (
-            None if u >= 0.85 else np.array([rng.uniform(0, width), rng.uniform(0, depth)], dtype=float)
-        )
-        sc = Scenario(**fields)
+        base = None if u >= 0.85 else np.array([rng.uniform(0, width), rng.uniform(0, depth)], dtype=float)
+        sc = dataclasses.replace(sc, base_station=base)
     heads = np.array([rng.choice(m) for m in sc.members], dtype=np.int64)
     return sc, heads
 
