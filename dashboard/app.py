@@ -38,6 +38,7 @@ from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView, ViewOptions
+from dashboard.tab_view import TabViews
 from dashboard.training import GameSettings, TrainingThread
 
 LOCALHOST = "127.0.0.1"
@@ -135,6 +136,10 @@ class DashboardApp:
             )
             self.access = ControlGuard(self.server, config.control_token)
             self.access.install()
+            results = self.panel.results
+            self.tabs = TabViews(
+                self.server, self, self.panel.view_tab, results.comparison_tab, results.results_panel
+            )
         except BaseException:
             self.trainer.close()
             self.server.stop()
@@ -330,6 +335,7 @@ class DashboardApp:
                                 self.panel.sync_height(snap.scenario.flight_height_m)
                             self.scene.set_layer_visibility(view)
                         self.scene.advance_uav(dt, snap.uav.speed_mps, view)
+                    self.tabs.refresh(snap, baseline, dt, now)  # each browser tab's own view and replay
                 if now - last["status"] >= 1.0 / cfg.status_hz:
                     last["status"] = now
                     self.panel.refresh_status(snap, self.trainer.build_error)

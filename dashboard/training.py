@@ -23,6 +23,7 @@ from pathlib import Path
 
 from core.game.events import Command, Snapshot, Stop
 from core.game.game import StackelbergGame
+from core.game.timeline import Timeline
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
 from core.runs.recorder import RunRecorder, resume_run
@@ -78,6 +79,8 @@ class TrainingThread:
         self._version = 0
         self.game: StackelbergGame | None = None
         """The current game. Read it for inspection only (tests, benchmarks); post commands instead."""
+        self.timeline = Timeline()
+        """The current game's replay timeline (``core.game.timeline``): a new one for every game built."""
         self.settings = settings
         self.build_error: str | None = None
         """Set when the last ``reset`` could not build its game (the previous snapshot stays shown)."""
@@ -103,7 +106,7 @@ class TrainingThread:
         return self._ready.wait(timeout)
 
     def post(self, command: Command) -> None:
-        """Queue a command for the current game (applied before its next epoch, or at once if it has ended)."""
+        """Queue a command for the current game (applied before its next epoch, at once if it has ended)."""
         game = self.game
         if game is not None:
             game.post(command)
@@ -192,11 +195,16 @@ class TrainingThread:
         self.settings = settings
         if resumed and self.on_resume is not None:
             self.on_resume(settings)
+        timeline = Timeline()
+        game.subscribe(timeline.observe)
         game.subscribe(lambda snap: self._store(generation, snap))
         if not autostart:
             game.paused = True  # before the first epoch: the game waits for Resume
+        first = game.snapshot()
+        timeline.observe(first)
+        self.timeline = timeline
         self.game = game
-        self._store(generation, game.snapshot())
+        self._store(generation, first)
         self._ready.set()
         try:
             game.run()

@@ -58,7 +58,9 @@ class ControlPanel:
             self.mission = MissionTab(gui, server, app, feedback)
         with tabs.add_tab("Runs", viser.Icon.HISTORY):
             self.runs = RunsTab(gui, app, feedback, config)
-        with tabs.add_tab("View", viser.Icon.EYE):
+        self.view_tab: viser.GuiTabHandle = tabs.add_tab("View", viser.Icon.EYE)
+        """Each browser tab adds its own toggles to it (``dashboard.tab_view``)."""
+        with self.view_tab:
             self.view = ViewTab(gui, app)
         self.results = ResultsPanels(gui, app, feedback, self.view)
 

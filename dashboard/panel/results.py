@@ -12,9 +12,6 @@ from dashboard.panel.view_tab import ViewTab
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import comparison_markdown
 
-ROUTE_CHOICES = {"Game": (True, False), "Central": (False, True), "Both": (True, True)}
-"""The comparison's buttons: which of (game route, central-sink route) the scene draws."""
-
 
 class ResultsPanels:
     """The comparison docks under the controls; the two charts float over the lower part of the scene,
@@ -25,11 +22,11 @@ class ResultsPanels:
         gui.main_panel.dock_right()
         gui.main_panel.set_width(430)
         self.results_panel: viser.PanelHandle = gui.add_panel()
-        with self.results_panel.add_tab("Limbic vs central", viser.Icon.SCALE):
-            self.show_routes: viser.GuiButtonGroupHandle = gui.add_button_group(
-                "Show in the scene", tuple(ROUTE_CHOICES)
-            )
-            self.show_routes.on_click(self._on_show_routes)
+        self.comparison_tab: viser.GuiTabHandle = self.results_panel.add_tab(
+            "Limbic vs central", viser.Icon.SCALE
+        )
+        """Each browser tab adds its own scene choice (game / central / both) and downloads to it."""
+        with self.comparison_tab:
             self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")
         self.results_panel.dock_below(gui.main_panel)
         self.energy_panel: viser.PanelHandle = gui.add_panel()
@@ -40,12 +37,6 @@ class ResultsPanels:
         with self.utility_panel.add_tab("Utility & ε", viser.Icon.CHART_DOTS):
             self.utility_chart: viser.GuiPlotlyHandle = gui.add_plotly(utility_figure(None), aspect=0.5)
         self.utility_panel.float(x=-12, y=-12, width=560, height=330)
-
-    def _on_show_routes(self, event: viser.GuiEvent) -> None:
-        game, central = ROUTE_CHOICES[self.show_routes.value]
-        self.feedback.set_quietly(self.view_tab.show_game, game)
-        self.feedback.set_quietly(self.view_tab.show_central, central)
-        self.app.set_view(show_game_route=game, show_central_route=central)
 
     def refresh_comparison(
         self, snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None

@@ -1,4 +1,5 @@
-"""The View tab: which layers the scene draws, the UAV animation, the height exaggeration, the legend."""
+"""The View tab: the route drawn, the UAV animation, the height exaggeration, the legend (shared by every
+browser tab); which layers a browser tab shows is its own (``dashboard.tab_view`` adds those toggles)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,6 @@ from dashboard.texts import LEGEND
 class ViewTab:
     def __init__(self, gui: viser.GuiApi, app: Controller) -> None:
         v = app.view
-        self.show_game: viser.GuiCheckboxHandle = gui.add_checkbox("Game route", v.show_game_route)
-        self.show_central: viser.GuiCheckboxHandle = gui.add_checkbox(
-            "Central-sink route (baseline)", v.show_central_route
-        )
-        self.show_hulls: viser.GuiCheckboxHandle = gui.add_checkbox("Cluster outlines", v.show_hulls)
-        self.show_labels: viser.GuiCheckboxHandle = gui.add_checkbox("Cluster labels", v.show_labels)
-        self.show_uav: viser.GuiCheckboxHandle = gui.add_checkbox("UAV model", v.show_uav)
         self.route_shown: viser.GuiDropdownHandle[str] = gui.add_dropdown(
             "Route drawn", ("current", "best"), initial_value=v.route
         )
@@ -29,11 +23,6 @@ class ViewTab:
         )
         gui.add_markdown(LEGEND)
         for handle, field in (
-            (self.show_game, "show_game_route"),
-            (self.show_central, "show_central_route"),
-            (self.show_hulls, "show_hulls"),
-            (self.show_labels, "show_labels"),
-            (self.show_uav, "show_uav"),
             (self.route_shown, "route"),
             (self.animation_speed, "animation_speed"),
             (self.exaggeration, "vertical_exaggeration"),

@@ -156,16 +156,6 @@ def test_flight_height_moves_the_route(app):
     wait_for(lambda: drawn_at(app.scene.route.points[1:-1], k + 1) and drawn_at(app.scene.drops.points, k))
 
 
-def test_central_route_is_shown_on_request(app):
-    wait_for(lambda: app.baseline.result(app.latest.scenario) is not None, timeout=30)
-    assert app.scene.baseline_route.visible is False
-    app.panel.results.show_routes.value = "Both"
-    wait_for(lambda: app.scene.baseline_route.visible and app.scene.route.visible)
-    assert app.panel.view.show_central.value is True
-    app.panel.results.show_routes.value = "Central"
-    wait_for(lambda: not app.scene.route.visible)
-
-
 # ---------------------------------------------------------------------------------------------- controls
 
 
