@@ -146,33 +146,7 @@ class RouteResult:
     @classmethod
     def from_game(cls, game, *, instance: str = "", wall_s: float | None = None) -> RouteResult:
         """The best route a ``StackelbergGame`` has found so far (``wall_s``: default its training time)."""
-        res = game.result()
-        training = Training(
-            chp_epochs=res.chp_epochs,
-            nop_epochs=res.nop_epochs,
-            rounds=res.rounds,
-            equilibria=res.equilibria,
-            env_steps=res.env_steps,
-            train_wall_s=res.wall_s,
-            local_search=game.params.local_search,
-            restart_at_equilibrium=game.params.restart_at_equilibrium,
-            learning_rate_nop=game.nop.params.learning_rate,
-            learning_rate_chp=game.chp.params.learning_rate if game.chp is not None else None,
-        )
-        return cls.from_route(
-            game.scenario,
-            game.uav,
-            game.algo,
-            game.seed,
-            res.heads,
-            res.order,
-            res.tour_length,
-            instance=instance,
-            wall_s=res.wall_s if wall_s is None else wall_s,
-            epochs=res.epochs,
-            equilibrium=res.equilibrium,
-            training=training,
-        )
+        return cls.from_snapshot(game.snapshot(), instance=instance, wall_s=wall_s)
 
     @classmethod
     def from_snapshot(cls, snap: Snapshot, *, instance: str = "", wall_s: float | None = None) -> RouteResult:

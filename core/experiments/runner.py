@@ -140,12 +140,9 @@ def _sequential(specs: list[JobSpec], execute: Execute) -> Iterator[tuple[JobSpe
 def _worker_init() -> None:
     # One process per core; a small network is fastest on one thread (also set by execute_job).
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    try:
-        import torch
+    import torch
 
-        torch.set_num_threads(1)
-    except ImportError:  # a replacement ``execute`` may not need torch
-        pass
+    torch.set_num_threads(1)
 
 
 def _pool(specs: list[JobSpec], execute: Execute, workers: int) -> Iterator[tuple[JobSpec, Any]]:

@@ -29,6 +29,7 @@ import numpy as np
 from core.algorithms import algorithm
 from core.experiments.protocol import TableProtocol
 from core.game.events import route_energy
+from core.model.energy import energy_conserving_percent
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 
@@ -165,11 +166,6 @@ class MeanStd:
             return "—"
         text = f"{self.mean / scale:.{digits}f}"
         return text if not math.isfinite(self.std) else f"{text} ± {self.std / scale:.{digits}f}"
-
-
-def energy_conserving_percent(baseline: float, method: float) -> float:
-    """(baseline - method) / baseline * 100: the share of the baseline's energy the method saves."""
-    return (baseline - method) / baseline * 100.0 if baseline else math.nan
 
 
 def gap_percent(value: float, reference: float) -> float:

@@ -1,23 +1,20 @@
-"""Tour improvement for the NOP: 2-opt and Or-opt on a closed tour through fixed sinks.
+"""Local search for both partners: tour moves with the sinks fixed, and the exact best sinks for an order.
 
-The NOP's DQN learns a visiting order; its greedy tour is a good start but rarely 2-opt optimal. These
-moves polish an order with the sinks fixed (the NOP's side of the game only: they never change a sink).
-Both are steepest descent on a cycle of row indices into a distance matrix; each pass prices every move
-of one kind at once with numpy, so a pass over K = 100 clusters costs well under a millisecond.
-
-``improve_order`` is the entry point the game uses; ``two_opt`` and ``or_opt`` work on any cycle.
+The NOP's DQN learns a visiting order; its greedy tour is a good start but rarely 2-opt optimal.
+``two_opt`` and ``or_opt`` polish an order with the sinks fixed (``improve_order``, the NOP's side); both
+are steepest descent on a cycle of row indices into a distance matrix, each pass pricing every move of one
+kind at once with numpy, so a pass over K = 100 clusters costs well under a millisecond. ``best_heads``
+chooses the exact best sink of every cluster for a fixed order (the CHP's side); ``descend`` alternates the
+two to a fixed point, and ``double_bridge`` is the kick the game plays on from after an equilibrium.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from core.model.scenario import cycle_lengths
+
 EPS = 1e-9
-
-
-def cycle_length(d: np.ndarray, cycle: np.ndarray) -> float:
-    """Length of the closed cycle ``cycle`` (row indices of ``d``)."""
-    return float(d[cycle, np.roll(cycle, -1)].sum())
 
 
 def two_opt(d: np.ndarray, cycle: np.ndarray, max_moves: int = 10_000) -> np.ndarray:
@@ -90,12 +87,12 @@ def improve_cycle(d: np.ndarray, cycle: np.ndarray) -> np.ndarray:
     """2-opt and Or-opt, alternated until neither improves (2-opt only when ``d`` is symmetric)."""
     symmetric = bool(np.allclose(d, d.T))
     t = np.asarray(cycle, dtype=np.int64).copy()
-    length = cycle_length(d, t)
+    length = float(cycle_lengths(d, t))
     while True:
         if symmetric:
             t = two_opt(d, t)
         t = or_opt(d, t, reverse=symmetric)
-        new = cycle_length(d, t)
+        new = float(cycle_lengths(d, t))
         if new >= length - EPS:
             return t
         length = new

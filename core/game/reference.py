@@ -13,9 +13,8 @@ PyVRP works on integer edge weights. "euc_2d" and integral "explicit" instances 
 always recomputed with :meth:`Scenario.tour_length` in the instance's own convention.
 
 PyVRP's best route is then finished by ``core.game.localsearch.descend`` (2-opt/Or-opt on the order and the
-exact best sinks for it, alternated to a fixed point): on 39rat195 PyVRP stops at 859 (0.59 % above the
-optimum) with 10, 20 or 30 s and two seeds, and the descent takes it to 855 (0.12 %).
-``pyvrp_tour_length`` keeps PyVRP's own figure.
+exact best sinks for it, alternated to a fixed point), which PyVRP's search does not always reach on its
+own (``bench/bench_reference.py`` measures both); ``pyvrp_tour_length`` keeps PyVRP's own figure.
 """
 
 from __future__ import annotations

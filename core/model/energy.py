@@ -67,5 +67,6 @@ def utility(length_m: ArrayLike, data_volume_bits: ArrayLike, uav: UavParams) ->
 
 
 def energy_conserving_percent(baseline_j: float, method_j: float) -> float:
-    """The paper's "Energy Conserving (%)": (E_baseline - E_method) / E_baseline * 100."""
-    return (baseline_j - method_j) / baseline_j * 100.0
+    """The paper's "Energy Conserving (%)": (E_baseline - E_method) / E_baseline * 100 (nan for a zero
+    baseline)."""
+    return (baseline_j - method_j) / baseline_j * 100.0 if baseline_j else math.nan

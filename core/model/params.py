@@ -6,7 +6,6 @@ CLI, the dashboard and the tests all report the same one-line message.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -42,11 +41,6 @@ def _positive_int(name: str, value: int, minimum: int = 1) -> None:
         value,
         f"an integer >= {minimum}",
     )
-
-
-def replace(obj: Any, **changes: Any) -> Any:
-    """``dataclasses.replace`` that re-runs validation (it does: ``__post_init__`` runs on the copy)."""
-    return dataclasses.replace(obj, **changes)
 
 
 @dataclass(frozen=True)

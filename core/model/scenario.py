@@ -202,13 +202,10 @@ class Scenario:
         base -> heads[order[0]] -> ... -> heads[order[-1]] -> base; without one it is the cycle through the
         heads. Horizontal length only, in the instance's distance convention.
         """
-        heads = np.asarray(heads, dtype=np.int64)
-        seq = heads[np.asarray(order, dtype=np.int64)]
+        seq = np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]
         if self.has_base:
-            seq = np.concatenate([[self.base_index], seq, [self.base_index]])
-        else:
-            seq = np.append(seq, seq[0])
-        return float(self.distance_matrix[seq[:-1], seq[1:]].sum())
+            seq = np.concatenate([[self.base_index], seq])
+        return float(cycle_lengths(self.distance_matrix, seq))
 
     def flight_length(self, heads: np.ndarray, order: np.ndarray) -> float:
         """Length the UAV flies (m): the horizontal tour at height h, plus climb and descent (2h) at base."""
@@ -345,6 +342,13 @@ class Scenario:
         except json.JSONDecodeError as e:
             raise ScenarioError(f"{p}: not valid JSON (line {e.lineno}: {e.msg})") from None
         return cls.from_dict(doc, source=str(p))
+
+
+def cycle_lengths(d: np.ndarray, cycles: np.ndarray) -> np.ndarray:
+    """Lengths of closed cycles: (..., L) row indices of ``d`` -> (...) sums of ``d[c[i], c[i+1]]`` over the
+    L legs, the leg back from the last to the first included. The one definition of a tour's length."""
+    c = np.asarray(cycles, dtype=np.int64)
+    return d[c, np.roll(c, -1, axis=-1)].sum(axis=-1)
 
 
 def generate_scenario(params: ScenarioParams, rng: np.random.Generator, name: str | None = None) -> Scenario:

@@ -9,7 +9,7 @@ import pytest
 
 from core.model.params import ScenarioParams
 from core.model.scenario import generate_scenario
-from dashboard.baseline import BaselineWorker, central_baseline, local_search_order
+from dashboard.baseline import BaselineWorker, central_baseline
 
 
 def scenario(k: int, seed: int = 0):
@@ -21,22 +21,14 @@ def brute_force(s, heads):
     return min(s.tour_length(heads, np.array(p)) for p in itertools.permutations(range(k)))
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_local_search_finds_the_optimum_of_small_tours(seed):
+@pytest.mark.parametrize("seed", [0, 1, 2, 4])
+def test_central_baseline_visits_the_central_nodes_optimally(seed):
     s = scenario(7, seed)
-    heads = s.central_nodes
-    order = local_search_order(s, heads)
-    assert sorted(order) == list(range(7))
-    assert s.tour_length(heads, order) == pytest.approx(brute_force(s, heads), rel=1e-9)
-
-
-def test_central_baseline_visits_the_central_nodes_optimally():
-    s = scenario(7, 4)
     b = central_baseline(s, time_limit_s=0.2)
     np.testing.assert_array_equal(b.heads, s.central_nodes)
     assert b.tour_length == pytest.approx(s.tour_length(b.heads, b.order))
     assert b.tour_length == pytest.approx(brute_force(s, s.central_nodes), rel=1e-9)
-    assert b.method in ("PyVRP", "PyVRP + 2-opt", "2-opt")
+    assert "PyVRP" in b.method
 
 
 def test_worker_computes_in_the_background_and_keys_by_deployment():

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from core.game.game import StackelbergGame
-from core.game.localsearch import best_heads, cycle_length, double_bridge, improve_order, or_opt, two_opt
+from core.game.localsearch import best_heads, double_bridge, improve_order, or_opt, two_opt
 from core.model.params import GameParams
-from core.model.scenario import Scenario
+from core.model.scenario import Scenario, cycle_lengths
 from tests.conftest import brute_force_optimum, limbic_scenario
 
 
@@ -38,7 +38,7 @@ def test_two_opt_and_or_opt_shorten_and_keep_a_permutation_with_a_fixed_start(se
         out = move(d, start)
         assert sorted(out) == list(range(30))
         assert out[0] == start[0]
-        assert cycle_length(d, out) < cycle_length(d, start)  # a random tour always has an improving move
+        assert cycle_lengths(d, out) < cycle_lengths(d, start)  # a random tour always has an improving move
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -49,18 +49,18 @@ def test_no_improving_two_opt_or_single_node_move_is_left(seed):
     order = improve_order(d, np.random.default_rng(seed).permutation(k), has_base=True)
     assert sorted(order) == list(range(k))
     tour = np.concatenate([[k], order])
-    best = cycle_length(d, tour)
+    best = cycle_lengths(d, tour)
     n = len(tour)
     for i, j in itertools.combinations(range(n), 2):
         cand = tour.copy()
         cand[i + 1 : j + 1] = cand[i + 1 : j + 1][::-1]
         if cand[0] == k:
-            assert cycle_length(d, cand) >= best - 1e-9
+            assert cycle_lengths(d, cand) >= best - 1e-9
     for i in range(1, n):
         rest = np.delete(tour, i)
         for p in range(1, n):
             cand = np.insert(rest, p, tour[i])
-            assert cycle_length(d, cand) >= best - 1e-9
+            assert cycle_lengths(d, cand) >= best - 1e-9
 
 
 def test_improve_order_on_a_cycle_keeps_cluster_zero_first():
@@ -69,7 +69,7 @@ def test_improve_order_on_a_cycle_keeps_cluster_zero_first():
     order = np.concatenate([[0], np.random.default_rng(1).permutation(np.arange(1, 20))])
     out = improve_order(d, order, has_base=False)
     assert out[0] == 0 and sorted(out) == list(range(20))
-    assert cycle_length(d[:20, :20], out) < cycle_length(d[:20, :20], order)
+    assert cycle_lengths(d[:20, :20], out) < cycle_lengths(d[:20, :20], order)
 
 
 @pytest.mark.parametrize("cycle", [False, True])

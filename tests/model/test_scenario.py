@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from core.model.params import ScenarioParams
-from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
+from core.model.scenario import Scenario, ScenarioError, cycle_lengths, generate_scenario, paper_scenario
 
 
 def test_paper_scenario_sizes():
@@ -122,3 +122,14 @@ def test_not_json(tmp_path):
 def test_invalid_scenario_params(kwargs, word):
     with pytest.raises(ValueError, match=word):
         ScenarioParams(**kwargs)
+
+
+def test_cycle_lengths_is_the_tour_length():
+    """One definition: a tour is the cycle base -> sinks (or the sinks alone), closing leg included."""
+    s = generate_scenario(ScenarioParams(num_sensors=30, num_clusters=6), np.random.default_rng(4))
+    heads, order = s.central_nodes, np.array([4, 1, 0, 5, 2, 3])
+    legs = [s.base_index, *heads[order], s.base_index]
+    by_hand = sum(s.distance_matrix[a, b] for a, b in zip(legs[:-1], legs[1:]))
+    assert s.tour_length(heads, order) == pytest.approx(by_hand, rel=1e-12)
+    batch = np.array([[s.base_index, *heads[order]], [s.base_index, *heads[order[::-1]]]])
+    np.testing.assert_allclose(cycle_lengths(s.distance_matrix, batch), s.tour_length(heads, order))
