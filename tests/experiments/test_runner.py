@@ -270,7 +270,8 @@ TIMING_FIELDS = ("wall_s", "train_wall_s")
 
 
 def comparable(result: dict) -> dict:
-    """The result without wall-clock figures (and PyVRP's time-bounded iteration count; nan made comparable)."""
+    """The result without wall-clock figures (and PyVRP's time-bounded iteration count; nan made
+    comparable)."""
     out = {k: v for k, v in result.items() if k not in TIMING_FIELDS}
     if "history" in out:
         out["history"] = {

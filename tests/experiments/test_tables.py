@@ -140,7 +140,7 @@ def test_scaling_rows_and_markdown():
     assert tables.scaling_csv(rows).splitlines()[0] == ",".join(tables.SCALING_CSV_COLUMNS)
 
 
-# ---------------------------------------------------------------------------------------------- from histories
+# ------------------------------------------------------------------------------------------- from histories
 
 
 @pytest.fixture(scope="module")
@@ -203,7 +203,10 @@ def test_epoch_curve_is_decimated_to_1000_points_and_keeps_the_values(scenario):
     docs = [fake_result(scenario, x, x, np.minimum.accumulate(x)) for x in (long, short)]
     curve = figures.epoch_curve(docs)
     assert len(curve.epoch) == 1000 and curve.epoch[-1] == 4000 and curve.seeds == 2
-    energy = lambda v: np.asarray(route_energy(scenario, UavParams(), v))
+
+    def energy(v):
+        return np.asarray(route_energy(scenario, UavParams(), v))
+
     # First bin = epochs 1..4: route averaged over the bin, best so far at its end.
     both_route = [energy(long[:4]).mean(), energy(short[:4]).mean()]
     assert curve.route_mean[0] == pytest.approx(np.mean(both_route), rel=1e-12)

@@ -1,4 +1,4 @@
-"""The GTSPLIB reader: the shared benchmark instances, their optimal tours, explicit weights and every error."""
+"""The GTSPLIB reader: the shared benchmark instances, their optimal tours, explicit weights, every error."""
 
 from __future__ import annotations
 
