@@ -33,7 +33,14 @@ class ClusterHeadProcessor(DeepQLearner):
         rng: np.random.Generator,
         double_q: bool = False,
         all_actions: bool = True,
+        candidates: np.ndarray | None = None,
+        node_cost_m: np.ndarray | None = None,
+        initial_heads: np.ndarray | None = None,
     ) -> None:
+        """``candidates``: (N,) bool, the nodes a chooser may pick (the radio-range mask; default all).
+        ``node_cost_m``: (N+1,) an extra cost of each node as a sink, in metres of flight (the sensors'
+        energy, ``--sensor-weight``), taken off the rewards. ``initial_heads``: the first state (default the
+        central nodes)."""
         self.scenario = scenario
         self.all_actions = all_actions
         self.epsilon = epsilon
@@ -50,6 +57,10 @@ class ClusterHeadProcessor(DeepQLearner):
             self.member_idx[i, : len(idx)] = idx
             self.member_idx[i, len(idx) :] = idx[0]
             self.valid[i, : len(idx)] = True
+        self.restricted = candidates is not None and not bool(np.all(candidates))
+        if self.restricted:
+            self.valid &= np.asarray(candidates, dtype=bool)[self.member_idx]
+        self.node_cost_m = None if node_cost_m is None else np.asarray(node_cost_m, dtype=float)
         self._valid_t = torch.from_numpy(self.valid)
         in_dim = self.n_max * (k + 1)
         self.online = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
@@ -61,7 +72,7 @@ class ClusterHeadProcessor(DeepQLearner):
             params.memory_capacity, {"state": ((k,), np.int64), "action": ((k,), np.int64)}
         )
         self.distances = scenario.distance_matrix
-        self.state = self.local_index(scenario.central_nodes)
+        self.state = self.local_index(scenario.central_nodes if initial_heads is None else initial_heads)
         self.set_order(np.arange(k))
         self.learn_steps = 0
         self.env_steps = 0
@@ -151,6 +162,8 @@ class ClusterHeadProcessor(DeepQLearner):
         prev, nxt = self._neighbours(heads)
         d = self.distances
         saved = d[prev, heads] + d[heads, nxt] - d[prev, new] - d[new, nxt]
+        if self.node_cost_m is not None:
+            saved = saved - (self.node_cost_m[new] - self.node_cost_m[heads])
         return saved / self._unit
 
     # ------------------------------------------------------------------ acting and learning
@@ -163,6 +176,8 @@ class ClusterHeadProcessor(DeepQLearner):
         cand = self.member_idx[None]  # (1, K, n_max)
         stay = d[prev, heads] + d[heads, nxt]
         saved = stay[..., None] - d[prev[..., None], cand] - d[cand, nxt[..., None]]
+        if self.node_cost_m is not None:
+            saved = saved - (self.node_cost_m[cand] - self.node_cost_m[heads][..., None])
         return np.where(self.valid[None], saved, 0.0) / self._unit
 
     def _encode(self, state: np.ndarray) -> torch.Tensor:
@@ -194,7 +209,10 @@ class ClusterHeadProcessor(DeepQLearner):
         if train:
             explore = self.rng.random(self.k) >= self.epsilon.value
             for i in np.flatnonzero(explore):
-                action[i] = self.rng.integers(self.sizes[i])
+                if self.restricted:
+                    action[i] = self.rng.choice(np.flatnonzero(self.valid[i]))
+                else:
+                    action[i] = self.rng.integers(self.sizes[i])
             self.memory.add(state=self.state, action=action)
             self.env_steps += self.k
             if len(self.memory) >= min(self.LEARNING_STARTS, self._params.memory_capacity):

@@ -45,9 +45,9 @@ from core.game.events import (
     Snapshot,
     StepRound,
     Stop,
-    route_energy,
 )
 from core.game.localsearch import best_heads, double_bridge, improve_order
+from core.game.objective import RouteObjective
 from core.model.params import AgentParams, GameParams, UavParams, chp_defaults
 from core.model.scenario import Scenario
 
@@ -120,7 +120,9 @@ class StackelbergGame:
         r = self.params.rounds
         self.eps_chp = AnnealedEpsilon(self.chp_params.epsilon_start, self.chp_params.epsilon_growth, r)
         self.eps_nop = AnnealedEpsilon(self.nop_params.epsilon_start, self.nop_params.epsilon_growth, r)
-        self.heads = scenario.central_nodes.copy()
+        # Battery sorties, fleet, radio range and sensor weight: what a route costs (core.game.objective).
+        self.objective = RouteObjective(scenario, self.uav, self.params)
+        self.heads = self.objective.central.copy()
         if initial_order is None:
             order = self.rng.permutation(k) if self.plays_chp else np.arange(k)
             if not scenario.has_base:  # a cycle is rooted at cluster 0
@@ -138,6 +140,9 @@ class StackelbergGame:
                     self.rng,
                     self.params.double_q,
                     self.params.chp_all_actions,
+                    candidates=self.objective.mask if self.objective.restricted else None,
+                    node_cost_m=self.objective.node_cost_m,
+                    initial_heads=self.heads,
                 )
                 if self.plays_chp
                 else None
@@ -154,6 +159,7 @@ class StackelbergGame:
         self.history = History()
         self.best_heads, self.best_order = self.heads.copy(), self.order.copy()
         self.best_length = scenario.tour_length(self.heads, self.order)
+        self.best_cost = self.objective.cost(self.heads, self.order, self.best_length)
         self.round = 0
         self.phase: Literal["CHP", "NOP"] = "CHP"
         self.epoch = self.chp_epochs = self.nop_epochs = 0
@@ -236,7 +242,7 @@ class StackelbergGame:
             order=self.best_order.copy(),
             tour_length=float(self.best_length),
             flight_length_m=float(s.flight_length(self.best_heads, self.best_order)),
-            energy_j=float(route_energy(s, self.uav, self.best_length)),
+            energy_j=float(self.objective.uav_energy(self.best_heads, self.best_order, self.best_length)),
             epochs=self.epoch,
             chp_epochs=self.chp_epochs,
             nop_epochs=self.nop_epochs,
@@ -318,6 +324,7 @@ class StackelbergGame:
             "best_heads": self.best_heads,
             "best_order": self.best_order,
             "best_length": self.best_length,
+            "best_cost": self.best_cost,
             "round": self.round,
             "phase": self.phase,
             "epoch": self.epoch,
@@ -356,6 +363,9 @@ class StackelbergGame:
         self.heads, self.order = copy(state["heads"]), copy(state["order"])
         self.best_heads, self.best_order = copy(state["best_heads"]), copy(state["best_order"])
         self.best_length = state["best_length"]
+        self.best_cost = state.get("best_cost")  # absent from checkpoints before battery sorties
+        if self.best_cost is None:
+            self.best_cost = self.objective.cost(self.best_heads, self.best_order, self.best_length)
         self.round, self.phase, self.epoch = state["round"], state["phase"], state["epoch"]
         self.chp_epochs, self.nop_epochs = state["chp_epochs"], state["nop_epochs"]
         self.equilibrium, self.equilibria, self.done = (
@@ -403,10 +413,17 @@ class StackelbergGame:
         self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
 
     def _consider(self, heads: np.ndarray, order: np.ndarray, length: float) -> None:
-        if self._phase_best is None or length < self._phase_best[0]:
-            self._phase_best = (length, heads.copy(), order.copy())
-        if length < self.best_length - 1e-9:
-            self.best_length, self.best_heads, self.best_order = length, heads.copy(), order.copy()
+        """Keep the route if it is the phase's or the game's best by its cost (``RouteObjective``)."""
+        bound = self.objective.lower_bound(heads, length)
+        phase_cost = np.inf if self._phase_best is None else self._phase_best[0]
+        if bound >= phase_cost and bound >= self.best_cost - 1e-9 * self.best_cost:
+            return  # not even its one-flight energy can beat them
+        cost = self.objective.cost(heads, order, length)
+        if cost < phase_cost:
+            self._phase_best = (cost, heads.copy(), order.copy())
+        if cost < self.best_cost - 1e-9 * self.best_cost:
+            self.best_cost, self.best_length = cost, length
+            self.best_heads, self.best_order = heads.copy(), order.copy()
 
     def _chp_epoch(self) -> None:
         s = self.scenario
@@ -433,7 +450,7 @@ class StackelbergGame:
                 self._anticipate()
             _, self.heads, self.order = self._phase_best
             self.chp.set_heads(self.heads)
-            self.chp_utility = self._utility(s.tour_length(self.heads, self.order))
+            self.chp_utility = self._utility(self.heads, self.order)
             self._begin_nop()
 
     def _nop_epoch(self) -> None:
@@ -466,18 +483,41 @@ class StackelbergGame:
     def _anticipate(self) -> None:
         """The leader's look-ahead: price its best candidate sink sets by the NOP's polished reply."""
         s = self.scenario
-        exact = best_heads(s, self.order)
+        exact = self._best_heads(self.order)
         self._consider(exact, self.order, s.tour_length(exact, self.order))
         best = self._phase_best
         ranked = sorted(self._candidates.values(), key=lambda c: c[0])[: self.params.local_search_candidates]
         for _, heads in [(0.0, exact), *ranked]:
             order = improve_order(s.head_distances(heads), self.order, s.has_base)
-            heads = best_heads(s, order)
+            heads = self._best_heads(order)
             length = s.tour_length(heads, order)
-            if length < best[0] - 1e-9:
-                best = (length, heads, order)
+            if self.objective.lower_bound(heads, length) < best[0]:
+                cost = self.objective.cost(heads, order, length)
+                if cost < best[0] - 1e-9 * best[0]:
+                    best = (cost, heads, order)
         self._candidates = {}
-        self._consider(best[1], best[2], best[0])  # the NOP then starts its phase from the anticipated reply
+        self._consider(
+            best[1], best[2], s.tour_length(best[1], best[2])
+        )  # the NOP then starts its phase from the anticipated reply
+
+    def _reprice(self) -> None:
+        """A new UAV or height changes every route's cost: rebuild the objective, re-price the best routes."""
+        self.objective = RouteObjective(self.scenario, self.uav, self.params)
+        self.best_cost = self.objective.cost(self.best_heads, self.best_order, self.best_length)
+        if getattr(self, "_phase_best", None) is not None:
+            _, heads, order = self._phase_best
+            self._phase_best = (
+                self.objective.cost(heads, order, self.scenario.tour_length(heads, order)),
+                heads,
+                order,
+            )
+
+    def _best_heads(self, order: np.ndarray) -> np.ndarray:
+        """The exact best sinks for ``order`` among the radio-range candidates, with the sensor term."""
+        o = self.objective
+        return best_heads(
+            self.scenario, order, candidates=o.mask if o.restricted else None, node_cost=o.node_cost_m
+        )
 
     def _polish(self, orders: list[np.ndarray]) -> None:
         """The NOP's local search: 2-opt and Or-opt on its tours with the sinks fixed."""
@@ -488,7 +528,7 @@ class StackelbergGame:
 
     def _end_round(self) -> None:
         _, _, self.order = self._phase_best
-        self.nop_utility = self._utility(self.scenario.tour_length(self.heads, self.order))
+        self.nop_utility = self._utility(self.heads, self.order)
         chp_u = self.chp_utility if self.plays_chp else self.nop_utility
         self._utilities.append((chp_u, self.nop_utility))
         if self.plays_chp and len(self._utilities) >= 2:
@@ -513,8 +553,9 @@ class StackelbergGame:
         self.round += 1
         self._begin_round()
 
-    def _utility(self, tour_length: float) -> float:
-        return 1.0 / float(route_energy(self.scenario, self.uav, tour_length))
+    def _utility(self, heads: np.ndarray, order: np.ndarray) -> float:
+        """UT = 1 / the route's cost (eq 7 when the route fits one battery and no sensor term is weighed)."""
+        return 1.0 / self.objective.cost(heads, order, self.scenario.tour_length(heads, order))
 
     def _record(self, partner: int, length: float, greedy_length: float, eps: float, loss: float) -> None:
         self.epoch += 1
@@ -590,10 +631,12 @@ class StackelbergGame:
         elif isinstance(cmd, SetUavParams):
             self.uav = cmd.uav
             self.nop.set_uav(self.uav)
+            self._reprice()
         elif isinstance(cmd, SetFlightHeight):
             self.scenario = self.scenario.with_height(float(cmd.height_m))
             if self.chp is not None:
                 self.chp.set_scenario(self.scenario)
+            self._reprice()
         else:
             raise ValueError(f"unknown command {cmd!r}")
 

@@ -116,7 +116,11 @@ def improve_order(head_distances: np.ndarray, order: np.ndarray, has_base: bool)
 
 
 def best_heads(
-    scenario, order: np.ndarray, fixed: dict[int, int] | None = None, candidates: np.ndarray | None = None
+    scenario,
+    order: np.ndarray,
+    fixed: dict[int, int] | None = None,
+    candidates: np.ndarray | None = None,
+    node_cost: np.ndarray | None = None,
 ) -> np.ndarray:
     """The exact best sink of every cluster for a fixed visiting order (a shortest path through the layers).
 
@@ -126,6 +130,7 @@ def best_heads(
 
     ``fixed`` (cluster -> node index) pins those clusters' sinks: their layer holds that one node.
     ``candidates`` ((N,) bool, e.g. the radio-range mask) keeps every other layer to those nodes.
+    ``node_cost`` ((N+1,), in distance units) is added for each chosen sink (the sensors' energy term).
     """
     order = np.asarray(order, dtype=np.int64)
     d = scenario.distance_matrix
@@ -150,10 +155,14 @@ def best_heads(
         for c in seq:
             cand = members[c]
             total = cost[:, None] + d[np.ix_(prev, cand)]
+            if node_cost is not None:
+                total = total + node_cost[cand][None, :]
             back.append(total.argmin(axis=0))
             cost = total.min(axis=0)
             prev = cand
         total = cost + d[prev, start]
+        if node_cost is not None and not scenario.has_base:
+            total = total + node_cost[start]
         j = int(total.argmin())
         if total[j] < best_cost - EPS:
             best_cost = float(total[j])

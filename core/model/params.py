@@ -264,6 +264,16 @@ class GameParams:
     order) of the best route instead of stopping (Model note 16). False: stop at the first equilibrium."""
     double_q: bool = False
     """Use the double-DQN target (online argmax, target value) instead of the plain max."""
+    uavs: int = 1
+    """M: UAVs flying the route's sorties in parallel (``core.model.sorties``)."""
+    objective: str = "energy"
+    """What the sorties minimise: 'energy' (total) or 'makespan' (the longest UAV's time; M > 1 only)."""
+    radio_range_m: float | None = None
+    """Sensor radio range (m): only a node that reaches every member of its cluster may be its sink.
+    None: unlimited (the paper)."""
+    sensor_weight: float = 0.0
+    """Weight of the sensors' energy per round (first-order radio model) in the route's cost; 0: the
+    paper's objective, the UAV's energy alone."""
 
     def __post_init__(self) -> None:
         _positive_int("nop_epochs", self.nop_epochs)
@@ -287,6 +297,13 @@ class GameParams:
         _positive_int("local_search_tours", self.local_search_tours, minimum=0)
         for name in ("local_search", "restart_at_equilibrium", "chp_all_actions", "double_q"):
             _check(isinstance(getattr(self, name), bool), name, getattr(self, name), "True or False")
+        _positive_int("uavs", self.uavs)
+        _check(
+            self.objective in ("energy", "makespan"), "objective", self.objective, "'energy' or 'makespan'"
+        )
+        if self.radio_range_m is not None:
+            _finite_positive("radio_range_m", self.radio_range_m)
+        _finite_nonnegative("sensor_weight", self.sensor_weight)
 
     @classmethod
     def paper_method(cls, **changes: Any) -> GameParams:

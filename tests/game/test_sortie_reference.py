@@ -71,3 +71,21 @@ def test_out_of_reach_and_no_base_are_refused():
         solve_sortie_reference(scenario, UavParams(battery_wh=1.0), time_limit_s=0.5)
     with pytest.raises(ValueError, match="no sink candidate"):
         solve_sortie_reference(scenario, UavParams(), candidates=np.zeros(8, bool), time_limit_s=0.5)
+
+
+def test_single_tour_reference_keeps_to_the_radio_range_candidates():
+    from core.game.reference import solve_reference
+    from core.model.radio import sink_candidates
+    from core.model.scenario import paper_scenario
+
+    scenario = paper_scenario(0)
+    cands = sink_candidates(scenario, 480.0)
+    assert not cands.uncovered and not cands.mask.all()
+    free = solve_reference(scenario, time_limit_s=1.0)
+    ref = solve_reference(scenario, time_limit_s=1.0, candidates=cands.mask)
+    assert cands.mask[ref.heads].all()
+    # Independently: every member of every cluster lies within range of its chosen sink.
+    for c, members in enumerate(scenario.members):
+        d = np.linalg.norm(scenario.positions[members] - scenario.positions[ref.heads[c]], axis=1)
+        assert d.max() <= 480.0
+    assert ref.tour_length >= free.tour_length - 1e-6

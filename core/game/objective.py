@@ -1,0 +1,124 @@
+"""What the game minimises for a route: the UAV's energy over its battery-feasible sorties, plus the sensors'.
+
+``RouteObjective`` prices a route (sinks and visiting order):
+
+* UAV part: the energy of its exact optimal split into sorties (``core.model.sorties``); while the route fits
+  one battery and one UAV flies it, that is the one-flight energy E_total of eq (1), so at the paper's scale
+  with the default battery the game plays exactly the paper's objective. With ``objective="makespan"`` the
+  UAV part is the longest UAV's time in seconds, converted to joules at the flight power (so that the sensor
+  term below adds in the same unit).
+* sensor part: ``sensor_weight`` x the sensors' energy of one collection round with these sinks
+  (``core.model.radio.sink_costs``; 0 by default, the paper's objective).
+
+It also holds the radio-range sink candidates (``GameParams.radio_range_m``): the CHP chooses among them, the
+exact best sinks keep to them, and the baselines' "central node" of a cluster is its candidate nearest the
+cluster's centroid (the central node itself whenever it is in range).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from core.model.energy import flight_power, hover_power, total_energy
+from core.model.params import GameParams, UavParams
+from core.model.radio import RadioParams, SinkCandidates, sink_candidates, sink_costs
+from core.model.scenario import Scenario
+from core.model.sorties import SortiePlan, split_route
+
+
+def central_candidates(scenario: Scenario, mask: np.ndarray) -> np.ndarray:
+    """(K,) each cluster's candidate nearest its centroid: the central node when it is a candidate."""
+    central = scenario.central_nodes.copy()
+    for c, members in enumerate(scenario.members):
+        if mask[central[c]]:
+            continue
+        allowed = members[mask[members]]
+        if scenario.distance == "explicit":
+            sub = scenario.distance_matrix[np.ix_(allowed, members)]
+            central[c] = allowed[int(np.argmin(sub.sum(axis=1)))]
+        else:
+            centroid = scenario.positions[members].mean(axis=0)
+            central[c] = allowed[
+                int(np.argmin(np.linalg.norm(scenario.positions[allowed] - centroid, axis=1)))
+            ]
+    return central
+
+
+class RouteObjective:
+    """The game's cost of a route (module docstring); lower is better.
+
+    Raises ``ValueError`` (one line) when the radio range leaves a cluster without a sink candidate.
+    """
+
+    def __init__(
+        self, scenario: Scenario, uav: UavParams, params: GameParams, radio: RadioParams | None = None
+    ) -> None:
+        self.scenario = scenario
+        self.uav = uav
+        self.uavs = params.uavs
+        # One UAV: the time-optimal and the energy-optimal split are the same (core.model.sorties).
+        self.kind = params.objective if params.uavs > 1 else "energy"
+        self.weight = float(params.sensor_weight)
+        self.radio = radio or RadioParams()
+        self.candidates: SinkCandidates = sink_candidates(scenario, params.radio_range_m)
+        if self.candidates.uncovered:
+            raise ValueError(self.candidates.message(scenario))
+        self.mask = self.candidates.mask
+        self.restricted = not bool(self.mask.all())
+        self.central = central_candidates(scenario, self.mask)
+        self.j_per_m = flight_power(uav) / uav.speed_mps
+        self._volumes = scenario.cluster_data_volume(uav.data_volume_bits)
+        self._hover_j = hover_power(uav) * float(self._volumes.sum() / uav.transmission_rate_bps)
+        self._climb = 2.0 * scenario.flight_height_m if scenario.has_base else 0.0
+        self.sensor_j = sink_costs(scenario, uav, self.radio) if self.weight else None
+        # The sensor term in metres of flight, per node (index N = the base: 0), for the CHP and best sinks.
+        self.node_cost_m = None
+        if self.sensor_j is not None:
+            self.node_cost_m = np.append(self.weight * self.sensor_j / self.j_per_m, 0.0)
+
+    def single_flight_j(self, length: float) -> float:
+        """E_total of the route flown as one flight, eq (1): a lower bound of its split energy."""
+        return float(total_energy(float(length) + self._climb, self._volumes, self.uav))
+
+    def plan(self, heads: np.ndarray, order: np.ndarray) -> SortiePlan:
+        """The route's sorties (exact split for ``uavs`` UAVs and the objective)."""
+        return split_route(self.scenario, heads, order, self.uav, uavs=self.uavs, objective=self.kind)
+
+    def fits_one_flight(self, length: float) -> bool:
+        return self.uavs == 1 and self.single_flight_j(length) <= self.uav.usable_energy_j
+
+    def uav_energy(self, heads: np.ndarray, order: np.ndarray, length: float) -> float:
+        """The UAV energy the route needs over its sorties (J)."""
+        if self.fits_one_flight(length):
+            return self.single_flight_j(length)
+        return self.plan(heads, order).energy_j
+
+    def sensor_energy(self, heads: np.ndarray) -> float:
+        """The sensors' energy of one round with these sinks (J)."""
+        costs = (
+            self.sensor_j if self.sensor_j is not None else sink_costs(self.scenario, self.uav, self.radio)
+        )
+        return float(costs[np.asarray(heads, dtype=np.int64)].sum())
+
+    def lower_bound(self, heads: np.ndarray, length: float) -> float:
+        """A cost no split of this route can go below (the one-flight energy plus the sensor term)."""
+        if self.kind == "energy":
+            bound = self.single_flight_j(length)
+        else:  # the UAVs' times add up to at least the one-flight time
+            p = flight_power(self.uav)
+            bound = (self.single_flight_j(length) - self._hover_j) / p + self._hover_j / hover_power(self.uav)
+            bound = bound / self.uavs * p
+        return bound + self._sensor_term(heads)
+
+    def cost(self, heads: np.ndarray, order: np.ndarray, length: float) -> float:
+        """The game's cost of the route (J, or J-equivalent for the makespan objective)."""
+        if self.kind == "energy":
+            uav = self.uav_energy(heads, order, length)
+        else:
+            uav = self.plan(heads, order).makespan_s * flight_power(self.uav)
+        return uav + self._sensor_term(heads)
+
+    def _sensor_term(self, heads: np.ndarray) -> float:
+        if self.sensor_j is None:
+            return 0.0
+        return self.weight * float(self.sensor_j[np.asarray(heads, dtype=np.int64)].sum())
