@@ -15,7 +15,14 @@ The document, in key order::
     tour                        the heads' node ids in visiting order (closed implicitly; with a base
                                 station the UAV starts and ends at the base, which is not listed)
     tour_length                 horizontal, in the instance's distance convention
-    flight_length_m, energy_j, wall_s, epochs
+    flight_length_m, energy_j       energy_j: the UAV's energy over all sorties (eq 1 per sortie)
+    sorties                     the battery-feasible flights from the base and back, in flying order (one
+                                entry for a route one battery flies): each {tour (node ids), uav (0-based),
+                                length_m, energy_j, time_s, battery_used (fraction of the full battery)};
+                                their tours one after the other are ``tour``
+    feasible                    every sortie fits the usable battery (battery less reserve)
+    uavs, objective             how the sorties were planned (M UAVs; "energy" or "makespan")
+    wall_s, epochs
     chp_epochs ... learning_rate_chp   the training figures (``Training``), for a game's result only
     equilibrium                 a Nash equilibrium was reached (at least once)
     run_dir, history            a recorded run's folder; the per-epoch history (both optional)
@@ -38,6 +45,7 @@ from core.algorithms import algorithm
 from core.game.events import Snapshot, route_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario
+from core.model.sorties import OBJECTIVES, split_route
 
 
 @dataclass(frozen=True)
@@ -74,6 +82,18 @@ _TRAINING_TYPES = {
 
 
 @dataclass(frozen=True)
+class SortieRecord:
+    """One sortie of a result: the sinks it visits (node ids, in order) and what it costs."""
+
+    tour: tuple[int, ...]
+    uav: int
+    length_m: float
+    energy_j: float
+    time_s: float
+    battery_used: float
+
+
+@dataclass(frozen=True)
 class RouteResult:
     """One route and what found it (see the module docstring for the document)."""
 
@@ -100,6 +120,26 @@ class RouteResult:
     run_dir: str | None = None
     history: dict[str, list[float]] | None = None
     run: str | None = None
+    sorties: tuple[SortieRecord, ...] | None = None
+    """None only for documents written before sorties existed."""
+    feasible: bool | None = None
+    uavs: int = 1
+    objective: str = "energy"
+
+    @property
+    def battery_line(self) -> str:
+        """How much battery the flights use, in words ("1 sortie, 74 % of a 130 Wh battery (limit 80 %)")."""
+        if not self.sorties:
+            return "sorties unknown"
+        used = ", ".join(f"{100 * s.battery_used:.0f}" for s in self.sorties)
+        noun = "sortie" if len(self.sorties) == 1 else "sorties"
+        fleet = len({s.uav for s in self.sorties})
+        flown = f" by {fleet} UAVs" if fleet > 1 else ""
+        over = "" if self.feasible else "; OVER THE USABLE BATTERY"
+        return (
+            f"{len(self.sorties)} {noun}{flown}, {used} % of a {self.uav.battery_wh:g} Wh battery "
+            f"(limit {100 - self.uav.reserve_percent:g} %){over}"
+        )
 
     # ------------------------------------------------------------------ constructors
 
@@ -119,11 +159,30 @@ class RouteResult:
         epochs: int = 0,
         equilibrium: bool = False,
         training: Training | None = None,
+        uavs: int = 1,
+        objective: str = "energy",
     ) -> RouteResult:
-        """The result of a route: (K,) ``heads`` (node indices) visited in ``order`` (cluster indices)."""
+        """The result of a route: (K,) ``heads`` (node indices) visited in ``order`` (cluster indices).
+
+        Its sorties are the exact optimal split of the order for the battery (``core.model.sorties``).
+        """
         ids, cids = scenario.node_ids, scenario.cluster_ids
         heads = np.asarray(heads, dtype=np.int64)
         order = np.asarray(order, dtype=np.int64)
+        plan = split_route(scenario, heads, order, uav, uavs=uavs, objective=objective)
+        one_flight = float(route_energy(scenario, uav, tour_length))
+        single = len(plan.sorties) == 1
+        sorties = tuple(
+            SortieRecord(
+                tour=tuple(int(ids[h]) for h in heads[order[x.start : x.stop]]),
+                uav=x.uav,
+                length_m=float(x.length_m),
+                energy_j=one_flight if single else float(x.energy_j),
+                time_s=float(x.time_s),
+                battery_used=(one_flight if single else float(x.energy_j)) / uav.battery_j,
+            )
+            for x in plan.sorties
+        )
         return cls(
             instance=instance or scenario.name,
             algo=algo,
@@ -134,13 +193,17 @@ class RouteResult:
             tour=tuple(int(ids[h]) for h in heads[order]),
             tour_length=float(tour_length),
             flight_length_m=float(scenario.flight_length(heads, order)),
-            energy_j=float(route_energy(scenario, uav, tour_length)),
+            energy_j=one_flight if single else float(plan.energy_j),
             uav=uav,
             scenario=None if scenario.distance == "explicit" else scenario.to_dict(),
             wall_s=float(wall_s),
             epochs=int(epochs),
             equilibrium=bool(equilibrium),
             training=training,
+            sorties=sorties,
+            feasible=all(x.energy_j <= uav.usable_energy_j for x in sorties),
+            uavs=int(uavs),
+            objective=str(objective),
         )
 
     @classmethod
@@ -177,6 +240,8 @@ class RouteResult:
             epochs=snap.epoch,
             equilibrium=snap.equilibrium,
             training=training,
+            uavs=snap.params.uavs,
+            objective=snap.params.objective,
         )
 
     def with_run(self, *, run_dir: str | None = None, run: str | None = None) -> RouteResult:
@@ -201,6 +266,15 @@ class RouteResult:
             tour_length=self.tour_length,
             flight_length_m=self.flight_length_m,
             energy_j=self.energy_j,
+        )
+        if self.sorties is not None:
+            doc.update(
+                sorties=[dataclasses.asdict(x) | {"tour": list(x.tour)} for x in self.sorties],
+                feasible=self.feasible,
+                uavs=self.uavs,
+                objective=self.objective,
+            )
+        doc.update(
             wall_s=self.wall_s,
             epochs=self.epochs,
         )
@@ -254,6 +328,14 @@ class RouteResult:
         scenario = doc["scenario"]
         if scenario is not None and not isinstance(scenario, dict):
             raise ValueError(f"{source}: 'scenario' must be an object or null, got {_show(scenario)}")
+        sorties, feasible = None, None
+        if doc.get("sorties") is not None:
+            sorties = _sorties(doc["sorties"], source)
+            feasible = get.value("feasible", bool)
+        uavs = get.value("uavs", int, 1)
+        objective = get.value("objective", str, "energy")
+        if uavs < 1 or objective not in OBJECTIVES:
+            raise ValueError(f"{source}: 'uavs' must be >= 1 and 'objective' one of {', '.join(OBJECTIVES)}")
         history = doc.get("history")
         if history is not None and not isinstance(history, dict):
             raise ValueError(f"{source}: 'history' must be an object of columns, got {_show(history)}")
@@ -277,7 +359,33 @@ class RouteResult:
             run_dir=get.value("run_dir", (str, None), None),
             history=history,
             run=get.value("run", (str, None), None),
+            sorties=sorties,
+            feasible=feasible,
+            uavs=uavs,
+            objective=objective,
         )
+
+
+def _sorties(value: Any, source: str) -> tuple[SortieRecord, ...]:
+    """The ``sorties`` list of a document, each entry checked (one-line ``ValueError``)."""
+    if not isinstance(value, list) or not value:
+        raise ValueError(f"{source}: 'sorties' must be a non-empty list, got {_show(value)}")
+    out = []
+    for i, item in enumerate(value):
+        if not isinstance(item, dict):
+            raise ValueError(f"{source}: sorties[{i}] must be an object, got {_show(item)}")
+        get = _Reader(item, f"{source}: sorties[{i}]")
+        out.append(
+            SortieRecord(
+                tour=get.ids("tour"),
+                uav=get.value("uav", int, 0),
+                length_m=get.value("length_m", float, 0.0),
+                energy_j=get.value("energy_j", float),
+                time_s=get.value("time_s", float, 0.0),
+                battery_used=get.value("battery_used", float),
+            )
+        )
+    return tuple(out)
 
 
 _REQUIRED = (

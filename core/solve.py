@@ -11,6 +11,8 @@ import dataclasses
 import time
 from pathlib import Path
 
+import numpy as np
+
 from core.algorithms import algorithm
 from core.model.params import GameParams, UavParams, chp_defaults
 from core.model.scenario import Scenario, ScenarioError, paper_scenario
@@ -74,24 +76,24 @@ def solve(
     if run_dir is not None and not spec.is_rl:
         raise ValueError(f"a recorded run (--run-dir) needs an RL algorithm, not {algo!r}")
     t0 = time.perf_counter()
+    game = game or GameParams()
     if not spec.is_rl:
-        from core.game.reference import solve_reference
-
-        ref = solve_reference(scenario, time_limit_s=time_limit_s or 10.0, seed=seed)
+        heads, order, length = reference_route(scenario, uav, game, time_limit_s or 10.0, seed)
         return RouteResult.from_route(
             scenario,
             uav,
             algo,
             seed,
-            ref.heads,
-            ref.order,
-            ref.tour_length,
+            heads,
+            order,
+            length,
             instance=instance,
             wall_s=time.perf_counter() - t0,
+            uavs=game.uavs,
+            objective=game.objective,
         )
     from core.game.game import StackelbergGame
 
-    game = game or GameParams()
     if epochs is not None:
         game = dataclasses.replace(game, nop_epochs=epochs)
     chp = chp_defaults(spec.dueling)
@@ -116,3 +118,40 @@ def solve(
     result = RouteResult.from_game(g, instance=instance, wall_s=time.perf_counter() - t0)
     history = g.result().history.as_dict() if keep_history else None
     return dataclasses.replace(result, run_dir=recorded, history=history)
+
+
+def reference_route(
+    scenario: Scenario, uav: UavParams, game: GameParams, time_limit_s: float, seed: int
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """The classical reference's route (heads, order, tour length) for the game's objective.
+
+    PyVRP's single tour (``core.game.reference``) among the radio-range candidates; when that tour needs
+    more than one battery, also PyVRP with the usable battery as every route's duration limit
+    (``core.game.sortie_reference``), each searching ``time_limit_s``; the lower-cost route is kept
+    (``RouteObjective``: the sorties' energy, the makespan for M UAVs, the sensor term).
+    """
+    from core.game.objective import RouteObjective
+    from core.game.reference import solve_reference
+    from core.game.sortie_reference import solve_sortie_reference
+
+    objective = RouteObjective(scenario, uav, game)
+    mask = objective.mask if objective.restricted else None
+    tour = solve_reference(scenario, time_limit_s=time_limit_s, seed=seed, candidates=mask)
+    best = (
+        objective.cost(tour.heads, tour.order, tour.tour_length),
+        tour.heads,
+        tour.order,
+        tour.tour_length,
+    )
+    if scenario.has_base and not objective.fits_one_flight(tour.tour_length):
+        try:
+            multi = solve_sortie_reference(
+                scenario, uav, candidates=mask, time_limit_s=time_limit_s, seed=seed
+            )
+        except ValueError:  # a cluster out of reach on one battery: no feasible sorties exist
+            return best[1], best[2], best[3]
+        length = scenario.tour_length(multi.heads, multi.order)
+        cost = objective.cost(multi.heads, multi.order, length)
+        if cost < best[0]:
+            best = (cost, multi.heads, multi.order, length)
+    return best[1], best[2], best[3]

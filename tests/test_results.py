@@ -26,6 +26,10 @@ DOCUMENT_KEYS = [
     "tour_length",
     "flight_length_m",
     "energy_j",
+    "sorties",
+    "feasible",
+    "uavs",
+    "objective",
     "wall_s",
     "epochs",
     "chp_epochs",
@@ -66,6 +70,11 @@ def test_game_document_keys_and_values(game):
     assert doc["epochs"] == res.epochs and doc["equilibria"] == res.equilibria
     assert doc["learning_rate_chp"] == game.chp.params.learning_rate
     assert doc["instance"] == "tiny" and doc["wall_s"] == res.wall_s
+    # One sortie for a route one battery flies: the whole tour, the route's energy, its share of the battery.
+    assert doc["feasible"] is True and doc["uavs"] == 1 and doc["objective"] == "energy"
+    (sortie,) = doc["sorties"]
+    assert sortie["tour"] == doc["tour"] and sortie["energy_j"] == doc["energy_j"] and sortie["uav"] == 0
+    assert sortie["battery_used"] == pytest.approx(doc["energy_j"] / (game.uav.battery_wh * 3600))
     json.dumps(doc, allow_nan=False)  # plain JSON
 
 
@@ -99,6 +108,26 @@ def test_reference_document_keeps_its_keys(tiny_scenario):
     assert "chp_epochs" not in doc and "equilibria" not in doc
     assert doc["epochs"] == 0 and doc["equilibrium"] is False
     assert RouteResult.from_dict(doc).to_dict() == doc
+
+
+def test_sorties_in_the_document_for_a_small_battery(game):
+    from core.model.sorties import split_route
+
+    res = game.result()
+    alone = max(split_route(game.scenario, res.heads, np.array([c]), game.uav).energy_j for c in res.order)
+    small = UavParams(battery_wh=max(1.1 * alone, res.energy_j / 1.8) / 3600 / 0.8)
+    r = RouteResult.from_route(game.scenario, small, "hand", 0, res.heads, res.order, res.tour_length)
+    doc = r.to_dict()
+    assert len(doc["sorties"]) >= 2 and doc["feasible"]
+    assert [n for x in doc["sorties"] for n in x["tour"]] == doc["tour"]
+    assert doc["energy_j"] == pytest.approx(sum(x["energy_j"] for x in doc["sorties"]))
+    assert all(x["battery_used"] <= 0.8 for x in doc["sorties"])
+    assert RouteResult.from_dict(json.loads(json.dumps(doc))) == r
+    assert "sorties" in r.battery_line
+    with pytest.raises(ValueError, match="sorties"):
+        RouteResult.from_dict({**doc, "sorties": [{"tour": "x"}]})
+    old = {k: v for k, v in doc.items() if k not in ("sorties", "feasible")}
+    assert RouteResult.from_dict(old).sorties is None  # documents from before sorties still read
 
 
 def test_explicit_instance_has_no_scenario_document():

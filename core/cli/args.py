@@ -27,5 +27,24 @@ def positive_float(text: str) -> float:
     return v
 
 
+def nonnegative_float(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (0 <= v < float("inf")):
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
+    return v
+
+
+def percent(text: str) -> float:
+    """argparse type: a percentage in [0, 100)."""
+    v = nonnegative_float(text)
+    if v >= 100:
+        raise argparse.ArgumentTypeError(f"must be below 100, got {text}")
+    return v
+
+
 class CliError(Exception):
     """A problem with the user's input; the message is printed as one line."""

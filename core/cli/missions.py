@@ -14,6 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from core.cli.args import positive_float
 from core.missions.exporters import (
     EXPORT_FORMATS,
     battery_line,
@@ -24,6 +25,7 @@ from core.missions.exporters import (
     write_export,
 )
 from core.missions.importers import import_regions, import_sensors
+from core.model.radio import sink_candidates
 
 
 def _xy(text: str) -> tuple[float, float]:
@@ -72,6 +74,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "lat/lon input (default: the sensors' centroid; write --base=-5,3 for a negative X)",
     )
     p.add_argument(
+        "--radio-range",
+        type=positive_float,
+        default=None,
+        metavar="M",
+        help="sensor radio range in m: report the clusters in which no node reaches every member "
+        "(no sink candidate; `solve --radio-range` refuses them)",
+    )
+    p.add_argument(
         "--split-regions",
         action="store_true",
         help="a lat/lon deployment wider than the local frame's 100 km: write one scenario per region "
@@ -104,6 +114,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.set_defaults(handler=run_export)
 
 
+def _range_report(scenario, radio_range: float | None) -> str:
+    """'' without a range; else how many nodes may be sinks (a warning on stderr for uncovered clusters)."""
+    if radio_range is None:
+        return ""
+    cands = sink_candidates(scenario, radio_range)
+    if cands.uncovered:
+        print(f"warning: {cands.message(scenario)}", file=sys.stderr)
+    return (
+        f"; radio range {radio_range:g} m: {int(cands.mask.sum())} of {scenario.num_sensors} nodes may be "
+        f"sinks, {len(cands.uncovered)} cluster(s) without a candidate"
+    )
+
+
 def _summary(scenario, out: Path) -> str:
     sizes = scenario.cluster_sizes
     if scenario.origin_latlon is None:
@@ -131,7 +154,7 @@ def run_import(args: argparse.Namespace) -> int:
             scenario.save(out)
         for r, (scenario, out) in enumerate(zip(scenarios, outs), start=1):
             prefix = f"region {r} of {len(scenarios)}: " if len(scenarios) > 1 else ""
-            print(prefix + _summary(scenario, out))
+            print(prefix + _summary(scenario, out) + _range_report(scenario, args.radio_range))
         return 0
     scenario = import_sensors(
         args.file,
@@ -142,7 +165,7 @@ def run_import(args: argparse.Namespace) -> int:
         flight_height_m=args.height,
     )
     scenario.save(args.out)
-    print(_summary(scenario, args.out))
+    print(_summary(scenario, args.out) + _range_report(scenario, args.radio_range))
     return 0
 
 

@@ -8,9 +8,9 @@ import json
 import sys
 
 from core.algorithms import ALGORITHMS, algorithm
-from core.cli.args import positive_float, positive_int
+from core.cli.args import nonnegative_float, percent, positive_float, positive_int
 from core.game.events import Snapshot
-from core.model.params import GameParams
+from core.model.params import GameParams, UavParams
 from core.runs.atomic import write_text_atomic
 from core.solve import load_instance, solve, torch_threads
 
@@ -106,6 +106,46 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="epochs between checkpoints of a recorded run (default 200)",
     )
+    b = p.add_argument_group("battery, fleet and sensors")
+    b.add_argument(
+        "--battery-wh",
+        type=positive_float,
+        default=None,
+        metavar="WH",
+        help="energy of one UAV battery in Wh (default 129.96: DJI TB48D; see README Model notes); a route "
+        "that needs more flies as several sorties from the base",
+    )
+    b.add_argument(
+        "--reserve",
+        type=percent,
+        default=None,
+        metavar="PCT",
+        help="share of the battery never planned for, in %% (default 20)",
+    )
+    b.add_argument(
+        "--uavs", type=positive_int, default=1, metavar="M", help="UAVs flying the sorties in parallel"
+    )
+    b.add_argument(
+        "--objective",
+        choices=("energy", "makespan"),
+        default="energy",
+        help="what the sorties minimise with several UAVs: total energy (default) or the longest flight",
+    )
+    b.add_argument(
+        "--radio-range",
+        type=positive_float,
+        default=None,
+        metavar="M",
+        help="sensor radio range in m: a sink must reach every member of its cluster (default unlimited)",
+    )
+    b.add_argument(
+        "--sensor-weight",
+        type=nonnegative_float,
+        default=0.0,
+        metavar="W",
+        help="weight of the sensors' radio energy per round in the route's cost (default 0: the paper's "
+        "objective, the UAV's energy alone)",
+    )
     p.set_defaults(handler=_run)
 
 
@@ -113,7 +153,18 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_instance(args.instance, args.seed)
     torch_threads(args.threads)
     game = GameParams()
-    changes = {}
+    changes = {
+        "uavs": args.uavs,
+        "objective": args.objective,
+        "radio_range_m": args.radio_range,
+        "sensor_weight": args.sensor_weight,
+    }
+    uav_changes = {}
+    if args.battery_wh is not None:
+        uav_changes["battery_wh"] = args.battery_wh
+    if args.reserve is not None:
+        uav_changes["reserve_percent"] = args.reserve
+    uav = UavParams(**uav_changes)
     if args.rounds is not None:
         changes["rounds"] = args.rounds
     if args.nop_reward is not None:
@@ -122,19 +173,19 @@ def _run(args: argparse.Namespace) -> int:
         changes["local_search"] = False
     if args.stop_at_equilibrium or args.paper_method:
         changes["restart_at_equilibrium"] = False
-    if changes:
-        game = dataclasses.replace(game, **changes)
+    game = dataclasses.replace(game, **changes)
     bar = None
     if algorithm(args.algo).is_rl and not args.quiet and sys.stderr.isatty():
         bar = ProgressBar(args.epochs or game.nop_epochs, args.algo)
     try:
-        doc = solve(
+        result = solve(
             scenario,
             args.algo,
             args.seed,
             instance=args.instance,
             epochs=args.epochs,
             time_limit_s=args.time_limit,
+            uav=uav,
             game=game,
             lr_nop=args.lr_nop,
             lr_chp=args.lr_chp,
@@ -142,7 +193,8 @@ def _run(args: argparse.Namespace) -> int:
             keep_history=args.history,
             run_dir=args.run_dir,
             checkpoint_every=args.checkpoint_every,
-        ).to_dict()
+        )
+        doc = result.to_dict()
     finally:
         if bar is not None:
             bar.close()
@@ -152,8 +204,15 @@ def _run(args: argparse.Namespace) -> int:
     eq = f" (Nash equilibrium{f', {n_eq} reached' if n_eq > 1 else ''})" if doc.get("equilibrium") else ""
     print(
         f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
-        f"energy {doc['energy_j']:,.0f} J, {doc['epochs']} epochs{eq}, {doc['wall_s']:.1f} s"
+        f"energy {doc['energy_j']:,.0f} J ({result.battery_line}), {doc['epochs']} epochs{eq}, "
+        f"{doc['wall_s']:.1f} s"
         + (f" -> {args.out}" if args.out else "")
         + (f" (run {doc['run_dir']})" if doc.get("run_dir") else "")
     )
+    if not result.feasible:
+        print(
+            "warning: a sortie needs more than the usable battery (a sink out of reach and back); "
+            "`export` refuses it unless --allow-over-battery",
+            file=sys.stderr,
+        )
     return 0

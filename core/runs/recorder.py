@@ -226,7 +226,7 @@ class RunRecorder:
             self._sources.append((self._rows, scenario, uav))
         self._view = history
         self._rows = history.n
-        if best_length < self._best_written:
+        if best_length != self._best_written:  # a new best route (by cost: it may be longer)
             self._best_dirty = True
 
     # ------------------------------------------------------------------ writing
