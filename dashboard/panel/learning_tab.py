@@ -11,28 +11,26 @@ import viser
 from core.game.events import SetAgentParam, SetEpsilonGrowth, SetLearningRate
 from core.model.params import AgentParams, chp_defaults, nop_defaults
 from dashboard.panel.controller import Controller
-from dashboard.panel.run_tab import as_int
+from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import format_rate
+from dashboard.typed import show_number
 
-LR_LOG_MIN, LR_LOG_MAX = -5.0, -1.0
+LR_MIN, LR_MAX = 1e-6, 1.0
+"""The learning rates the field and the slider both take (the slider is log10, so the same range)."""
+LR_LOG_MIN, LR_LOG_MAX = math.log10(LR_MIN), math.log10(LR_MAX)
 PARTNERS = ("CHP", "NOP")
 
 
 class AgentControls:
-    """One partner's folder: the LR slider (log10) and field kept in step, and the other numbers."""
+    """One partner's folder: the LR slider (log10) and typed field kept in step, and the other numbers."""
 
     def __init__(
-        self,
-        gui: viser.GuiApi,
-        app: Controller,
-        feedback: Feedback,
-        partner: str,
-        message: viser.GuiMarkdownHandle,
+        self, gui: viser.GuiApi, app: Controller, feedback: Feedback, partner: str, group: FieldGroup
     ) -> None:
-        self.app, self.feedback, self.partner, self.message = app, feedback, partner, message
+        self.app, self.feedback, self.partner, self.group = app, feedback, partner, group
         params = self.settings()
-        marks = tuple((math.log10(v), f"{v:g}") for v in (1e-5, 1e-4, 1e-3, 1e-2, 1e-1))
+        marks = tuple((math.log10(v), f"{v:g}") for v in (1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0))
         self.lr_slider: viser.GuiSliderHandle[float] = gui.add_slider(
             f"log10 LR_{partner}",
             min=LR_LOG_MIN,
@@ -42,29 +40,44 @@ class AgentControls:
             marks=marks,
         )
         self.lr_slider.on_update(feedback.guarded(self._on_lr_slider))
-        self.lr: viser.GuiNumberHandle[float] = gui.add_number(
-            f"LR_{partner}", float(params.learning_rate), step=1e-6, min=1e-6, max=1.0
+        self.lr: TypedField[float] = group.add(
+            gui,
+            f"learning_rate ({partner})",
+            f"LR_{partner}",
+            float(params.learning_rate),
+            self._apply_lr,
+            show=format_rate,
         )
-        self.lr.on_update(feedback.guarded(self._on_lr_number))
-        self.eps_growth: viser.GuiNumberHandle[float] = gui.add_number(
-            f"ε decay (growth) {partner}", float(params.epsilon_growth), step=1e-6, min=1.0, max=2.0
+        self.eps_growth: TypedField[float] = group.add(
+            gui,
+            f"epsilon_growth ({partner})",
+            f"ε decay (growth) {partner}",
+            float(params.epsilon_growth),
+            self._apply_eps,
         )
-        self.eps_growth.on_update(feedback.guarded(self._on_eps))
-        self.gamma: viser.GuiNumberHandle[float] = gui.add_number(
-            f"γ {partner}", float(params.gamma), step=0.01, min=0.0, max=1.0
+        self.gamma: TypedField[float] = group.add(
+            gui,
+            f"gamma ({partner})",
+            f"γ {partner}",
+            float(params.gamma),
+            lambda v: self._apply_agent_param("gamma", v),
         )
-        self.batch: viser.GuiNumberHandle[int] = gui.add_number(
-            f"Batch size {partner}", int(params.batch_size), step=1
+        self.batch: TypedField[int] = group.add(
+            gui,
+            f"batch_size ({partner})",
+            f"Batch size {partner}",
+            int(params.batch_size),
+            lambda v: self._apply_agent_param("batch_size", v),
+            integer=True,
         )
-        self.target_interval: viser.GuiNumberHandle[int] = gui.add_number(
-            f"Target update {partner}", int(params.target_update_interval), step=1
+        self.target_interval: TypedField[int] = group.add(
+            gui,
+            f"target_update_interval ({partner})",
+            f"Target update {partner}",
+            int(params.target_update_interval),
+            lambda v: self._apply_agent_param("target_update_interval", v),
+            integer=True,
         )
-        for name, handle in (
-            ("gamma", self.gamma),
-            ("batch_size", self.batch),
-            ("target_update_interval", self.target_interval),
-        ):
-            handle.on_update(feedback.guarded(lambda e, n=name: self._on_agent_param(n, e)))
 
     def settings(self) -> AgentParams:
         s = self.app.settings
@@ -76,75 +89,76 @@ class AgentControls:
 
     def show_lr(self, value: float) -> None:
         """Show ``value`` in the field and the slider without applying it."""
-        self.feedback.set_quietly(self.lr, float(value))
-        self.feedback.set_quietly(self.lr_slider, round(math.log10(value), 2))
+        self.lr.show(float(value))
+        self._show_slider(value)
 
-    def _apply_lr(self, value: float, event: viser.GuiEvent) -> bool:
-        partner = self.partner
+    def _show_slider(self, value: float) -> None:
+        self.feedback.set_quietly(
+            self.lr_slider, float(np.clip(round(math.log10(value), 2), LR_LOG_MIN, LR_LOG_MAX))
+        )
+
+    def _replace(self, **changes: object) -> AgentParams:
+        """This partner's settings with ``changes`` (the dataclass validates and names the field)."""
         try:
-            params = dataclasses.replace(self.settings(), learning_rate=float(value))  # validates
-            if not (1e-6 <= params.learning_rate <= 1.0):
-                raise ValueError(f"learning_rate must be in [1e-06, 1], got {value!r}")
-        except (ValueError, TypeError) as e:
-            self.feedback.report(self.message, str(e), event)
-            return False
+            return dataclasses.replace(self.settings(), **changes)
+        except ValueError as e:
+            raise ValueError(f"{e} ({self.partner})") from None
+
+    def _apply_lr(self, value: float) -> str:
+        partner = self.partner
+        if not (LR_MIN <= value <= LR_MAX):
+            raise ValueError(f"learning_rate must be in [{LR_MIN:g}, {LR_MAX:g}], got {value!r} ({partner})")
+        params = self._replace(learning_rate=float(value))
         self.app.update_settings(**{partner.lower(): params})
         self.app.post(SetLearningRate(partner, params.learning_rate))
-        self.message.content = f"LR_{partner} = {format_rate(params.learning_rate)} applied."
-        return True
+        self._show_slider(params.learning_rate)
+        return f"LR_{partner} = {format_rate(params.learning_rate)} applied."
 
     def _on_lr_slider(self, event: viser.GuiEvent) -> None:
         value = float(f"{10.0 ** float(self.lr_slider.value):.2g}")
-        if self._apply_lr(value, event):
-            self.feedback.set_quietly(self.lr, value)
-
-    def _on_lr_number(self, event: viser.GuiEvent) -> None:
-        value = float(self.lr.value)
-        if self._apply_lr(value, event) and value > 0:
-            self.feedback.set_quietly(
-                self.lr_slider, float(np.clip(round(math.log10(value), 2), LR_LOG_MIN, LR_LOG_MAX))
-            )
-
-    def _on_eps(self, event: viser.GuiEvent) -> None:
-        partner = self.partner
         try:
-            params = dataclasses.replace(self.settings(), epsilon_growth=float(self.eps_growth.value))
-        except (ValueError, TypeError) as e:
-            self.feedback.report(self.message, str(e), event)
+            message = self._apply_lr(value)
+        except ValueError as e:
+            self.feedback.report(self.group.message, str(e), event)  # type: ignore[arg-type]
             return
-        self.app.update_settings(**{partner.lower(): params})
-        self.app.post(SetEpsilonGrowth(partner, params.epsilon_growth))
-        self.message.content = f"ε decay {partner} = {params.epsilon_growth:g} applied."
+        self.lr.show(value)
+        if self.group.message is not None:
+            self.group.message.content = message
 
-    def _on_agent_param(self, name: str, event: viser.GuiEvent) -> None:
-        partner = self.partner
-        raw = event.target.value
-        try:
-            value = float(raw) if name == "gamma" else as_int(raw, name)
-            params = dataclasses.replace(self.settings(), **{name: value})
-        except (ValueError, TypeError) as e:
-            self.feedback.report(self.message, str(e), event)
-            return
-        self.app.update_settings(**{partner.lower(): params})
-        self.app.post(SetAgentParam(partner, name, value))
-        self.message.content = f"{name} {partner} = {value:g} applied."
+    def _apply_eps(self, value: float) -> str:
+        params = self._replace(epsilon_growth=float(value))
+        self.app.update_settings(**{self.partner.lower(): params})
+        self.app.post(SetEpsilonGrowth(self.partner, params.epsilon_growth))
+        return f"ε decay {self.partner} = {show_number(params.epsilon_growth)} applied."
+
+    def _apply_agent_param(self, name: str, value: float | int) -> str:
+        params = self._replace(**{name: value})
+        self.app.update_settings(**{self.partner.lower(): params})
+        self.app.post(SetAgentParam(self.partner, name, value))
+        return f"{name} {self.partner} = {show_number(value)} applied."
 
 
 class LearningTab:
     """Both partners' folders; LR and ε growth apply to the running training at once."""
 
     def __init__(self, gui: viser.GuiApi, app: Controller, feedback: Feedback) -> None:
+        self.group = FieldGroup(feedback)
         self.agents: dict[str, AgentControls] = {}
-        folders = []
-        for partner in PARTNERS:
-            folders.append(
-                gui.add_folder(f"{partner} ({'cluster heads' if partner == 'CHP' else 'visiting order'})")
-            )
+        folders = [
+            gui.add_folder(f"{partner} ({'cluster heads' if partner == 'CHP' else 'visiting order'})")
+            for partner in PARTNERS
+        ]
         gui.add_markdown(
             "LR and ε decay apply to the running training at once; the slider is log10(LR), "
-            "the field takes exact values (Table 1: 0.001, 0.004, 0.01, 0.0004, 0.00004 ...)."
+            "the field takes exact values (Table 1: 0.001, 0.004, 0.01, 0.0004, 0.00004 or 4e-5 ...). "
+            "A typed value applies on Enter (or Apply)."
         )
-        self.message: viser.GuiMarkdownHandle = gui.add_markdown("")
+        self.group.add_lines(gui)
         for partner, folder in zip(PARTNERS, folders):
             with folder:
-                self.agents[partner] = AgentControls(gui, app, feedback, partner, self.message)
+                self.agents[partner] = AgentControls(gui, app, feedback, partner, self.group)
+
+    @property
+    def message(self) -> viser.GuiMarkdownHandle:
+        assert self.group.message is not None
+        return self.group.message

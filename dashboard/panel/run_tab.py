@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import viser
 
@@ -11,6 +10,7 @@ from core.game.events import Pause, StepRound
 from core.game.game import ALGORITHM_LABELS
 from core.model.params import AgentParams, chp_defaults, nop_defaults
 from dashboard.panel.controller import Controller
+from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import format_rate
 from dashboard.training import GameSettings
@@ -49,12 +49,25 @@ class RunTab:
             initial_value=ALGORITHM_LABELS[settings.algo],
         )
         self.algo.on_update(feedback.guarded(self._on_algo))
-        self.seed: viser.GuiNumberHandle[int] = gui.add_number("Seed", int(settings.seed), step=1)
-        self.nop_epochs: viser.GuiNumberHandle[int] = gui.add_number(
-            "NOP epoch budget", int(settings.game.nop_epochs), step=1
+        self.group = FieldGroup(feedback, commit_hint="Enter or Reset applies them")
+        self.seed: TypedField[int] = self.group.add(
+            gui, "seed", "Seed", int(settings.seed), self._apply_seed, integer=True
         )
-        self.rounds: viser.GuiNumberHandle[int] = gui.add_number(
-            "Game rounds", int(settings.game.rounds), step=1
+        self.nop_epochs: TypedField[int] = self.group.add(
+            gui,
+            "nop_epochs",
+            "NOP epoch budget",
+            int(settings.game.nop_epochs),
+            lambda v: self._apply_game(nop_epochs=v),
+            integer=True,
+        )
+        self.rounds: TypedField[int] = self.group.add(
+            gui,
+            "rounds",
+            "Game rounds",
+            int(settings.game.rounds),
+            lambda v: self._apply_game(rounds=v),
+            integer=True,
         )
         self.local_search: viser.GuiCheckboxHandle = gui.add_checkbox(
             "Local search",
@@ -68,44 +81,45 @@ class RunTab:
             hint="Restart from a perturbed copy of the best route while budget is left "
             "(off: stop at the first)",
         )
-        for handle in (self.seed, self.nop_epochs, self.rounds, self.local_search, self.play_on):
-            handle.on_update(feedback.guarded(self._on_run_settings))
+        for handle in (self.local_search, self.play_on):
+            handle.on_update(feedback.guarded(self._on_switch))
         gui.add_markdown(
             "Algorithm, seed, budget, rounds and the two switches apply on **Reset** "
             "(or Start after the end)."
         )
-        self.message: viser.GuiMarkdownHandle = gui.add_markdown("")
+        self.group.add_lines(gui, apply_button=False)
         self.on_lr_defaults: list = []
         """Called with the new NOP learning rate when the algorithm changes it (the Learning tab shows it)."""
 
+    @property
+    def message(self) -> viser.GuiMarkdownHandle:
+        assert self.group.message is not None
+        return self.group.message
+
     def _on_reset(self, event: viser.GuiEvent) -> None:
-        try:
-            self._run_settings_from_fields()
-        except ValueError as e:
-            self.feedback.report(self.message, str(e), event)
-            return
+        if not self.group.commit(list(self.group.fields.values()), event):
+            return  # a refused draft: the message names it, the game is untouched
         self.message.content = ""
         self.app.reset()
 
-    def _run_settings_from_fields(self) -> None:
-        seed = as_int(self.seed.value, "seed")
+    def _apply_seed(self, seed: int) -> str:
         if seed < 0:
             raise ValueError(f"seed must be an integer >= 0, got {seed}")
+        self.app.update_settings(seed=seed)
+        return f"seed = {seed}: applies on Reset."
+
+    def _apply_game(self, **changes: int) -> str:
+        game = dataclasses.replace(self.app.settings.game, **changes)  # validates
+        self.app.update_settings(game=game)
+        return ", ".join(f"{k} = {v}" for k, v in changes.items()) + ": applies on Reset."
+
+    def _on_switch(self, event: viser.GuiEvent) -> None:
         game = dataclasses.replace(
             self.app.settings.game,
-            nop_epochs=as_int(self.nop_epochs.value, "nop_epochs"),
-            rounds=as_int(self.rounds.value, "rounds"),
             local_search=bool(self.local_search.value),
             restart_at_equilibrium=bool(self.play_on.value),
-        )  # validates
-        self.app.update_settings(seed=seed, game=game)
-
-    def _on_run_settings(self, event: viser.GuiEvent) -> None:
-        try:
-            self._run_settings_from_fields()
-        except ValueError as e:
-            self.feedback.report(self.message, str(e), event)
-            return
+        )
+        self.app.update_settings(game=game)
         self.message.content = "Applies on Reset."
 
     def _on_algo(self, event: viser.GuiEvent) -> None:
@@ -126,23 +140,11 @@ class RunTab:
 
     def show_settings(self, settings: GameSettings) -> None:
         """Show a game's run settings (a resumed run brings its own)."""
-        quiet = self.feedback.set_quietly
         if settings.algo in DASHBOARD_ALGORITHMS:
-            quiet(self.algo, ALGORITHM_LABELS[settings.algo])
-        quiet(self.seed, int(settings.seed))
-        quiet(self.nop_epochs, int(settings.game.nop_epochs))
-        quiet(self.rounds, int(settings.game.rounds))
-
-
-def as_int(value: object, name: str) -> int:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, (int, float))
-        or not math.isfinite(value)
-        or float(value) != int(value)
-    ):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
-    return int(value)
+            self.feedback.set_quietly(self.algo, ALGORITHM_LABELS[settings.algo])
+        self.seed.show(int(settings.seed))
+        self.nop_epochs.show(int(settings.game.nop_epochs))
+        self.rounds.show(int(settings.game.rounds))
 
 
 def carry_agent(old: AgentParams | None, new: AgentParams) -> AgentParams:

@@ -6,8 +6,9 @@ import viser
 
 from core.model.params import ScenarioParams
 from dashboard.panel.controller import Controller, PanelConfig
-from dashboard.panel.run_tab import as_int
+from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
+from dashboard.typed import show_number
 
 
 class ScenarioTab:
@@ -16,15 +17,20 @@ class ScenarioTab:
     def __init__(self, gui: viser.GuiApi, app: Controller, feedback: Feedback, config: PanelConfig) -> None:
         self.app, self.feedback, self.config = app, feedback, config
         p = ScenarioParams()
-        self.fields: dict[str, viser.GuiNumberHandle[int] | viser.GuiNumberHandle[float]] = {
-            "num_sensors": gui.add_number("Sensors", p.num_sensors, step=1),
-            "num_clusters": gui.add_number("Clusters K", p.num_clusters, step=1),
-            "width_m": gui.add_number("Area width (m)", p.width_m, step=10.0),
-            "depth_m": gui.add_number("Area depth (m)", p.depth_m, step=10.0),
-            "cluster_spread_m": gui.add_number("Cluster spread σ (m)", p.cluster_spread_m, step=1.0),
-        }
-        self.seed: viser.GuiNumberHandle[int] = gui.add_number(
-            "Scenario seed", int(config.scenario_seed), step=1
+        self.group = FieldGroup(feedback, commit_hint="New scenario uses them")
+        self.fields: dict[str, TypedField] = {}
+        for name, label, value, integer in (
+            ("num_sensors", "Sensors", p.num_sensors, True),
+            ("num_clusters", "Clusters K", p.num_clusters, True),
+            ("width_m", "Area width (m)", p.width_m, False),
+            ("depth_m", "Area depth (m)", p.depth_m, False),
+            ("cluster_spread_m", "Cluster spread σ (m)", p.cluster_spread_m, False),
+        ):
+            self.fields[name] = self.group.add(
+                gui, name, label, value, lambda v, n=name: f"{n} = {show_number(v)}", integer=integer
+            )
+        self.seed: TypedField[int] = self.group.add(
+            gui, "scenario seed", "Scenario seed", int(config.scenario_seed), self._check_seed, integer=True
         )
         self.new_scenario: viser.GuiButtonHandle = gui.add_button("New scenario", icon=viser.Icon.MAP_PIN)
         self.new_scenario.on_click(self._on_new_scenario)
@@ -46,31 +52,36 @@ class ScenarioTab:
         )
 
     def params_from_fields(self) -> ScenarioParams:
-        """The ScenarioParams the Scenario tab describes (raises ValueError naming the bad field)."""
+        """The ScenarioParams the Scenario tab's fields describe (raises ValueError naming the bad field)."""
         f = self.fields
         return ScenarioParams(
-            num_sensors=as_int(f["num_sensors"].value, "num_sensors"),
-            num_clusters=as_int(f["num_clusters"].value, "num_clusters"),
+            num_sensors=f["num_sensors"].value,
+            num_clusters=f["num_clusters"].value,
             width_m=float(f["width_m"].value),
             depth_m=float(f["depth_m"].value),
             cluster_spread_m=float(f["cluster_spread_m"].value),
             flight_height_m=float(self.app.settings.scenario.flight_height_m),
         )
 
-    def _seed(self) -> int:
-        seed = as_int(self.seed.value, "scenario seed")
+    @staticmethod
+    def _check_seed(seed: int) -> str:
         if seed < 0:
             raise ValueError(f"scenario seed must be an integer >= 0, got {seed}")
-        return seed
+        return f"scenario seed = {seed}"
 
     def _on_new_scenario(self, event: viser.GuiEvent) -> None:
+        before = {name: field.value for name, field in self.group.fields.items()}
+        if not self.group.commit(list(self.group.fields.values()), event):
+            return
         try:
             params = self.params_from_fields()
-            seed = self._seed()
-        except (ValueError, TypeError) as e:
+        except (ValueError, TypeError) as e:  # the values together are refused: back to those in force
+            for name, field in self.group.fields.items():
+                if field.value != before[name]:
+                    field.show(before[name])
             self.feedback.report(self.message, str(e), event)
             return
-        scenario = self.app.new_scenario(params, seed)
+        scenario = self.app.new_scenario(params, self.seed.value)
         self.message.content = f"Scenario: **{scenario.name}** (training reset)"
 
     def _upload(self, event: viser.GuiEvent) -> tuple[str, bytes] | None:
@@ -101,12 +112,12 @@ class ScenarioTab:
 
     def _on_load_sensors(self, event: viser.GuiEvent) -> None:
         upload = self._upload(event)
-        if upload is None:
+        if upload is None or not self.group.commit([self.fields["num_clusters"], self.seed], event):
             return
         try:
-            k = as_int(self.fields["num_clusters"].value, "num_clusters")
-            seed = as_int(self.seed.value, "scenario seed")
-            scenario = self.app.load_sensors_bytes(*upload, num_clusters=k, seed=seed)
+            scenario = self.app.load_sensors_bytes(
+                *upload, num_clusters=self.fields["num_clusters"].value, seed=self.seed.value
+            )
         except (ValueError, ImportError) as e:
             self.feedback.report(self.message, str(e), event)
             return

@@ -17,9 +17,17 @@ import msgspec
 import numpy as np
 import pytest
 
-from core.model.params import GameParams, ScenarioParams
+from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import generate_scenario
 from dashboard.app import DashboardApp, DashboardConfig
+from dashboard.texts import format_rate
+from dashboard.typed import show_number
+
+
+def typed(field, text: str) -> None:
+    """What a person does in a typed field: the text, then Enter (the field's form submits)."""
+    field.text.value = text
+    field.form.submit()
 
 
 def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
@@ -144,7 +152,7 @@ def test_route_points_change_after_a_few_training_steps(app):
 
 def test_flight_height_moves_the_route(app):
     frame = app.scene.frame
-    app.panel.uav.height.value = 250.0
+    typed(app.panel.uav.height, "250.0")
     wait_for(lambda: app.latest.scenario.flight_height_m == 250.0)
     z = frame.z(250.0)
     k = app.latest.scenario.num_clusters
@@ -163,7 +171,7 @@ def test_lr_nop_control_changes_the_optimizers_learning_rate(app):
     agent = app.panel.learning.agents["NOP"]
     slider, number = agent.lr_slider, agent.lr
     for value in (0.0004, 0.00004, 0.002):  # the paper's values, exactly
-        number.value = value
+        typed(number, str(value))
         wait_for(lambda: app.trainer.game.nop.optimizer.param_groups[0]["lr"] == value)
         assert slider.value == pytest.approx(np.log10(value), abs=0.006)
     slider.value = -2.4  # log10: 10^-2.4 = 0.00398 -> shown and applied as 0.004
@@ -174,8 +182,8 @@ def test_lr_nop_control_changes_the_optimizers_learning_rate(app):
 
 def test_lr_chp_and_epsilon_decay_apply_in_place(app):
     game = app.trainer.game
-    app.panel.learning.agents["CHP"].lr.value = 0.01
-    app.panel.learning.agents["NOP"].eps_growth.value = 1.0002
+    typed(app.panel.learning.agents["CHP"].lr, "0.01")
+    typed(app.panel.learning.agents["NOP"].eps_growth, "1.0002")
     wait_for(lambda: app.latest.learning_rate_chp == 0.01 and app.latest.epsilon_growth_nop == 1.0002)
     assert app.trainer.game is game  # no restart
 
@@ -183,7 +191,7 @@ def test_lr_chp_and_epsilon_decay_apply_in_place(app):
 def test_changing_the_uav_mass_changes_the_energy_shown(app):
     wait_for(lambda: "Best energy" in app.panel.status.content)
     before = best_energy_kj(app)
-    app.panel.uav.fields["mass_kg"].value = 5.0
+    typed(app.panel.uav.fields["mass_kg"], "5.0")
     wait_for(lambda: app.latest.uav.mass_kg == 5.0)
     wait_for(lambda: best_energy_kj(app) != before)
     assert best_energy_kj(app) > before
@@ -192,23 +200,96 @@ def test_changing_the_uav_mass_changes_the_energy_shown(app):
 
 def test_bad_input_is_explained_and_leaves_the_run_untouched(app):
     game, uav = app.trainer.game, app.latest.uav
-    app.panel.uav.fields["mass_kg"].value = -1.0
+    typed(app.panel.uav.fields["mass_kg"], "-1.0")
     assert "mass_kg" in app.panel.uav.message.content and "-1" in app.panel.uav.message.content
-    app.panel.uav.fields["mass_kg"].value = 2.0  # back to valid, then another bad field
-    app.panel.uav.fields["speed_mps"].value = 0.0
+    assert app.panel.uav.fields["mass_kg"].text.value == "2"  # the value in force is shown again
+    typed(app.panel.uav.fields["speed_mps"], "0.0")
     assert "speed_mps must be a finite number > 0" in app.panel.uav.message.content
-    app.panel.learning.agents["NOP"].lr.value = 5.0
+    typed(app.panel.learning.agents["NOP"].lr, "5.0")
     assert "learning_rate" in app.panel.learning.message.content
     fields = app.panel.scenario.fields
-    fields["num_clusters"].value = 1
+    fields["num_clusters"].text.value = "1"
     app.panel.scenario.new_scenario.value = True
     assert "num_clusters must be an integer >= 2" in app.panel.scenario.message.content
-    fields["num_clusters"].value = 300
+    fields["num_clusters"].text.value = "300"
     app.panel.scenario.new_scenario.value = True
     assert "num_sensors must be >= num_clusters (300)" in app.panel.scenario.message.content
+    assert fields["num_clusters"].text.value == "20" and fields["num_clusters"].value == 20  # restored
     time.sleep(0.3)
     assert app.trainer.game is game and app.latest.uav == uav
     assert app.trainer.game.nop.optimizer.param_groups[0]["lr"] == app.latest.learning_rate_nop != 5.0
+
+
+def test_a_draft_is_applied_only_when_committed_and_exactly_once(app):
+    """D1: the keystrokes of `15` change nothing; Enter applies 15 once; D2: a refusal restores the field."""
+    speed = app.panel.uav.fields["speed_mps"]
+    posted = []
+    original = app.post
+    app.post = lambda command: posted.append(command) or original(command)
+    try:
+        for draft in ("1", "15"):
+            speed.text.value = draft
+            assert app.settings.uav.speed_mps == 10.0 and posted == []
+        assert "not applied yet" in app.panel.uav.group.pending_line.content
+        speed.form.submit()
+        speed.form.submit()  # a second Enter has nothing new to apply
+        assert app.settings.uav.speed_mps == 15.0 and len(posted) == 1
+        assert app.panel.uav.group.pending_line.content == ""
+        typed(speed, "10")
+        assert len(posted) == 2
+        lr = app.panel.learning.agents["NOP"].lr
+        in_force = lr.value
+        for bad in ("10", "0", "-1", "abc"):
+            typed(lr, bad)
+            assert lr.value == in_force and len(posted) == 2
+            assert lr.text.value == format_rate(in_force)  # the value in force is shown again
+            assert "learning_rate" in app.panel.learning.message.content
+    finally:
+        app.post = original
+
+
+def test_scientific_notation_and_integers_are_taken_as_typed(app):
+    """D3: 4e-5 is the paper's LR_NOP; D5: 2.5 propellers are refused, not read as 25."""
+    agent = app.panel.learning.agents["NOP"]
+    typed(agent.lr, "4e-5")
+    wait_for(lambda: app.trainer.game.nop.optimizer.param_groups[0]["lr"] == 4e-5)
+    assert agent.lr_slider.value == pytest.approx(np.log10(4e-5), abs=0.006)
+    propellers = app.panel.uav.fields["num_propellers"]
+    typed(propellers, "2.5")
+    assert app.settings.uav.num_propellers == 4 and propellers.text.value == "4"
+    assert "num_propellers must be an integer, got '2.5'" in app.panel.uav.message.content
+    typed(agent.lr, "0.01")
+
+
+def test_each_uav_field_is_validated_on_its_own(app):
+    """D4: a refused mass names mass_kg and does not hold a good speed hostage; fixing it applies only it."""
+    fields = app.panel.uav.fields
+    typed(fields["mass_kg"], "-1")
+    assert "mass_kg" in app.panel.uav.message.content
+    typed(fields["speed_mps"], "12")
+    assert (
+        "speed_mps = 12 applied" in app.panel.uav.message.content
+        and "mass" not in app.panel.uav.message.content
+    )
+    wait_for(lambda: app.latest.uav.speed_mps == 12.0)
+    assert app.settings.uav.mass_kg == 2.0
+    typed(fields["mass_kg"], "abc")
+    assert (
+        fields["mass_kg"].text.value == "2"
+        and "mass_kg must be a number, got 'abc'" in app.panel.uav.message.content
+    )
+    h = app.settings.scenario.flight_height_m
+    typed(app.panel.uav.height, "20000")
+    assert app.settings.scenario.flight_height_m == h and app.panel.uav.height.text.value == show_number(h)
+    assert "flight_height_m must be a number in [0, 10000], got 20000.0" in app.panel.uav.message.content
+    # Drafts in two fields, then Apply: each is judged on its own.
+    fields["mass_kg"].text.value = "3"
+    fields["idle_power_w"].text.value = "-5"
+    app.panel.uav.group.apply_button.value = True  # a click
+    assert app.settings.uav.mass_kg == 3.0 and app.settings.uav.idle_power_w == UavParams().idle_power_w
+    assert "idle_power_w" in app.panel.uav.message.content
+    typed(fields["speed_mps"], "10")
+    typed(fields["mass_kg"], "2")
 
 
 def test_pause_stops_the_epoch_counter_shown(app):
@@ -250,8 +331,8 @@ def test_a_training_error_is_shown_and_reset_works(app):
 
 def test_reset_builds_the_game_from_the_current_settings(app):
     app.panel.run.algo.value = "G-F DQN"
-    app.panel.run.seed.value = 7
-    app.panel.run.nop_epochs.value = 120
+    app.panel.run.seed.text.value = "7"
+    app.panel.run.nop_epochs.text.value = "120"
     old = app.trainer.game
     app.panel.run.reset.value = True
     wait_for(lambda: app.trainer.game is not old)
@@ -262,9 +343,9 @@ def test_reset_builds_the_game_from_the_current_settings(app):
 
 def test_new_scenario_rebuilds_the_deployment_and_resets(app):
     f = app.panel.scenario.fields
-    f["num_sensors"].value = 30
-    f["num_clusters"].value = 5
-    f["width_m"].value = 3000.0
+    f["num_sensors"].text.value = "30"
+    f["num_clusters"].text.value = "5"
+    f["width_m"].text.value = "3000.0"
     app.panel.scenario.new_scenario.value = True
     wait_for(lambda: app.latest.scenario.num_clusters == 5)
     wait_for(lambda: len(app.scene.sensors.points) == 30)
@@ -344,7 +425,7 @@ def test_load_sensors_csv_clusters_them(app):
     rng = np.random.default_rng(1)
     pts = np.vstack([c + rng.normal(0, 30, (6, 2)) for c in ([0, 0], [1000, 0], [0, 1000], [1000, 1000])])
     csv = "x,y\n" + "\n".join(f"{x:.1f},{y:.1f}" for x, y in pts)
-    app.panel.scenario.fields["num_clusters"].value = 4
+    app.panel.scenario.fields["num_clusters"].text.value = "4"
     app.panel.scenario._on_load_sensors(upload_event("field.csv", csv.encode()))
     wait_for(lambda: app.latest.scenario.num_sensors == 24 and app.latest.scenario.num_clusters == 4)
 
