@@ -16,6 +16,7 @@ from core.game.events import Snapshot
 from core.runs.recorder import RunInfo
 from dashboard.baseline import CentralBaseline
 from dashboard.panel.controller import Controller, PanelConfig
+from dashboard.panel.fields import ONE_LINE_CSS
 from dashboard.panel.learning_tab import LearningTab
 from dashboard.panel.mission_tab import MissionTab
 from dashboard.panel.results import ResultsPanels
@@ -43,6 +44,7 @@ class ControlPanel:
             show_logo=False,
         )
         gui.set_panel_label("UAV-WSN game: CHP × NOP")
+        gui.add_html(ONE_LINE_CSS)
         self.status: viser.GuiMarkdownHandle = gui.add_markdown(status_markdown(None))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Run", viser.Icon.PLAYER_PLAY):

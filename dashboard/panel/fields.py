@@ -1,14 +1,16 @@
-"""Typed number fields: what a person types is applied exactly, once, when they commit it.
+"""Typed number fields: what a person types is applied exactly, once, when they press Enter.
 
-viser 1.1.1's number input sends every keystroke (typing ``30`` sends 3, then 30) and its Mantine widget
-drops ``e`` (so ``4e-5`` cannot be typed) and clamps to min/max when the field is left. So each field here
-is a text input in its own label-less form (``GuiApi.add_form``): keystrokes only change the *draft*, and
-the browser submits the form on Enter, which commits that one field. A tab's "Apply typed values" button
-commits every draft in it (for a person who Tabs from field to field). A commit parses the text
-(``dashboard.typed``), lets the tab apply it (the core's dataclass validates), and either keeps it in force
-or refuses it: the message names the field, the shown text goes back to the value in force, nothing changes.
-While a draft differs from the value in force the tab says so ("typed, not applied yet"), so what a person
-sees is never silently different from what runs.
+viser 1.1.1's number input sends every keystroke (typing ``30`` applies 3, then 30), its Mantine widget
+drops ``e`` (``4e-5`` cannot be typed) and clamps to min/max when the field is left. Its client also sends
+every GUI message through one 50 ms throttle that keeps only the newest message: a separate "commit"
+message (a form's submit on Enter, a button click) that follows keystrokes within 50 ms - a fast typist,
+or a page busy drawing that handles queued keys in one burst - replaces the last keystrokes, which never
+reach the server. So each field here is a one-line *multiline* text input: Enter types a newline into
+the value itself, the newest message then carries both the text and the commit, and the server applies
+exactly that text when it sees the newline. Keystrokes without Enter only change the draft, which the tab
+names as "typed, not applied yet" (the "Apply typed values" button commits every draft, for a person who
+Tabs from field to field). A commit parses the text (``dashboard.typed``) and lets the tab apply it (the
+core's dataclass validates); a refusal names the field, shows the value in force again and changes nothing.
 """
 
 from __future__ import annotations
@@ -24,9 +26,23 @@ from dashboard.typed import parse_number, show_number
 
 T = TypeVar("T", int, float)
 
+ONE_LINE_CSS = """<style>
+.mantine-Textarea-input { min-height: 0 !important; max-height: 1.625rem !important;
+  overflow: hidden; resize: none !important; white-space: nowrap; line-height: 1.5rem;
+  padding-top: 0 !important; padding-bottom: 0 !important; }
+</style>"""
+"""viser draws a multiline text input two rows tall (its autosize sets an inline ``height``, which only
+``max-height`` overrides); the typed fields are one line. They are the panel's only multiline inputs. Added
+once per panel with ``GuiApi.add_html``."""
+
+
+def draft_of(text: str) -> str:
+    """The typed text without the newline(s) Enter put in it."""
+    return text.replace("\r", "").replace("\n", "").strip()
+
 
 class TypedField(Generic[T]):
-    """One number: a text input in its own form, the value in force, and how to apply a new one."""
+    """One number: a text input, the value in force, and how to apply a new one."""
 
     def __init__(
         self,
@@ -45,44 +61,67 @@ class TypedField(Generic[T]):
         self.integer, self._apply, self._show = integer, apply, show
         self.value: T = value
         """The value in force."""
-        self.form: viser.GuiFormHandle = gui.add_form(None)
-        with self.form:
-            self.text: viser.GuiTextHandle = gui.add_text(label, show(value), hint=hint)
-        self._shown = self.text.value
-        self.text.on_update(lambda e: group.drafts_changed())
-        self.form.on_submit(lambda e: group.commit([self], e))
+        self._shown = show(value)
+        self.text: viser.GuiTextHandle = gui.add_text(label, self._shown, multiline=True, hint=hint)
+        self._quiet = False
+        self.text.on_update(self._on_text)
+
+    def _on_text(self, event: viser.GuiEvent) -> None:
+        if self._quiet:
+            return
+        if "\n" in self.text.value or "\r" in self.text.value:  # Enter
+            self.group.commit([self], event)
+        else:
+            self.group.drafts_changed()
+
+    @property
+    def draft(self) -> str:
+        return draft_of(self.text.value)
 
     @property
     def pending(self) -> bool:
         """A draft that is not the value in force (typed and not committed yet)."""
-        return self.text.value.strip() != self._shown.strip()
-
-    def parse(self) -> T:
-        return parse_number(self.text.value, self.name, integer=self.integer)  # type: ignore[return-value]
+        return self.draft != self._shown.strip()
 
     def commit(self) -> str | None:
         """Apply the draft; its message, or None when there was no draft. Raises ValueError (restored)."""
         if not self.pending:
+            self.resend(self._shown)  # Enter on the value in force: drop the newline
             return None
         try:
-            value = self.parse()
+            value: T = parse_number(self.draft, self.name, integer=self.integer)  # type: ignore[assignment]
             message = self._apply(value)
         except (ValueError, TypeError):
             self.restore()
             raise
         self.value = value
-        self._shown = self.text.value
+        self._shown = self.draft
+        self.resend(self._shown)
         return message
 
     def restore(self) -> None:
         """Show the value in force again (the draft is dropped)."""
-        self.text.value = self._shown
+        self.resend(self._shown)
 
     def show(self, value: T) -> None:
         """Put ``value`` in force in the field without applying it (the app changed it)."""
         self.value = value
         self._shown = self._show(value)
-        self.text.value = self._shown
+        self.resend(self._shown)
+
+    def resend(self, text: str) -> None:
+        """Make every page show ``text``.
+
+        Assigning the value the server already holds sends nothing, and the page may show something else
+        (keystrokes that never arrived), so the text is then cleared first.
+        """
+        self._quiet = True
+        try:
+            if self.text.value == text:
+                self.text.value = "" if text else " "
+            self.text.value = text
+        finally:
+            self._quiet = False
 
 
 class FieldGroup:
@@ -133,7 +172,7 @@ class FieldGroup:
             waiting = self.pending()
             text = (
                 "✎ typed, not applied yet: "
-                + ", ".join(f"{f.label} = `{f.text.value.strip()}`" for f in waiting)
+                + ", ".join(f"{f.label} = `{f.draft}`" for f in waiting)
                 + f" ({self.commit_hint})"
                 if waiting
                 else ""

@@ -25,9 +25,9 @@ from dashboard.typed import show_number
 
 
 def typed(field, text: str) -> None:
-    """What a person does in a typed field: the text, then Enter (the field's form submits)."""
+    """What a person does in a typed field: the text, then Enter (a newline in the field's value)."""
     field.text.value = text
-    field.form.submit()
+    field.text.value = text + "\n"
 
 
 def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
@@ -231,8 +231,8 @@ def test_a_draft_is_applied_only_when_committed_and_exactly_once(app):
             speed.text.value = draft
             assert app.settings.uav.speed_mps == 10.0 and posted == []
         assert "not applied yet" in app.panel.uav.group.pending_line.content
-        speed.form.submit()
-        speed.form.submit()  # a second Enter has nothing new to apply
+        speed.text.value = "15\n"
+        speed.text.value = "15\n"  # a second Enter has nothing new to apply
         assert app.settings.uav.speed_mps == 15.0 and len(posted) == 1
         assert app.panel.uav.group.pending_line.content == ""
         typed(speed, "10")

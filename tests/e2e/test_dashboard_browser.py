@@ -170,9 +170,14 @@ def test_nothing_offers_to_share(app, page):
 def test_typing_a_learning_rate_in_the_browser_reaches_the_optimizer(app, page):
     connected(page)
     page.get_by_role("tab", name="Learning").click()
-    field = page.get_by_label("LR_NOP", exact=True)
-    field.fill("0.0004")
-    field.press("Enter")
+    field = page.locator(
+        "xpath=//label[normalize-space(.)='LR_NOP']/ancestor::div[.//textarea][1]//textarea"
+    ).first
+    field.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type("0.0004", delay=80)
+    page.wait_for_timeout(80)
+    page.keyboard.press("Enter")
     deadline = time.monotonic() + 30
     while app.trainer.game.nop.optimizer.param_groups[0]["lr"] != 0.0004 and time.monotonic() < deadline:
         time.sleep(0.05)
