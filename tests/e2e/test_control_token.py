@@ -106,7 +106,10 @@ def test_only_the_page_with_the_token_controls_the_run(app, browser):
 
         # A value typed by the audience is refused and its field shows the value in force again.
         audience.get_by_role("tab", name="Learning").click()
-        lr = audience.get_by_label("LR_NOP", exact=True)
+        # The typed fields are one-line textareas (dashboard/panel/fields.py), next to their label.
+        lr = audience.locator(
+            "xpath=//label[normalize-space(.)='LR_NOP']/ancestor::div[.//textarea][1]//textarea"
+        )
         before = lr.input_value()
         lr_now = app.trainer.game.nop.optimizer.param_groups[0]["lr"]
         lr.click()
