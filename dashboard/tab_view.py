@@ -195,10 +195,11 @@ class TabView:
             self.w_show = gui.add_dropdown(
                 "Show in the scene (this tab)", tuple(SHOW_CHOICES), initial_value="Game", order=-100.0
             )
-            self.w_png = gui.add_button("Download the 3D view (PNG)", icon=viser.Icon.PHOTO)
-            self.w_svg = gui.add_button("Download route maps + table (SVG)", icon=viser.Icon.FILE_VECTOR)
-            self.w_pdf = gui.add_button("Download route maps + table (PDF)", icon=viser.Icon.FILE_TEXT)
-            self.w_export_msg = gui.add_markdown("")
+            with gui.add_folder("Download a figure", expand_by_default=False, order=-99.0):
+                self.w_png = gui.add_button("Download the 3D view (PNG)", icon=viser.Icon.PHOTO)
+                self.w_svg = gui.add_button("Download route maps + table (SVG)", icon=viser.Icon.FILE_VECTOR)
+                self.w_pdf = gui.add_button("Download route maps + table (PDF)", icon=viser.Icon.FILE_TEXT)
+                self.w_export_msg = gui.add_markdown("")
         self.w_show.on_update(self._on_show)
         self.w_png.on_click(lambda e: self._download_png())
         self.w_svg.on_click(lambda e: self._download_figure("svg"))

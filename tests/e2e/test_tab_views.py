@@ -185,6 +185,7 @@ def test_per_cluster_table_sorts_per_tab_and_figures_download(app, pages, tmp_pa
         time.sleep(0.2)
     assert tab_of(app, 0).options.sort == "cluster" and tab_of(app, 1).options.sort == "energy saved"
     a.get_by_role("tab", name="Limbic vs central").click()
+    a.get_by_text("Download a figure").first.click()  # a folder, closed at first
     with a.expect_download() as svg:
         a.get_by_role("button", name="Download route maps + table (SVG)").click()
     text = (tmp_path / "f.svg").read_text() if svg.value.save_as(tmp_path / "f.svg") is None else ""
