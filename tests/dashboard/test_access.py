@@ -8,6 +8,7 @@ import os
 import re
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -28,9 +29,23 @@ def server():
 
 
 def deliver(server: viser.ViserServer, client_id: int, message) -> None:
-    """Hand a browser message to the server's handlers, as viser's websocket loop does."""
+    """Hand a browser message to the server's handlers, as viser's websocket loop does.
+
+    In a thread of its own: after the browser tests, Playwright's loop runs in this one."""
     websock = server._websock_server
-    asyncio.run(websock._handle_incoming_message(client_id, message))
+    errors: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            asyncio.run(websock._handle_incoming_message(client_id, message))
+        except BaseException as e:
+            errors.append(e)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join(30)
+    if errors:
+        raise errors[0]
 
 
 def test_tokens_must_be_typeable():
