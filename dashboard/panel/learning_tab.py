@@ -157,6 +157,30 @@ class LearningTab:
         for partner, folder in zip(PARTNERS, folders):
             with folder:
                 self.agents[partner] = AgentControls(gui, app, feedback, partner, self.group)
+        self.app = app
+        self.defaults: viser.GuiButtonHandle = gui.add_button(
+            "Restore Table 1 defaults", icon=viser.Icon.REFRESH, hint="Both partners, for the algorithm"
+        )
+        self.defaults.on_click(lambda e: self.restore_defaults())
+
+    def restore_defaults(self) -> None:
+        """Table 1's values for the algorithm, applied to the running training and shown in the fields."""
+        dueling = self.app.settings.algo == "gf-dueling"
+        for partner, params in (("CHP", chp_defaults(dueling)), ("NOP", nop_defaults(dueling))):
+            agent = self.agents[partner]
+            self.app.update_settings(**{partner.lower(): params})
+            self.app.post(SetLearningRate(partner, params.learning_rate))
+            self.app.post(SetEpsilonGrowth(partner, params.epsilon_growth))
+            for name in ("gamma", "batch_size", "target_update_interval"):
+                self.app.post(SetAgentParam(partner, name, getattr(params, name)))
+            agent.show_lr(params.learning_rate)
+            agent.eps_growth.show(float(params.epsilon_growth))
+            agent.gamma.show(float(params.gamma))
+            agent.batch.show(int(params.batch_size))
+            agent.target_interval.show(int(params.target_update_interval))
+        self.message.content = (
+            "Table 1 defaults restored for both partners (applied to the running training)."
+        )
 
     @property
     def message(self) -> viser.GuiMarkdownHandle:

@@ -8,6 +8,7 @@ import math
 import viser
 
 from core.game.events import SetUavParams
+from core.model.params import UavParams
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
@@ -58,6 +59,20 @@ class UavTab:
             self._apply_height,
         )
         self.group.add_lines(gui)
+        self.defaults: viser.GuiButtonHandle = gui.add_button(
+            "Restore UAV defaults", icon=viser.Icon.REFRESH, hint="Model note 3's quadrotor (h stays)"
+        )
+        self.defaults.on_click(lambda e: self.restore_defaults())
+
+    def restore_defaults(self) -> None:
+        """The default UAV (Model note 3), applied at once; the flight height is the scenario's and stays."""
+        uav = UavParams()
+        self.app.update_settings(uav=uav)
+        self.app.post(SetUavParams(uav))
+        for name, _, scale in UAV_FIELDS:
+            value = getattr(uav, name)
+            self.fields[name].show(int(value) if name == "num_propellers" else float(value) / scale)
+        self.message.content = "UAV defaults restored: every energy shown is recomputed."
 
     @property
     def message(self) -> viser.GuiMarkdownHandle:
