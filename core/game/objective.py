@@ -70,6 +70,8 @@ class RouteObjective:
         self._volumes = scenario.cluster_data_volume(uav.data_volume_bits)
         self._hover_j = hover_power(uav) * float(self._volumes.sum() / uav.transmission_rate_bps)
         self._climb = 2.0 * scenario.flight_height_m if scenario.has_base else 0.0
+        self._hold_j = hover_power(uav) * self._volumes / uav.transmission_rate_bps  # (K,) per cluster
+        self._base = scenario.base_index
         self.sensor_j = sink_costs(scenario, uav, self.radio) if self.weight else None
         # The sensor term in metres of flight, per node (index N = the base: 0), for the CHP and best sinks.
         self.node_cost_m = None
@@ -93,6 +95,30 @@ class RouteObjective:
             return self.single_flight_j(length)
         return self.plan(heads, order).energy_j
 
+    def split_energy(self, heads: np.ndarray, order: np.ndarray) -> float:
+        """The energy of the route's exact optimal split (J): ``plan(...).energy_j`` for the energy
+        objective, computed without building the plan (the game prices thousands of routes)."""
+        s = self.scenario
+        if not s.has_base:
+            return self.plan(heads, order).energy_j
+        d = s.distance_matrix
+        stops = np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]
+        k = len(stops)
+        to_base = d[self._base, stops]
+        legs = np.concatenate([[0.0], np.cumsum(d[stops[:-1], stops[1:]])])
+        hold = np.concatenate([[0.0], np.cumsum(self._hold_j[order])])
+        i = np.arange(k)[:, None]
+        j = np.arange(1, k + 1)[None, :]
+        ii, jj = np.broadcast_arrays(i, j)
+        length = to_base[ii] + legs[jj - 1] - legs[ii] + to_base[jj - 1] + self._climb
+        energy = self.j_per_m * length + hold[jj] - hold[ii]
+        ok = (ii < jj) & ((energy <= self.uav.usable_energy_j) | (jj - ii == 1))
+        energy = np.where(ok, energy, np.inf)
+        best = np.zeros(k + 1)
+        for end in range(1, k + 1):
+            best[end] = np.min(best[:end] + energy[:end, end - 1])
+        return float(best[k])
+
     def sensor_energy(self, heads: np.ndarray) -> float:
         """The sensors' energy of one round with these sinks (J)."""
         costs = (
@@ -113,7 +139,8 @@ class RouteObjective:
     def cost(self, heads: np.ndarray, order: np.ndarray, length: float) -> float:
         """The game's cost of the route (J, or J-equivalent for the makespan objective)."""
         if self.kind == "energy":
-            uav = self.uav_energy(heads, order, length)
+            fits = self.fits_one_flight(length)
+            uav = self.single_flight_j(length) if fits else self.split_energy(heads, order)
         else:
             uav = self.plan(heads, order).makespan_s * flight_power(self.uav)
         return uav + self._sensor_term(heads)

@@ -109,3 +109,20 @@ def test_sensor_weight_trades_uav_energy_for_sensor_energy():
     ).run()
     assert costs[weighted.heads].sum() < costs[plain.heads].sum()
     assert weighted.energy_j >= plain.energy_j * 0.999
+
+
+@pytest.mark.parametrize("battery_wh", [30.0, 60.0, 100.0])
+def test_fast_split_energy_equals_the_plans(battery_wh):
+    """The game's fast pricing of a split is the exact split's energy (core.model.sorties)."""
+    scenario = paper_scenario(0)
+    objective = RouteObjective(scenario, UavParams(battery_wh=battery_wh), GameParams())
+    rng = np.random.default_rng(int(battery_wh))
+    for _ in range(50):
+        heads = np.array([rng.choice(m) for m in scenario.members])
+        order = rng.permutation(scenario.num_clusters)
+        plan = objective.plan(heads, order)
+        assert objective.split_energy(heads, order) == pytest.approx(plan.energy_j, rel=1e-12)
+        length = scenario.tour_length(heads, order)
+        assert objective.cost(heads, order, length) == pytest.approx(
+            objective.uav_energy(heads, order, length)
+        )
