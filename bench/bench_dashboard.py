@@ -12,7 +12,9 @@ Three figures, printed (no assertions; the pass/fail checks live in tests/):
    clock (history ``wall_s``) at that epoch gives the steps/s of each and their ratio. The work is identical
    (same seed), so the ratio is the dashboard's cost. Chromium's and the server's CPU use are shown beside.
 2. Latency: a click on Pause (and Resume) in the browser, and an LR_NOP change, until the training thread
-   has applied it (the game published a snapshot with the new state), and until training actually stopped.
+   has applied it (the game published a snapshot with the new state), and until training actually stopped;
+   2b. a click on Pause until the page's status says "paused", and on a tab until it shows its controls,
+   timed in the page (click to DOM change and the next painted frame).
 3. Memory: the server process's resident set size sampled every 10 s for ``--minutes`` of training with the
    browser connected (a finished game is restarted), with its slope after a one-minute warm-up.
 
@@ -40,6 +42,30 @@ CHROMIUM_ARGS = [
     "--no-first-run",
     "--disable-quic",
 ]
+
+
+CLICK_UNTIL_SHOWN = """async ([kind, name, pattern]) => {
+  // Click a button or a tab by its text, then resolve with the ms until ``pattern`` is visible and painted.
+  const re = new RegExp(pattern);
+  const role = kind === "tab" ? '[role="tab"]' : "button";
+  const target = [...document.querySelectorAll(role)].find((e) => e.innerText.trim() === name);
+  if (!target) return -1;
+  const shown = () => [...document.querySelectorAll("p, label, button, span")].some(
+    (e) => e.offsetParent !== null && re.test(e.innerText));
+  return await new Promise((resolve) => {
+    const t0 = performance.now();
+    const done = () => requestAnimationFrame(() => resolve(performance.now() - t0));
+    const observer = new MutationObserver(() => { if (shown()) { observer.disconnect(); done(); } });
+    const what = { subtree: true, childList: true, characterData: true, attributes: true };
+    observer.observe(document.body, what);
+    target.click();
+    setTimeout(() => { observer.disconnect(); resolve(-1); }, 10000);
+  });
+}"""
+"""A click in the page and the time until the page shows its effect (DOM changed and a frame painted)."""
+
+TAB_SHOWS = {"Learning": "^LR_NOP$", "UAV": "^Mass m \\(kg\\)$", "Scenario": "^Clusters K$", "Run": "^Start$"}
+"""What each tab shows first (a label or button of its own)."""
 
 
 def rss_mb(pid: int | None = None) -> float:
@@ -222,7 +248,7 @@ def main(argv: list[str] | None = None) -> None:
             if page is not None:  # a DOM click (no Playwright actionability waits, which take frames)
                 pause_button.evaluate("button => button.click()")
             else:
-                app.panel.pause.value = True
+                app.panel.run.pause.value = True
             wait(lambda: any(e[2] for e in recorder.since(t)), 10)
             paused_at = next(e[0] for e in recorder.since(t) if e[2])
             time.sleep(1.0)
@@ -236,7 +262,7 @@ def main(argv: list[str] | None = None) -> None:
             if page is not None:
                 resume_button.evaluate("button => button.click()")
             else:
-                app.panel.resume.value = True
+                app.panel.run.resume.value = True
             wait(lambda: any(e[1] > last_epoch for e in recorder.since(t)), 10)
             resumed_at = next(e[0] for e in recorder.since(t) if not e[2])
             resume_applied.append(1000 * (resumed_at - t))
@@ -246,12 +272,16 @@ def main(argv: list[str] | None = None) -> None:
                 page.get_by_role("tab", name="Learning").click()
                 time.sleep(0.3)
             t = time.perf_counter()
-            if page is not None:
-                field = page.get_by_label("LR_NOP", exact=True)
-                field.fill(str(value))
-                field.press("Enter")
+            if page is not None:  # typed key by key, then Enter (a typed field: dashboard/panel/fields.py)
+                field = page.locator(
+                    "xpath=//label[normalize-space(.)='LR_NOP']/ancestor::div[.//textarea][1]//textarea"
+                ).first
+                field.click()
+                page.keyboard.press("Control+A")
+                page.keyboard.type(str(value))
+                page.keyboard.press("Enter")
             else:
-                app.panel.lr["NOP"][1].value = value
+                app.panel.learning.agents["NOP"].lr.text.value = f"{value}\n"
             ok = wait(lambda: any(e[3] == value for e in recorder.since(t)), 10)
             if ok:
                 applied = next(e[0] for e in recorder.since(t) if e[3] == value)
@@ -274,6 +304,38 @@ def main(argv: list[str] | None = None) -> None:
             "\n(The game applies commands before each epoch; a Pause arriving mid-epoch lets that epoch, and "
             "in this core one more, finish.)\n"
         )
+
+        # ------------------------------------------------------------------ 2b. page responsiveness
+        if page is not None:
+            print("## 2b. Click in the page -> shown on the page (ms; DOM changed and a frame painted)\n")
+            shown: dict[str, list[float]] = {"Pause -> 'paused' in the status": []}
+            shown.update({f"tab switch to {tab}": [] for tab in TAB_SHOWS})
+            missed = 0
+            for _ in range(args.repeats):
+                page.get_by_role("tab", name="Run", exact=True).click()
+                wait(lambda: not app.latest.paused, 10)
+                if app.latest.paused:
+                    app.resume()
+                page.wait_for_function("() => /State:\\s*\\S*\\s*training/.test(document.body.innerText)")
+                time.sleep(0.5)
+                ms = page.evaluate(CLICK_UNTIL_SHOWN, ["button", "Pause", "^State:\\s*\\S*\\s*paused"])
+                if ms >= 0:
+                    shown["Pause -> 'paused' in the status"].append(ms)
+                app.resume()
+                time.sleep(0.5)
+                for tab in ("Learning", "UAV", "Scenario", "Run"):
+                    ms = page.evaluate(CLICK_UNTIL_SHOWN, ["tab", tab, TAB_SHOWS[tab]])
+                    if ms >= 0:
+                        shown[f"tab switch to {tab}"].append(ms)
+                    else:
+                        missed += 1
+                    time.sleep(0.3)
+            print("| click | median | max | samples |")
+            print("|---|---:|---:|---:|")
+            for name, values in shown.items():
+                if values:
+                    print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {len(values)} |")
+            print(f"\n({missed} clicks not timed: the tab's control was not seen within 10 s.)\n")
 
         # ------------------------------------------------------------------ 3. memory
         print(f"## 3. Server memory over {args.minutes:g} min of training\n")

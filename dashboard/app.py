@@ -4,7 +4,8 @@
                                                         | listener stores the newest Snapshot
     drawing loop (one thread) <---------reads-----------+
         scene nodes inside server.atomic() at <= scene_hz, the UAV pose at uav_hz,
-        status text at status_hz, plotly charts at chart_hz (decimated histories)
+        status text at status_hz (and at once when the state changes: paused, training, ...),
+        plotly charts at chart_hz (decimated histories)
 
 Security: the server binds ``config.host`` (127.0.0.1 unless the person asks otherwise), the share-URL
 button is hidden and the server never opens a share tunnel, so no message from a browser can open a public
@@ -39,6 +40,7 @@ from dashboard.baseline import BaselineWorker
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView, ViewOptions
 from dashboard.tab_view import TabViews
+from dashboard.texts import training_state
 from dashboard.training import GameSettings, TrainingThread
 
 LOCALHOST = "127.0.0.1"
@@ -320,6 +322,10 @@ class DashboardApp:
                 snap = self.trainer.latest
                 view = self.view
                 baseline = self.baseline.result(snap.scenario) if snap is not None else None
+                state = training_state(snap, self.trainer.build_error)
+                if state != drawn.get("state"):  # Pause / Resume / the end: shown now, not at the next tick
+                    drawn["state"] = state
+                    self.panel.refresh_status(snap, self.trainer.build_error)
                 if snap is not None:
                     with self.server.atomic():
                         changed = (

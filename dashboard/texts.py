@@ -59,12 +59,12 @@ def training_state(snapshot: Snapshot | None, build_error: str | None = None) ->
     return "training"
 
 
-_STATE_TEXT = {
-    "error": "⛔ **stopped by an error**",
-    "finished": "✅ **finished**",
-    "paused": "⏸ **paused**",
-    "ready": "⏹ **ready**: press Start",
-    "training": "▶️ **training**",
+_STATE_TEXT = {  # symbols DejaVu Sans has: Debian's Chromium has no emoji font (issue 12, D11)
+    "error": "✖ **stopped by an error**",
+    "finished": "✔ **finished**",
+    "paused": "❚❚ **paused**",
+    "ready": "■ **ready**: press Start",
+    "training": "▶ **training**",
     "waiting": "… building the game",
 }
 
@@ -96,9 +96,9 @@ def status_markdown(snapshot: Snapshot | None, build_error: str | None = None) -
         f" · LR_NOP {format_rate(s.learning_rate_nop)}",
     ]
     if s.error:
-        lines.append(f"⛔ Error: `{s.error}` (the server keeps running; press Reset)")
+        lines.append(f"✖ Error: `{s.error}` (the server keeps running; press Reset)")
     if s.notice:
-        lines.append(f"⚠️ {s.notice}")
+        lines.append(f"⚠ {s.notice}")
     return "\n\n".join(lines)
 
 

@@ -12,6 +12,9 @@ from dashboard.panel.view_tab import ViewTab
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import comparison_markdown
 
+CHART_WIDTH = 480
+"""Two charts side by side fit the scene's part of a 1440 px wide page (1440 - 430 px of panel; D7)."""
+
 
 class ResultsPanels:
     """The comparison docks under the controls; the two charts float over the lower part of the scene,
@@ -32,11 +35,11 @@ class ResultsPanels:
         self.energy_panel: viser.PanelHandle = gui.add_panel()
         with self.energy_panel.add_tab("Energy per epoch", viser.Icon.CHART_LINE):
             self.energy_chart: viser.GuiPlotlyHandle = gui.add_plotly(energy_figure(None), aspect=0.5)
-        self.energy_panel.float(x=12, y=-12, width=560, height=330)
+        self.energy_panel.float(x=12, y=-12, width=CHART_WIDTH, height=330)
         self.utility_panel: viser.PanelHandle = gui.add_panel()
         with self.utility_panel.add_tab("Utility & ε", viser.Icon.CHART_DOTS):
             self.utility_chart: viser.GuiPlotlyHandle = gui.add_plotly(utility_figure(None), aspect=0.5)
-        self.utility_panel.float(x=-12, y=-12, width=560, height=330)
+        self.utility_panel.float(x=-12, y=-12, width=CHART_WIDTH, height=330)
 
     def refresh_comparison(
         self, snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None

@@ -26,7 +26,7 @@ class Feedback:
         error: bool = True,
     ) -> None:
         """Show ``message`` in ``target`` (a markdown line) and notify the browser that caused it."""
-        target.content = ("⚠️ " if error else "") + message
+        target.content = ("⚠ " if error else "") + message
         client = event.client if event is not None else None
         if client is not None and error:
             with contextlib.suppress(Exception):  # a client that just closed its tab

@@ -96,3 +96,19 @@ def test_the_texts_need_no_viser():
 
     code = "import sys, dashboard.texts; assert 'viser' not in sys.modules, 'viser imported'"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_status_symbols_render_without_an_emoji_font(game):
+    """D11: Debian's Chromium has no emoji font; every symbol is one DejaVu Sans draws (text style)."""
+    snap = game.snapshot()
+    texts = [
+        status_markdown(snap),
+        status_markdown(dataclasses.replace(snap, paused=True)),
+        status_markdown(dataclasses.replace(snap, done=True, error="boom", notice="x")),
+        status_markdown(None, build_error="bad"),
+    ]
+    for text in texts:
+        assert "\ufe0f" not in text
+        assert not any(
+            0x1F000 <= ord(c) <= 0x1FAFF or 0x23E9 <= ord(c) <= 0x23FA or c in "⛔✅" for c in text
+        )
