@@ -86,7 +86,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--paper-method",
         action="store_true",
-        help="both of the above: the method exactly as the paper describes it",
+        help="both of the above, on the paper's one-flight energy (eq 1) instead of the battery sorties': "
+        "the method exactly as the paper describes it",
     )
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
     p.add_argument("--history", action="store_true", help="include the per-epoch history in the result")
@@ -173,6 +174,8 @@ def _run(args: argparse.Namespace) -> int:
         changes["local_search"] = False
     if args.stop_at_equilibrium or args.paper_method:
         changes["restart_at_equilibrium"] = False
+    if args.paper_method:
+        changes["battery_sorties"] = False
     game = dataclasses.replace(game, **changes)
     bar = None
     if algorithm(args.algo).is_rl and not args.quiet and sys.stderr.isatty():

@@ -59,6 +59,7 @@ class RouteObjective:
         # One UAV: the time-optimal and the energy-optimal split are the same (core.model.sorties).
         self.kind = params.objective if params.uavs > 1 else "energy"
         self.weight = float(params.sensor_weight)
+        self.battery_sorties = bool(params.battery_sorties)
         self.radio = radio or RadioParams()
         self.candidates: SinkCandidates = sink_candidates(scenario, params.radio_range_m)
         if self.candidates.uncovered:
@@ -139,8 +140,8 @@ class RouteObjective:
     def cost(self, heads: np.ndarray, order: np.ndarray, length: float) -> float:
         """The game's cost of the route (J, or J-equivalent for the makespan objective)."""
         if self.kind == "energy":
-            fits = self.fits_one_flight(length)
-            uav = self.single_flight_j(length) if fits else self.split_energy(heads, order)
+            one_flight = not self.battery_sorties or self.fits_one_flight(length)
+            uav = self.single_flight_j(length) if one_flight else self.split_energy(heads, order)
         else:
             uav = self.plan(heads, order).makespan_s * flight_power(self.uav)
         return uav + self._sensor_term(heads)

@@ -274,6 +274,10 @@ class GameParams:
     sensor_weight: float = 0.0
     """Weight of the sensors' energy per round (first-order radio model) in the route's cost; 0: the
     paper's objective, the UAV's energy alone."""
+    battery_sorties: bool = True
+    """The game plays on the energy of the route's exact split into battery-feasible sorties (the one-flight
+    E_total of eq 1 while the route fits one battery). False: the paper's objective, eq (1) for one flight
+    whatever the battery (results still report the sorties and the battery used); ``paper_method()``."""
 
     def __post_init__(self) -> None:
         _positive_int("nop_epochs", self.nop_epochs)
@@ -295,7 +299,13 @@ class GameParams:
         )
         _positive_int("local_search_candidates", self.local_search_candidates, minimum=0)
         _positive_int("local_search_tours", self.local_search_tours, minimum=0)
-        for name in ("local_search", "restart_at_equilibrium", "chp_all_actions", "double_q"):
+        for name in (
+            "local_search",
+            "restart_at_equilibrium",
+            "chp_all_actions",
+            "double_q",
+            "battery_sorties",
+        ):
             _check(isinstance(getattr(self, name), bool), name, getattr(self, name), "True or False")
         _positive_int("uavs", self.uavs)
         _check(
@@ -307,5 +317,8 @@ class GameParams:
 
     @classmethod
     def paper_method(cls, **changes: Any) -> GameParams:
-        """The paper's learners alone: no local search, and the game stops at its first Nash equilibrium."""
-        return cls(**{"local_search": False, "restart_at_equilibrium": False, **changes})
+        """The paper's method: its learners alone (no local search), stopping at the first Nash equilibrium,
+        on its objective (eq 1's one-flight energy, not the battery sorties')."""
+        return cls(
+            **{"local_search": False, "restart_at_equilibrium": False, "battery_sorties": False, **changes}
+        )

@@ -126,3 +126,21 @@ def test_fast_split_energy_equals_the_plans(battery_wh):
         assert objective.cost(heads, order, length) == pytest.approx(
             objective.uav_energy(heads, order, length)
         )
+
+
+def test_paper_method_plays_the_one_flight_energy_whatever_the_battery():
+    """--paper-method is the paper's objective: a battery too small for its routes changes nothing it
+    learns (same route as with an unlimited battery), while the default game prices the sorties."""
+    scenario = _small()
+    tiny, huge = UavParams(battery_wh=40.0), UavParams(battery_wh=1e6)
+    heads, order = scenario.central_nodes, np.arange(5)
+    length = scenario.tour_length(heads, order)
+    paper = RouteObjective(scenario, tiny, GameParams.paper_method())
+    default = RouteObjective(scenario, tiny, GameParams())
+    assert not paper.fits_one_flight(length)
+    assert paper.cost(heads, order, length) == pytest.approx(paper.single_flight_j(length))
+    assert default.cost(heads, order, length) > paper.cost(heads, order, length)
+    quick = GameParams.paper_method(nop_epochs=240, rounds=2, chp_max_epochs=40, chp_patience=10)
+    runs = [StackelbergGame(scenario, "gf-dueling", seed=1, uav=u, game=quick).run() for u in (tiny, huge)]
+    assert list(runs[0].order) == list(runs[1].order) and list(runs[0].heads) == list(runs[1].heads)
+    assert runs[0].epochs == runs[1].epochs
