@@ -172,16 +172,19 @@ class TabView:
         self._text_at = 0.0
         self._table_key: tuple | None = None
         gui = client.gui
-        with manager.view_tab:
-            gui.add_markdown("**This tab's view** (other tabs keep their own):")
-            self.w_game = gui.add_checkbox("Game route", self.options.show_game_route)
+        with manager.view_tab:  # first in the tab (the shared settings follow)
+            gui.add_markdown("**This tab's view** (other tabs keep their own):", order=-60.0)
+            self.w_game = gui.add_checkbox("Game route", self.options.show_game_route, order=-59.0)
             self.w_central = gui.add_checkbox(
-                "Central-sink route (baseline)", self.options.show_central_route
+                "Central-sink route (baseline)", self.options.show_central_route, order=-58.0
             )
-            self.w_hulls = gui.add_checkbox("Cluster outlines", self.options.show_hulls)
-            self.w_labels = gui.add_checkbox("Cluster labels", self.options.show_labels)
-            self.w_uav = gui.add_checkbox("UAV model", self.options.show_uav)
-            self.w_view_defaults = gui.add_button("Restore view defaults", icon=viser.Icon.REFRESH)
+            self.w_hulls = gui.add_checkbox("Cluster outlines", self.options.show_hulls, order=-57.0)
+            self.w_labels = gui.add_checkbox("Cluster labels", self.options.show_labels, order=-56.0)
+            self.w_uav = gui.add_checkbox("UAV model", self.options.show_uav, order=-55.0)
+            self.w_view_defaults = gui.add_button(
+                "Restore view defaults", icon=viser.Icon.REFRESH, order=-54.0
+            )
+            gui.add_markdown("**Shared by every tab:**", order=-53.0)
         for handle, name in (
             (self.w_game, "show_game_route"),
             (self.w_central, "show_central_route"),
@@ -353,7 +356,7 @@ class TabView:
                     snap.best_heads,
                     snap.best_order,
                     more_orders=more,
-                    kicks=16 if s.num_clusters <= 50 else 4,
+                    kicks=16 if s.num_clusters <= 30 else (4 if s.num_clusters <= 60 else 0),
                 )
             except ValueError as e:
                 self.picked, self.pick_error = None, str(e)
