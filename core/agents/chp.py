@@ -131,7 +131,7 @@ class ClusterHeadProcessor(DeepQLearner):
         self._next = self.order[(pos + 1) % k]
         self._first, self._last = int(self.order[0]), int(self.order[-1])
         legs = self.k + (1 if self.scenario.has_base else 0)
-        self._unit = max(float(self.route_lengths(self.heads_of(self.state)[None])[0]) / legs, 1e-9)
+        self._unit = max(self.scenario.tour_length(self.heads_of(self.state), self.order) / legs, 1e-9)
 
     # ------------------------------------------------------------------ rewards
 
@@ -144,16 +144,6 @@ class ClusterHeadProcessor(DeepQLearner):
             prev[:, self._first] = base
             nxt[:, self._last] = base
         return prev, nxt
-
-    def route_lengths(self, heads: np.ndarray) -> np.ndarray:
-        """(B, K) heads -> (B,) closed-tour lengths in the current order."""
-        seq = heads[:, self.order]
-        d = self.distances
-        total = d[seq[:, :-1], seq[:, 1:]].sum(axis=1)
-        if self.scenario.has_base:
-            b = self.scenario.base_index
-            return total + d[b, seq[:, 0]] + d[seq[:, -1], b]
-        return total + d[seq[:, -1], seq[:, 0]]
 
     def marginal_rewards(self, state: np.ndarray, action: np.ndarray) -> np.ndarray:
         """(B, K) states and actions -> (B, K) rewards: leg units saved when only chooser i moves."""

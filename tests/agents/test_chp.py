@@ -36,13 +36,6 @@ def test_marginal_reward_equals_recomputed_tour_saving(tiny_scenario):
             assert r[b, i] * chp._unit == pytest.approx(base - s.tour_length(moved, order))
 
 
-def test_route_lengths_match_scenario(tiny_scenario):
-    chp = _chp(tiny_scenario)
-    chp.set_order(np.array([5, 4, 3, 2, 1, 0]))
-    heads = tiny_scenario.central_nodes
-    assert chp.route_lengths(heads[None])[0] == pytest.approx(tiny_scenario.tour_length(heads, chp.order))
-
-
 def test_index_input_equals_dense_one_hot():
     torch.manual_seed(0)
     net = BatchedQNetwork(3, 12, 4, 8, dueling=True)
