@@ -15,6 +15,7 @@ import numpy as np
 from core.model.energy import total_energy
 from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
+from core.model.sorties import SortiePlan, split_route
 
 Partner = Literal["CHP", "NOP"]
 
@@ -164,7 +165,23 @@ class Snapshot:
 
     @property
     def best_energy_j(self) -> float:
-        return float(self.energy(self.best_tour_length))
+        """The best route's UAV energy over its sorties (J): eq (1) while it fits one battery."""
+        one = float(self.energy(self.best_tour_length))
+        if self.params.uavs == 1 and one <= self.uav.usable_energy_j:
+            return one
+        return self.best_sorties.energy_j
+
+    @property
+    def best_sorties(self) -> SortiePlan:
+        """The best route's sorties (``core.model.sorties``: the exact split for the battery and fleet)."""
+        return split_route(
+            self.scenario,
+            self.best_heads,
+            self.best_order,
+            self.uav,
+            uavs=self.params.uavs,
+            objective=self.params.objective,
+        )
 
 
 def route_energy(scenario: Scenario, uav: UavParams, tour_length: float | np.ndarray) -> float | np.ndarray:

@@ -55,6 +55,8 @@ def test_game_plays_on_the_split_routes_energy():
     plan = split_route(scenario, result.heads, result.order, uav)
     assert plan.feasible and len(plan.sorties) >= 2
     assert result.energy_j == pytest.approx(plan.energy_j)  # the result reports the sorties' energy
+    assert game.snapshot().best_energy_j == pytest.approx(plan.energy_j)  # and so does the snapshot
+    assert len(game.snapshot().best_sorties.sorties) == len(plan.sorties)
     assert result.energy_j <= _sortie_optimum(scenario, uav) * 1.02
 
 
