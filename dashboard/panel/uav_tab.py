@@ -27,6 +27,8 @@ UAV_FIELDS: tuple[tuple[str, str, float], ...] = (
     ("idle_power_w", "P_idle (W)", 1.0),
     ("data_volume_bits", "Data per cluster (Mbit)", MEGA),
     ("transmission_rate_bps", "Transmission rate (Mbit/s)", MEGA),
+    ("battery_wh", "Battery (Wh)", 1.0),
+    ("reserve_percent", "Battery reserve (%)", 1.0),
 )
 MAX_HEIGHT_M = 10_000.0
 

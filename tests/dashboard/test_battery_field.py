@@ -1,0 +1,43 @@
+"""The UAV tab's battery fields: applied to the running game (its route is then priced by its sorties)."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from core.model.params import GameParams
+from dashboard.app import DashboardApp, DashboardConfig
+from tests.dashboard.test_app import small_scenario, typed, wait_for
+
+
+@pytest.fixture
+def app():
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            scenario=small_scenario(),
+            game=GameParams(nop_epochs=200, rounds=2),
+            autostart=False,
+            baseline_time_limit_s=0.2,
+        )
+    )
+    assert a.trainer.wait_ready(30)
+    yield a
+    a.close()
+
+
+def test_battery_and_reserve_fields_reach_the_game(app):
+    uav_tab = app.panel.uav
+    typed(uav_tab.fields["battery_wh"], "1")
+    typed(uav_tab.fields["reserve_percent"], "10")
+    wait_for(lambda: app.latest.uav.battery_wh == 1.0 and app.latest.uav.reserve_percent == 10.0)
+    snap = app.latest
+    assert float(snap.energy(snap.best_tour_length)) > snap.uav.usable_energy_j  # one battery is not enough
+    plan = snap.best_sorties  # so the best route is priced by its sorties (here: not even one sink fits)
+    assert snap.best_energy_j == pytest.approx(plan.energy_j) and len(plan.sorties) >= 2
+    assert not plan.feasible
+    typed(uav_tab.fields["reserve_percent"], "100")  # refused: the reserve must stay below 100 %
+    time.sleep(0.3)
+    assert app.settings.uav.reserve_percent == 10.0
+    assert "reserve_percent" in uav_tab.message.content
