@@ -89,7 +89,8 @@ def stations(tmp: Path, width_km: float, depth_km: float, seed: int) -> Path:
     y = rng.uniform(-depth_km / 2, depth_km / 2, 36) * 1000
     lat, lon = geo.to_latlon(x, y, ORIGIN)
     p = tmp / f"stations-{width_km:g}x{depth_km:g}-s{seed}.csv"
-    p.write_text("id,lat,lon\n" + "".join(f"{i},{float(a)!r},{float(b)!r}\n" for i, (a, b) in enumerate(zip(lat, lon))))
+    rows = "".join(f"{i},{float(a)!r},{float(b)!r}\n" for i, (a, b) in enumerate(zip(lat, lon)))
+    p.write_text("id,lat,lon\n" + rows)
     return p
 
 

@@ -168,8 +168,8 @@ def cluster_palette(num_clusters: int) -> np.ndarray:
         r, g, b = _BASE_PALETTE[k % n] / 255.0
         cycle = k // n
         if cycle:
-            h, l, s = colorsys.rgb_to_hls(r, g, b)
-            r, g, b = colorsys.hls_to_rgb(h, max(0.2, l * (0.75**cycle)), s)
+            h, light, s = colorsys.rgb_to_hls(r, g, b)
+            r, g, b = colorsys.hls_to_rgb(h, max(0.2, light * (0.75**cycle)), s)
         out[k] = np.round(np.array([r, g, b]) * 255)
     return out
 
@@ -260,7 +260,8 @@ def cluster_label_positions(scenario: Scenario, frame: SceneFrame) -> np.ndarray
 
 
 def ring_segments(centres: np.ndarray, radius: float, z: float = 0.003, sections: int = 20) -> np.ndarray:
-    """(K * sections, 2, 3) hollow rings (circles) of ``radius`` around (K, 2) scene points at height ``z``."""
+    """(K * sections, 2, 3) hollow rings (circles) of ``radius`` around (K, 2) scene points at height
+    ``z``."""
     rings = [
         closed_loop_segments(np.column_stack([circle_loop(c, radius, sections), np.full(sections, z)]))
         for c in np.asarray(centres, dtype=float).reshape(-1, 2)
@@ -359,7 +360,8 @@ def sink_offsets_m(scenario: Scenario, heads: np.ndarray, central: np.ndarray | 
 
 
 def offset_segments(scenario: Scenario, heads: np.ndarray, frame: SceneFrame, z: float = 0.004) -> np.ndarray:
-    """(M, 2, 3) ground lines from the central node to the chosen sink, for the M clusters where they differ."""
+    """(M, 2, 3) ground lines from the central node to the chosen sink, for the M clusters where they
+    differ."""
     central = scenario.central_nodes
     heads = np.asarray(heads, dtype=np.int64)
     moved = np.flatnonzero(central != heads)
