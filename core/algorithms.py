@@ -3,7 +3,9 @@
 Four deep-RL algorithms (section 5.1 of the paper): the game framework with DQN or Dueling learners
 ("gf-dqn", "gf-dueling": the CHP chooses the sinks and the NOP the order) and their baselines ("dqn",
 "dueling": the NOP alone, the sinks fixed to the central nodes); and "reference", PyVRP's near-optimal route
-for the same problem (``core.game.reference``).
+for the same problem (``core.game.reference``). Beyond the paper: "gf-attention", the game with the
+attention NOP (``core.agents.attention_nop``: a policy pretrained across WSN instances, fine-tuned in each
+NOP phase) and the same Dueling CHP, and "attention", that policy with no training at all (zero-shot).
 """
 
 from __future__ import annotations
@@ -11,9 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from core.model.params import AgentParams, chp_defaults, nop_defaults
+from core.model.params import AgentParams, attention_nop_defaults, chp_defaults, nop_defaults
 
-AlgorithmKind = Literal["rl", "reference"]
+AlgorithmKind = Literal["rl", "reference", "zero-shot"]
 
 
 @dataclass(frozen=True)
@@ -25,11 +27,14 @@ class Algorithm:
     label: str
     """The name as the paper writes it ("G-F Dueling")."""
     kind: AlgorithmKind
-    """"rl": a ``StackelbergGame`` trains; "reference": the classical PyVRP search."""
+    """"rl": a ``StackelbergGame`` trains; "reference": the classical PyVRP search; "zero-shot": the
+    pretrained attention policy plans with no training (``core.agents.attention_nop.zero_shot``)."""
     plays_chp: bool = False
     """The CHP chooses the sinks (the game framework); False: the sinks stay the central nodes."""
     dueling: bool = False
     """Dueling networks (value + advantage) instead of plain DQN."""
+    nop: Literal["dqn", "attention"] = "dqn"
+    """The NOP: the paper's (Dueling) DQN, or the pretrained attention policy fine-tuned per instance."""
 
     @property
     def is_rl(self) -> bool:
@@ -40,8 +45,8 @@ class Algorithm:
         return chp_defaults(self.dueling) if self.plays_chp else None
 
     def nop_defaults(self) -> AgentParams:
-        """Table 1's NOP agent for this algorithm."""
-        return nop_defaults(self.dueling)
+        """Table 1's NOP agent for this algorithm (the attention NOP: its fine-tuning defaults)."""
+        return attention_nop_defaults() if self.nop == "attention" else nop_defaults(self.dueling)
 
 
 ALGORITHMS: dict[str, Algorithm] = {
@@ -51,6 +56,8 @@ ALGORITHMS: dict[str, Algorithm] = {
         Algorithm("gf-dueling", "G-F Dueling", "rl", plays_chp=True, dueling=True),
         Algorithm("dqn", "DQN", "rl", plays_chp=False, dueling=False),
         Algorithm("dueling", "Dueling", "rl", plays_chp=False, dueling=True),
+        Algorithm("gf-attention", "G-F Attention", "rl", plays_chp=True, dueling=True, nop="attention"),
+        Algorithm("attention", "Attention (zero-shot)", "zero-shot"),
         Algorithm("reference", "Reference (PyVRP)", "reference"),
     )
 }

@@ -18,7 +18,9 @@ best sinks for it, alternated to a fixed point.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +43,7 @@ from core.agents.schedule import AnnealedEpsilon
 from core.model.params import AgentParams
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parents[2] / "assets" / "attention_nop.pt"
+WEIGHTS_ENV = "UAV_WSN_ATTENTION_WEIGHTS"
 MIN_TEMPERATURE = 0.3
 IMITATION = 0.01
 MAX_STARTS = 20
@@ -49,9 +52,14 @@ MAX_STARTS = 20
 _POLICIES: dict[str, AttentionPolicy] = {}
 
 
+def weights_path() -> Path:
+    """The policy file the game uses: ``$UAV_WSN_ATTENTION_WEIGHTS`` if set, else the shipped one."""
+    return Path(os.environ.get(WEIGHTS_ENV) or DEFAULT_WEIGHTS)
+
+
 def pretrained_policy(path: str | Path | None = None) -> AttentionPolicy:
     """The shipped (or given) pretrained policy, loaded once per process; ``WeightsError`` if unusable."""
-    p = str(Path(path) if path is not None else DEFAULT_WEIGHTS)
+    p = str(Path(path) if path is not None else weights_path())
     if p not in _POLICIES:
         policy, _ = load_policy(p)
         for param in policy.parameters():
@@ -120,8 +128,25 @@ class AttentionNOP:
         return 8 * min(self.n_points - 1, MAX_STARTS)
 
     def set_learning_rate(self, lr: float) -> None:
+        """The fine-tuning's Adam step (validated like every learning rate); training goes on."""
+        self.params = dataclasses.replace(self.params, learning_rate=float(lr))
         for g in self.optimizer.param_groups:
-            g["lr"] = lr
+            g["lr"] = float(lr)
+
+    def set_epsilon_growth(self, growth: float) -> None:
+        """ε_dis: how fast the sampling temperature cools within a phase."""
+        self.params = dataclasses.replace(self.params, epsilon_growth=float(growth))
+        self.epsilon.growth = float(growth)
+
+    def set_param(self, name: str, value: float) -> None:
+        raise ValueError(f"the attention NOP has no {name!r} (it learns on-policy, with no replay or target)")
+
+    def set_uav(self, uav) -> None:
+        """Nothing to do: the attention NOP minimises the tour length, the same for every UAV."""
+
+    def set_scenario(self, scenario) -> None:
+        """The same deployment with a new flight height (horizontal lengths unchanged)."""
+        self.scenario = scenario
 
     # ------------------------------------------------------------------ phases
 
@@ -149,7 +174,8 @@ class AttentionNOP:
 
     def run_episodes(self, n: int | None = None, train: bool = True) -> np.ndarray:
         """Sample about ``n`` tours (whole first-move groups of the 8 symmetries); with ``train`` take one
-        EAS step on them. Returns (n', K) visiting orders, n' = 8 * ceil(n / 8) capped at ``batch_tours``."""
+        EAS step on them (8 * ceil(n / 8) tours, at most ``batch_tours``). Returns the first n (K,) visiting
+        orders (all of them when fewer)."""
         self._need_phase()
         if not train:
             return self.greedy_order()[None, :]
@@ -185,7 +211,7 @@ class AttentionNOP:
         self.learn_steps += 1
         self.env_steps += len(orders) * self.k
         self.epsilon.advance(len(orders))  # ε_dis per NOP epoch = per tour, as for the DQN NOP
-        return orders
+        return orders[:n]
 
     def greedy_order(self) -> np.ndarray:
         """(K,) the fine-tuned policy's best greedy tour over every first move and the 8 symmetries."""
@@ -200,7 +226,9 @@ class AttentionNOP:
     # ------------------------------------------------------------------ checkpoints
 
     def state_dict(self) -> dict:
+        """Everything to continue exactly: the instance layer, its optimiser, RNG, counters, phase."""
         return {
+            "params": dataclasses.asdict(self.params),
             "adapter": self.adapter.state_dict(),
             "optimizer": self.optimizer.state_dict(),
             "generator": self.generator.get_state(),
@@ -212,6 +240,7 @@ class AttentionNOP:
         }
 
     def load_state_dict(self, state: dict) -> None:
+        self.params = AgentParams(**state["params"])
         self.adapter.load_state_dict(state["adapter"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.generator.set_state(state["generator"])
@@ -224,18 +253,25 @@ class AttentionNOP:
         self._incumbent = None if inc is None else (float(inc[0]), np.asarray(inc[1], dtype=np.int64))
 
 
-def zero_shot(scenario, policy: AttentionPolicy | None = None, max_rounds: int = 20):
-    """The attention NOP with no training: its greedy order and the exact best sinks for it (``best_heads``),
-    alternated from the central sinks to a fixed point. Returns (heads, order, tour length, rounds)."""
+def zero_shot(
+    scenario,
+    policy: AttentionPolicy | None = None,
+    max_rounds: int = 20,
+    heads: np.ndarray | None = None,
+    candidates: np.ndarray | None = None,
+):
+    """The attention NOP with no training: its greedy order and the exact best sinks for it (``best_heads``,
+    among ``candidates`` when given: the radio-range mask), alternated from ``heads`` (default: the central
+    sinks) to a fixed point. Returns (heads, order, tour length, rounds)."""
     from core.game.localsearch import best_heads
 
     policy = policy if policy is not None else pretrained_policy()
-    heads = scenario.central_nodes.copy()
+    heads = scenario.central_nodes.copy() if heads is None else np.asarray(heads, dtype=np.int64).copy()
     best = None
     for r in range(1, max_rounds + 1):
         tour, _ = policy_tour(policy, points_for(scenario, heads))
         order = order_from_tour(tour, scenario.has_base)
-        new_heads = best_heads(scenario, order)
+        new_heads = best_heads(scenario, order, candidates=candidates)
         length = scenario.tour_length(new_heads, order)
         if best is not None and length >= best[2] - 1e-9 * max(1.0, best[2]):
             return best[0], best[1], best[2], r

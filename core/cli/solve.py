@@ -51,7 +51,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         required=True,
         choices=tuple(ALGORITHMS),
         help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
-        "(the paper's baselines); reference: PyVRP near-optimal route",
+        "(the paper's baselines); gf-attention: the game with the pretrained attention NOP fine-tuned per "
+        "phase; attention: that policy with no training (zero-shot); reference: PyVRP near-optimal route",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument(

@@ -25,6 +25,8 @@ from typing import Literal
 import numpy as np
 import torch
 
+from core.agents.attention import order_from_tour, points_for, policy_tour
+from core.agents.attention_nop import AttentionNOP, pretrained_policy, zero_shot
 from core.agents.chp import ClusterHeadProcessor
 from core.agents.networks import TRAINABLE_WHILE_RUNNING
 from core.agents.nop import NavigationOrderProcessor, TourEnv, power_ratio
@@ -89,7 +91,8 @@ class StackelbergGame:
             "dueling").
         seed: seeds every random choice of this game (numpy Generator and the network initialisation).
         uav, game, chp, nop: parameters; ``chp``/``nop`` default to Table 1 for the algorithm.
-        initial_order: the random visiting order the CHP starts from (default: drawn from the seed).
+        initial_order: the random visiting order the CHP starts from (default: drawn from the seed; with the
+            attention NOP, its zero-shot order: ``core.agents.attention_nop.zero_shot``).
     """
 
     def __init__(
@@ -107,6 +110,7 @@ class StackelbergGame:
         spec = algorithm(algo, rl=True)
         self.algo = algo
         self.plays_chp = spec.plays_chp
+        self.attention = spec.nop == "attention"
         self.scenario = scenario
         self.seed = seed
         self.uav = uav or UavParams()
@@ -123,7 +127,11 @@ class StackelbergGame:
         # Battery sorties, fleet, radio range and sensor weight: what a route costs (core.game.objective).
         self.objective = RouteObjective(scenario, self.uav, self.params)
         self.heads = self.objective.central.copy()
-        if initial_order is None:
+        start_route = None
+        if initial_order is None and self.attention:
+            start_route = self._zero_shot_route()
+            order = start_route[1]
+        elif initial_order is None:
             order = self.rng.permutation(k) if self.plays_chp else np.arange(k)
             if not scenario.has_base:  # a cycle is rooted at cluster 0
                 order = np.concatenate([[0], order[order != 0]])
@@ -147,19 +155,27 @@ class StackelbergGame:
                 if self.plays_chp
                 else None
             )
-            env = TourEnv(
-                scenario.head_distances(self.heads),
-                scenario.has_base,
-                self.params.nop_reward,
-                power_ratio(self.uav),
-            )
-            self.nop = NavigationOrderProcessor(
-                env, self.nop_params, self.eps_nop, self.rng, self.params.double_q
-            )
+            if self.attention:
+                self.nop = AttentionNOP(scenario, self.nop_params, self.eps_nop, self.rng, seed=seed)
+            else:
+                env = TourEnv(
+                    scenario.head_distances(self.heads),
+                    scenario.has_base,
+                    self.params.nop_reward,
+                    power_ratio(self.uav),
+                )
+                self.nop = NavigationOrderProcessor(
+                    env, self.nop_params, self.eps_nop, self.rng, self.params.double_q
+                )
         self.history = History()
         self.best_heads, self.best_order = self.heads.copy(), self.order.copy()
         self.best_length = scenario.tour_length(self.heads, self.order)
         self.best_cost = self.objective.cost(self.heads, self.order, self.best_length)
+        if start_route is not None:
+            cost = self.objective.cost(*start_route)
+            if cost < self.best_cost:
+                self.best_heads, self.best_order, self.best_length = start_route
+                self.best_cost = cost
         self.round = 0
         self.phase: Literal["CHP", "NOP"] = "CHP"
         self.epoch = self.chp_epochs = self.nop_epochs = 0
@@ -408,7 +424,10 @@ class StackelbergGame:
         self.phase = "NOP"
         self._phase_best = None
         self._phase_epochs = 0
-        self.nop.begin_phase(self.scenario.head_distances(self.heads))
+        if self.attention:
+            self.nop.begin_phase(self.heads, self.order)
+        else:
+            self.nop.begin_phase(self.scenario.head_distances(self.heads))
         self.eps_nop.restart(self.round)
         self._consider(self.heads, self.order, self.scenario.tour_length(self.heads, self.order))
 
@@ -462,7 +481,8 @@ class StackelbergGame:
             if last_round
             else self.nop_epochs_per_round
         )
-        n = max(1, min(self.params.nop_parallel_tours, quota - self._phase_epochs))
+        batch = self.nop.batch_tours if self.attention else self.params.nop_parallel_tours
+        n = max(1, min(batch, quota - self._phase_epochs))
         orders = self.nop.run_episodes(n, train=True)
         greedy = self.nop.greedy_order()
         greedy_length = s.tour_length(self.heads, greedy)
@@ -521,7 +541,7 @@ class StackelbergGame:
 
     def _polish(self, orders: list[np.ndarray]) -> None:
         """The NOP's local search: 2-opt and Or-opt on its tours with the sinks fixed."""
-        d = self.nop.env.distances
+        d = self.scenario.head_distances(self.heads) if self.attention else self.nop.env.distances
         for order in orders:
             better = improve_order(d, order, self.scenario.has_base)
             self._consider(self.heads, better, self.scenario.tour_length(self.heads, better))
@@ -556,6 +576,17 @@ class StackelbergGame:
     def _utility(self, heads: np.ndarray, order: np.ndarray) -> float:
         """UT = 1 / the route's cost (eq 7 when the route fits one battery and no sensor term is weighed)."""
         return 1.0 / self.objective.cost(heads, order, self.scenario.tour_length(heads, order))
+
+    def _zero_shot_route(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """The attention NOP's plan with no training, where the CHP's first phase starts: with local search,
+        its order alternated with the exact best sinks among the candidates (``zero_shot``); without, its
+        order through the central sinks (the learners alone)."""
+        s = self.scenario
+        if self.params.local_search:
+            heads, order, length, _ = zero_shot(s, heads=self.heads, candidates=self.objective.mask)
+            return heads, order, length
+        order = order_from_tour(policy_tour(pretrained_policy(), points_for(s, self.heads))[0], s.has_base)
+        return self.heads.copy(), order, s.tour_length(self.heads, order)
 
     def _record(self, partner: int, length: float, greedy_length: float, eps: float, loss: float) -> None:
         self.epoch += 1
@@ -637,6 +668,8 @@ class StackelbergGame:
             if self.chp is not None:
                 self.chp.set_scenario(self.scenario)
             self._reprice()
+            if self.attention:
+                self.nop.set_scenario(self.scenario)
         else:
             raise ValueError(f"unknown command {cmd!r}")
 

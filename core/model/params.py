@@ -230,6 +230,13 @@ def nop_defaults(dueling: bool = False) -> AgentParams:
     )
 
 
+def attention_nop_defaults() -> AgentParams:
+    """The attention NOP (``gf-attention``): LR = the Adam step of its per-instance fine-tuning (EAS, Hottung
+    et al. 2022); ε and ε_dis as Table 1's NOP, read as its sampling-temperature schedule. The replay and
+    target-network fields are unused (it learns on-policy)."""
+    return AgentParams(learning_rate=3e-3, epsilon_growth=1.00014, dueling=False, hidden=128)
+
+
 @dataclass(frozen=True)
 class GameParams:
     """The Stackelberg game between the CHP and the NOP (section 4.3)."""

@@ -1,0 +1,158 @@
+"""The attention NOP in the game: fine-tuning, zero-shot, gf-attention games, checkpoints, weights errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from core.agents import attention_nop
+from core.agents.attention import AttentionPolicy, load_policy, save_policy
+from core.agents.attention_nop import AttentionNOP, pretrained_policy, zero_shot
+from core.agents.schedule import AnnealedEpsilon
+from core.cli import main
+from core.game.events import SetAgentParam, SetLearningRate
+from core.game.game import StackelbergGame
+from core.game.localsearch import best_heads
+from core.model.params import AgentParams, GameParams, ScenarioParams
+from core.model.scenario import generate_scenario
+from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
+from core.solve import solve
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+@pytest.fixture
+def weights(tmp_path, monkeypatch):
+    """An untrained (seeded) policy as the game's weights: fast, and fine-tuning has much to learn."""
+    torch.manual_seed(0)
+    path = tmp_path / "policy.pt"
+    save_policy(AttentionPolicy(), path)
+    monkeypatch.setenv(attention_nop.WEIGHTS_ENV, str(path))
+    monkeypatch.setattr(attention_nop, "_POLICIES", {})
+    return path
+
+
+def scenario(k=10, seed=4):
+    return generate_scenario(ScenarioParams(num_sensors=4 * k, num_clusters=k), np.random.default_rng(seed))
+
+
+def tiny_params(**kw):
+    return GameParams(nop_epochs=480, rounds=3, chp_max_epochs=40, chp_patience=5, tolerance=0.01, **kw)
+
+
+def test_fine_tuning_lowers_the_tour_length(weights):
+    s = scenario(12)
+    nop = AttentionNOP(s, AgentParams(learning_rate=3e-3), AnnealedEpsilon(0.9, 1.0, 1), None)
+    heads = s.central_nodes
+    nop.begin_phase(heads)
+
+    def mean_sampled_length():
+        orders = nop.run_episodes(nop.batch_tours)
+        assert all(sorted(o.tolist()) == list(range(12)) for o in orders)
+        return np.mean([s.tour_length(heads, o) for o in orders])
+
+    before = mean_sampled_length()
+    for _ in range(30):
+        mean_sampled_length()
+    after = mean_sampled_length()
+    assert after < 0.9 * before
+    # The pretrained weights themselves are frozen: only the instance layer learnt.
+    fresh, _ = load_policy(weights)
+    assert all(
+        torch.equal(a, b) for a, b in zip(fresh.state_dict().values(), nop.policy.state_dict().values())
+    )
+
+
+def test_temperature_follows_epsilon():
+    assert attention_nop.temperature_for(0.9) == pytest.approx(1.0)
+    assert attention_nop.temperature_for(0.95) == pytest.approx(0.5)
+    assert attention_nop.temperature_for(1.0) == attention_nop.MIN_TEMPERATURE
+
+
+def test_zero_shot_is_a_fixed_point_of_the_exact_sinks(weights):
+    s = scenario(9)
+    heads, order, length, rounds = zero_shot(s)
+    assert sorted(order.tolist()) == list(range(9)) and rounds >= 1
+    assert length == pytest.approx(s.tour_length(heads, order))
+    assert s.tour_length(best_heads(s, order), order) == pytest.approx(length)
+    res = solve(s, "attention")
+    assert res.tour_length == pytest.approx(length)
+
+
+@pytest.mark.parametrize("local_search", [True, False])
+def test_gf_attention_game_plays_and_keeps_its_start(weights, local_search):
+    s = scenario(10)
+    g = StackelbergGame(s, "gf-attention", 1, game=tiny_params(local_search=local_search))
+    start = g.best_length
+    res = g.run()
+    assert g.done and res.nop_epochs >= 480 and res.chp_epochs > 0
+    assert res.tour_length <= start
+    assert sorted(res.order.tolist()) == list(range(10))
+    assert res.tour_length == pytest.approx(s.tour_length(res.heads, res.order))
+    if local_search:
+        assert start == pytest.approx(zero_shot(s)[2])
+
+
+def test_gf_attention_commands(weights):
+    g = StackelbergGame(scenario(8), "gf-attention", 0, game=tiny_params())
+    g.post(SetLearningRate("NOP", 0.02))
+    g.post(SetAgentParam("NOP", "gamma", 0.5))
+    g.step()
+    assert g.nop.optimizer.param_groups[0]["lr"] == 0.02 and g.nop.params.learning_rate == 0.02
+    assert g.snapshot().learning_rate_nop == 0.02
+    assert "attention NOP has no 'gamma'" in (g.notice or "")
+
+
+def test_gf_attention_checkpoint_continues_exactly(weights, tmp_path):
+    game = StackelbergGame(scenario(8), "gf-attention", 2, game=tiny_params())
+    while not (game.phase == "NOP" and game.nop.learn_steps >= 2):
+        assert game.step()
+    path = tmp_path / "ck.pt"
+    save_checkpoint(path, game_state(game))
+    a = game.run(max_epochs=6)
+    restored = restore_game(load_checkpoint(path))
+    b = restored.run(max_epochs=6)
+    assert a.epochs == b.epochs
+    assert a.tour_length == b.tour_length
+    np.testing.assert_array_equal(a.order, b.order)
+    ha, hb = a.history.as_dict(), b.history.as_dict()
+    np.testing.assert_array_equal(ha["tour_length"], hb["tour_length"])
+    sa, sb = game.nop.state_dict(), restored.nop.state_dict()
+    assert all(torch.equal(sa["adapter"][k], sb["adapter"][k]) for k in sa["adapter"])
+
+
+@pytest.mark.parametrize("algo", ["attention", "gf-attention"])
+def test_missing_or_corrupt_weights_are_one_line_cli_errors(tmp_path, monkeypatch, capsys, algo):
+    monkeypatch.setattr(attention_nop, "_POLICIES", {})
+    monkeypatch.setenv(attention_nop.WEIGHTS_ENV, str(tmp_path / "none.pt"))
+    assert main(["solve", "paper", "--algo", algo, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "none.pt" in err and "cannot read" in err and len(err.splitlines()) == 1
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"\x80\x02garbage")
+    monkeypatch.setenv(attention_nop.WEIGHTS_ENV, str(bad))
+    assert main(["solve", "paper", "--algo", algo, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "bad.pt" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_shipped_weights_reach_their_stated_gap(monkeypatch):
+    """The weights in assets/ load and reach the validation gap their metadata states, on the shipped set."""
+    from core.agents.pretrain import ValidationSet, validation_gaps
+
+    monkeypatch.delenv(attention_nop.WEIGHTS_ENV, raising=False)
+    path = attention_nop.DEFAULT_WEIGHTS
+    valid_path = path.with_suffix(".valid.npz")
+    if not path.exists() or not valid_path.exists():
+        pytest.fail(f"shipped weights {path} or their validation set {valid_path} missing")
+    _, meta = load_policy(path)
+    gaps = validation_gaps(pretrained_policy(path), ValidationSet.load(valid_path))
+    assert float(gaps.mean()) == pytest.approx(meta["validation_gap_pct"], abs=0.01)
