@@ -9,8 +9,8 @@ import time
 
 import numpy as np
 
+from core.algorithms import ALGORITHM_LABELS
 from core.game.events import Snapshot
-from core.game.game import ALGORITHM_LABELS
 from core.model.energy import energy_conserving_percent
 from core.runs.recorder import RunInfo
 from dashboard.baseline import CentralBaseline

@@ -31,7 +31,7 @@ from core.agents.chp import ClusterHeadProcessor
 from core.agents.networks import TRAINABLE_WHILE_RUNNING
 from core.agents.nop import NavigationOrderProcessor, TourEnv, power_ratio
 from core.agents.schedule import AnnealedEpsilon
-from core.algorithms import ALGORITHM_LABELS, algorithm  # noqa: F401 (the dashboard reads the labels here)
+from core.algorithms import algorithm
 from core.game.events import (
     HISTORY_FIELDS,
     Command,

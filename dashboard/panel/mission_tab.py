@@ -29,7 +29,7 @@ class MissionTab:
     def _on_export(self, event: viser.GuiEvent) -> None:
         try:
             filename, data = self.app.export_plan(self.export_format.value)
-        except (ValueError, ImportError) as e:
+        except ValueError as e:
             self.feedback.report(self.message, str(e), event)
             return
         if event.client is not None:

@@ -6,17 +6,14 @@ import dataclasses
 
 import viser
 
+from core.algorithms import ALGORITHM_LABELS, GAME_ALGORITHMS
 from core.game.events import Pause, StepRound
-from core.game.game import ALGORITHM_LABELS
 from core.model.params import AgentParams, chp_defaults, nop_defaults
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import format_rate
 from dashboard.training import GameSettings
-
-DASHBOARD_ALGORITHMS = ("gf-dueling", "gf-dqn")
-"""The game's two variants (the CHP plays); the baselines of section 5.1 are drawn as the central route."""
 
 
 class RunTab:
@@ -45,7 +42,7 @@ class RunTab:
 
         self.algo: viser.GuiDropdownHandle[str] = gui.add_dropdown(
             "Algorithm",
-            [ALGORITHM_LABELS[a] for a in DASHBOARD_ALGORITHMS],
+            [ALGORITHM_LABELS[a] for a in GAME_ALGORITHMS],
             initial_value=ALGORITHM_LABELS[settings.algo],
         )
         self.algo.on_update(feedback.guarded(self._on_algo))
@@ -124,7 +121,7 @@ class RunTab:
 
     def _on_algo(self, event: viser.GuiEvent) -> None:
         label = self.algo.value
-        algo = next(a for a in DASHBOARD_ALGORITHMS if ALGORITHM_LABELS[a] == label)
+        algo = next(a for a in GAME_ALGORITHMS if ALGORITHM_LABELS[a] == label)
         dueling = algo == "gf-dueling"
         # Table 1's values for the new algorithm (the NOP's LR differs); they take effect on Reset.
         chp, nop = chp_defaults(dueling), nop_defaults(dueling)
@@ -140,7 +137,7 @@ class RunTab:
 
     def show_settings(self, settings: GameSettings) -> None:
         """Show a game's run settings (a resumed run brings its own)."""
-        if settings.algo in DASHBOARD_ALGORITHMS:
+        if settings.algo in GAME_ALGORITHMS:
             self.feedback.set_quietly(self.algo, ALGORITHM_LABELS[settings.algo])
         self.seed.show(int(settings.seed))
         self.nop_epochs.show(int(settings.game.nop_epochs))

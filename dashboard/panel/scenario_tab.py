@@ -118,7 +118,7 @@ class ScenarioTab:
             scenario = self.app.load_sensors_bytes(
                 *upload, num_clusters=self.fields["num_clusters"].value, seed=self.seed.value
             )
-        except (ValueError, ImportError) as e:
+        except ValueError as e:
             self.feedback.report(self.message, str(e), event)
             return
         self.message.content = (
