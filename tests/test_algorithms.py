@@ -11,14 +11,17 @@ import pytest
 from core.algorithms import ALGORITHM_LABELS, ALGORITHMS, GAME_ALGORITHMS, RL_ALGORITHMS, algorithm
 from core.experiments.protocol import TABLES, train_job
 from core.game.game import StackelbergGame
-from core.model.params import GameParams, chp_defaults, nop_defaults
+from core.model.params import GameParams, attention_nop_defaults, chp_defaults, nop_defaults
 
 REPO = Path(__file__).resolve().parents[1]
+PAPER_ALGORITHMS = ("gf-dqn", "gf-dueling", "dqn", "dueling")
 
 
 def test_the_paper_algorithms():
-    assert RL_ALGORITHMS == ("gf-dqn", "gf-dueling", "dqn", "dueling")
-    assert tuple(ALGORITHMS) == (*RL_ALGORITHMS, "reference")
+    assert tuple(a for a in RL_ALGORITHMS if algorithm(a).nop == "dqn") == PAPER_ALGORITHMS
+    assert (*PAPER_ALGORITHMS, "gf-attention") == RL_ALGORITHMS
+    assert tuple(ALGORITHMS) == (*RL_ALGORITHMS, "attention", "reference")
+    assert algorithm("attention").kind == "zero-shot" and not algorithm("attention").is_rl
     assert ALGORITHM_LABELS["gf-dueling"] == "G-F Dueling" and ALGORITHM_LABELS["dqn"] == "DQN"
     assert all(algorithm(a).plays_chp for a in GAME_ALGORITHMS)
     assert not algorithm("reference").is_rl
@@ -27,7 +30,14 @@ def test_the_paper_algorithms():
         assert algorithm(protocol.method).dueling == algorithm(protocol.baseline).dueling
 
 
-@pytest.mark.parametrize("name", RL_ALGORITHMS)
+def test_attention_defaults():
+    a = algorithm("gf-attention")
+    assert a.plays_chp and a.dueling and a.nop == "attention"
+    assert a.nop_defaults() == attention_nop_defaults()
+    assert a.chp_defaults() == chp_defaults(True)
+
+
+@pytest.mark.parametrize("name", PAPER_ALGORITHMS)
 def test_table1_defaults(name):
     a = algorithm(name)
     assert a.nop_defaults() == nop_defaults(a.dueling)
@@ -35,7 +45,7 @@ def test_table1_defaults(name):
     assert a.nop_defaults().learning_rate == (0.01 if a.dueling else 0.004)  # Table 1
 
 
-@pytest.mark.parametrize("name", RL_ALGORITHMS)
+@pytest.mark.parametrize("name", PAPER_ALGORITHMS)  # gf-attention: tests/agents/test_attention_nop.py
 def test_the_game_follows_the_registry(tiny_scenario, name):
     a = algorithm(name)
     g = StackelbergGame(tiny_scenario, name, 0, game=GameParams(nop_epochs=16, rounds=1))
@@ -46,11 +56,15 @@ def test_the_game_follows_the_registry(tiny_scenario, name):
 
 
 def test_unknown_names_are_refused_in_one_line(tiny_scenario):
-    with pytest.raises(ValueError, match="algo must be one of gf-dqn, gf-dueling, dqn, dueling, got 'ppo'"):
+    with pytest.raises(
+        ValueError, match="algo must be one of gf-dqn, gf-dueling, dqn, dueling, gf-attention, got 'ppo'"
+    ):
         StackelbergGame(tiny_scenario, "ppo")
     with pytest.raises(ValueError, match="got 'reference'"):
         StackelbergGame(tiny_scenario, "reference")
-    with pytest.raises(ValueError, match="one of gf-dqn, gf-dueling, dqn, dueling, reference"):
+    with pytest.raises(
+        ValueError, match="one of gf-dqn, gf-dueling, dqn, dueling, gf-attention, attention, reference"
+    ):
         algorithm("ppo")
 
 
