@@ -77,40 +77,33 @@ def solve(
         raise ValueError(f"a recorded run (--run-dir) needs an RL algorithm, not {algo!r}")
     t0 = time.perf_counter()
     game = game or GameParams()
+
+    def route(heads: np.ndarray, order: np.ndarray, length: float) -> RouteResult:
+        """The result of a route found without a game (zero-shot or reference)."""
+        return RouteResult.from_route(
+            scenario,
+            uav,
+            algo,
+            seed,
+            heads,
+            order,
+            length,
+            instance=instance,
+            wall_s=time.perf_counter() - t0,
+            uavs=game.uavs,
+            objective=game.objective,
+        )
+
     if spec.kind == "zero-shot":
         from core.agents.attention_nop import zero_shot
         from core.game.objective import RouteObjective
 
         mask = RouteObjective(scenario, uav, game).mask
         heads, order, length, _ = zero_shot(scenario, candidates=mask)
-        return RouteResult.from_route(
-            scenario,
-            uav,
-            algo,
-            seed,
-            heads,
-            order,
-            length,
-            instance=instance,
-            wall_s=time.perf_counter() - t0,
-            uavs=game.uavs,
-            objective=game.objective,
-        )
+        return route(heads, order, length)
     if not spec.is_rl:
         heads, order, length = reference_route(scenario, uav, game, time_limit_s or 10.0, seed)
-        return RouteResult.from_route(
-            scenario,
-            uav,
-            algo,
-            seed,
-            heads,
-            order,
-            length,
-            instance=instance,
-            wall_s=time.perf_counter() - t0,
-            uavs=game.uavs,
-            objective=game.objective,
-        )
+        return route(heads, order, length)
     from core.game.game import StackelbergGame
 
     if epochs is not None:

@@ -17,9 +17,8 @@ import msgspec
 import numpy as np
 import pytest
 
-from core.model.params import GameParams, ScenarioParams, UavParams
+from core.model.params import ScenarioParams, UavParams
 from core.model.scenario import generate_scenario
-from dashboard.app import DashboardApp, DashboardConfig
 from dashboard.texts import format_rate
 from dashboard.typed import show_number
 
@@ -44,22 +43,6 @@ def small_scenario(seed: int = 0):
     return generate_scenario(
         ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed), name="small"
     )
-
-
-@pytest.fixture
-def app():
-    a = DashboardApp(
-        DashboardConfig(
-            port=0,
-            scenario=small_scenario(),
-            game=GameParams(nop_epochs=200, rounds=2),
-            autostart=False,
-            baseline_time_limit_s=0.2,
-        )
-    )
-    assert a.trainer.wait_ready(30)
-    yield a
-    a.close()
 
 
 def best_energy_kj(app) -> float:

@@ -6,25 +6,7 @@ import time
 
 import pytest
 
-from core.model.params import GameParams
-from dashboard.app import DashboardApp, DashboardConfig
-from tests.dashboard.test_app import small_scenario, typed, wait_for
-
-
-@pytest.fixture
-def app():
-    a = DashboardApp(
-        DashboardConfig(
-            port=0,
-            scenario=small_scenario(),
-            game=GameParams(nop_epochs=200, rounds=2),
-            autostart=False,
-            baseline_time_limit_s=0.2,
-        )
-    )
-    assert a.trainer.wait_ready(30)
-    yield a
-    a.close()
+from tests.dashboard.test_app import typed, wait_for
 
 
 def test_battery_and_reserve_fields_reach_the_game(app):

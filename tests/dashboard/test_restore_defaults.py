@@ -3,27 +3,8 @@ UAV (Model note 3); both show the values in force again."""
 
 from __future__ import annotations
 
-import pytest
-
-from core.model.params import GameParams, UavParams, chp_defaults, nop_defaults
-from dashboard.app import DashboardApp, DashboardConfig
-from tests.dashboard.test_app import small_scenario, typed, wait_for
-
-
-@pytest.fixture
-def app():
-    a = DashboardApp(
-        DashboardConfig(
-            port=0,
-            scenario=small_scenario(),
-            game=GameParams(nop_epochs=200, rounds=2),
-            autostart=False,
-            baseline_time_limit_s=0.2,
-        )
-    )
-    assert a.trainer.wait_ready(30)
-    yield a
-    a.close()
+from core.model.params import UavParams, chp_defaults, nop_defaults
+from tests.dashboard.test_app import typed, wait_for
 
 
 def test_learning_defaults_return_to_table_1_in_the_running_game(app):
