@@ -23,7 +23,7 @@ import io
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -282,12 +282,14 @@ def pretrain(
     valid_per_k: int = VALIDATION_PER_K,
     log: Callable[[str], None] | None = None,
     max_steps: int | None = None,
+    learning_rate: float | None = None,
 ) -> TrainState:
     """Train until ``minutes`` of training in all (resumed runs count what they had), validating and
     checkpointing on the way; writes FILE, FILE.ckpt and FILE.valid.npz (see the module docstring).
 
     ``max_steps`` also stops at that step count (in all), with a checkpoint (tests use it: minutes are
-    wall-clock and differ between machines)."""
+    wall-clock and differ between machines). ``learning_rate`` on a resumed run replaces the checkpoint's
+    (a step decay of the schedule: the change is kept in the checkpoint's config and commands)."""
     out = Path(out)
     ckpt_path = Path(f"{out}.ckpt")
     valid_path = Path(f"{out}.valid.npz")
@@ -298,6 +300,10 @@ def pretrain(
         policy.load_state_dict(doc["model"])
         opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
         opt.load_state_dict(doc["optimizer"])
+        if learning_rate is not None:
+            config = replace(config, learning_rate=learning_rate)
+            for group in opt.param_groups:
+                group["lr"] = learning_rate
         rng = np.random.default_rng()
         rng.bit_generator.state = doc["numpy_rng"]
         gen = torch.Generator()

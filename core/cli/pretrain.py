@@ -36,7 +36,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, metavar="FILE", help="weights file to write")
     p.add_argument("--resume", action="store_true", help="continue from FILE.ckpt")
-    p.add_argument("--lr", type=positive_float, default=2e-4, help="Adam learning rate (default 2e-4)")
+    p.add_argument(
+        "--lr",
+        type=positive_float,
+        default=None,
+        help="Adam learning rate (default 2e-4; with --resume: the checkpoint's, or this one from now on)",
+    )
     p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     p.add_argument(
         "--validate-every",
@@ -68,7 +73,7 @@ def _pretrain(args: argparse.Namespace) -> int:
     config = PretrainConfig(
         min_clusters=args.clusters[0],
         max_clusters=args.clusters[1],
-        learning_rate=args.lr,
+        learning_rate=2e-4 if args.lr is None else args.lr,
         seed=args.seed,
         validate_every_min=args.validate_every,
         checkpoint_every_min=args.validate_every,
@@ -98,6 +103,7 @@ def _pretrain(args: argparse.Namespace) -> int:
             progress=progress,
             command=command,
             log=log,
+            learning_rate=args.lr if args.resume else None,
         )
     finally:
         if bar:

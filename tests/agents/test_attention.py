@@ -148,3 +148,16 @@ def test_pretraining_resumes_exactly(tmp_path):
     assert all(torch.equal(a[k], b[k]) for k in a)
     # Training changed the weights at all.
     assert not all(torch.equal(a[k], v) for k, v in AttentionPolicy().state_dict().items())
+
+
+def test_a_resumed_run_can_lower_the_learning_rate(tmp_path):
+    config = PretrainConfig(min_clusters=5, max_clusters=8, rollouts_cost=400, validate_every_min=1e9)
+    kw = dict(minutes=1e9, valid_ks=(5,), valid_per_k=1)
+    pretrain(tmp_path / "b.pt", config=config, max_steps=2, **kw)
+    pretrain(tmp_path / "b.pt", resume=True, max_steps=3, learning_rate=5e-5, **kw)
+    doc = load_checkpoint(tmp_path / "b.pt.ckpt")
+    assert doc["config"]["learning_rate"] == 5e-5
+    assert all(g["lr"] == 5e-5 for g in doc["optimizer"]["param_groups"])
+    # Without it the checkpoint's rate carries on.
+    pretrain(tmp_path / "b.pt", resume=True, max_steps=4, **kw)
+    assert load_checkpoint(tmp_path / "b.pt.ckpt")["config"]["learning_rate"] == 5e-5
