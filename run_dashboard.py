@@ -109,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        game = GameParams(nop_epochs=args.epochs, rounds=args.rounds)
+        game = algorithm(args.algo).game_params(nop_epochs=args.epochs, rounds=args.rounds)
         if args.port < 0 or args.port > 65535:
             raise ValueError(f"--port must be in 0..65535, got {args.port}")
         if args.fps <= 0:

@@ -4,6 +4,7 @@
     python bench/bench_attention.py --part learners    # gf-attention --no-local-search, every report set
     python bench/bench_attention.py --part default     # gf-attention with local search: paper scale
     python bench/bench_attention.py --part scale       # gf-attention with local search at 50 and 100 clusters
+                                                       # (one flight, unlimited battery: as the reference)
 
 Report sets (never used to choose a setting): paper seeds 0-4 (the paper's generator), the shared GTSPLIB
 instances of 76-200 nodes (gap to the proven optimum), and WSN-like instances of 20-50 clusters from
@@ -27,11 +28,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_core import INSTANCES, row, wsn_instance  # noqa: E402
 
+from core.algorithms import algorithm  # noqa: E402
 from core.game.reference import solve_reference  # noqa: E402
 from core.model.gtsplib import KNOWN_OPTIMA, read_gtsp  # noqa: E402
-from core.model.params import GameParams  # noqa: E402
 from core.model.scenario import paper_scenario  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
+
+GF_ATTENTION = algorithm("gf-attention")
 
 
 def gtsplib(lo: int = 76, hi: int = 200):
@@ -79,7 +82,7 @@ def report_sets(which: str, ref_time: float, seeds: int):
             yield f"{k} clusters", s, 0, reference_length(s, 0, ref_time)
 
 
-def run(algo: str, which: str, ref_time: float, seeds: int, game: GameParams | None) -> None:
+def run(algo: str, which: str, ref_time: float, seeds: int, game) -> None:
     print(row("set", "instance", "K", "seed", algo, "best known", "gap %", "wall s", "cpu s"))
     print(row(*["---"] * 9))
     gaps: dict[str, list[float]] = {}
@@ -133,11 +136,20 @@ def main() -> None:
     if args.part == "zero-shot":
         run("attention", args.set, args.ref_time, args.seeds, None)
     elif args.part == "learners":
-        run("gf-attention", args.set, args.ref_time, args.seeds, GameParams(local_search=False))
+        run("gf-attention", args.set, args.ref_time, args.seeds, GF_ATTENTION.game_params(local_search=False))
     elif args.part == "default":
-        run("gf-attention", "paper", args.ref_time, args.seeds, GameParams())
+        run("gf-attention", "paper", args.ref_time, args.seeds, GF_ATTENTION.game_params())
     else:
-        run("gf-attention", "scale", args.ref_time, args.seeds, GameParams())
+        # At 35-70 km these routes need several batteries, and the game would minimise the multi-sortie
+        # energy (Model notes 18-19) while the reference is the single tour: compare like with like, the
+        # paper's one-flight objective (eq 1, unlimited battery) on both sides.
+        run(
+            "gf-attention",
+            "scale",
+            args.ref_time,
+            args.seeds,
+            GF_ATTENTION.game_params(battery_sorties=False),
+        )
 
 
 if __name__ == "__main__":

@@ -11,9 +11,9 @@ NOP phase) and the same Dueling CHP, and "attention", that policy with no traini
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
-from core.model.params import AgentParams, attention_nop_defaults, chp_defaults, nop_defaults
+from core.model.params import AgentParams, GameParams, attention_nop_defaults, chp_defaults, nop_defaults
 
 AlgorithmKind = Literal["rl", "reference", "zero-shot"]
 
@@ -35,6 +35,9 @@ class Algorithm:
     """Dueling networks (value + advantage) instead of plain DQN."""
     nop: Literal["dqn", "attention"] = "dqn"
     """The NOP: the paper's (Dueling) DQN, or the pretrained attention policy fine-tuned per instance."""
+    game_defaults: tuple[tuple[str, Any], ...] = ()
+    """``GameParams`` fields whose default differs for this algorithm (Model note 28: gf-attention's short
+    CHP phases); the paper's algorithms have none."""
 
     @property
     def is_rl(self) -> bool:
@@ -43,6 +46,11 @@ class Algorithm:
     def chp_defaults(self) -> AgentParams | None:
         """Table 1's CHP agent for this algorithm (None: no CHP plays)."""
         return chp_defaults(self.dueling) if self.plays_chp else None
+
+    def game_params(self, **changes: Any) -> GameParams:
+        """The game's parameters for this algorithm: ``GameParams``' defaults, this algorithm's own, then
+        ``changes``."""
+        return GameParams(**{**dict(self.game_defaults), **changes})
 
     def nop_defaults(self) -> AgentParams:
         """Table 1's NOP agent for this algorithm (the attention NOP: its fine-tuning defaults)."""
@@ -56,7 +64,15 @@ ALGORITHMS: dict[str, Algorithm] = {
         Algorithm("gf-dueling", "G-F Dueling", "rl", plays_chp=True, dueling=True),
         Algorithm("dqn", "DQN", "rl", plays_chp=False, dueling=False),
         Algorithm("dueling", "Dueling", "rl", plays_chp=False, dueling=True),
-        Algorithm("gf-attention", "G-F Attention", "rl", plays_chp=True, dueling=True, nop="attention"),
+        Algorithm(
+            "gf-attention",
+            "G-F Attention",
+            "rl",
+            plays_chp=True,
+            dueling=True,
+            nop="attention",
+            game_defaults=(("chp_patience", 20), ("chp_max_epochs", 100)),
+        ),
         Algorithm("attention", "Attention (zero-shot)", "zero-shot"),
         Algorithm("reference", "Reference (PyVRP)", "reference"),
     )

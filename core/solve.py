@@ -76,7 +76,7 @@ def solve(
     if run_dir is not None and not spec.is_rl:
         raise ValueError(f"a recorded run (--run-dir) needs an RL algorithm, not {algo!r}")
     t0 = time.perf_counter()
-    game = game or GameParams()
+    game = game or algorithm(algo).game_params()
 
     def route(heads: np.ndarray, order: np.ndarray, length: float) -> RouteResult:
         """The result of a route found without a game (zero-shot or reference)."""

@@ -37,6 +37,42 @@ def test_attention_defaults():
     assert a.chp_defaults() == chp_defaults(True)
 
 
+def test_game_defaults_per_algorithm():
+    """gf-attention's CHP phases are short (Model note 28); the paper's algorithms keep GameParams()."""
+    for name in PAPER_ALGORITHMS:
+        assert algorithm(name).game_params() == GameParams()
+    short = algorithm("gf-attention").game_params()
+    assert (short.chp_patience, short.chp_max_epochs) == (20, 100)
+    assert short == GameParams(chp_patience=20, chp_max_epochs=100)
+    # Explicit changes win over the algorithm's own defaults, the rest stay.
+    mine = algorithm("gf-attention").game_params(chp_patience=7, local_search=False)
+    assert (mine.chp_patience, mine.chp_max_epochs, mine.local_search) == (7, 100, False)
+
+
+def test_the_game_and_the_cli_apply_the_algorithm_game_defaults(monkeypatch):
+    from core.cli import main
+    from core.cli import solve as cli_solve
+    from core.model.scenario import paper_scenario
+
+    s = paper_scenario(0)
+    assert StackelbergGame(s, "gf-attention").params.chp_max_epochs == 100
+    assert StackelbergGame(s, "gf-dueling").params == GameParams()
+    # A game given its own parameters plays exactly those.
+    assert StackelbergGame(s, "gf-attention", game=GameParams()).params == GameParams()
+    seen = {}
+
+    def fake_solve(scenario, algo, seed, **kw):
+        seen[algo] = kw["game"]
+        raise SystemExit(0)
+
+    monkeypatch.setattr(cli_solve, "solve", fake_solve)
+    for algo in ("gf-attention", "gf-dueling"):
+        with pytest.raises(SystemExit):
+            main(["solve", "paper", "--algo", algo, "--quiet", "--no-local-search"])
+    assert seen["gf-attention"] == GameParams(chp_patience=20, chp_max_epochs=100, local_search=False)
+    assert seen["gf-dueling"] == GameParams(local_search=False)
+
+
 @pytest.mark.parametrize("name", PAPER_ALGORITHMS)
 def test_table1_defaults(name):
     a = algorithm(name)

@@ -10,7 +10,7 @@ import sys
 from core.algorithms import ALGORITHMS, algorithm
 from core.cli.args import nonnegative_float, percent, positive_float, positive_int
 from core.game.events import Snapshot
-from core.model.params import GameParams, UavParams
+from core.model.params import UavParams
 from core.runs.atomic import write_text_atomic
 from core.solve import load_instance, solve, torch_threads
 
@@ -154,7 +154,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _run(args: argparse.Namespace) -> int:
     scenario = load_instance(args.instance, args.seed)
     torch_threads(args.threads)
-    game = GameParams()
+    game = algorithm(args.algo).game_params()
     changes = {
         "uavs": args.uavs,
         "objective": args.objective,

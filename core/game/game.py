@@ -114,7 +114,7 @@ class StackelbergGame:
         self.scenario = scenario
         self.seed = seed
         self.uav = uav or UavParams()
-        self.params = game or GameParams()
+        self.params = game or spec.game_params()
         self.chp_params = chp or chp_defaults(spec.dueling)
         self.nop_params = nop or spec.nop_defaults()
         self.rng = np.random.default_rng(seed)
