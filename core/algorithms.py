@@ -82,8 +82,8 @@ ALGORITHMS: dict[str, Algorithm] = {
 RL_ALGORITHMS = tuple(name for name, a in ALGORITHMS.items() if a.is_rl)
 """The algorithms a ``StackelbergGame`` plays."""
 
-GAME_ALGORITHMS = ("gf-dueling", "gf-dqn")
-"""The game framework's two variants (the CHP plays), the default first: what the dashboard offers."""
+GAME_ALGORITHMS = ("gf-dueling", "gf-dqn", "gf-attention")
+"""The games in which the CHP plays, the default first: what the dashboard offers."""
 
 ALGORITHM_LABELS = {name: a.label for name, a in ALGORITHMS.items()}
 """Name -> label, for tables and figures."""

@@ -52,6 +52,7 @@ class ControlPanel:
         with tabs.add_tab("Learning", viser.Icon.BRAIN):
             self.learning = LearningTab(gui, app, feedback)
         self.run.on_lr_defaults.append(self.learning.agents["NOP"].show_lr)
+        self.run.on_algo.append(self.learning.show_agents)
         with tabs.add_tab("UAV", viser.Icon.DRONE):
             self.uav = UavTab(gui, app, feedback)
         with tabs.add_tab("Scenario", viser.Icon.MAP_2):
@@ -88,8 +89,9 @@ class ControlPanel:
         self.uav.sync_height(height_m)
 
     def show_settings(self, settings: GameSettings) -> None:
-        """Show a game's run settings (a resumed run brings its own) in the Run tab."""
+        """Show a game's run settings (a resumed run brings its own) in the Run and Learning tabs."""
         self.run.show_settings(settings)
+        self.learning.show_agents()
 
 
 __all__ = ["ControlPanel", "Controller", "PanelConfig"]

@@ -8,8 +8,9 @@ import math
 import numpy as np
 import viser
 
+from core.algorithms import algorithm
 from core.game.events import SetAgentParam, SetEpsilonGrowth, SetLearningRate
-from core.model.params import AgentParams, chp_defaults, nop_defaults
+from core.model.params import AgentParams
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
@@ -20,6 +21,13 @@ LR_MIN, LR_MAX = 1e-6, 1.0
 """The learning rates the field and the slider both take (the slider is log10, so the same range)."""
 LR_LOG_MIN, LR_LOG_MAX = math.log10(LR_MIN), math.log10(LR_MAX)
 PARTNERS = ("CHP", "NOP")
+DQN_ONLY = ("gamma", "batch_size", "target_update_interval")
+"""Fields the attention NOP has no use for (it learns on-policy: no replay, no target network)."""
+ATTENTION_NOTE = (
+    "**Attention NOP** (G-F Attention): LR is the Adam step of its per-instance fine-tuning (EAS); "
+    "ε decay is how fast its sampling temperature cools within a phase. γ, batch size and target "
+    "update do not apply to it (no replay, no target network) and are disabled."
+)
 
 
 class AgentControls:
@@ -79,13 +87,31 @@ class AgentControls:
             integer=True,
         )
 
+        self.note: viser.GuiMarkdownHandle | None = (
+            gui.add_markdown(ATTENTION_NOTE, visible=False) if partner == "NOP" else None
+        )
+        self.show_algorithm(app.settings.algo)
+
     def settings(self) -> AgentParams:
         s = self.app.settings
         current = s.chp if self.partner == "CHP" else s.nop
         if current is None:
-            dueling = s.algo == "gf-dueling"
-            current = chp_defaults(dueling) if self.partner == "CHP" else nop_defaults(dueling)
+            spec = algorithm(s.algo)
+            current = spec.chp_defaults() if self.partner == "CHP" else spec.nop_defaults()
         return current
+
+    @property
+    def attention(self) -> bool:
+        """This folder drives the attention NOP (of the algorithm in the settings)."""
+        return self.partner == "NOP" and algorithm(self.app.settings.algo).nop == "attention"
+
+    def show_algorithm(self, algo: str) -> None:
+        """Disable the DQN-only fields (and explain the others) when ``algo``'s NOP is the attention one."""
+        off = self.partner == "NOP" and algorithm(algo).nop == "attention"
+        for field in (self.gamma, self.batch, self.target_interval):
+            field.text.disabled = off
+        if self.note is not None:
+            self.note.visible = off
 
     def show_lr(self, value: float) -> None:
         """Show ``value`` in the field and the slider without applying it."""
@@ -132,6 +158,8 @@ class AgentControls:
         return f"ε decay {self.partner} = {show_number(params.epsilon_growth)} applied."
 
     def _apply_agent_param(self, name: str, value: float | int) -> str:
+        if self.attention:
+            raise ValueError(f"{name} does not apply to the attention NOP (no replay, no target network)")
         params = self._replace(**{name: value})
         self.app.update_settings(**{self.partner.lower(): params})
         self.app.post(SetAgentParam(self.partner, name, value))
@@ -163,16 +191,28 @@ class LearningTab:
         )
         self.defaults.on_click(lambda e: self.restore_defaults())
 
+    def show_agents(self) -> None:
+        """Show both partners' settings (the algorithm changed them) and which fields apply to its NOP."""
+        for agent in self.agents.values():
+            params = agent.settings()
+            agent.show_algorithm(self.app.settings.algo)
+            agent.show_lr(params.learning_rate)
+            agent.eps_growth.show(float(params.epsilon_growth))
+            agent.gamma.show(float(params.gamma))
+            agent.batch.show(int(params.batch_size))
+            agent.target_interval.show(int(params.target_update_interval))
+
     def restore_defaults(self) -> None:
         """Table 1's values for the algorithm, applied to the running training and shown in the fields."""
-        dueling = self.app.settings.algo == "gf-dueling"
-        for partner, params in (("CHP", chp_defaults(dueling)), ("NOP", nop_defaults(dueling))):
+        spec = algorithm(self.app.settings.algo)
+        for partner, params in (("CHP", spec.chp_defaults()), ("NOP", spec.nop_defaults())):
             agent = self.agents[partner]
             self.app.update_settings(**{partner.lower(): params})
             self.app.post(SetLearningRate(partner, params.learning_rate))
             self.app.post(SetEpsilonGrowth(partner, params.epsilon_growth))
-            for name in ("gamma", "batch_size", "target_update_interval"):
-                self.app.post(SetAgentParam(partner, name, getattr(params, name)))
+            if not agent.attention:
+                for name in DQN_ONLY:
+                    self.app.post(SetAgentParam(partner, name, getattr(params, name)))
             agent.show_lr(params.learning_rate)
             agent.eps_growth.show(float(params.epsilon_growth))
             agent.gamma.show(float(params.gamma))

@@ -6,9 +6,9 @@ import dataclasses
 
 import viser
 
-from core.algorithms import ALGORITHM_LABELS, GAME_ALGORITHMS
+from core.algorithms import ALGORITHM_LABELS, GAME_ALGORITHMS, algorithm
 from core.game.events import Pause, StepRound
-from core.model.params import AgentParams, chp_defaults, nop_defaults
+from core.model.params import AgentParams, GameParams
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
@@ -87,6 +87,8 @@ class RunTab:
         self.group.add_lines(gui, apply_button=False)
         self.on_lr_defaults: list = []
         """Called with the new NOP learning rate when the algorithm changes it (the Learning tab shows it)."""
+        self.on_algo: list = []
+        """Called (no arguments) after the algorithm changed the agents' settings."""
 
     @property
     def message(self) -> viser.GuiMarkdownHandle:
@@ -122,15 +124,19 @@ class RunTab:
     def _on_algo(self, event: viser.GuiEvent) -> None:
         label = self.algo.value
         algo = next(a for a in GAME_ALGORITHMS if ALGORITHM_LABELS[a] == label)
-        dueling = algo == "gf-dueling"
-        # Table 1's values for the new algorithm (the NOP's LR differs); they take effect on Reset.
-        chp, nop = chp_defaults(dueling), nop_defaults(dueling)
-        old = self.app.settings
+        spec, old = algorithm(algo), self.app.settings
+        # Table 1's values for the new algorithm (the NOP's LR differs; the attention NOP's fields are its
+        # fine-tuning's); they take effect on Reset.
+        chp, nop = spec.chp_defaults(), spec.nop_defaults()
         chp = carry_agent(old.chp, chp)
-        nop = dataclasses.replace(carry_agent(old.nop, nop), learning_rate=nop.learning_rate)
-        self.app.update_settings(algo=algo, chp=chp, nop=nop)
+        if spec.nop == algorithm(old.algo).nop:
+            nop = dataclasses.replace(carry_agent(old.nop, nop), learning_rate=nop.learning_rate)
+        game = carry_game(old.game, algorithm(old.algo).game_params(), spec.game_params())
+        self.app.update_settings(algo=algo, chp=chp, nop=nop, game=game)
         for show in self.on_lr_defaults:
             show(float(nop.learning_rate))
+        for show in self.on_algo:
+            show()
         self.message.content = (
             f"{label}: applies on Reset (LR_NOP set to Table 1's {format_rate(nop.learning_rate)})."
         )
@@ -142,6 +148,17 @@ class RunTab:
         self.seed.show(int(settings.seed))
         self.nop_epochs.show(int(settings.game.nop_epochs))
         self.rounds.show(int(settings.game.rounds))
+
+
+def carry_game(game: GameParams, old_defaults: GameParams, new_defaults: GameParams) -> GameParams:
+    """``game`` for another algorithm: each field the person left at the old algorithm's default takes the
+    new one's (gf-attention's short CHP phases, Model note 28); the person's own values stay."""
+    changes = {
+        f.name: getattr(new_defaults, f.name)
+        for f in dataclasses.fields(GameParams)
+        if getattr(game, f.name) == getattr(old_defaults, f.name)
+    }
+    return dataclasses.replace(game, **changes)
 
 
 def carry_agent(old: AgentParams | None, new: AgentParams) -> AgentParams:
