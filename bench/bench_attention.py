@@ -11,6 +11,11 @@ instances of 76-200 nodes (gap to the proven optimum), and WSN-like instances of
 ``bench_core.wsn_instance`` (seeds 0-1, its own generator, gap to the reference). The pretraining's validation
 set (``core.agents.pretrain``, seed 20261215, K in 10-100, sinks fixed) is the one the weights were chosen on.
 
+The games play the paper's one-flight objective (eq 1, ``battery_sorties=False``) because the references are
+single tours: from about 16 km on a route needs more than one battery of the default UAV, and the game would
+then minimise the multi-sortie energy (Model notes 18-19), not the tour the gap is measured on. At paper
+scale (one sortie) both objectives are the same.
+
 Every figure is measured here with one torch thread. ``cpu s`` is the process time of the solve, which on
 this shared machine is the fairer speed figure (``wall s`` counts the other jobs' time slices too).
 """
@@ -133,23 +138,16 @@ def main() -> None:
         if CACHE_PATH.exists():
             REF_CACHE.update(json.loads(CACHE_PATH.read_text()))
     torch_threads(1)
+    one_flight = dict(battery_sorties=False)  # the references are single tours (see the docstring)
     if args.part == "zero-shot":
         run("attention", args.set, args.ref_time, args.seeds, None)
     elif args.part == "learners":
-        run("gf-attention", args.set, args.ref_time, args.seeds, GF_ATTENTION.game_params(local_search=False))
+        game = GF_ATTENTION.game_params(local_search=False, **one_flight)
+        run("gf-attention", args.set, args.ref_time, args.seeds, game)
     elif args.part == "default":
-        run("gf-attention", "paper", args.ref_time, args.seeds, GF_ATTENTION.game_params())
+        run("gf-attention", "paper", args.ref_time, args.seeds, GF_ATTENTION.game_params(**one_flight))
     else:
-        # At 35-70 km these routes need several batteries, and the game would minimise the multi-sortie
-        # energy (Model notes 18-19) while the reference is the single tour: compare like with like, the
-        # paper's one-flight objective (eq 1, unlimited battery) on both sides.
-        run(
-            "gf-attention",
-            "scale",
-            args.ref_time,
-            args.seeds,
-            GF_ATTENTION.game_params(battery_sorties=False),
-        )
+        run("gf-attention", "scale", args.ref_time, args.seeds, GF_ATTENTION.game_params(**one_flight))
 
 
 if __name__ == "__main__":
