@@ -137,33 +137,45 @@ def reference_route(
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """The classical reference's route (heads, order, tour length) for the game's objective.
 
-    PyVRP's single tour (``core.game.reference``) among the radio-range candidates; when that tour needs
-    more than one battery, also PyVRP with the usable battery as every route's duration limit
+    PyVRP's single tour (``core.game.reference``) among the radio-range candidates, with the sensor term
+    (``--sensor-weight``) folded into its edges; then, for ``--objective makespan`` with M > 1 UAVs, the
+    bisection on the routes' duration limit (``core.game.makespan_reference``), otherwise, when the tour
+    needs more than one battery, PyVRP with the usable battery as every route's duration limit
     (``core.game.sortie_reference``), each searching ``time_limit_s``; the lower-cost route is kept
     (``RouteObjective``: the sorties' energy, the makespan for M UAVs, the sensor term).
     """
+    from core.game.makespan_reference import solve_makespan_reference
     from core.game.objective import RouteObjective
     from core.game.reference import solve_reference
     from core.game.sortie_reference import solve_sortie_reference
 
     objective = RouteObjective(scenario, uav, game)
     mask = objective.mask if objective.restricted else None
-    tour = solve_reference(scenario, time_limit_s=time_limit_s, seed=seed, candidates=mask)
+    node_j = None if objective.sensor_j is None else objective.weight * objective.sensor_j
+    tour = solve_reference(
+        scenario, time_limit_s=time_limit_s, seed=seed, candidates=mask, node_cost=objective.node_cost_m
+    )
     best = (
         objective.cost(tour.heads, tour.order, tour.tour_length),
         tour.heads,
         tour.order,
         tour.tour_length,
     )
-    if scenario.has_base and not objective.fits_one_flight(tour.tour_length):
+    other = None
+    if scenario.has_base and objective.kind == "makespan":
+        other = solve_makespan_reference(
+            scenario, uav, objective.uavs, mask, time_limit_s=time_limit_s, seed=seed, node_cost_j=node_j
+        )
+    elif scenario.has_base and not objective.fits_one_flight(tour.tour_length):
         try:
-            multi = solve_sortie_reference(
-                scenario, uav, candidates=mask, time_limit_s=time_limit_s, seed=seed
+            other = solve_sortie_reference(
+                scenario, uav, candidates=mask, time_limit_s=time_limit_s, seed=seed, node_cost_j=node_j
             )
         except ValueError:  # a cluster out of reach on one battery: no feasible sorties exist
-            return best[1], best[2], best[3]
-        length = scenario.tour_length(multi.heads, multi.order)
-        cost = objective.cost(multi.heads, multi.order, length)
+            other = None
+    if other is not None:
+        length = scenario.tour_length(other.heads, other.order)
+        cost = objective.cost(other.heads, other.order, length)
         if cost < best[0]:
-            best = (cost, multi.heads, multi.order, length)
+            best = (cost, other.heads, other.order, length)
     return best[1], best[2], best[3]

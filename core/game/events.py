@@ -31,12 +31,15 @@ HISTORY_FIELDS = (
     "epsilon",
     "loss",
     "wall_s",
+    "best_energy_j",
 )
 """Per-epoch columns. ``partner``: 0 = CHP epoch, 1 = NOP epoch. Lengths are horizontal tour lengths in the
 instance's unit (the flight adds climb and descent, see ``Scenario.flight_length``): the epoch's training
 route, the partner's greedy route, the best route so far. ``epsilon`` = greedy probability of the partner
 that trained, ``loss`` = its last TD loss (nan before the first learning step), ``wall_s`` = seconds since
-the game started."""
+the game started, ``best_energy_j`` = the UAV energy of the best route so far over its sorties (the split
+the game optimises, as the result's ``energy_j``: eq (1) while one flight fits one battery; nan in
+histories restored from checkpoints made before this column)."""
 
 
 class History:

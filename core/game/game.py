@@ -168,6 +168,7 @@ class StackelbergGame:
                     env, self.nop_params, self.eps_nop, self.rng, self.params.double_q
                 )
         self.history = History()
+        self._best_energy: tuple[object, float] = (None, float("nan"))
         self.best_heads, self.best_order = self.heads.copy(), self.order.copy()
         self.best_length = scenario.tour_length(self.heads, self.order)
         self.best_cost = self.objective.cost(self.heads, self.order, self.best_length)
@@ -600,7 +601,16 @@ class StackelbergGame:
             epsilon=eps,
             loss=loss,
             wall_s=self._wall_now(),
+            best_energy_j=self._best_energy_j(),
         )
+
+    def _best_energy_j(self) -> float:
+        """The best route's UAV energy over its sorties (``RouteObjective.uav_energy``), cached per route."""
+        key = (self.objective, self.best_length, self.best_heads.tobytes(), self.best_order.tobytes())
+        if self._best_energy[0] != key:
+            energy = self.objective.uav_energy(self.best_heads, self.best_order, self.best_length)
+            self._best_energy = (key, float(energy))
+        return self._best_energy[1]
 
     def _wall_now(self) -> float:
         return time.perf_counter() - self._t0 if self._t0 is not None else self._wall

@@ -194,20 +194,28 @@ def descend(
     fixed_heads: bool = False,
     fixed: dict[int, int] | None = None,
     candidates: np.ndarray | None = None,
+    node_cost: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Alternate the two best replies (order by ``improve_order``, sinks by ``best_heads``) to a fixed point.
 
-    Returns (heads, order, tour length), never longer than the route given. ``fixed_heads``: order only;
+    Returns (heads, order, tour length), never costlier than the route given. ``fixed_heads``: order only;
     ``fixed`` (cluster -> node index): those sinks stay, the others are chosen (``heads`` should hold them).
-    ``candidates`` ((N,) bool): sinks are chosen among these nodes only (``best_heads``).
+    ``candidates`` ((N,) bool): sinks are chosen among these nodes only (``best_heads``). ``node_cost``
+    ((N+1,) or (N,), distance units): the cost descended is the tour length plus the chosen sinks' costs.
     """
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
+
+    def cost(h: np.ndarray, length: float) -> float:
+        return length if node_cost is None else length + float(np.asarray(node_cost)[h].sum())
+
     length = scenario.tour_length(heads, order)
+    value = cost(heads, length)
     while True:
         new_order = improve_order(scenario.head_distances(heads), order, scenario.has_base)
-        new_heads = heads if fixed_heads else best_heads(scenario, new_order, fixed, candidates)
+        new_heads = heads if fixed_heads else best_heads(scenario, new_order, fixed, candidates, node_cost)
         new_length = scenario.tour_length(new_heads, new_order)
-        if new_length >= length - EPS * max(1.0, abs(length)):
+        new_value = cost(new_heads, new_length)
+        if new_value >= value - EPS * max(1.0, abs(value)):
             return heads, order, length
-        heads, order, length = new_heads, new_order, new_length
+        heads, order, length, value = new_heads, new_order, new_length, new_value

@@ -12,6 +12,11 @@ PyVRP works on integer edge weights. "euc_2d" and integral "explicit" instances 
 "euclidean" instances (metres, floats) are scaled to integer millimetres. The reported ``tour_length`` is
 always recomputed with :meth:`Scenario.tour_length` in the instance's own convention.
 
+Node costs (``node_cost``: the sensors' energy of each candidate sink as metres of flight,
+``--sensor-weight``) are folded into the edges: every edge (i, j) weighs d(i, j) + (c_i + c_j) / 2. A tour
+enters and leaves every visited node once, so its weight is its length plus the sum of its sinks' costs (the
+base costs 0), exactly the cost the game minimises; PyVRP, which has no node costs, then searches that.
+
 PyVRP's best route is then finished by ``core.game.localsearch.descend`` (2-opt/Or-opt on the order and the
 exact best sinks for it, alternated to a fixed point), which PyVRP's search does not always reach on its
 own (``bench/bench_reference.py`` measures both); ``pyvrp_tour_length`` keeps PyVRP's own figure.
@@ -72,12 +77,30 @@ def integer_weights(scenario: Scenario) -> tuple[np.ndarray, int]:
     return np.rint(d * scale).astype(np.int64), scale
 
 
+def folded_weights(scenario: Scenario, node_cost: np.ndarray) -> tuple[np.ndarray, int]:
+    """(N+1, N+1) integer weights d(i, j) + (c_i + c_j) / 2 in millimetres (scale 1000) for PyVRP.
+
+    ``node_cost``: (N,) or (N+1,) per node in distance units (the base, index N, costs 0 when absent).
+    The diagonal stays 0 (no edge).
+    """
+    n = scenario.num_sensors
+    cost = np.zeros(n + 1)
+    given = np.asarray(node_cost, dtype=float)
+    if given.shape not in ((n,), (n + 1,)) or not np.all(np.isfinite(given)) or np.any(given < 0):
+        raise ValueError(f"node_cost must be {n} or {n + 1} finite costs >= 0, got shape {given.shape}")
+    cost[: len(given)] = given
+    folded = scenario.distance_matrix + (cost[:, None] + cost[None, :]) / 2.0
+    np.fill_diagonal(folded, 0.0)
+    return np.rint(folded * MILLIMETRES_PER_METRE).astype(np.int64), MILLIMETRES_PER_METRE
+
+
 def solve_reference(
     scenario: Scenario,
     heads_allowed: np.ndarray | None = None,
     time_limit_s: float = 10.0,
     seed: int = 0,
     candidates: np.ndarray | None = None,
+    node_cost: np.ndarray | None = None,
 ) -> ReferenceResult:
     """Solve the scenario's GTSP (or, with ``heads_allowed``, the TSP through fixed heads) with PyVRP.
 
@@ -90,6 +113,9 @@ def solve_reference(
         candidates: optional (N,) bool mask of the nodes that may be sinks (the radio-range candidates,
             ``core.model.radio.sink_candidates``): each cluster's group holds only these; the descent keeps
             to them too. Ignored with ``heads_allowed``.
+        node_cost: optional (N,) or (N+1,) cost of each node as a sink, in distance units (the sensor term,
+            ``RouteObjective.node_cost_m``), folded into the edges (module docstring); the descent minimises
+            the tour length plus these costs. ``solver_distance`` then includes them.
 
     Returns:
         The best tour found; see :class:`ReferenceResult`.
@@ -112,6 +138,8 @@ def solve_reference(
         if empty:
             raise ValueError(f"cluster {int(scenario.cluster_ids[empty[0]])} has no sink candidate")
     weights, scale = integer_weights(scenario)
+    if node_cost is not None:
+        weights, scale = folded_weights(scenario, node_cost)
 
     model = pyvrp.Model()
     # location_node[l] is the scenario row (node index, or base_index) of PyVRP location l.
@@ -149,10 +177,9 @@ def solve_reference(
     )
     heads, order, solver_distance = _tour(scenario, result, location_node, len(depot_nodes), depot_cluster)
     pyvrp_length = scenario.tour_length(heads, order)
-    if mask is None:
-        heads, order, length = descend(scenario, heads, order, fixed_heads=heads_allowed is not None)
-    else:
-        heads, order, length = descend(scenario, heads, order, candidates=mask)
+    heads, order, length = descend(
+        scenario, heads, order, fixed_heads=heads_allowed is not None, candidates=mask, node_cost=node_cost
+    )
     return ReferenceResult(
         heads=heads,
         order=order,

@@ -10,8 +10,11 @@ energy). The units are millijoules of the UAV's energy model (eqs 1-7):
 * every vehicle's ``shift_duration`` = the usable battery (``UavParams.usable_energy_j``).
 
 The objective (distance) is then the sorties' total flight energy; the hover energy is the same for every
-solution. Each cluster is a required group of optional clients, one per candidate node (all members, or
-the radio-range candidates), so exactly one sink per cluster is visited.
+solution. With ``node_cost_j`` (the sensor term, ``--sensor-weight``) every edge's *distance* also carries
+half of each endpoint's cost, so a solution's distance is its flight energy plus its sinks' costs (every
+visited client has one edge in and one out); the durations, which the battery limits, do not. Each cluster
+is a required group of optional clients, one per candidate node (all members, or the radio-range
+candidates), so exactly one sink per cluster is visited.
 
 PyVRP's solution is finished by the exact split of its own routes, one after the other, as one visiting
 order (``core.model.sorties.split_route``): never worse than PyVRP's own trips, which are one split of it.
@@ -63,6 +66,7 @@ def solve_sortie_reference(
     candidates: np.ndarray | None = None,
     time_limit_s: float = 10.0,
     seed: int = 0,
+    node_cost_j: np.ndarray | None = None,
 ) -> SortieReference:
     """The least-energy set of battery-feasible sorties PyVRP finds (module docstring).
 
@@ -73,6 +77,8 @@ def solve_sortie_reference(
             every cluster needs at least one.
         time_limit_s: PyVRP's search budget (s).
         seed: seed of PyVRP's random number stream.
+        node_cost_j: optional (N,) cost of each node as a sink (J): W x its cluster's sensor energy per round
+            (``RouteObjective``); PyVRP minimises the flight energy plus these (module docstring).
 
     Raises:
         ValueError: no base station, a cluster without a candidate, a stop out of reach on one battery, or a
@@ -126,7 +132,15 @@ def solve_sortie_reference(
                 locations[at], service_duration=int(service[c]), required=group is None, group=group
             )
             at += 1
-    data = model.data().replace(distance_matrices=[weights], duration_matrices=[weights])
+    distances = weights
+    if node_cost_j is not None:
+        cost = np.asarray(node_cost_j, dtype=float)
+        if cost.shape != (scenario.num_sensors,) or not np.all(np.isfinite(cost)) or np.any(cost < 0):
+            raise ValueError(f"node_cost_j must be {scenario.num_sensors} finite costs >= 0")
+        half = np.concatenate([[0.0], cost[location_node[1:]]]) * MILLIJOULES_PER_JOULE / 2.0
+        distances = weights + np.rint(half[:, None] + half[None, :]).astype(np.int64)
+        np.fill_diagonal(distances, 0)
+    data = model.data().replace(distance_matrices=[distances], duration_matrices=[weights])
     result = pyvrp.solve(
         data, stop=MaxRuntime(float(time_limit_s)), seed=int(seed), collect_stats=False, display=False
     )

@@ -4,7 +4,7 @@ A run folder, ``<root>/<YYYYmmdd-HHMMSS>-<algo>-seed<N>/``::
 
     config.json     what runs (instance, algo, seed, parameters, scenario document), created/updated
                     times, ``status`` and the epoch of the last checkpoint; rewritten atomically
-    history.jsonl   one JSON object per epoch (``HISTORY_FIELDS`` plus ``best_energy_j``), appended in
+    history.jsonl   one JSON object per epoch (``HISTORY_FIELDS``, ``best_energy_j`` included), appended in
                     batches, each flushed and fsynced; non-finite numbers are written as null
     best.json       the best route so far as a result document (what ``solve --out`` writes, so
                     ``python -m core export`` reads it); rewritten atomically when the best improves
@@ -63,8 +63,9 @@ CONFIG, HISTORY, BEST, CHECKPOINT, LOCK = (
 )
 STATUSES = ("running", "finished", "stopped", "failed")
 DEFAULT_CHECKPOINT_EVERY = 200
-ROW_FIELDS = (*HISTORY_FIELDS, "best_energy_j")
-"""The keys of a history.jsonl row: the game's history columns and the best energy so far (J)."""
+ROW_FIELDS = HISTORY_FIELDS
+"""The keys of a history.jsonl row: the game's history columns, the best route's energy over its sorties (J)
+among them."""
 _INT_FIELDS = ("epoch", "round", "partner")
 
 
@@ -252,12 +253,15 @@ class RunRecorder:
         """The rows seen but not written, as ``ROW_FIELDS`` columns."""
         start, stop = self._written, self._rows
         cols = {name: np.array(self._view.column(name)[start:stop]) for name in HISTORY_FIELDS}
-        energy = np.empty(stop - start)
+        # The game records the best route's energy over its sorties; rows restored from a checkpoint made
+        # before that column have nan there and get eq (1) for one flight, as they were written then.
+        energy = cols["best_energy_j"]
         bounds = [first for first, _, _ in self._sources[1:]] + [stop]
         for (first, scenario, uav), end in zip(self._sources, bounds):
             a, b = first - start, end - start
-            energy[a:b] = route_energy(scenario, uav, cols["best_tour_length"][a:b])
-        cols["best_energy_j"] = energy
+            old = np.isnan(energy[a:b])
+            if old.any():
+                energy[a:b][old] = route_energy(scenario, uav, cols["best_tour_length"][a:b][old])
         return cols
 
     def checkpoint(self) -> None:

@@ -19,6 +19,7 @@ from core.game.events import HISTORY_FIELDS, Stop, route_energy
 from core.game.game import StackelbergGame
 from core.model.params import GameParams, ScenarioParams
 from core.model.scenario import Scenario, generate_scenario
+from core.results import RouteResult
 from core.runs.checkpoint import load_checkpoint, restore_game
 from core.runs.recorder import (
     BEST,
@@ -99,9 +100,12 @@ def test_recorder_writes_the_run_folder(tmp_path):
     hist, expect = read_history(run), columns(game)
     for name in HISTORY_FIELDS:  # exact floats; nan (null in the file) where the game has nan
         np.testing.assert_array_equal(hist[name], expect[name])
-    np.testing.assert_allclose(
-        hist["best_energy_j"], route_energy(game.scenario, game.uav, expect["best_tour_length"])
-    )
+    # The best route's energy over its sorties: eq (1) while it fits one battery, more when it is split.
+    one_flight = route_energy(game.scenario, game.uav, expect["best_tour_length"])
+    fits = one_flight <= game.uav.usable_energy_j
+    assert fits[-1] and not fits.all()  # this game's first best routes need two sorties
+    np.testing.assert_allclose(hist["best_energy_j"][fits], one_flight[fits])
+    assert np.all(hist["best_energy_j"][~fits] > one_flight[~fits])
 
     best = json.loads((run / BEST).read_text())
     assert best["tour_length"] == result.tour_length and best["energy_j"] == result.energy_j
@@ -111,6 +115,32 @@ def test_recorder_writes_the_run_folder(tmp_path):
 
     restored = restore_game(load_checkpoint(run / CHECKPOINT))
     assert restored.done and restored.epoch == result.epochs and restored.best_length == result.tour_length
+
+
+def test_history_best_energy_is_the_split_energy_the_game_optimises(tmp_path):
+    """With a battery the route does not fit, best_energy_j is the sorties' energy, as in the result."""
+    from core.model.params import UavParams
+
+    scenario = tiny_scenario()
+    params = GameParams(
+        nop_epochs=80, rounds=1, chp_max_epochs=20, chp_patience=5, tolerance=0.01, nop_parallel_tours=8
+    )
+    one = float(
+        route_energy(scenario, UavParams(), scenario.tour_length(scenario.central_nodes, np.arange(8)))
+    )
+    uav = UavParams(battery_wh=0.4 * one / 3600 / 0.8)  # the usable battery: 40 % of a central-node tour
+    game = StackelbergGame(scenario, "gf-dueling", 5, uav=uav, game=params)
+    with RunRecorder.create(tmp_path, game, checkpoint_every=10_000) as recorder:
+        game.run()
+    result = RouteResult.from_game(game)
+    assert len(result.sorties) >= 2
+    hist = read_history(recorder.run_dir)
+    one_flight = route_energy(scenario, uav, hist["best_tour_length"])
+    assert hist["best_energy_j"][-1] == pytest.approx(result.energy_j, rel=1e-12)
+    assert np.all(hist["best_energy_j"] > one_flight)  # every best route needed sorties: more than eq (1)
+    np.testing.assert_array_equal(hist["best_energy_j"], columns(game)["best_energy_j"])
+    # Monotone: the game keeps its best by cost, which here is that energy.
+    assert np.all(np.diff(hist["best_energy_j"]) <= 1e-9)
 
 
 def test_history_rows_are_batched_not_written_per_epoch(tmp_path):
