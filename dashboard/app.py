@@ -31,6 +31,7 @@ from core.game.events import Command, Resume, SetFlightHeight, Snapshot
 from core.missions.exporters import render
 from core.missions.importers import import_sensors
 from core.model.params import GameParams, ScenarioParams, UavParams
+from core.model.radio import sink_candidates
 from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
 from core.results import RouteResult
 from core.runs.recorder import RunInfo, list_runs, resumable_run
@@ -120,7 +121,7 @@ class DashboardApp:
         self.view = ViewOptions()
         self.server = LocalViserServer(host=config.host, port=config.port, verbose=config.verbose)
         self.baseline = BaselineWorker(config.baseline_time_limit_s, seed=config.seed)
-        self.baseline.request(scenario)
+        self.baseline.request(scenario, config.game.radio_range_m)
         first = dataclasses.replace(self.settings, resume_from=config.resume_from)
         self.panel: ControlPanel | None = None
         self.trainer = TrainingThread(
@@ -188,7 +189,7 @@ class DashboardApp:
 
     def reset(self, autostart: bool = False) -> None:
         """A new game from the current settings (it waits for Start unless ``autostart``)."""
-        self.baseline.request(self.settings.scenario)
+        self.baseline.request(self.settings.scenario, self.settings.game.radio_range_m)
         self.trainer.reset(self.settings, autostart=autostart)
 
     def runs(self) -> list[RunInfo]:
@@ -211,7 +212,7 @@ class DashboardApp:
         """(Training thread) a resumed run's game was built: its settings are what Reset rebuilds now."""
         with self._lock:
             self.settings = settings
-        self.baseline.request(settings.scenario)
+        self.baseline.request(settings.scenario, settings.game.radio_range_m)
         panel = self.panel
         if panel is not None:
             try:
@@ -223,6 +224,30 @@ class DashboardApp:
         with self._lock:
             self.settings = dataclasses.replace(self.settings, **changes)
             return self.settings
+
+    def set_radio_range(self, radio_range_m: float | None) -> str:
+        """Hold every sink to a radio range (None: unlimited) and start a new game on the same scenario.
+
+        A range changes the CHP's action space (the sink candidates) and the central nodes, so the game in
+        progress cannot carry on honestly: a new game is built (and trains at once if this one was
+        training) and the central baseline is recomputed for the range. A range that leaves a cluster
+        without a candidate raises ValueError naming it, and nothing changes.
+        """
+        game = dataclasses.replace(self.settings.game, radio_range_m=radio_range_m)  # validates the number
+        scenario = self.settings.scenario
+        candidates = sink_candidates(scenario, radio_range_m)
+        if candidates.uncovered:
+            raise ValueError(f"radio_range_m: {candidates.message(scenario)}")
+        snap = self.trainer.latest
+        training = snap is not None and not snap.paused and not snap.done
+        self.update_settings(game=game)
+        self.reset(autostart=training)
+        n = int(candidates.mask.sum())
+        what = "no range" if radio_range_m is None else f"{radio_range_m:g} m"
+        return (
+            f"Radio range {what}: {n} of {scenario.num_sensors} nodes are sink candidates; "
+            "a new game started."
+        )
 
     def set_flight_height(self, height_m: float) -> None:
         with self._lock:
@@ -321,7 +346,11 @@ class DashboardApp:
             try:
                 snap = self.trainer.latest
                 view = self.view
-                baseline = self.baseline.result(snap.scenario) if snap is not None else None
+                baseline = (
+                    self.baseline.result(snap.scenario, snap.params.radio_range_m)
+                    if snap is not None
+                    else None
+                )
                 state = training_state(snap, self.trainer.build_error)
                 if state != drawn.get("state"):  # Pause / Resume / the end: shown now, not at the next tick
                     drawn["state"] = state
@@ -345,8 +374,13 @@ class DashboardApp:
                 if now - last["status"] >= 1.0 / cfg.status_hz:
                     last["status"] = now
                     self.panel.refresh_status(snap, self.trainer.build_error)
-                    error = self.baseline.error(snap.scenario) if snap is not None else None
+                    error = (
+                        self.baseline.error(snap.scenario, snap.params.radio_range_m)
+                        if snap is not None
+                        else None
+                    )
                     self.panel.refresh_comparison(snap, baseline, error)
+                    self.panel.refresh_sorties(snap)
                 if cfg.runs_root is not None and now - last["runs"] >= 1.0 / cfg.runs_hz:
                     last["runs"] = now
                     self.panel.refresh_runs(self.runs())

@@ -4,7 +4,9 @@ This is what the paper compares against (section 5.1): the sink of each cluster 
 only the visiting order is optimised, by PyVRP finished with the 2-opt/Or-opt descent
 (``core.game.reference.reference_for_central``). It is solved once per deployment, in a background thread.
 Its *length* does not depend on the UAV or the flight height, so the dashboard recomputes its energy from
-the current parameters at every redraw.
+the current parameters at every redraw. Under a radio range the "central node" of a cluster is its sink
+candidate nearest the centroid (``core.game.objective.central_candidates``, Model note 21), so both routes
+compared keep to the same range; a new range is a new baseline.
 """
 
 from __future__ import annotations
@@ -15,7 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.game.reference import reference_for_central
+from core.game.objective import central_candidates
+from core.game.reference import solve_reference
+from core.model.radio import sink_candidates
 from core.model.scenario import Scenario
 
 
@@ -38,11 +42,22 @@ class CentralBaseline:
     wall_s: float
 
 
-def central_baseline(scenario: Scenario, time_limit_s: float = 3.0, seed: int = 0) -> CentralBaseline:
-    """The central-sink tour: PyVRP's, polished by the 2-opt/Or-opt descent with the sinks fixed."""
+def central_baseline(
+    scenario: Scenario, time_limit_s: float = 3.0, seed: int = 0, radio_range_m: float | None = None
+) -> CentralBaseline:
+    """The central-sink tour: PyVRP's, polished by the 2-opt/Or-opt descent with the sinks fixed.
+
+    With ``radio_range_m`` each cluster's central node is its candidate nearest the centroid (the central
+    node itself when it reaches every member); a range that leaves a cluster without one raises ValueError.
+    """
     start = time.perf_counter()
     heads = scenario.central_nodes.copy()
-    result = reference_for_central(scenario, time_limit_s=time_limit_s, seed=seed)
+    if radio_range_m is not None:
+        candidates = sink_candidates(scenario, radio_range_m)
+        if candidates.uncovered:
+            raise ValueError(candidates.message(scenario))
+        heads = central_candidates(scenario, candidates.mask)
+    result = solve_reference(scenario, heads_allowed=heads, time_limit_s=time_limit_s, seed=seed)
     order = np.asarray(result.order, dtype=np.int64)
     return CentralBaseline(
         heads=heads,
@@ -71,14 +86,18 @@ class BaselineWorker:
         self._thread: threading.Thread | None = None
 
     @staticmethod
-    def key(scenario: Scenario) -> object:
-        """The deployment a baseline belongs to: the positions array (shared across flight heights)."""
-        return scenario.positions
+    def key(scenario: Scenario, radio_range_m: float | None = None) -> tuple[object, float | None]:
+        """The deployment a baseline belongs to: the positions array (shared across flight heights), and
+        the radio range its central nodes keep to."""
+        return (scenario.positions, radio_range_m)
 
-    def request(self, scenario: Scenario) -> None:
-        key = self.key(scenario)
+    def _is(self, key: tuple[object, float | None]) -> bool:
+        return self._key is not None and self._key[0] is key[0] and self._key[1] == key[1]
+
+    def request(self, scenario: Scenario, radio_range_m: float | None = None) -> None:
+        key = self.key(scenario, radio_range_m)
         with self._lock:
-            if self._key is key:
+            if self._is(key):
                 return
             self._key, self._result, self._error = key, None, None
         thread = threading.Thread(
@@ -87,22 +106,22 @@ class BaselineWorker:
         self._thread = thread
         thread.start()
 
-    def _compute(self, scenario: Scenario, key: object) -> None:
+    def _compute(self, scenario: Scenario, key: tuple[object, float | None]) -> None:
         try:
-            result, error = central_baseline(scenario, self.time_limit_s, self.seed), None
+            result, error = central_baseline(scenario, self.time_limit_s, self.seed, key[1]), None
         except Exception as e:  # shown in the GUI; the dashboard keeps running
             result, error = None, f"{type(e).__name__}: {e}"
         with self._lock:
             if self._key is key:
                 self._result, self._error = result, error
 
-    def result(self, scenario: Scenario) -> CentralBaseline | None:
+    def result(self, scenario: Scenario, radio_range_m: float | None = None) -> CentralBaseline | None:
         with self._lock:
-            return self._result if self._key is self.key(scenario) else None
+            return self._result if self._is(self.key(scenario, radio_range_m)) else None
 
-    def error(self, scenario: Scenario) -> str | None:
+    def error(self, scenario: Scenario, radio_range_m: float | None = None) -> str | None:
         with self._lock:
-            return self._error if self._key is self.key(scenario) else None
+            return self._error if self._is(self.key(scenario, radio_range_m)) else None
 
     def wait(self, timeout: float | None = None) -> bool:
         """Block until the current computation ends; True if it did within ``timeout``."""

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.model.scenario import Scenario
+from core.model.sorties import SortiePlan
 
 # Tableau-20 without its greys: clear on a light ground, distinct for neighbouring cluster indices.
 _BASE_PALETTE = np.array(
@@ -335,6 +336,47 @@ def route_points(
         ground = frame.lift(base, 0.0)
         return np.vstack([ground, top, ground]).astype(np.float32)
     return frame.lift(np.vstack([sinks, sinks[:1]]), h)
+
+
+SORTIE_COLORS: tuple[tuple[str, tuple[int, int, int]], ...] = (
+    ("blue", (20, 90, 210)),
+    ("orange", (235, 120, 0)),
+    ("green", (0, 150, 60)),
+    ("purple", (140, 60, 190)),
+    ("teal", (0, 150, 160)),
+    ("brown", (140, 80, 30)),
+    ("pink", (220, 60, 160)),
+    ("olive", (120, 130, 0)),
+)
+"""Sortie i is drawn in ``SORTIE_COLORS[i % 8]`` (one sortie: the first, the route's usual blue); the
+names are what the sortie list says."""
+
+
+def sortie_color(index: int) -> tuple[str, tuple[int, int, int]]:
+    return SORTIE_COLORS[index % len(SORTIE_COLORS)]
+
+
+def sortie_route(
+    scenario: Scenario, heads: np.ndarray, order: np.ndarray, plan: SortiePlan, frame: SceneFrame
+) -> tuple[np.ndarray, np.ndarray]:
+    """The route flown as ``plan``'s sorties, one after the other: (P, 3) float32 polyline points and the
+    (P - 1, 2, 3) uint8 colour of each of its segments (sortie i's in ``sortie_color(i)``).
+
+    Each sortie is ``route_points`` of its stretch of the order (base, climb, its sinks, back, descend);
+    a scenario without a base has one sortie, the closed cycle.
+    """
+    order = np.asarray(order, dtype=np.int64)
+    if not scenario.has_base or len(plan.sorties) <= 1:
+        points = route_points(scenario, heads, order, frame)
+        return points, np.broadcast_to(np.uint8(sortie_color(0)[1]), (len(points) - 1, 2, 3)).copy()
+    parts, colors = [], []
+    for i, sortie in enumerate(plan.sorties):
+        pts = route_points(scenario, heads, order[sortie.start : sortie.stop], frame)
+        if parts:  # the previous sortie ended on the ground at the base, where this one starts
+            pts = pts[1:]
+        parts.append(pts)
+        colors.append(np.broadcast_to(np.uint8(sortie_color(i)[1]), (len(pts) - (0 if i else 1), 2, 3)))
+    return np.vstack(parts).astype(np.float32), np.concatenate(colors).astype(np.uint8)
 
 
 def polyline_segments(points: np.ndarray) -> np.ndarray:

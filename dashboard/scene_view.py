@@ -21,6 +21,7 @@ import viser
 
 from core.game.events import Snapshot
 from core.model.scenario import Scenario
+from core.model.sorties import split_route
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
 
@@ -356,16 +357,27 @@ class SceneView:
             if options.route == "best"
             else (snapshot.heads, snapshot.order)
         )
-        key = (heads.tobytes(), order.tobytes(), scenario.flight_height_m, options.route)
+        fleet = (snapshot.uav, snapshot.params.uavs, snapshot.params.objective)
+        key = (heads.tobytes(), order.tobytes(), scenario.flight_height_m, options.route, fleet)
         if key != self._route_key:
             self._route_key = key
-            points = sb.route_points(scenario, heads, order, frame)
+            # Drawn as its sorties, each in its own colour (one sortie: the usual blue).
+            plan = split_route(
+                scenario,
+                heads,
+                order,
+                snapshot.uav,
+                uavs=snapshot.params.uavs,
+                objective=snapshot.params.objective,
+            )
+            points, colors = sb.sortie_route(scenario, heads, order, plan, frame)
             old_length = self._route_length
             self._route_points = points
             self._route_length = sb.polyline_length(points)
             if old_length > 0:  # keep the UAV at the same fraction of its round
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
             self.route.points = sb.polyline_segments(points)
+            self.route.colors = colors
             self.drops.points = sb.drop_segments(scenario, heads, frame)
             sinks = frame.lift(sb.layout_positions(scenario)[heads], 0.0) + np.float32(
                 [0, 0, self._sink_lift]

@@ -346,7 +346,7 @@ class TabView:
             self.picked = None
         else:
             s = snap.scenario
-            baseline = self.app.baseline.result(s)
+            baseline = self.app.baseline.result(s, snap.params.radio_range_m)
             more = (baseline.order,) if baseline is not None else ()
             try:
                 self.picked = route_for_sinks(

@@ -257,6 +257,14 @@ class SetFlightHeight:
     height_m: float
 
 
+@dataclass(frozen=True)
+class SetSensorWeight:
+    """Weigh the sensors' energy per round in a route's cost by W >= 0 from now on (``--sensor-weight``):
+    the CHP's rewards (replayed ones too), the exact best sinks and the kept routes are re-priced."""
+
+    weight: float
+
+
 Command = (
     Pause
     | Resume
@@ -267,4 +275,5 @@ Command = (
     | SetAgentParam
     | SetUavParams
     | SetFlightHeight
+    | SetSensorWeight
 )

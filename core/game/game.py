@@ -16,6 +16,7 @@ command that is applied before the next epoch; ``run()`` loops until done, honou
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import queue
 import time
 from collections.abc import Callable
@@ -43,6 +44,7 @@ from core.game.events import (
     SetEpsilonGrowth,
     SetFlightHeight,
     SetLearningRate,
+    SetSensorWeight,
     SetUavParams,
     Snapshot,
     StepRound,
@@ -168,7 +170,7 @@ class StackelbergGame:
                     env, self.nop_params, self.eps_nop, self.rng, self.params.double_q
                 )
         self.history = History()
-        self._best_energy: tuple[object, float] = (None, float("nan"))
+        self._best_energy: dict[str, object] = {}  # a cache (key -> energy), not state: never checkpointed
         self.best_heads, self.best_order = self.heads.copy(), self.order.copy()
         self.best_length = scenario.tour_length(self.heads, self.order)
         self.best_cost = self.objective.cost(self.heads, self.order, self.best_length)
@@ -607,10 +609,10 @@ class StackelbergGame:
     def _best_energy_j(self) -> float:
         """The best route's UAV energy over its sorties (``RouteObjective.uav_energy``), cached per route."""
         key = (self.objective, self.best_length, self.best_heads.tobytes(), self.best_order.tobytes())
-        if self._best_energy[0] != key:
+        if self._best_energy.get("key") != key:
             energy = self.objective.uav_energy(self.best_heads, self.best_order, self.best_length)
-            self._best_energy = (key, float(energy))
-        return self._best_energy[1]
+            self._best_energy = {"key": key, "energy_j": float(energy)}
+        return self._best_energy["energy_j"]
 
     def _wall_now(self) -> float:
         return time.perf_counter() - self._t0 if self._t0 is not None else self._wall
@@ -680,6 +682,11 @@ class StackelbergGame:
             self._reprice()
             if self.attention:
                 self.nop.set_scenario(self.scenario)
+        elif isinstance(cmd, SetSensorWeight):
+            self.params = dataclasses.replace(self.params, sensor_weight=cmd.weight)  # validates
+            self._reprice()
+            if self.chp is not None:
+                self.chp.node_cost_m = self.objective.node_cost_m
         else:
             raise ValueError(f"unknown command {cmd!r}")
 

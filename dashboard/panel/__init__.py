@@ -89,9 +89,14 @@ class ControlPanel:
         self.uav.sync_height(height_m)
 
     def show_settings(self, settings: GameSettings) -> None:
-        """Show a game's run settings (a resumed run brings its own) in the Run and Learning tabs."""
+        """Show a game's run settings (a resumed run brings its own) in the Run and Learning tabs and the
+        trade-off fields of the Limbic vs central tab."""
         self.run.show_settings(settings)
         self.learning.show_agents()
+        self.results.show_game_params(settings.game.radio_range_m, settings.game.sensor_weight)
+
+    def refresh_sorties(self, snapshot: Snapshot | None) -> None:
+        self.mission.refresh(snapshot)
 
 
 __all__ = ["ControlPanel", "Controller", "PanelConfig"]

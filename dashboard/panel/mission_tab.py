@@ -1,9 +1,13 @@
-"""The Mission tab: export the best route as GeoJSON, waypoint CSV or a QGroundControl plan."""
+"""The Mission tab: the best route's sorties, and its export as GeoJSON, waypoint CSV or a QGroundControl
+plan."""
 
 from __future__ import annotations
 
 import viser
 
+from core.game.events import Snapshot
+from core.results import RouteResult
+from dashboard.ledger_texts import sorties_markdown
 from dashboard.panel.controller import Controller
 from dashboard.panel.widgets import Feedback
 
@@ -13,6 +17,9 @@ class MissionTab:
         self, gui: viser.GuiApi, server: viser.ViserServer, app: Controller, feedback: Feedback
     ) -> None:
         self.server, self.app, self.feedback = server, app, feedback
+        self.sorties: viser.GuiMarkdownHandle = gui.add_markdown("**Best route:** none yet")
+        """The best route's sorties, in the colours the scene draws them (``refresh``)."""
+        self._sorties_key: tuple | None = None
         self.export_format: viser.GuiDropdownHandle[str] = gui.add_dropdown(
             "Export format", ("geojson", "csv", "plan")
         )
@@ -25,6 +32,18 @@ class MissionTab:
             "geo-referenced one (sensors loaded with lat/lon)."
         )
         self.message: viser.GuiMarkdownHandle = gui.add_markdown("")
+
+    def refresh(self, snap: Snapshot | None) -> None:
+        """List the best route's sorties (as the result and the exports have them) when it changed."""
+        if snap is None:
+            return
+        key = (snap.best_heads.tobytes(), snap.best_order.tobytes(), snap.uav, snap.params, snap.scenario)
+        if key == self._sorties_key:
+            return
+        self._sorties_key = key
+        text = sorties_markdown(RouteResult.from_snapshot(snap))
+        if text != self.sorties.content:
+            self.sorties.content = text
 
     def _on_export(self, event: viser.GuiEvent) -> None:
         try:

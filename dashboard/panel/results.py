@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import viser
 
-from core.game.events import Snapshot
+from core.game.events import SetSensorWeight, Snapshot
+from core.game.ledger import Ledger, ledger
 from dashboard.baseline import CentralBaseline
 from dashboard.charts import energy_figure, utility_figure
+from dashboard.ledger_texts import ledger_markdown
 from dashboard.panel.controller import Controller
+from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.view_tab import ViewTab
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import comparison_markdown
@@ -31,6 +36,31 @@ class ResultsPanels:
         """Each browser tab adds its own scene choice (game / central / both) and downloads to it."""
         with self.comparison_tab:
             self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")
+            self.ledger: viser.GuiMarkdownHandle = gui.add_markdown(ledger_markdown(None))
+            self.trade_off = FieldGroup(feedback)
+            game = app.settings.game
+            self.radio_range: TypedField[float] = self.trade_off.add(
+                gui,
+                "radio_range_m",
+                "Radio range (m, 0 = none)",
+                float(game.radio_range_m or 0.0),
+                self._apply_radio_range,
+                hint="Only a node that reaches every member of its cluster may be its sink. "
+                "A new range starts a new game (it changes the CHP's choices).",
+            )
+            self.sensor_weight: TypedField[float] = self.trade_off.add(
+                gui,
+                "sensor_weight",
+                "Sensor weight W",
+                float(game.sensor_weight),
+                self._apply_sensor_weight,
+                hint="W x the sensors' energy per round is added to a route's cost (0: the paper). "
+                "Applies to the running game.",
+            )
+            self.trade_off.add_lines(gui)
+        self._ledger_key: tuple | None = None
+        self.book: Ledger | None = None
+        """The ledger shown (``core.game.ledger``), recomputed when the route, UAV or parameters change."""
         self.results_panel.dock_below(gui.main_panel)
         self.energy_panel: viser.PanelHandle = gui.add_panel()
         with self.energy_panel.add_tab("Energy per epoch", viser.Icon.CHART_LINE):
@@ -47,6 +77,45 @@ class ResultsPanels:
         text = comparison_markdown(snapshot, baseline, baseline_error)
         if text != self.comparison.content:
             self.comparison.content = text
+        text = ledger_markdown(self._ledger(snapshot, baseline), baseline_error or "computing…")
+        if text != self.ledger.content:
+            self.ledger.content = text
+
+    def _ledger(self, snap: Snapshot | None, baseline: CentralBaseline | None) -> Ledger | None:
+        if snap is None or baseline is None:
+            return None
+        key = (
+            snap.best_heads.tobytes(),
+            snap.best_order.tobytes(),
+            snap.uav,
+            snap.params,
+            snap.scenario.flight_height_m,
+            id(baseline),
+        )
+        if key != self._ledger_key:
+            self._ledger_key = key
+            self.book = ledger(
+                snap.scenario,
+                snap.uav,
+                snap.params,
+                (snap.best_heads, snap.best_order),
+                (baseline.heads, baseline.order),
+            )
+        return self.book
+
+    def _apply_radio_range(self, value: float) -> str:
+        return self.app.set_radio_range(None if value == 0 else float(value))
+
+    def _apply_sensor_weight(self, value: float) -> str:
+        game = dataclasses.replace(self.app.settings.game, sensor_weight=float(value))  # validates; names it
+        self.app.update_settings(game=game)
+        self.app.post(SetSensorWeight(float(value)))
+        return f"Sensor weight W = {value:g} applied to the running game: its routes are re-priced."
+
+    def show_game_params(self, radio_range_m: float | None, sensor_weight: float) -> None:
+        """Show the settings in force (a resumed run brings its own)."""
+        self.radio_range.show(float(radio_range_m or 0.0))
+        self.sensor_weight.show(float(sensor_weight))
 
     def refresh_charts(self, snapshot: Snapshot | None, baseline_energy_j: float | None) -> None:
         self.energy_chart.figure = energy_figure(snapshot, baseline_energy_j)

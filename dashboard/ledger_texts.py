@@ -1,0 +1,75 @@
+"""Pure texts of the sensors' ledger and of the sorties (no viser): the panels show what these return.
+
+``ledger_markdown`` puts the UAV's and the sensors' side of limbic vs central next to each other (the
+numbers are ``core.game.ledger``'s); ``sorties_markdown`` lists the best route's sorties as the result and
+the exports have them, each named by the colour the scene draws it in (``dashboard.scene.sortie_color``).
+"""
+
+from __future__ import annotations
+
+from core.game.ledger import Ledger
+from core.results import RouteResult
+from dashboard.scene import sortie_color
+from dashboard.texts import format_energy
+
+
+def _signed_energy(j: float) -> str:
+    return ("+" if j > 0 else "−" if j < 0 else "±") + format_energy(abs(j))
+
+
+def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
+    """The two ledgers side by side: UAV energy, sensors' energy per round, lifetime, reach."""
+    if book is None:
+        return f"**Both ledgers:** {waiting}"
+    g, c = book.game, book.central
+    rng = "none (the paper)" if book.radio_range_m is None else f"{book.radio_range_m:g} m"
+    saved = book.uav_saved_j
+    added = book.sensor_added_j
+    life = book.lifetime_change_rounds
+    return "\n".join(
+        [
+            f"**Both ledgers** (radio range {rng}, sensor weight W = {book.sensor_weight:g})",
+            "",
+            "| | Central | Game (limbic) | Game − central |",
+            "|:--|--:|--:|--:|",
+            f"| UAV energy | {format_energy(c.uav_j)} | {format_energy(g.uav_j)} | "
+            f"**{_signed_energy(-saved)}** ({-book.uav_saved_percent:+.1f} %) |",
+            f"| Sorties | {c.sorties} | {g.sorties} | |",
+            f"| Sensors per round | {format_energy(c.sensor_j)} | {format_energy(g.sensor_j)} | "
+            f"**{_signed_energy(added)}** ({book.sensor_added_percent:+.1f} %) |",
+            f"| Network lifetime | {c.lifetime_rounds:,} rounds | {g.lifetime_rounds:,} rounds | "
+            f"**{life:+,} rounds** |",
+            f"| Farthest member to its sink | {c.reach_m:,.0f} m | {g.reach_m:,.0f} m | |",
+            "",
+            f"The game's sinks save the UAV {format_energy(saved)} per flight"
+            if saved >= 0
+            else f"The game's sinks cost the UAV {format_energy(-saved)} more per flight",
+            f"and {'cost' if added >= 0 else 'save'} the sensors {format_energy(abs(added))} per round; "
+            f"lifetime {life:+,} rounds (first sensor empty, 27 kJ each).",
+        ]
+    )
+
+
+def sorties_markdown(result: RouteResult) -> str:
+    """The best route's sorties: colour, UAV, sinks, length, energy and battery used."""
+    uav = result.uav
+    n = len(result.sorties)
+    head = (
+        f"**Best route: {n} sort{'ie' if n == 1 else 'ies'}** "
+        f"({uav.battery_wh:g} Wh battery, {100 - uav.reserve_percent:g} % usable"
+        + (f", {result.uavs} UAVs, {result.objective}" if result.uavs > 1 else "")
+        + ")"
+    )
+    rows = ["| # | colour | UAV | sinks | length | energy | battery |", "|--:|:--|--:|--:|--:|--:|--:|"]
+    for i, s in enumerate(result.sorties):
+        over = " ⚠" if s.energy_j > uav.usable_energy_j else ""
+        rows.append(
+            f"| {i + 1} | {sortie_color(i)[0]} | {s.uav + 1} | {len(s.tour)} | {s.length_m / 1000:,.2f} km "
+            f"| {format_energy(s.energy_j)} | {100 * s.battery_used:.0f} %{over} |"
+        )
+    tail = (
+        "Every sortie fits the usable battery."
+        if result.feasible
+        else "⚠ A sortie needs more than the usable battery (a sink out of reach): export refuses it."
+    )
+    return "\n".join([head, "", *rows, "", f"Total {format_energy(result.energy_j)}. {tail}"])
