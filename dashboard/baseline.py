@@ -68,6 +68,15 @@ def central_baseline(
     )
 
 
+def baseline_energy_j(snapshot, baseline: CentralBaseline) -> float:
+    """The central-sink route's UAV energy under the snapshot's UAV, battery and fleet, over its sorties
+    (``RouteObjective.uav_energy``: eq (1) while one flight fits one battery), as the game's is priced."""
+    from core.game.objective import RouteObjective
+
+    objective = RouteObjective(snapshot.scenario, snapshot.uav, snapshot.params)
+    return float(objective.uav_energy(baseline.heads, baseline.order, baseline.tour_length))
+
+
 class BaselineWorker:
     """Computes the central-sink baseline of one deployment at a time in a background thread.
 

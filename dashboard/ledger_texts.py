@@ -33,19 +33,22 @@ def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
             "| | Central | Game (limbic) | Game − central |",
             "|:--|--:|--:|--:|",
             f"| UAV energy | {format_energy(c.uav_j)} | {format_energy(g.uav_j)} | "
-            f"**{_signed_energy(-saved)}** ({-book.uav_saved_percent:+.1f} %) |",
+            f"**{_signed_energy(-saved)}** |",
             f"| Sorties | {c.sorties} | {g.sorties} | |",
             f"| Sensors per round | {format_energy(c.sensor_j)} | {format_energy(g.sensor_j)} | "
-            f"**{_signed_energy(added)}** ({book.sensor_added_percent:+.1f} %) |",
-            f"| Network lifetime | {c.lifetime_rounds:,} rounds | {g.lifetime_rounds:,} rounds | "
-            f"**{life:+,} rounds** |",
-            f"| Farthest member to its sink | {c.reach_m:,.0f} m | {g.reach_m:,.0f} m | |",
+            f"**{_signed_energy(added)}** |",
+            f"| Lifetime (rounds) | {c.lifetime_rounds:,} | {g.lifetime_rounds:,} | **{life:+,}** |",
+            f"| Farthest member (m) | {c.reach_m:,.0f} | {g.reach_m:,.0f} | |",
             "",
-            f"The game's sinks save the UAV {format_energy(saved)} per flight"
-            if saved >= 0
-            else f"The game's sinks cost the UAV {format_energy(-saved)} more per flight",
-            f"and {'cost' if added >= 0 else 'save'} the sensors {format_energy(abs(added))} per round; "
-            f"lifetime {life:+,} rounds (first sensor empty, 27 kJ each).",
+            (
+                f"The game's sinks save the UAV {format_energy(saved)} ({book.uav_saved_percent:.1f} %)"
+                if saved >= 0
+                else f"The game's sinks cost the UAV {format_energy(-saved)} more "
+                f"({-book.uav_saved_percent:.1f} %)"
+            )
+            + f" and {'cost' if added >= 0 else 'save'} the sensors {format_energy(abs(added))} per round "
+            f"({abs(book.sensor_added_percent):.0f} %); the network lives {life:+,} rounds "
+            "(until the first sensor's 27 kJ are spent).",
         ]
     )
 

@@ -13,7 +13,7 @@ from core.algorithms import ALGORITHM_LABELS
 from core.game.events import Snapshot
 from core.model.energy import energy_conserving_percent
 from core.runs.recorder import RunInfo
-from dashboard.baseline import CentralBaseline
+from dashboard.baseline import CentralBaseline, baseline_energy_j
 from dashboard.scene import sink_offsets_m
 
 PAPER_LEARNING_RATES = (0.01, 0.004, 0.002, 0.001, 0.0004, 0.00004)
@@ -116,7 +116,7 @@ def comparison_markdown(
         saving = "–"
         central_len = "–"
     else:
-        central_j = float(s.energy(baseline.tour_length))
+        central_j = baseline_energy_j(s, baseline)  # over its sorties, as the game's
         central = format_energy(central_j)
         central_len = format_length(baseline.tour_length, metric)
         saving = f"**{energy_conserving_percent(central_j, game_j):+.2f} %**"

@@ -35,7 +35,6 @@ class ResultsPanels:
         )
         """Each browser tab adds its own scene choice (game / central / both) and downloads to it."""
         with self.comparison_tab:
-            self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")
             self.ledger: viser.GuiMarkdownHandle = gui.add_markdown(ledger_markdown(None))
             self.trade_off = FieldGroup(feedback)
             game = app.settings.game
@@ -58,6 +57,7 @@ class ResultsPanels:
                 "Applies to the running game.",
             )
             self.trade_off.add_lines(gui)
+            self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")
         self._ledger_key: tuple | None = None
         self.book: Ledger | None = None
         """The ledger shown (``core.game.ledger``), recomputed when the route, UAV or parameters change."""

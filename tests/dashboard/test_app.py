@@ -124,8 +124,15 @@ def test_scene_has_the_stable_nodes(app):
     assert s.baseline_route.name == "/baseline/route" and s.central.name == "/wsn/central"
 
 
+def one_battery_flies_it(app) -> None:
+    """A battery that flies every route of the small scenario in one sortie (the early, random routes need
+    two with the default one, and are then drawn as two loops: test_trade_off)."""
+    typed(app.panel.uav.fields["battery_wh"], "10000")
+    wait_for(lambda: app.latest.uav.battery_wh == 10000.0 and app.frames > 3)
+
+
 def test_route_points_change_after_a_few_training_steps(app):
-    wait_for(lambda: app.frames > 3)
+    one_battery_flies_it(app)
     before = np.array(app.scene.route.points, copy=True)
     app.start()
     wait_for(lambda: not np.array_equal(np.asarray(app.scene.route.points), before) and app.latest.epoch >= 5)
@@ -134,6 +141,7 @@ def test_route_points_change_after_a_few_training_steps(app):
 
 
 def test_flight_height_moves_the_route(app):
+    one_battery_flies_it(app)
     frame = app.scene.frame
     typed(app.panel.uav.height, "250.0")
     wait_for(lambda: app.latest.scenario.flight_height_m == 250.0)

@@ -37,7 +37,7 @@ def test_radio_range_starts_a_new_game_held_to_the_range(app):
     base = wait_for(lambda: app.baseline.result(scenario, r), timeout=30)
     assert mask[base.heads].all()  # the central nodes keep to the range too
     text = wait_for(lambda: f"radio range {r:g} m" in results.ledger.content and results.ledger.content)
-    assert "Network lifetime" in text and "Sensors per round" in text
+    assert "Lifetime (rounds)" in text and "Sensors per round" in text
 
 
 def test_a_bad_radio_range_is_refused_and_changes_nothing(app):
@@ -73,7 +73,8 @@ def test_the_ledger_shows_core_ledger_numbers(app):
     )
     text = wait_for(lambda: "Both ledgers** (" in results.ledger.content and results.ledger.content)
     assert format_energy(book.game.sensor_j) in text and format_energy(book.central.sensor_j) in text
-    assert f"{book.lifetime_change_rounds:+,} rounds" in text
+    assert f"**{book.lifetime_change_rounds:+,}**" in text
+    assert f"the network lives {book.lifetime_change_rounds:+,} rounds" in text
     assert format_energy(book.game.uav_j) in text and format_energy(book.central.uav_j) in text
 
 
