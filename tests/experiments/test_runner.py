@@ -174,10 +174,14 @@ def test_an_interrupted_sequential_sweep_resumes_with_exactly_the_missing_jobs(t
 
 
 def marker_execute(spec: JobSpec) -> dict:
-    """Runs in a pool worker: leaves one marker file per execution, takes a moment like a real job."""
+    """Runs in a pool worker: leaves one marker file per execution, takes a moment like a real job.
+
+    With ``EXPERIMENT_TEST_SLOW`` set, jobs after the first two take 5 s: an interruption after two results
+    then always finds jobs still running or queued, however loaded the machine (the pool keeps feeding its
+    workers while the parent's main thread waits for a time slice)."""
     folder = Path(os.environ["EXPERIMENT_TEST_MARKERS"])
     (folder / f"{spec.key}.{uuid.uuid4().hex}").touch()
-    time.sleep(0.3)
+    time.sleep(5.0 if spec.seed >= 2 and os.environ.get("EXPERIMENT_TEST_SLOW") else 0.3)
     return fake_result(spec)
 
 
@@ -190,9 +194,11 @@ def test_an_interrupted_pool_sweep_resumes_with_exactly_the_missing_jobs(tmp_pat
     markers = tmp_path / "markers"
     markers.mkdir()
     monkeypatch.setenv("EXPERIMENT_TEST_MARKERS", str(markers))
+    monkeypatch.setenv("EXPERIMENT_TEST_SLOW", "1")
     out = tmp_path / "out"
     with pytest.raises(Interrupt):
         run_sweep(jobs, out, execute=marker_execute, workers=2, on_result=interrupt_after(2), progress=False)
+    monkeypatch.delenv("EXPERIMENT_TEST_SLOW")
     stored = ResultStore(out).split(jobs)[0]
     assert len(stored) == 2  # the jobs running at the interruption were ended and not stored
     assert len(executions(markers)) < len(jobs)
