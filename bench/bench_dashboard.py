@@ -1,9 +1,10 @@
 """Benchmark the dashboard: training speed with a browser attached, GUI-to-training latency, memory over time.
 
     python bench/bench_dashboard.py                    # paper scenario, 600 epochs, 3 minutes of memory
-    samples
+    samples, then the clicks at 20 and 100 clusters
     python bench/bench_dashboard.py --minutes 10 --epochs 1000
     python bench/bench_dashboard.py --no-browser       # the server's own overhead, no Chromium
+    python bench/bench_dashboard.py --part clicks --clusters 20 100 --repeats 7   # section 2b alone
 
 Three figures, printed (no assertions; the pass/fail checks live in tests/):
 
@@ -13,8 +14,10 @@ Three figures, printed (no assertions; the pass/fail checks live in tests/):
    (same seed), so the ratio is the dashboard's cost. Chromium's and the server's CPU use are shown beside.
 2. Latency: a click on Pause (and Resume) in the browser, and an LR_NOP change, until the training thread
    has applied it (the game published a snapshot with the new state), and until training actually stopped;
-   2b. a click on Pause until the page's status says "paused", and on a tab until it shows its controls,
-   timed in the page (click to DOM change and the next painted frame).
+   2b. in a 1440 x 900 page, training running, at each scale of ``--clusters``: a real mouse click (pointer
+   down and up) on Pause until the page's status says "paused" (Resume: "training"), and on each tab of the
+   control panel until that tab is selected and shows a text of its own; timed in the page from the
+   pointer-down event's timestamp until the text is visible and the next frame painted.
 3. Memory: the server process's resident set size sampled every 10 s for ``--minutes`` of training with the
    browser connected (a finished game is restarted), with its slope after a one-minute warm-up.
 
@@ -44,28 +47,74 @@ CHROMIUM_ARGS = [
 ]
 
 
-CLICK_UNTIL_SHOWN = """async ([kind, name, pattern]) => {
-  // Click a button or a tab by its text, then resolve with the ms until ``pattern`` is visible and painted.
+WATCH_CLICK = """([pattern, scope, tab]) => {
+  // Arm a watch for the next pointer press anywhere in the page: window.__watch resolves with the ms from
+  // that press (its event timestamp: when the input reached the page) until a visible text node matches
+  // ``pattern`` (inside the element whose text starts with ``scope``, if given), with ``tab`` (if given)
+  // selected, and the next frame painted; -1 after 10 s. Returns false if it is shown already.
   const re = new RegExp(pattern);
-  const role = kind === "tab" ? '[role="tab"]' : "button";
-  const target = [...document.querySelectorAll(role)].find((e) => e.innerText.trim() === name);
-  if (!target) return -1;
-  const shown = () => [...document.querySelectorAll("p, label, button, span")].some(
-    (e) => e.offsetParent !== null && re.test(e.innerText));
-  return await new Promise((resolve) => {
-    const t0 = performance.now();
-    const done = () => requestAnimationFrame(() => resolve(performance.now() - t0));
-    const observer = new MutationObserver(() => { if (shown()) { observer.disconnect(); done(); } });
+  const visible = (e) => e && e.isConnected && e.getClientRects().length > 0;
+  const shown = () => {
+    if (tab) {
+      const t = [...document.querySelectorAll('[role="tab"]')].find((e) => e.innerText.trim() === tab);
+      if (!t || t.getAttribute("aria-selected") !== "true") return false;
+    }
+    if (scope) {
+      const p = [...document.querySelectorAll("p")].find((e) => e.textContent.startsWith(scope));
+      return !!p && re.test(p.textContent) && visible(p);
+    }
+    const walk = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+    for (let n = walk.nextNode(); n; n = walk.nextNode()) {
+      if (re.test(n.textContent.trim()) && visible(n.parentElement)) return true;
+    }
+    return false;
+  };
+  if (shown()) return false;
+  window.__watch = new Promise((resolve) => {
+    let t0 = null;
+    const observer = new MutationObserver(() => check());
+    const timer = setTimeout(() => { observer.disconnect(); resolve(-1); }, 10000);
+    const check = () => {
+      if (t0 === null || !shown()) return;
+      observer.disconnect();
+      clearTimeout(timer);
+      // rAF runs just before the next paint; a message posted from it arrives after that paint.
+      requestAnimationFrame(() => {
+        const channel = new MessageChannel();
+        channel.port1.onmessage = () => resolve(performance.now() - t0);
+        channel.port2.postMessage(0);
+      });
+    };
+    window.addEventListener("pointerdown", (e) => { t0 = e.timeStamp; check(); },
+                            { capture: true, once: true });
     const what = { subtree: true, childList: true, characterData: true, attributes: true };
     observer.observe(document.body, what);
-    target.click();
-    setTimeout(() => { observer.disconnect(); resolve(-1); }, 10000);
   });
+  return true;
 }"""
-"""A click in the page and the time until the page shows its effect (DOM changed and a frame painted)."""
+"""Arm a click-to-shown watch in the page (then click with the real mouse and await ``window.__watch``)."""
 
-TAB_SHOWS = {"Learning": "^LR_NOP$", "UAV": "^Mass m \\(kg\\)$", "Scenario": "^Clusters K$", "Run": "^Start$"}
-"""What each tab shows first (a label or button of its own)."""
+CONTROL_TABS = {
+    "Run": "^Start$",
+    "Learning": "^CHP \\(cluster heads\\)$",
+    "UAV": "^Mass m \\(kg\\)$",
+    "Scenario": "^Clusters K$",
+    "Mission": "^Export format$",
+    "Runs": "^Resume selected$",
+    "View": "^Route drawn$",
+}
+"""The control panel's tabs and a text each shows first (a label, button or folder of its own)."""
+
+
+def click_until_shown(page, locator, pattern: str, scope: str = "", tab: str = "") -> float | None:
+    """A real mouse click on ``locator`` (pointer down and up, as a person clicks) and the ms until the page
+    shows ``pattern`` (see ``WATCH_CLICK``); None if it was shown before the click or never within 10 s."""
+    box = locator.bounding_box()
+    if box is None or not page.evaluate(WATCH_CLICK, [pattern, scope, tab]):
+        return None
+    page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    ms = page.evaluate("() => window.__watch")
+    return None if ms < 0 else float(ms)
 
 
 def rss_mb(pid: int | None = None) -> float:
@@ -118,6 +167,94 @@ def wait(predicate, timeout: float, interval: float = 0.002):
     return None
 
 
+def click_scenario(clusters: int):
+    """The paper's scenario (seed 0) for 20 clusters; otherwise what the Scenario tab's New scenario builds
+    with K clusters and 10 sensors each on the paper's 7 km x 2 km area (scenario seed 0)."""
+    import numpy as np
+
+    from core.model.params import ScenarioParams
+    from core.model.scenario import generate_scenario, paper_scenario
+
+    if clusters == 20:
+        return paper_scenario(0)
+    params = ScenarioParams(num_clusters=clusters, num_sensors=10 * clusters)
+    return generate_scenario(params, np.random.default_rng(0), name=f"generated-{clusters}x{10 * clusters}")
+
+
+def part_clicks(args, browser) -> None:
+    """2b. Click in the page -> shown on the page, for each scale in ``--clusters``, training running."""
+    from core.model.params import GameParams
+    from dashboard.app import DashboardApp, DashboardConfig
+
+    print("## 2b. Click in the page -> shown on the page (ms; real mouse click until the text is shown and")
+    print("the next frame painted; training running)\n")
+    for clusters in args.clusters:
+        scenario = click_scenario(clusters)
+        app = DashboardApp(
+            DashboardConfig(
+                port=0,
+                scenario=scenario,
+                algo=args.algo,
+                seed=args.seed,
+                game=GameParams(nop_epochs=100_000, rounds=50),
+                autostart=True,
+                scene_hz=args.fps,
+                uav_hz=args.fps,
+            )
+        )
+        page = browser.new_page(viewport={"width": 1440, "height": 900})
+        try:
+            app.trainer.wait_ready(120)
+            page.goto(app.url)
+            page.wait_for_function(
+                "() => window.__viserSceneTree && window.__viserSceneTree.getState()['/uav/model']",
+                timeout=120_000,
+            )
+            page.get_by_role("tab", name="Run", exact=True).wait_for(timeout=60_000)
+            time.sleep(5.0)  # the first charts and the comparison arrive
+            load = Path("/proc/loadavg").read_text().split()[:3]
+            shown: dict[str, list[float]] = {"Pause -> 'paused' in the status": []}
+            shown["Resume -> 'training' in the status"] = []
+            shown.update({f"tab switch to {tab}": [] for tab in CONTROL_TABS})
+            missed: list[str] = []
+
+            def tab(name: str):
+                return page.get_by_role("tab", name=name, exact=True).first
+
+            for _ in range(args.repeats):
+                for name, pattern in [*list(CONTROL_TABS.items())[1:], ("Run", CONTROL_TABS["Run"])]:
+                    time.sleep(0.4)
+                    ms = click_until_shown(page, tab(name), pattern, tab=name)
+                    (shown[f"tab switch to {name}"].append(ms) if ms is not None else missed.append(name))
+                wait(lambda: not app.latest.paused and app.latest.epoch > 0, 30)
+                time.sleep(0.5)
+                pause = page.get_by_role("button", name="Pause", exact=True)
+                ms = click_until_shown(page, pause, "paused", scope="State:")
+                shown["Pause -> 'paused' in the status"].append(ms) if ms is not None else missed.append(
+                    "Pause"
+                )
+                time.sleep(0.5)
+                resume = page.get_by_role("button", name="Resume", exact=True)
+                ms = click_until_shown(page, resume, "training", scope="State:")
+                shown["Resume -> 'training' in the status"].append(ms) if ms is not None else missed.append(
+                    "Resume"
+                )
+            print(
+                f"### {scenario.name}: {scenario.num_clusters} clusters, {scenario.num_sensors} sensors "
+                f"(load average before: {' '.join(load)}, after: "
+                f"{' '.join(Path('/proc/loadavg').read_text().split()[:3])}; epoch {app.latest.epoch})\n"
+            )
+            print("| click | median | max | samples |")
+            print("|---|---:|---:|---:|")
+            for name, values in shown.items():
+                if values:
+                    print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {len(values)} |")
+            print(f"\n({len(missed)} clicks not timed{': ' + ', '.join(missed) if missed else ''}.)\n")
+        finally:
+            page.close()
+            app.close()
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--epochs", type=int, default=600, help="epochs of the speed comparison")
@@ -132,6 +269,19 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--repeats", type=int, default=5, help="latency samples of each kind")
     parser.add_argument("--no-browser", action="store_true", help="measure the server alone")
+    parser.add_argument(
+        "--part",
+        choices=("all", "server", "clicks"),
+        default="all",
+        help="server: sections 1, 2 and 3 (paper scale); clicks: section 2b (click to shown, per scale)",
+    )
+    parser.add_argument(
+        "--clusters",
+        type=int,
+        nargs="+",
+        default=[20, 100],
+        help="scales of section 2b (20: the paper's scenario; K: a generated 7 km x 2 km one, 10 K sensors)",
+    )
     parser.add_argument(
         "--fps",
         type=float,
@@ -158,6 +308,14 @@ def main(argv: list[str] | None = None) -> None:
         f"scene {args.fps:g} fps"
     )
     print(f"load average at start: {Path('/proc/loadavg').read_text().split()[:3]}\n")
+    if args.part == "clicks" and use_browser:
+        from playwright.sync_api import sync_playwright
+
+        with sync_playwright() as playwright:
+            browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
+            part_clicks(args, browser)
+            browser.close()
+        return
 
     # ------------------------------------------------------------------ 1. speed
     headless = StackelbergGame(scenario, args.algo, args.seed, game=game_params)
@@ -305,38 +463,6 @@ def main(argv: list[str] | None = None) -> None:
             "in this core one more, finish.)\n"
         )
 
-        # ------------------------------------------------------------------ 2b. page responsiveness
-        if page is not None:
-            print("## 2b. Click in the page -> shown on the page (ms; DOM changed and a frame painted)\n")
-            shown: dict[str, list[float]] = {"Pause -> 'paused' in the status": []}
-            shown.update({f"tab switch to {tab}": [] for tab in TAB_SHOWS})
-            missed = 0
-            for _ in range(args.repeats):
-                page.get_by_role("tab", name="Run", exact=True).click()
-                wait(lambda: not app.latest.paused, 10)
-                if app.latest.paused:
-                    app.resume()
-                page.wait_for_function("() => /State:\\s*\\S*\\s*training/.test(document.body.innerText)")
-                time.sleep(0.5)
-                ms = page.evaluate(CLICK_UNTIL_SHOWN, ["button", "Pause", "^State:\\s*\\S*\\s*paused"])
-                if ms >= 0:
-                    shown["Pause -> 'paused' in the status"].append(ms)
-                app.resume()
-                time.sleep(0.5)
-                for tab in ("Learning", "UAV", "Scenario", "Run"):
-                    ms = page.evaluate(CLICK_UNTIL_SHOWN, ["tab", tab, TAB_SHOWS[tab]])
-                    if ms >= 0:
-                        shown[f"tab switch to {tab}"].append(ms)
-                    else:
-                        missed += 1
-                    time.sleep(0.3)
-            print("| click | median | max | samples |")
-            print("|---|---:|---:|---:|")
-            for name, values in shown.items():
-                if values:
-                    print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {len(values)} |")
-            print(f"\n({missed} clicks not timed: the tab's control was not seen within 10 s.)\n")
-
         # ------------------------------------------------------------------ 3. memory
         print(f"## 3. Server memory over {args.minutes:g} min of training\n")
         samples: list[tuple[float, float]] = []
@@ -367,11 +493,13 @@ def main(argv: list[str] | None = None) -> None:
                 f"epochs {app.latest.epoch}, games restarted {restarts}, frames drawn {app.frames}"
             )
     finally:
+        app.close()
+        if browser is not None and args.part == "all":
+            part_clicks(args, browser)
         if browser is not None:
             browser.close()
         if playwright is not None:
             playwright.stop()
-        app.close()
 
 
 if __name__ == "__main__":
