@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from core.game.events import Command, Resume, SetFlightHeight, Snapshot
+from core.game.events import Command, Pause, Resume, SetFlightHeight, Snapshot
 from core.missions.exporters import render
 from core.missions.importers import import_sensors
 from core.model.params import GameParams, ScenarioParams, UavParams
@@ -41,7 +41,7 @@ from dashboard.baseline import BaselineWorker
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView, ViewOptions
 from dashboard.tab_view import TabViews
-from dashboard.texts import training_state
+from dashboard.texts import pending_settled, training_state
 from dashboard.training import GameSettings, TrainingThread
 
 LOCALHOST = "127.0.0.1"
@@ -115,6 +115,9 @@ class DashboardApp:
         self.config = config = config or DashboardConfig()
         scenario = config.scenario or paper_scenario(config.scenario_seed)
         self._lock = threading.Lock()
+        self._status_lock = threading.Lock()
+        self._pending: str | None = None
+        """A click on Pause ("pause") or Resume ("resume") the game has not answered yet (shown at once)."""
         self.settings = GameSettings(
             scenario=scenario, algo=config.algo, seed=config.seed, uav=config.uav, game=config.game
         )
@@ -180,15 +183,38 @@ class DashboardApp:
         """Begin training; after the end (or an error) a new game is built from the settings and started."""
         snap = self.trainer.latest
         if snap is None or snap.done or self.trainer.build_error:
+            self._pending = None
             self.trainer.reset(self.settings, autostart=True)
         else:
-            self.trainer.post(Resume())
+            self.resume()
+
+    def pause(self) -> None:
+        """Pause the game; every page's status says "pausing" at once, "paused" once the game applied it
+        (between two epochs)."""
+        self.trainer.post(Pause())
+        self._pending = "pause"
+        self.show_status()
 
     def resume(self) -> None:
         self.trainer.post(Resume())
+        self._pending = "resume"
+        self.show_status()
+
+    def show_status(self) -> None:
+        """Redraw the status block from the newest snapshot and the pending click (any thread; the
+        drawing loop calls it too, so one lock keeps an older text from overwriting a newer one)."""
+        panel = self.panel
+        if panel is None:
+            return
+        with self._status_lock:
+            snap, error = self.trainer.latest, self.trainer.build_error
+            if pending_settled(self._pending, training_state(snap, error)):
+                self._pending = None
+            panel.refresh_status(snap, error, self._pending)
 
     def reset(self, autostart: bool = False) -> None:
         """A new game from the current settings (it waits for Start unless ``autostart``)."""
+        self._pending = None
         self.baseline.request(self.settings.scenario, self.settings.game.radio_range_m)
         self.trainer.reset(self.settings, autostart=autostart)
 
@@ -205,6 +231,7 @@ class DashboardApp:
         line and the current game is untouched.
         """
         info = resumable_run(run_dir)
+        self._pending = None
         self.trainer.reset(dataclasses.replace(self.settings, resume_from=info.path), autostart=True)
         return info
 
@@ -351,10 +378,10 @@ class DashboardApp:
                     if snap is not None
                     else None
                 )
-                state = training_state(snap, self.trainer.build_error)
+                state = training_state(snap, self.trainer.build_error, self._pending)
                 if state != drawn.get("state"):  # Pause / Resume / the end: shown now, not at the next tick
                     drawn["state"] = state
-                    self.panel.refresh_status(snap, self.trainer.build_error)
+                    self.show_status()
                 if snap is not None:
                     with self.server.atomic():
                         changed = (
@@ -373,7 +400,7 @@ class DashboardApp:
                     self.tabs.refresh(snap, baseline, dt, now)  # each browser tab's own view and replay
                 if now - last["status"] >= 1.0 / cfg.status_hz:
                     last["status"] = now
-                    self.panel.refresh_status(snap, self.trainer.build_error)
+                    self.show_status()
                     error = (
                         self.baseline.error(snap.scenario, snap.params.radio_range_m)
                         if snap is not None

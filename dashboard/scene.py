@@ -245,29 +245,182 @@ def hull_segments(
     return np.concatenate(segments).astype(np.float32), np.concatenate(colors)
 
 
+UNIT_QUAD = (
+    np.array([[-0.5, -0.5, 0.0], [0.5, -0.5, 0.0], [0.5, 0.5, 0.0], [-0.5, 0.5, 0.0]], dtype=np.float32),
+    np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32),
+)
+"""A 1 x 1 square in the xy plane facing +z: (4, 3) vertices and (2, 3) faces."""
+
+
+def segment_quads(segments: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Flat ground segments as instances of ``UNIT_QUAD``: a ``width`` wide strip along each segment.
+
+    Returns (S, 3) centres, (S, 4) wxyz rotations about +z and (S, 3) per-axis scales (length, width, 1).
+    Drawn as one batched mesh, this costs a browser without a GPU far less than screen-space lines.
+    """
+    seg = np.asarray(segments, dtype=float).reshape(-1, 2, 3)
+    d = seg[:, 1] - seg[:, 0]
+    yaw = np.arctan2(d[:, 1], d[:, 0])
+    wxyz = np.column_stack([np.cos(yaw / 2), np.zeros_like(yaw), np.zeros_like(yaw), np.sin(yaw / 2)])
+    # Each strip is one width longer than its segment, so neighbouring strips overlap at the corners.
+    length = np.linalg.norm(d[:, :2], axis=1) + width
+    scales = np.column_stack([length, np.full(len(seg), width), np.ones(len(seg))])
+    return (
+        seg.mean(axis=1).astype(np.float32),
+        wxyz.astype(np.float32),
+        scales.astype(np.float32),
+    )
+
+
 def _area(poly: np.ndarray) -> float:
     x, y = poly[:, 0], poly[:, 1]
     return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
 
 
-def cluster_label_positions(scenario: Scenario, frame: SceneFrame) -> np.ndarray:
-    """(K, 3) where to put each cluster's label: just above the top of its sensors, on the ground."""
+def cluster_label_positions(scenario: Scenario, frame: SceneFrame, below: bool = False) -> np.ndarray:
+    """(K, 3) where to put each cluster's label on the ground: centred just above the top of its sensors
+    (``below``: just below their bottom)."""
     pts = frame.xy(layout_positions(scenario))
+    gap = frame.cell / frame.units_per_scene * 0.25
     out = np.empty((scenario.num_clusters, 3), dtype=np.float32)
     for k, idx in enumerate(scenario.members):
         p = pts[idx]
-        out[k] = (p[:, 0].mean(), p[:, 1].max() + frame.cell / frame.units_per_scene * 0.25, 0.0)
+        y = p[:, 1].min() - gap if below else p[:, 1].max() + gap
+        out[k] = (p[:, 0].mean(), y, 0.0)
     return out
 
 
-def ring_segments(centres: np.ndarray, radius: float, z: float = 0.003, sections: int = 20) -> np.ndarray:
-    """(K * sections, 2, 3) hollow rings (circles) of ``radius`` around (K, 2) scene points at height
-    ``z``."""
-    rings = [
-        closed_loop_segments(np.column_stack([circle_loop(c, radius, sections), np.full(sections, z)]))
-        for c in np.asarray(centres, dtype=float).reshape(-1, 2)
-    ]
-    return np.concatenate(rings).astype(np.float32) if rings else np.zeros((0, 2, 3), np.float32)
+def project_to_screen(
+    points: np.ndarray,
+    camera_position: np.ndarray,
+    look_at: np.ndarray,
+    fov_deg: float,
+    width_px: float,
+    height_px: float,
+) -> np.ndarray:
+    """(N, 3) scene points -> (N, 2) pixel positions (x right, y down) in a ``width_px`` x ``height_px`` view
+    of a perspective camera with +z up and vertical field ``fov_deg``; points behind it become NaN."""
+    p = np.asarray(points, dtype=float).reshape(-1, 3)
+    forward = np.asarray(look_at, dtype=float) - np.asarray(camera_position, dtype=float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rel = p - np.asarray(camera_position, dtype=float)
+    z = rel @ forward
+    tan_y = math.tan(math.radians(fov_deg) / 2)
+    tan_x = tan_y * width_px / height_px
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = np.column_stack([(rel @ right) / z / tan_x, (rel @ up) / z / tan_y])
+    ndc[z <= 0] = np.nan
+    return np.column_stack([(ndc[:, 0] + 1) / 2 * width_px, (1 - ndc[:, 1]) / 2 * height_px])
+
+
+def label_size_px(text: str, em_px: float) -> tuple[float, float]:
+    """(width, height) in pixels of a scene label of ``text`` drawn ``em_px`` pixels tall per em, with its
+    background padding (a slight overestimate, so labels judged apart do not touch)."""
+    return (0.62 * len(text) + 0.7) * em_px, 1.45 * em_px
+
+
+def declutter_labels(
+    candidates: list[list[tuple[float, float, str]]],
+    sizes: list[tuple[float, float]],
+    blocked: list[tuple[float, float, float, float]] = (),
+    margin_px: float = 2.0,
+) -> list[int | None]:
+    """Pick a place for each label, or none, so that no two placed labels (and no ``blocked`` box) overlap.
+
+    Args:
+        candidates: for each label, in order of preference, (x, y, anchor) screen positions in pixels
+            (y down); anchor "bottom" means the label sits above (x, y), "top" below it.
+        sizes: (width, height) of each label in pixels.
+        blocked: (x0, y0, x1, y1) boxes no label may cover (another label, the base station).
+        margin_px: the least gap kept between two boxes.
+
+    Returns:
+        For each label, the index of its chosen candidate, or None where every candidate collides. Labels
+        are placed greedily in their order (an earlier label wins a contested place).
+    """
+    taken = [tuple(b) for b in blocked]
+    chosen: list[int | None] = []
+    for options, (w, h) in zip(candidates, sizes):
+        pick = None
+        for i, (x, y, anchor) in enumerate(options):
+            if not (math.isfinite(x) and math.isfinite(y)):
+                continue
+            top = y - h if anchor == "bottom" else y
+            box = (x - w / 2 - margin_px, top - margin_px, x + w / 2 + margin_px, top + h + margin_px)
+            if all(box[2] <= t[0] or t[2] <= box[0] or box[3] <= t[1] or t[3] <= box[1] for t in taken):
+                pick = i
+                taken.append(box)
+                break
+        chosen.append(pick)
+    return chosen
+
+
+def place_cluster_labels(
+    scenario: Scenario,
+    frame: SceneFrame,
+    camera_position: np.ndarray,
+    look_at: np.ndarray,
+    marker: float,
+    view_px: tuple[float, float] = (1040.0, 800.0),
+    font_screen_scale: float = 0.7,
+    fov_deg: float = 45.0,
+) -> dict[int, tuple[np.ndarray, str]]:
+    """Which clusters get a label, and where: {cluster index: ((3,) scene position, viser anchor)}.
+
+    Seen from the camera (a ``view_px`` view; viser draws screen labels 12 px tall per 800 px of view
+    height, so only the aspect matters), a label goes above its cluster, else below it, else it is left
+    out, so that no two labels, and no label and the base station's box and label, overlap. At 100
+    clusters on the paper's 7 km x 2 km area about half keep one; the Per cluster table lists them all.
+    ``marker``: the scene's marker size (the base station's box and label offsets are multiples of it).
+    """
+    width, height = view_px
+
+    def project(points: np.ndarray) -> np.ndarray:
+        return project_to_screen(points, camera_position, look_at, fov_deg, width, height)
+
+    em = 12.0 * font_screen_scale * height / 800.0
+    above = cluster_label_positions(scenario, frame)
+    below = cluster_label_positions(scenario, frame, below=True)
+    px_above, px_below = project(above), project(below)
+    candidates = [[(*px_above[k], "bottom"), (*px_below[k], "top")] for k in range(scenario.num_clusters)]
+    sizes = [label_size_px(f"C{int(c)}", em) for c in scenario.cluster_ids]
+    blocked: list[tuple[float, float, float, float]] = []
+    if scenario.has_base:  # the base station's box, and its label anchored bottom-left beside it
+        b = frame.lift(scenario.base_station[None, :], 0.0)[0]
+        (bx, by), (lx, ly) = project(np.array([b, b + np.array([marker * 2.0, marker * 3.0, marker * 3.5])]))
+        lw, lh = label_size_px("Base station", 12.0 * 0.85 * height / 800.0)
+        box_px = max(6.0, float(np.ptp(project(np.array([b, b + [marker * 3.0, 0.0, 0.0]]))[:, 0])))
+        blocked += [(lx, ly - lh, lx + lw, ly), (bx - box_px, by - 2 * box_px, bx + box_px, by + box_px)]
+    chosen = declutter_labels(candidates, sizes, blocked)
+    places, anchors = (above, below), ("bottom-center", "top-center")
+    return {k: (places[c][k], anchors[c]) for k, c in enumerate(chosen) if c is not None}
+
+
+def ring_mesh(
+    centres: np.ndarray, inner: float, outer: float, z: float = 0.003, sections: int = 16
+) -> tuple[np.ndarray, np.ndarray]:
+    """Flat annuli (rings of width ``outer - inner``) around (K, 2) scene points at height ``z``, as one
+    triangle mesh: (K * 2 * sections, 3) float32 vertices and (K * 2 * sections, 3) uint32 faces, facing +z.
+
+    One mesh draws every ring in a single cheap draw call; a browser without a GPU rasterises thousands of
+    screen-space line segments far more slowly than a few thousand plain triangles.
+    """
+    c = np.asarray(centres, dtype=float).reshape(-1, 2)
+    t = np.linspace(0.0, 2.0 * np.pi, sections, endpoint=False)
+    unit = np.column_stack([np.cos(t), np.sin(t)])
+    ring = np.concatenate([unit * inner, unit * outer])  # (2 S, 2): inner loop, then outer loop
+    vertices = (c[:, None, :] + ring[None, :, :]).reshape(-1, 2)
+    vertices = np.column_stack([vertices, np.full(len(vertices), z)]).astype(np.float32)
+    i = np.arange(sections)
+    j = (i + 1) % sections
+    one = np.concatenate(
+        [np.column_stack([i, sections + i, sections + j]), np.column_stack([i, sections + j, j])]
+    )
+    faces = (one[None, :, :] + (2 * sections * np.arange(len(c)))[:, None, None]).reshape(-1, 3)
+    return vertices, faces.astype(np.uint32)
 
 
 def ground_ticks(frame: SceneFrame) -> list[tuple[str, np.ndarray]]:

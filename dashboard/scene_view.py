@@ -33,6 +33,10 @@ CENTRAL_COLOR = (110, 110, 110)
 MOVED_SINK_COLOR = (225, 20, 60)
 CENTRE_SINK_COLOR = (40, 40, 40)
 OFFSET_COLOR = (225, 20, 60)
+CLUSTER_LABEL_SCALE = 0.7
+LABEL_VIEW_PX = (1040.0, 800.0)
+"""The view in which cluster labels are kept apart: the scene's part of a 1440 x 900 page (screen labels
+keep their size relative to the view's height, so only the aspect matters)."""
 UAV_SIZE_SCENE_FRACTION = 0.055
 """The UAV model is drawn this fraction of the ground's width across (not to scale, or it would vanish)."""
 
@@ -219,12 +223,20 @@ class SceneView:
             point_shading="flat",
         )
         hulls, hull_colors = sb.hull_segments(scenario, frame, pad_scene=marker * 1.2)
-        self.hulls = scene.add_line_segments(
+        centres, wxyzs, scales = sb.segment_quads(hulls, width=marker * 0.3)
+        self.hulls = scene.add_batched_meshes_simple(
             "/wsn/hulls",
-            hulls,
-            hull_colors,
-            thickness=1.5,
-            thickness_units="screen",
+            *sb.UNIT_QUAD,
+            batched_wxyzs=wxyzs,
+            batched_positions=centres,
+            batched_scales=scales,
+            batched_colors=hull_colors[:, 0],
+            lod="off",
+            material="standard",
+            flat_shading=True,
+            side="double",
+            cast_shadow=False,
+            receive_shadow=False,
             visible=options.show_hulls,
         )
         for h in self._label_handles:
@@ -233,22 +245,34 @@ class SceneView:
             scene.add_label(
                 f"/wsn/labels/c{k}",
                 f"C{int(scenario.cluster_ids[k])}",
-                position=pos,
-                anchor="bottom-center",
-                font_screen_scale=0.7,
+                position=position,
+                anchor=anchor,
+                font_screen_scale=CLUSTER_LABEL_SCALE,
                 visible=options.show_labels,
             )
-            for k, pos in enumerate(sb.cluster_label_positions(scenario, frame))
+            for k, (position, anchor) in self.cluster_label_places(scenario, frame, marker).items()
         ]
         central_xy = frame.xy(layout[scenario.central_nodes])
-        self.central = scene.add_line_segments(
+        self.central = scene.add_mesh_simple(
             "/wsn/central",
-            sb.ring_segments(central_xy, marker * 1.6),
-            CENTRAL_COLOR,
-            thickness=2.0,
-            thickness_units="screen",
+            *sb.ring_mesh(central_xy, marker * 1.35, marker * 1.75),
+            color=CENTRAL_COLOR,
+            material="standard",
+            flat_shading=True,
+            side="double",
+            cast_shadow=False,
+            receive_shadow=False,
         )
         self.sinks.point_size = marker * 1.9
+
+    def cluster_label_places(
+        self, scenario: Scenario, frame: sb.SceneFrame, marker: float
+    ) -> dict[int, tuple[np.ndarray, str]]:
+        """The clusters that get a label and where (``scene.place_cluster_labels``, opening camera)."""
+        position, look_at = self.camera_pose()
+        return sb.place_cluster_labels(
+            scenario, frame, position, look_at, marker, LABEL_VIEW_PX, CLUSTER_LABEL_SCALE
+        )
 
     def _draw_base(self, scenario: Scenario, frame: sb.SceneFrame, marker: float) -> None:
         """The base station's box and label (an invisible box keeps the node when there is none)."""

@@ -44,8 +44,11 @@ def format_rate(value: float) -> str:
     return f"{value:.8f}".rstrip("0").rstrip(".") if value >= 1e-8 else f"{value:g}"
 
 
-def training_state(snapshot: Snapshot | None, build_error: str | None = None) -> str:
-    """One of 'error', 'finished', 'paused', 'training', 'waiting'."""
+def training_state(
+    snapshot: Snapshot | None, build_error: str | None = None, pending: str | None = None
+) -> str:
+    """One of 'error', 'finished', 'paused', 'ready', 'training', 'waiting', or, while a click on Pause or
+    Resume (``pending``: "pause" / "resume") has not reached the game yet, 'pausing' / 'resuming'."""
     if build_error:
         return "error"
     if snapshot is None:
@@ -55,23 +58,40 @@ def training_state(snapshot: Snapshot | None, build_error: str | None = None) ->
     if snapshot.done:
         return "finished"
     if snapshot.paused:
-        return "paused" if snapshot.epoch else "ready"
-    return "training"
+        state = "paused" if snapshot.epoch else "ready"
+        return "resuming" if pending == "resume" else state
+    return "pausing" if pending == "pause" else "training"
+
+
+def pending_settled(pending: str | None, state: str) -> bool:
+    """Whether the game has answered a pending Pause / Resume (``state``: ``training_state`` without it)."""
+    if pending == "pause":
+        return state != "training"
+    if pending == "resume":
+        return state not in ("paused", "ready")
+    return True
 
 
 _STATE_TEXT = {  # symbols DejaVu Sans has: Debian's Chromium has no emoji font (issue 12, D11)
     "error": "✖ **stopped by an error**",
     "finished": "✔ **finished**",
     "paused": "❚❚ **paused**",
+    "pausing": "❚❚ **pausing**: the epoch under way finishes first",
     "ready": "■ **ready**: press Start",
+    "resuming": "▶ **resuming**",
     "training": "▶ **training**",
     "waiting": "… building the game",
 }
 
 
-def status_markdown(snapshot: Snapshot | None, build_error: str | None = None) -> str:
-    """The status block: state, round, partner, epoch, epsilon, best energy, equilibrium, steps/s."""
-    state = training_state(snapshot, build_error)
+def status_markdown(
+    snapshot: Snapshot | None, build_error: str | None = None, pending: str | None = None
+) -> str:
+    """The status block: state, round, partner, epoch, epsilon, best energy, equilibrium, steps/s.
+
+    ``pending`` ("pause" / "resume"): a click the game has not applied yet, shown at once as "pausing" /
+    "resuming" (the game applies commands between epochs, which take up to a second at 100 clusters)."""
+    state = training_state(snapshot, build_error, pending)
     lines = [f"State: {_STATE_TEXT[state]}"]
     if build_error:
         lines.append(f"\nThe game could not be built: `{build_error}`. Fix the settings and press Reset.")

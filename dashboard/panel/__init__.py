@@ -69,8 +69,10 @@ class ControlPanel:
 
     # ------------------------------------------------------------------ drawing-loop side
 
-    def refresh_status(self, snapshot: Snapshot | None, build_error: str | None) -> None:
-        text = status_markdown(snapshot, build_error)
+    def refresh_status(
+        self, snapshot: Snapshot | None, build_error: str | None, pending: str | None = None
+    ) -> None:
+        text = status_markdown(snapshot, build_error, pending)
         if text != self.status.content:
             self.status.content = text
 

@@ -7,7 +7,7 @@ import dataclasses
 import viser
 
 from core.algorithms import ALGORITHM_LABELS, GAME_ALGORITHMS, algorithm
-from core.game.events import Pause, StepRound
+from core.game.events import StepRound
 from core.model.params import AgentParams, GameParams
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
@@ -35,7 +35,7 @@ class RunTab:
         )
         self.reset: viser.GuiButtonHandle = gui.add_button("Reset", color="red", icon=viser.Icon.REFRESH)
         self.start.on_click(lambda e: app.start())
-        self.pause.on_click(lambda e: app.post(Pause()))
+        self.pause.on_click(lambda e: app.pause())
         self.resume.on_click(lambda e: app.resume())
         self.step_round.on_click(lambda e: app.post(StepRound()))
         self.reset.on_click(self._on_reset)

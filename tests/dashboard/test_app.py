@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import re
 import socket
+import threading
 import time
 from pathlib import Path
 from types import SimpleNamespace
@@ -294,6 +295,31 @@ def test_pause_stops_the_epoch_counter_shown(app):
     assert epoch_shown(app) == stopped
     app.panel.run.resume.value = True
     wait_for(lambda: epoch_shown(app) > stopped)
+
+
+def test_a_pause_click_is_shown_at_once_while_the_epoch_under_way_finishes(app):
+    """Issue 12 item 4: the game applies Pause between epochs (up to a second at 100 clusters); the status
+    says "pausing" as soon as the click arrives, then "paused" once the game has applied it."""
+    app.start()
+    wait_for(lambda: app.latest.epoch >= 2)
+    game = app.trainer.game
+    entered, gate = threading.Event(), threading.Event()
+    step = game.step
+
+    def held_step():  # an epoch that lasts until the test lets it finish
+        entered.set()
+        gate.wait(10)
+        return step()
+
+    game.step = held_step
+    assert entered.wait(10)
+    app.panel.run.pause.value = True  # a click, while the epoch is under way
+    assert "**pausing**" in app.panel.status.content and not app.latest.paused
+    gate.set()
+    wait_for(lambda: "**paused**" in app.panel.status.content)
+    assert app.latest.paused
+    app.panel.run.resume.value = True
+    wait_for(lambda: "**training**" in app.panel.status.content)
 
 
 def test_step_one_round_pauses_at_the_end_of_the_round(app):

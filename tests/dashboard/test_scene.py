@@ -157,11 +157,30 @@ def test_offsets_only_for_clusters_whose_sink_left_the_centre(paper):
     )
 
 
-def test_rings_are_hollow_circles_around_each_centre():
-    rings = sb.ring_segments(np.array([[0.0, 0.0], [5.0, 5.0]]), radius=0.5, sections=12)
-    assert rings.shape == (24, 2, 3)
-    d0 = np.linalg.norm(rings[:12, :, :2].reshape(-1, 2), axis=1)
-    np.testing.assert_allclose(d0, 0.5, rtol=1e-6)
+def test_rings_are_flat_annuli_around_each_centre_in_one_mesh():
+    centres = np.array([[0.0, 0.0], [5.0, 5.0]])
+    vertices, faces = sb.ring_mesh(centres, inner=0.4, outer=0.5, sections=12)
+    assert vertices.shape == (48, 3) and faces.shape == (48, 3) and faces.max() == 47
+    for k, c in enumerate(centres):  # each ring's vertices lie on its two circles, and its faces use them
+        r = np.linalg.norm(vertices[24 * k : 24 * (k + 1), :2] - c, axis=1)
+        np.testing.assert_allclose(np.sort(r), [0.4] * 12 + [0.5] * 12, rtol=1e-5)
+        assert set(faces[24 * k : 24 * (k + 1)].ravel()) == set(range(24 * k, 24 * (k + 1)))
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    normals = np.cross(b - a, c - a)
+    assert (normals[:, 2] > 0).all()  # every triangle faces up
+    area = 0.5 * normals[:, 2].sum()
+    assert area == pytest.approx(2 * 12 / 2 * np.sin(2 * np.pi / 12) * (0.5**2 - 0.4**2), rel=1e-5)
+
+
+def test_segment_quads_cover_each_segment_with_a_strip_of_the_width():
+    segs = np.array([[[0, 0, 0.002], [1, 0, 0.002]], [[1, 0, 0.002], [1, 2, 0.002]]], np.float32)
+    centres, wxyz, scales = sb.segment_quads(segs, width=0.1)
+    np.testing.assert_allclose(centres, [[0.5, 0, 0.002], [1, 1, 0.002]], atol=1e-6)
+    np.testing.assert_allclose(scales, [[1.1, 0.1, 1], [2.1, 0.1, 1]], atol=1e-6)
+    for (w, _, _, z), seg in zip(wxyz, segs):  # the quad's long axis (x) is turned onto the segment
+        yaw = 2 * np.arctan2(z, w)
+        d = seg[1] - seg[0]
+        np.testing.assert_allclose([np.cos(yaw), np.sin(yaw)], d[:2] / np.linalg.norm(d[:2]), atol=1e-6)
 
 
 def test_scale_bar_is_one_km_long(paper):
@@ -196,3 +215,61 @@ def test_yaw_quaternion_is_a_unit_rotation_about_z():
     q = sb.yaw_quaternion(math.pi / 2)
     assert np.linalg.norm(q) == pytest.approx(1.0)
     np.testing.assert_allclose(q, [math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)])
+
+
+def test_project_to_screen_puts_the_target_in_the_middle_and_up_at_the_top():
+    camera, target = np.array([0.0, -10.0, 5.0]), np.zeros(3)
+    px = sb.project_to_screen(
+        np.array([[0, 0, 0], [1, 0, 0], [0, 0, 1], [0, -20, 0]]), camera, target, 45.0, 800, 600
+    )
+    np.testing.assert_allclose(px[0], [400, 300], atol=1e-6)
+    assert px[1, 0] > 400 and px[1, 1] == pytest.approx(300)  # +x is to the right
+    assert px[2, 1] < 300  # +z is up the screen
+    assert np.isnan(px[3]).all()  # behind the camera
+
+
+def test_declutter_keeps_labels_apart_trying_below_before_leaving_one_out():
+    size = (20.0, 10.0)
+    above = [(100.0, 100.0, "bottom"), (100.0, 130.0, "top")]
+    chosen = sb.declutter_labels([above, above, above, [(300.0, 100.0, "bottom")]], [size] * 4)
+    assert chosen == [0, 1, None, 0]  # the second goes below, the third has no room, the far one stays
+    assert sb.declutter_labels([above], [size], blocked=[(95, 85, 105, 95)]) == [1]
+    assert sb.declutter_labels([[(float("nan"), 0.0, "bottom")]], [size]) == [None]
+
+
+def _label_boxes(places, scenario, frame, camera, look_at):
+    boxes = []
+    em = 12.0 * 0.7
+    for k, (position, anchor) in places.items():
+        x, y = sb.project_to_screen(position[None, :], camera, look_at, 45.0, 1040, 800)[0]
+        w, h = sb.label_size_px(f"C{int(scenario.cluster_ids[k])}", em)
+        top = y - h if anchor == "bottom-center" else y
+        boxes.append((x - w / 2, top, x + w / 2, top + h))
+    return boxes
+
+
+@pytest.mark.parametrize("clusters", [20, 100])
+def test_cluster_labels_never_overlap_from_the_opening_camera(paper, clusters):
+    """D7: at paper scale the labels near the base collided; at 100 clusters they were unreadable."""
+    from types import SimpleNamespace
+
+    from dashboard.scene_view import SceneView
+
+    s = (
+        paper
+        if clusters == 20
+        else generate_scenario(ScenarioParams(num_clusters=100, num_sensors=1000), np.random.default_rng(0))
+    )
+    frame = sb.scene_frame(s, 3.0)
+    marker = max(frame.size) / 160.0
+    camera, look_at = SceneView.camera_pose(SimpleNamespace(frame=frame))
+    places = sb.place_cluster_labels(s, frame, camera, look_at, marker)
+    boxes = _label_boxes(places, s, frame, camera, look_at)
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1 :]:
+            assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (a, b)
+    # Most clusters keep their label: every one at paper scale, over half at 100 clusters.
+    assert len(places) >= (20 if clusters == 20 else 50)
+    for k, (position, anchor) in places.items():  # each label sits just above or below its own sensors
+        ys = frame.xy(s.positions[s.members[k]])[:, 1]
+        assert position[1] > ys.max() if anchor == "bottom-center" else position[1] < ys.min()

@@ -18,6 +18,7 @@ from dashboard.texts import (
     comparison_markdown,
     format_energy,
     format_rate,
+    pending_settled,
     status_markdown,
     training_state,
 )
@@ -104,6 +105,8 @@ def test_status_symbols_render_without_an_emoji_font(game):
     texts = [
         status_markdown(snap),
         status_markdown(dataclasses.replace(snap, paused=True)),
+        status_markdown(dataclasses.replace(snap, paused=True), pending="resume"),
+        status_markdown(dataclasses.replace(snap, paused=False, done=False), pending="pause"),
         status_markdown(dataclasses.replace(snap, done=True, error="boom", notice="x")),
         status_markdown(None, build_error="bad"),
     ]
@@ -112,3 +115,24 @@ def test_status_symbols_render_without_an_emoji_font(game):
         assert not any(
             0x1F000 <= ord(c) <= 0x1FAFF or 0x23E9 <= ord(c) <= 0x23FA or c in "⛔✅" for c in text
         )
+
+
+def test_a_pause_or_resume_click_shows_at_once_until_the_game_answers(game):
+    """Issue 12 item 4: the status acknowledges Pause / Resume at once (the game applies them between
+    epochs); once the game's snapshot shows the new state, the pending click no longer matters."""
+    training = dataclasses.replace(game.snapshot(), paused=False, done=False)
+    paused = dataclasses.replace(training, paused=True)
+    assert training_state(training, pending="pause") == "pausing"
+    assert "❚❚ **pausing**" in status_markdown(training, pending="pause")
+    assert training_state(paused, pending="pause") == "paused"
+    assert training_state(paused, pending="resume") == "resuming"
+    assert "▶ **resuming**" in status_markdown(paused, pending="resume")
+    assert training_state(training, pending="resume") == "training"
+    finished = dataclasses.replace(training, done=True)
+    assert (
+        training_state(finished, pending="pause") == training_state(finished, pending="resume") == "finished"
+    )
+    assert not pending_settled("pause", "training") and pending_settled("pause", "paused")
+    assert pending_settled("pause", "finished") and pending_settled("pause", "ready")
+    assert not pending_settled("resume", "paused") and not pending_settled("resume", "ready")
+    assert pending_settled("resume", "training") and pending_settled(None, "training")
