@@ -26,6 +26,7 @@ import viser._messages as viser_messages
 
 from core.game.compare import Breakdown, PickedRoute, cluster_breakdown, route_for_sinks
 from core.game.events import Snapshot
+from core.game.objective import RouteObjective
 from core.game.timeline import Route
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
@@ -357,6 +358,7 @@ class TabView:
                     snap.best_order,
                     more_orders=more,
                     kicks=16 if s.num_clusters <= 30 else (4 if s.num_clusters <= 60 else 0),
+                    objective=RouteObjective(s, snap.uav, snap.params),  # the game's range and sorties
                 )
             except ValueError as e:
                 self.picked, self.pick_error = None, str(e)

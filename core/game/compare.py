@@ -24,6 +24,7 @@ import numpy as np
 
 from core.game.events import route_energy
 from core.game.localsearch import best_heads, descend, double_bridge
+from core.game.objective import RouteObjective
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 
@@ -77,6 +78,7 @@ def route_for_sinks(
     more_orders: Iterable[np.ndarray] = (),
     kicks: int = 16,
     seed: int = 0,
+    objective: RouteObjective | None = None,
 ) -> PickedRoute:
     """The route with the sinks ``fixed`` (cluster -> node index) and the best order the local search finds.
 
@@ -88,11 +90,24 @@ def route_for_sinks(
     chosen for it, and the result is kept when shorter (iterated local search: a single descent stops in a
     local optimum). The result is never longer than the starting route with the fixed sinks put in: with
     nothing fixed and ``others="keep"`` it is at most the route given. Deterministic for a given ``seed``.
+
+    ``objective`` (the game's ``RouteObjective``): the sinks keep to its radio-range candidates (a pick
+    outside them is refused in one line) and ``energy_j`` is the route's energy over its battery sorties,
+    as the game's best is priced; without it, every node may be a sink and ``energy_j`` is eq (1).
     """
     start = time.perf_counter()
     if others not in ("best", "keep"):
         raise ValueError(f"others must be 'best' or 'keep', got {others!r}")
     picks = check_picks(scenario, fixed)
+    mask = objective.mask if objective is not None and objective.restricted else None
+    if mask is not None:
+        for c, node in picks.items():
+            if not mask[node]:
+                raise ValueError(
+                    f"node {int(scenario.node_ids[node])} cannot be the sink of cluster "
+                    f"{int(scenario.cluster_ids[c])}: a member is beyond the radio range "
+                    f"({objective.candidates.radio_range_m:g} m)"
+                )
     k = scenario.num_clusters
     base = np.asarray(heads, dtype=np.int64).copy()
     if base.shape != (k,):
@@ -105,7 +120,7 @@ def route_for_sinks(
         start_order = np.asarray(start_order, dtype=np.int64)
         if sorted(start_order.tolist()) != list(range(k)):
             raise ValueError(f"an order must be a permutation of the {k} clusters")
-        h, o, length = descend(scenario, base, start_order, fixed_heads=keep, fixed=picks)
+        h, o, length = descend(scenario, base, start_order, fixed_heads=keep, fixed=picks, candidates=mask)
         if best is None or length < best[0] - 1e-9:
             best = (length, h, o)
     rng = np.random.default_rng(seed)
@@ -116,8 +131,8 @@ def route_for_sinks(
                 kicked = np.concatenate([[0], kicked[kicked != 0]])
         else:
             kicked = double_bridge(best[2], rng, fixed_first=not scenario.has_base)
-        h = best[1] if keep else best_heads(scenario, kicked, picks)  # the sinks follow the kick first
-        h, o, length = descend(scenario, h, kicked, fixed_heads=keep, fixed=picks)
+        h = best[1] if keep else best_heads(scenario, kicked, picks, mask)  # the sinks follow the kick first
+        h, o, length = descend(scenario, h, kicked, fixed_heads=keep, fixed=picks, candidates=mask)
         if length < best[0] - 1e-9:
             best = (length, h, o)
     length, h, o = best
@@ -125,7 +140,9 @@ def route_for_sinks(
         heads=np.asarray(h, dtype=np.int64).copy(),
         order=np.asarray(o, dtype=np.int64).copy(),
         tour_length=float(length),
-        energy_j=float(route_energy(scenario, uav, length)),
+        energy_j=float(
+            route_energy(scenario, uav, length) if objective is None else objective.uav_energy(h, o, length)
+        ),
         fixed=tuple(sorted(picks)),
         others=others,
         wall_s=time.perf_counter() - start,

@@ -175,3 +175,35 @@ def test_breakdown_of_a_real_limbic_route_adds_up_and_sorts():
     assert [r.moved for r in by_moved] == sorted(r.moved for r in b.rows)
     with pytest.raises(ValueError, match="sort key"):
         b.sorted("colour")
+
+
+def test_picks_keep_to_the_radio_range_and_are_priced_by_sorties():
+    from core.game.objective import RouteObjective
+    from core.model.params import GameParams
+    from core.model.radio import sink_candidates
+
+    s = limbic_scenario(seed=2, clusters=5, per_cluster=3)
+    need = sink_candidates(s, None).reach_m
+    r = float(max(need[m].min() for m in s.members)) + 1.0  # every cluster keeps at least one candidate
+    objective = RouteObjective(s, UAV, GameParams(radio_range_m=r))
+    mask = objective.mask
+    assert not mask.all()
+    out = int(np.flatnonzero(~mask)[0])
+    with pytest.raises(ValueError, match="beyond the radio range"):
+        route_for_sinks(
+            s, UAV, {int(s.cluster[out]): out}, s.central_nodes, np.arange(5), objective=objective
+        )
+    inside = int(np.flatnonzero(mask)[0])
+    picked = route_for_sinks(
+        s, UAV, {int(s.cluster[inside]): inside}, objective.central, np.arange(5), objective=objective
+    )
+    assert mask[picked.heads].all()  # the free clusters' sinks keep to the range too
+    # Brute force over the candidates with that pick pinned.
+    choices = [
+        [inside] if c == s.cluster[inside] else [n for n in m if mask[n]] for c, m in enumerate(s.members)
+    ]
+    best = min(s.tour_length(np.array(h), o) for h in itertools.product(*choices) for o in _orders(s))
+    assert picked.tour_length == pytest.approx(best, rel=1e-9)
+    assert picked.energy_j == pytest.approx(
+        objective.uav_energy(picked.heads, picked.order, picked.tour_length)
+    )
