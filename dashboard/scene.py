@@ -509,6 +509,14 @@ def sortie_color(index: int) -> tuple[str, tuple[int, int, int]]:
     return SORTIE_COLORS[index % len(SORTIE_COLORS)]
 
 
+def vertex_colors(colors: np.ndarray) -> np.ndarray:
+    """sRGB uint8 colours as viser's client wants them per vertex: linear ((c / 255)^2.2), which it encodes
+    to sRGB again for the screen. (A node's single colour is taken as sRGB; per-vertex colours sent as
+    sRGB were drawn washed out: (20, 90, 210) showed as (106, 176, 218) in Chromium.)"""
+    c = np.asarray(colors, dtype=float) / 255.0
+    return np.rint(np.power(c, 2.2) * 255.0).astype(np.uint8)
+
+
 def sortie_route(
     scenario: Scenario, heads: np.ndarray, order: np.ndarray, plan: SortiePlan, frame: SceneFrame
 ) -> tuple[np.ndarray, np.ndarray]:

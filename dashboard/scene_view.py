@@ -401,7 +401,7 @@ class SceneView:
             if old_length > 0:  # keep the UAV at the same fraction of its round
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
             self.route.points = sb.polyline_segments(points)
-            self.route.colors = colors
+            self.route.colors = sb.vertex_colors(colors)
             self.drops.points = sb.drop_segments(scenario, heads, frame)
             sinks = frame.lift(sb.layout_positions(scenario)[heads], 0.0) + np.float32(
                 [0, 0, self._sink_lift]

@@ -17,9 +17,6 @@ class MissionTab:
         self, gui: viser.GuiApi, server: viser.ViserServer, app: Controller, feedback: Feedback
     ) -> None:
         self.server, self.app, self.feedback = server, app, feedback
-        self.sorties: viser.GuiMarkdownHandle = gui.add_markdown("**Best route:** none yet")
-        """The best route's sorties, in the colours the scene draws them (``refresh``)."""
-        self._sorties_key: tuple | None = None
         self.export_format: viser.GuiDropdownHandle[str] = gui.add_dropdown(
             "Export format", ("geojson", "csv", "plan")
         )
@@ -32,6 +29,9 @@ class MissionTab:
             "geo-referenced one (sensors loaded with lat/lon)."
         )
         self.message: viser.GuiMarkdownHandle = gui.add_markdown("")
+        self.sorties: viser.GuiMarkdownHandle = gui.add_markdown("**Best route:** none yet")
+        """The best route's sorties, in the colours the scene draws them (``refresh``)."""
+        self._sorties_key: tuple | None = None
 
     def refresh(self, snap: Snapshot | None) -> None:
         """List the best route's sorties (as the result and the exports have them) when it changed."""
