@@ -47,8 +47,9 @@ def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
                 f"({-book.uav_saved_percent:.1f} %)"
             )
             + f" and {'cost' if added >= 0 else 'save'} the sensors {format_energy(abs(added))} per round "
-            f"({abs(book.sensor_added_percent):.0f} %); the network lives {abs(life):,} rounds "
-            f"{'longer' if life >= 0 else 'less'} (until the first sensor's 27 kJ are spent).",
+            f"({abs(book.sensor_added_percent):.0f} %); the network lives "
+            + (f"{abs(life):,} rounds {'longer' if life > 0 else 'less'}" if life else "as long")
+            + " (until the first sensor's 27 kJ are spent).",
         ]
     )
 

@@ -75,7 +75,8 @@ def test_the_ledger_shows_core_ledger_numbers(app):
     assert format_energy(book.game.sensor_j) in text and format_energy(book.central.sensor_j) in text
     assert f"**{book.lifetime_change_rounds:+,}**" in text
     life = book.lifetime_change_rounds
-    assert f"the network lives {abs(life):,} rounds {'longer' if life >= 0 else 'less'}" in text
+    said = f"{abs(life):,} rounds {'longer' if life > 0 else 'less'}" if life else "as long"
+    assert f"the network lives {said}" in text
     assert format_energy(book.game.uav_j) in text and format_energy(book.central.uav_j) in text
 
 

@@ -41,7 +41,7 @@ def page(app, browser):
     p = browser.new_page(viewport={"width": 1440, "height": 900})
     p.set_default_timeout(30_000)
     p.goto(app.url)
-    p.get_by_text(RANGE).first.wait_for()
+    p.get_by_role("tab", name="UAV").wait_for()
     yield p
     p.close()
 
