@@ -351,14 +351,17 @@ class DashboardApp:
     # ------------------------------------------------------------------ drawing loop
 
     def _frame_camera(self) -> None:
+        """Aim the camera of every open page, and of pages opened later, at the whole ground."""
         position, look_at = self.scene.camera_pose()
         cam = self.server.initial_camera
         cam.fov = np.deg2rad(45.0)
         cam.look_at = look_at
         cam.position = position
-        for client in self.server.get_clients().values():
-            client.camera.look_at = look_at
-            client.camera.position = position
+        cam.up = (0.0, 0.0, 1.0)
+        for client in list(self.server.get_clients().values()):
+            camera = client.camera
+            if camera.update_timestamp:  # each page framed for its own window's shape
+                aim_camera(camera, *self.scene.camera_pose(aspect=float(np.clip(camera.aspect, 0.8, 2.5))))
 
     def _draw_loop(self) -> None:
         cfg = self.config
@@ -417,7 +420,7 @@ class DashboardApp:
                     last["chart"] = now
                     drawn.update(chart_version=self.trainer.version, chart_baseline=baseline)
                     level = float(snap.energy(baseline.tour_length)) if (snap and baseline) else None
-                    self.panel.refresh_charts(snap, level)
+                    self.panel.refresh_charts(snap, level, self.trainer.generation)
                 error = (snap.error if snap is not None else None) or self.trainer.build_error
                 if error and error != shown_error:
                     self._notify_all("Training stopped", f"{error}. The server keeps running; press Reset.")
@@ -444,6 +447,26 @@ class DashboardApp:
         self.server.stop()
 
 
+def aim_camera(camera: viser.CameraHandle, position: np.ndarray, look_at: np.ndarray) -> bool:
+    """Point an open page's camera from ``position`` at ``look_at``, +z up, 45° field of view (D6).
+
+    viser moves ``look_at`` along with a new ``position`` (a new position keeps the orientation), so the
+    position goes first; set the other way round, the page kept its old viewing direction from the new place
+    and a new area landed rotated in a corner. A page that has not reported its camera yet is skipped: it
+    opens at the server's initial camera. Returns whether the camera was aimed.
+    """
+    if camera.update_timestamp == 0.0:
+        return False
+    try:
+        camera.fov = float(np.deg2rad(45.0))
+        camera.position = np.asarray(position, dtype=float)
+        camera.look_at = np.asarray(look_at, dtype=float)
+        camera.up_direction = np.array([0.0, 0.0, 1.0])
+    except Exception:  # a page that closes meanwhile
+        return False
+    return True
+
+
 def scenario_summary(scenario: Scenario) -> str:
     return (
         f"{scenario.name}: {scenario.num_sensors} sensors in {scenario.num_clusters} clusters, "
@@ -456,5 +479,6 @@ __all__ = [
     "DashboardApp",
     "DashboardConfig",
     "LocalViserServer",
+    "aim_camera",
     "scenario_summary",
 ]

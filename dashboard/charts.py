@@ -32,6 +32,46 @@ PLOTLY_CONFIG = {
 """No "share chart" button: nothing the dashboard shows may be sent to an outside service."""
 
 
+PLOTLY_SAFE_PURGE_JS = """
+(() => {
+  const guard = (P) => {
+    if (!P || P.__purgeWaitsForDraw) return P;
+    const react = P.react, purge = P.purge;
+    P.react = function (gd, ...rest) {
+      const drawn = react.call(this, gd, ...rest);
+      gd.__drawing = Promise.resolve(drawn).then(() => {}, () => {});
+      return drawn;
+    };
+    P.purge = function (gd) {
+      const drawing = gd && gd.__drawing;
+      if (drawing) {
+        gd.__drawing = null;
+        drawing.then(() => purge.call(P, gd));
+        return gd;
+      }
+      return purge.call(this, gd);
+    };
+    P.__purgeWaitsForDraw = true;
+    return P;
+  };
+  if (window.Plotly) { guard(window.Plotly); return; }
+  let plotly;
+  Object.defineProperty(window, "Plotly", {
+    configurable: true, enumerable: true, get: () => plotly, set: (P) => { plotly = guard(P); },
+  });
+})();
+"""
+"""Run in the page before plotly.js (``dashboard.panel.results``): ``Plotly.purge`` waits for the figure's
+unfinished draw.
+
+viser's chart component calls ``Plotly.react`` without waiting for it and ``Plotly.purge`` when it unmounts.
+While a page loads, its dock layout remounts a floating chart panel (an unplaced panel is placed again when
+the next panel or tab arrives), often within the 0.1-1 s that plotly's first draw takes in a
+software-rendered browser; the purge deletes ``gd._fullLayout`` and the draw's last step then reads it:
+``Cannot read properties of undefined (reading '_redrawFromAutoMarginCount')`` (issue 12, D10). Deferring
+the purge of a detached chart until its draw settles removes the error and changes nothing else."""
+
+
 class FigureJson:
     """A ready figure dictionary that viser's ``add_plotly`` accepts in place of a ``go.Figure``.
 
@@ -62,12 +102,19 @@ def _finite_list(values: np.ndarray, digits: int = 6) -> list[float | None]:
     return out
 
 
-def _layout(title: str, y_title: str, **extra: Any) -> dict[str, Any]:
+def _layout(title: str, y_title: str, game: int, **extra: Any) -> dict[str, Any]:
+    """The layout; ``game`` is the axes' ``uirevision``: a new game drops the old axes (issue 12, D9).
+
+    viser sets ``layout.uirevision`` to one constant, so a page keeps its zoom and axes across every update,
+    games included; an axis' own ``uirevision`` overrides it, and a new value makes plotly forget the
+    person's zoom and the ranges it has kept, and autorange the new game's data.
+    """
+    revision = f"game-{game}"  # a string: a falsy uirevision (0) would keep nothing, not even within a game
     layout: dict[str, Any] = {
         "title": {"text": title, "font": {"size": 13}, "x": 0.02, "xanchor": "left"},
         "margin": {"l": 56, "r": 16, "t": 34, "b": 70},
-        "xaxis": {"title": {"text": "epoch", "standoff": 4}, "zeroline": False},
-        "yaxis": {"title": {"text": y_title}, "zeroline": False},
+        "xaxis": {"title": {"text": "epoch", "standoff": 4}, "zeroline": False, "uirevision": revision},
+        "yaxis": {"title": {"text": y_title}, "zeroline": False, "uirevision": revision},
         "legend": {"orientation": "h", "y": -0.36, "yanchor": "top", "x": 0, "font": {"size": 10}},
         "plot_bgcolor": "#ffffff",
         "paper_bgcolor": "#ffffff",
@@ -78,9 +125,15 @@ def _layout(title: str, y_title: str, **extra: Any) -> dict[str, Any]:
 
 
 def energy_figure(
-    snapshot: Snapshot | None, baseline_energy_j: float | None = None, max_points: int = MAX_POINTS
+    snapshot: Snapshot | None,
+    baseline_energy_j: float | None = None,
+    max_points: int = MAX_POINTS,
+    game: int = 0,
 ) -> FigureJson:
-    """E_total (kJ) per epoch of the running game, with the central-sink baseline as a reference line."""
+    """E_total (kJ) per epoch of the running game, with the central-sink baseline as a reference line.
+
+    ``game`` numbers the game drawn (``TrainingThread.generation``): its axes start afresh with each game.
+    """
     data: list[dict[str, Any]] = []
     shapes: list[dict[str, Any]] = []
     annotations: list[dict[str, Any]] = []
@@ -133,12 +186,13 @@ def energy_figure(
                 "bgcolor": "rgba(255,255,255,0.8)",
             }
         )
-    layout = _layout("Energy per epoch (E_total, kJ)", "kJ", shapes=shapes, annotations=annotations)
+    layout = _layout("Energy per epoch (E_total, kJ)", "kJ", game, shapes=shapes, annotations=annotations)
     return FigureJson({"data": data, "layout": layout})
 
 
-def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS) -> FigureJson:
-    """Utility 1/E (1/MJ) of each partner's greedy route on its own epochs, and epsilon on a second axis."""
+def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS, game: int = 0) -> FigureJson:
+    """Utility 1/E (1/MJ) of each partner's greedy route on its own epochs, and epsilon on a second axis
+    (``game`` as in ``energy_figure``)."""
     data: list[dict[str, Any]] = []
     if snapshot is not None and snapshot.history.n:
         h = snapshot.history
@@ -173,6 +227,7 @@ def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS) -> F
     layout = _layout(
         "Utility 1/E_total (1/MJ) and ε",
         "1/MJ",
+        game,
         yaxis2={
             "title": {"text": "ε"},
             "overlaying": "y",
@@ -180,6 +235,7 @@ def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS) -> F
             "range": [0, 1.02],
             "dtick": 0.25,
             "showgrid": False,
+            "uirevision": f"game-{game}",
         },
     )
     layout["margin"]["r"] = 44

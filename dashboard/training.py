@@ -97,6 +97,11 @@ class TrainingThread:
         return self._latest
 
     @property
+    def generation(self) -> int:
+        """Grows by one with every game built (Reset, a new scenario, Start after the end, a resumed run)."""
+        return self._generation
+
+    @property
     def version(self) -> int:
         """Grows by one with every stored snapshot: a cheap "anything new?" test for the drawing loop."""
         return self._version

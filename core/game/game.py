@@ -189,6 +189,8 @@ class StackelbergGame:
         self.error: str | None = None
         self.notice: str | None = None
         self._pause_at_round_end = False
+        self._running = False
+        """True while ``run`` plays (``step`` then honours a Pause applied with its commands)."""
         self._utilities: list[tuple[float, float]] = []
         self.chp_utility = self.nop_utility = float("nan")
         self._t0: float | None = None
@@ -222,6 +224,10 @@ class StackelbergGame:
         self._apply_commands()
         if self.done:
             return False
+        if self._running and self.paused:
+            # A Pause that arrived after ``run`` last read the queue: the snapshot just published says
+            # "paused", so no epoch may follow it (issue 12, D14: the page said "paused" one epoch early).
+            return True
         if self._t0 is None:
             self._t0 = time.perf_counter() - self._wall
         if self.phase == "CHP":
@@ -235,6 +241,13 @@ class StackelbergGame:
     def run(self, max_epochs: int | None = None, time_limit_s: float | None = None) -> GameResult:
         """Step until done (or ``max_epochs`` more epochs, or ``time_limit_s``), waiting while paused."""
         start = time.perf_counter()
+        self._running = True
+        try:
+            return self._run(start, max_epochs, time_limit_s)
+        finally:
+            self._running = False
+
+    def _run(self, start: float, max_epochs: int | None, time_limit_s: float | None) -> GameResult:
         ran = 0
         while not self.done:
             if max_epochs is not None and ran >= max_epochs:
@@ -249,8 +262,9 @@ class StackelbergGame:
                     self._apply(self._commands.get(timeout=0.05))
                 self._t0 = None  # time spent paused does not count as training time
                 continue
+            epoch = self.epoch
             self.step()
-            ran += 1
+            ran += int(self.epoch != epoch)
         return self.result()
 
     def result(self) -> GameResult:

@@ -81,8 +81,10 @@ class ControlPanel:
     ) -> None:
         self.results.refresh_comparison(snapshot, baseline, baseline_error)
 
-    def refresh_charts(self, snapshot: Snapshot | None, baseline_energy_j: float | None) -> None:
-        self.results.refresh_charts(snapshot, baseline_energy_j)
+    def refresh_charts(
+        self, snapshot: Snapshot | None, baseline_energy_j: float | None, game: int = 0
+    ) -> None:
+        self.results.refresh_charts(snapshot, baseline_energy_j, game)
 
     def refresh_runs(self, runs: list[RunInfo]) -> None:
         self.runs.refresh(runs)

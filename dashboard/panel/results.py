@@ -5,11 +5,12 @@ from __future__ import annotations
 import dataclasses
 
 import viser
+import viser._messages as viser_messages
 
 from core.game.events import SetSensorWeight, Snapshot
 from core.game.ledger import Ledger, ledger
 from dashboard.baseline import CentralBaseline
-from dashboard.charts import energy_figure, utility_figure
+from dashboard.charts import PLOTLY_SAFE_PURGE_JS, energy_figure, utility_figure
 from dashboard.ledger_texts import ledger_markdown
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
@@ -62,6 +63,10 @@ class ResultsPanels:
         self.book: Ledger | None = None
         """The ledger shown (``core.game.ledger``), recomputed when the route, UAV or parameters change."""
         self.results_panel.dock_below(gui.main_panel)
+        # Before the first chart (which sends plotly.js; both are replayed to every new page, in order).
+        gui._websock_interface.queue_message(  # noqa: SLF001 (viser has no public "run this script")
+            viser_messages.RunJavascriptMessage(source=PLOTLY_SAFE_PURGE_JS)
+        )
         self.energy_panel: viser.PanelHandle = gui.add_panel()
         with self.energy_panel.add_tab("Energy per epoch", viser.Icon.CHART_LINE):
             self.energy_chart: viser.GuiPlotlyHandle = gui.add_plotly(energy_figure(None), aspect=0.5)
@@ -117,6 +122,8 @@ class ResultsPanels:
         self.radio_range.show(float(radio_range_m or 0.0))
         self.sensor_weight.show(float(sensor_weight))
 
-    def refresh_charts(self, snapshot: Snapshot | None, baseline_energy_j: float | None) -> None:
-        self.energy_chart.figure = energy_figure(snapshot, baseline_energy_j)
-        self.utility_chart.figure = utility_figure(snapshot)
+    def refresh_charts(
+        self, snapshot: Snapshot | None, baseline_energy_j: float | None, game: int = 0
+    ) -> None:
+        self.energy_chart.figure = energy_figure(snapshot, baseline_energy_j, game=game)
+        self.utility_chart.figure = utility_figure(snapshot, game=game)

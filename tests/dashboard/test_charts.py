@@ -71,3 +71,17 @@ def test_charts_offer_no_upload_to_chart_studio():
     config = json.loads(energy_figure(None).to_json())["config"]
     assert config["showSendToCloud"] is False and config["showEditInChartStudio"] is False
     assert "sendDataToCloud" in config["modeBarButtonsToRemove"]
+
+
+def test_each_game_has_its_own_axes_revision():
+    """viser pins layout.uirevision; the axes' own revision changes with the game, so a page forgets the
+    old game's zoom and ranges (D9), and keeps them between two updates of one game."""
+    for figure in (energy_figure, utility_figure):
+        one = json.loads(figure(None, game=1).to_json())["layout"]
+        again = json.loads(figure(None, game=1).to_json())["layout"]
+        two = json.loads(figure(None, game=2).to_json())["layout"]
+        axes = [k for k in one if k.startswith(("xaxis", "yaxis"))]
+        assert {"xaxis", "yaxis"} <= set(axes)
+        for k in axes:
+            assert one[k]["uirevision"] == again[k]["uirevision"] != two[k]["uirevision"]
+            assert one[k]["uirevision"]  # a falsy revision would keep nothing

@@ -153,6 +153,30 @@ def test_pause_resume_stop_from_another_thread(tiny_scenario):
     assert not t.is_alive()
 
 
+def test_a_published_pause_is_the_last_epoch(tiny_scenario):
+    """Once a snapshot says "paused", no epoch runs until Resume (issue 12, D14: the status said "paused"
+    for one more epoch, with a count one epoch short). The click lands just after ``run`` read the queue."""
+    g = StackelbergGame(tiny_scenario, "gf-dueling", seed=0, game=GameParams(nop_epochs=100_000, rounds=1))
+    snaps = []
+    g.subscribe(snaps.append)
+    reads = {"n": 0}
+    read_queue = g._apply_commands  # noqa: SLF001
+
+    def read_then_click():
+        read_queue()
+        reads["n"] += 1
+        if reads["n"] == 5:
+            g.post(Pause())
+
+    g._apply_commands = read_then_click  # noqa: SLF001
+    g.run(time_limit_s=0.5)
+    paused = [i for i, snap in enumerate(snaps) if snap.paused]
+    assert paused, "the Pause was applied"
+    first = paused[0]
+    assert all(snap.epoch == snaps[first].epoch for snap in snaps[first:])
+    assert g.epoch == snaps[first].epoch
+
+
 def test_unknown_algorithm(tiny_scenario):
     with pytest.raises(ValueError, match="algo"):
         StackelbergGame(tiny_scenario, "ppo")

@@ -1,0 +1,78 @@
+"""A new game starts the open pages' charts afresh (issue 12, D9): a person zooms the energy chart, Reset
+starts a new game, and the page's chart autoranges the new game's epochs (x data and axis range)."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from core.model.params import GameParams
+from dashboard.app import DashboardApp, DashboardConfig
+from tests.dashboard.test_app import small_scenario
+
+pytestmark = pytest.mark.browser
+
+ENERGY = """() => [...document.querySelectorAll('.js-plotly-plot')].find(
+  (gd) => gd.layout && gd.layout.title && gd.layout.title.text.startsWith('Energy per epoch'))"""
+AXES = f"""() => {{
+  const gd = ({ENERGY})();
+  if (!gd || !gd._fullLayout || !gd._fullLayout.xaxis) return null;
+  const x = gd.data.length ? gd.data[0].x : [];
+  return {{autorange: gd._fullLayout.xaxis.autorange === true, range: gd._fullLayout.xaxis.range,
+          last: x.length ? x[x.length - 1] : null, n: x.length}};
+}}"""
+
+
+@pytest.fixture(scope="module")
+def app():
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            scenario=small_scenario(),
+            game=GameParams(nop_epochs=100_000, rounds=20),
+            autostart=True,
+            baseline_time_limit_s=0.2,
+            chart_hz=2.0,
+        )
+    )
+    assert a.trainer.wait_ready(30)
+    yield a
+    a.close()
+
+
+def wait_page(page, predicate_js: str, timeout_s: float = 90.0):
+    page.wait_for_function(predicate_js, timeout=timeout_s * 1000)
+    return page.evaluate(AXES)
+
+
+def test_reset_drops_a_zoomed_charts_old_axes(app, browser):
+    context = browser.new_context(viewport={"width": 1440, "height": 900})
+    page = context.new_page()
+    try:
+        page.goto(app.url)
+        wait_page(page, f"() => {{ const a = ({AXES})(); return a && a.last >= 120; }}")
+        # The person drags a box across the middle of the energy chart: plotly zooms in (autorange off).
+        box = page.evaluate(
+            f"() => {{ const r = ({ENERGY})().querySelector('.nsewdrag').getBoundingClientRect();"
+            " return [r.x, r.y, r.width, r.height]; }"
+        )
+        x, y, w, h = box
+        page.mouse.move(x + 0.3 * w, y + 0.3 * h)
+        page.mouse.down()
+        page.mouse.move(x + 0.6 * w, y + 0.7 * h, steps=10)
+        page.mouse.up()
+        zoomed = wait_page(page, f"() => {{ const a = ({AXES})(); return a && !a.autorange; }}", 20)
+        time.sleep(2.0)  # chart updates keep the zoom within a game
+        assert page.evaluate(AXES)["range"] == pytest.approx(zoomed["range"])
+        old_last = page.evaluate(AXES)["last"]
+        app.reset(autostart=True)  # what the Reset button then Start do
+        after = wait_page(
+            page,
+            f"() => {{ const a = ({AXES})(); return a && a.n > 0 && a.last < {old_last} && a.last >= 10; }}",
+        )
+        assert after["autorange"], "the new game's chart autoranges"
+        assert after["range"][1] < zoomed["range"][1] or after["range"][0] < zoomed["range"][0]
+        assert after["range"][0] <= 1.0 and after["range"][1] >= after["last"] - 1e-9
+    finally:
+        context.close()

@@ -1,0 +1,60 @@
+"""Page loads raise no JavaScript errors (issue 12, D10): each load in a fresh browser context, while the
+game trains and the charts are re-sent, collecting ``pageerror`` until both charts have been drawn."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from core.model.params import GameParams
+from core.model.scenario import paper_scenario
+from dashboard.app import DashboardApp, DashboardConfig
+
+pytestmark = pytest.mark.browser
+
+LOADS = int(os.environ.get("DASHBOARD_PAGE_LOADS", "8"))
+"""Without the fix, 5 of ~14 loads threw in the issue's trial, 6 of 8 in this test's setting."""
+
+CHARTS_DRAWN = """() => {
+  const titles = [...document.querySelectorAll('.js-plotly-plot .gtitle')].map((t) => t.textContent);
+  return titles.some((t) => t.startsWith('Energy per epoch')) && titles.some((t) => t.startsWith('Utility'));
+}"""
+
+
+@pytest.fixture(scope="module")
+def app():
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(max(1, threads - 1))  # as run_dashboard.py: a core left to the browser
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            scenario=paper_scenario(0),
+            game=GameParams(nop_epochs=20_000, rounds=50),
+            autostart=True,
+            baseline_time_limit_s=1.0,
+        )
+    )
+    assert a.trainer.wait_ready(60)
+    yield a
+    a.close()
+    torch.set_num_threads(threads)
+
+
+def test_page_loads_raise_no_errors(app, browser):
+    failures = []
+    for load in range(LOADS):
+        context = browser.new_context(viewport={"width": 1440, "height": 900})
+        page = context.new_page()
+        errors: list[str] = []
+        page.on("pageerror", lambda e, errors=errors: errors.append(str(e)))
+        page.goto(app.url)
+        page.wait_for_function(CHARTS_DRAWN, timeout=90_000)
+        page.wait_for_timeout(3000)  # chart updates keep arriving; a late purge would throw in here
+        assert page.evaluate("() => window.Plotly.__purgeWaitsForDraw === true")
+        context.close()
+        if errors:
+            failures.append(f"load {load}: {errors}")
+    assert not failures, f"{len(failures)} of {LOADS} page loads raised errors: {failures}"
