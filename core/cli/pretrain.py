@@ -48,7 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=positive_float,
         default=3.0,
         metavar="MIN",
-        help="training minutes between validations and checkpoints (default 3)",
+        help="training minutes between validations and checkpoints (default 3; a resumed run keeps the "
+        "checkpoint's)",
     )
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
