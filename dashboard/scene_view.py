@@ -50,8 +50,9 @@ class ViewOptions:
     show_hulls: bool = True
     show_labels: bool = True
     show_uav: bool = True
-    route: str = "current"
-    """"current" (the partners' greedy route now) or "best" (the best route found so far)."""
+    route: str = "best"
+    """"best" (the best route found so far: the one the comparison, the ledger and the exports use) or
+    "current" (the partners' greedy route now)."""
     animation_speed: float = 100.0
     """The UAV model flies this many times faster than the real cruise speed v_UAV."""
     vertical_exaggeration: float = 3.0
@@ -63,11 +64,30 @@ def _empty_segments() -> np.ndarray:
 
 
 class SceneView:
-    """The scene nodes of one dashboard and how to refresh them from a snapshot."""
+    """The scene nodes of one dashboard and how to refresh them from a snapshot.
 
-    def __init__(self, server: viser.ViserServer, uav_glb: bytes | None = None) -> None:
+    Args:
+        server: the viser server.
+        uav_glb: the UAV model (None: ``assets/uav.glb``).
+        scene: where to draw (None: ``server.scene``, every tab; a ``client.scene`` draws in one tab only).
+        prefix: put before every node name (a tab's own copy: ``/tab/live``).
+        live_only: draw only the live layer (route, drops, sinks, offsets, central-sink route, UAV) and the
+            scale bar's label: a browser tab's own copy at its own height exaggeration and animation speed
+            (``dashboard.tab_view``) over the shared ground.
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        uav_glb: bytes | None = None,
+        scene: viser.SceneApi | None = None,
+        prefix: str = "",
+        live_only: bool = False,
+    ) -> None:
         self.server = server
-        self.scene = server.scene
+        self.scene = scene if scene is not None else server.scene
+        self.prefix, self.live_only = prefix, live_only
+        self.scale_label = None
         self.frame: sb.SceneFrame | None = None
         self._scenario_key: object | None = None
         self._exaggeration: float | None = None
@@ -83,22 +103,23 @@ class SceneView:
         self._uav_glb = (
             uav_glb if uav_glb is not None else (UAV_GLB.read_bytes() if UAV_GLB.exists() else None)
         )
-        self.scene.set_up_direction("+z")
-        # No image-based lighting and no shadow maps: a flat map needs neither, and in a browser without a
-        # GPU (software WebGL) they cost most of a CPU core. Plain lights keep the UAV model shaded.
-        self.scene.configure_environment_map(None)
-        self.scene.configure_default_lights(enabled=True, cast_shadow=False)
-        self.scene.add_light_hemisphere(
-            "/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180), intensity=0.9
-        )
+        if not live_only:
+            self.scene.set_up_direction("+z")
+            # No image-based lighting and no shadow maps: a flat map needs neither, and in a browser without
+            # a GPU (software WebGL) they cost most of a CPU core. Plain lights keep the UAV model shaded.
+            self.scene.configure_environment_map(None)
+            self.scene.configure_default_lights(enabled=True, cast_shadow=False)
+            self.scene.add_light_hemisphere(
+                "/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180), intensity=0.9
+            )
         self.route = self.scene.add_line_segments(
-            "/uav/route", _empty_segments(), ROUTE_COLOR, thickness=3.0, thickness_units="screen"
+            prefix + "/uav/route", _empty_segments(), ROUTE_COLOR, thickness=3.0, thickness_units="screen"
         )
         self.drops = self.scene.add_line_segments(
-            "/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5, thickness_units="screen"
+            prefix + "/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5, thickness_units="screen"
         )
         self.baseline_route = self.scene.add_line_segments(
-            "/baseline/route",
+            prefix + "/baseline/route",
             _empty_segments(),
             BASELINE_COLOR,
             thickness=2.5,
@@ -106,7 +127,7 @@ class SceneView:
             visible=False,
         )
         self.sinks = self.scene.add_point_cloud(
-            "/wsn/sinks",
+            prefix + "/wsn/sinks",
             np.zeros((1, 3), np.float32),
             CENTRE_SINK_COLOR,
             point_size=0.1,
@@ -115,7 +136,11 @@ class SceneView:
             point_shading="flat",
         )
         self.offsets = self.scene.add_line_segments(
-            "/wsn/sink_offsets", _empty_segments(), OFFSET_COLOR, thickness=2.5, thickness_units="screen"
+            prefix + "/wsn/sink_offsets",
+            _empty_segments(),
+            OFFSET_COLOR,
+            thickness=2.5,
+            thickness_units="screen",
         )
         self.uav = self._add_uav(1.0)
 
@@ -126,7 +151,7 @@ class SceneView:
             self._uav_glb is None
         ):  # the asset is missing: a plain box keeps the node (and the tests) meaningful
             return self.scene.add_box(
-                "/uav/model",
+                self.prefix + "/uav/model",
                 color=(255, 140, 0),
                 dimensions=(size_scene,) * 3,
                 cast_shadow=False,
@@ -134,7 +159,11 @@ class SceneView:
             )
         # The model is ~0.62 m across; scale it to ``size_scene`` scene units.
         return self.scene.add_glb(
-            "/uav/model", self._uav_glb, scale=size_scene / 0.62, cast_shadow=False, receive_shadow=False
+            self.prefix + "/uav/model",
+            self._uav_glb,
+            scale=size_scene / 0.62,
+            cast_shadow=False,
+            receive_shadow=False,
         )
 
     def set_scenario(self, scenario: Scenario, options: ViewOptions) -> sb.SceneFrame:
@@ -146,14 +175,31 @@ class SceneView:
         self._route_key = self._baseline_key = None
         width, depth = frame.size
         marker = max(width, depth) / 160.0  # sizes relative to the ground keep any deployment legible
-        self._draw_ground(frame)
-        self._draw_axes(frame)
-        self._draw_sensors(scenario, frame, marker, options)
-        self._draw_base(scenario, frame, marker)
+        if self.live_only:
+            self._sink_lift = marker * 1.0
+            self.sinks.point_size = marker * 1.9
+            _, label_pos, label = sb.scale_bar(frame)
+            self.scale_label = self.scene.add_label(
+                self.prefix + "/ground/scale_bar/label",
+                label,
+                position=label_pos,
+                anchor="top-center",
+                font_screen_scale=0.85,
+            )
+        else:
+            self._draw_static(scenario, frame, marker, options)
         self.uav.remove()
         self.uav = self._add_uav(max(width, depth) * UAV_SIZE_SCENE_FRACTION)
         self.uav.visible = options.show_uav
         return frame
+
+    def _draw_static(
+        self, scenario: Scenario, frame: sb.SceneFrame, marker: float, options: ViewOptions
+    ) -> None:
+        self._draw_ground(frame)
+        self._draw_axes(frame)
+        self._draw_sensors(scenario, frame, marker, options)
+        self._draw_base(scenario, frame, marker)
 
     def _draw_ground(self, frame: sb.SceneFrame) -> None:
         """The grid (cells and sections in the deployment's unit) under the whole area."""

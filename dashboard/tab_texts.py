@@ -28,6 +28,12 @@ SHOW_CHOICES = {"Game": (True, False), "Central": (False, True), "Both": (True, 
 LIVE_LAYERS = ("/uav/route", "/uav/drops", "/uav/model", "/wsn/sinks", "/wsn/sink_offsets")
 """The shared scene's nodes that draw the live game route (hidden in a tab that replays)."""
 
+ROUTE_CHOICES = {"best route so far": False, "best + current route": True}
+"""The View tab's "Route drawn (this tab)": whether the partners' current route is drawn too (thin)."""
+
+OWN_LIVE_PREFIX = "/tab/live"
+"""A tab's own copy of the live layer (``SceneView(live_only=True)``): the shared names under this one."""
+
 
 @dataclass(frozen=True)
 class TabOptions:
@@ -39,23 +45,46 @@ class TabOptions:
     show_labels: bool = True
     show_uav: bool = True
     sort: str = "energy saved"
+    show_current: bool = False
+    """Draw the partners' current route too (thin), over the best route so far that every tab draws."""
+    animation_speed: float = 100.0
+    """The UAV model flies this many times faster than the real cruise speed (the shared default: 100)."""
+    vertical_exaggeration: float = 3.0
+    """Heights drawn this many times taller (the shared default: 3)."""
+
+    @property
+    def own_live_layer(self) -> bool:
+        """True when this tab's heights or animation differ from the shared scene's: it draws its own copy
+        of the live layer and hides the shared one (``dashboard.tab_view``)."""
+        d = TabOptions()
+        return (
+            self.animation_speed != d.animation_speed or self.vertical_exaggeration != d.vertical_exaggeration
+        )
 
 
-def layer_visibility(options: TabOptions, replaying: bool, num_clusters: int) -> dict[str, bool]:
-    """Visibility of each shared scene node in a tab with ``options`` (replaying: the live route is hidden).
-
-    "Central" alone hides the game's sinks and drop lines too, so only the central-sink route is on screen.
-    """
+def live_visibility(options: TabOptions, replaying: bool) -> dict[str, bool]:
+    """Visibility of the live layer's nodes (shared or the tab's own copy, by their shared names)."""
     live = options.show_game_route and not replaying
-    out = {
+    return {
         "/uav/route": live,
         "/uav/drops": live,
         "/uav/model": live and options.show_uav,
         "/wsn/sinks": live,
         "/wsn/sink_offsets": live,
         "/baseline/route": options.show_central_route,
-        "/wsn/hulls": options.show_hulls,
+        "/ground/scale_bar/label": True,
     }
+
+
+def layer_visibility(options: TabOptions, replaying: bool, num_clusters: int) -> dict[str, bool]:
+    """Visibility of each shared scene node in a tab with ``options`` (replaying: the live route is hidden).
+
+    "Central" alone hides the game's sinks and drop lines too, so only the central-sink route is on screen.
+    A tab that draws its own live layer (``TabOptions.own_live_layer``) hides the shared one.
+    """
+    own = options.own_live_layer
+    out = {name: shown and not own for name, shown in live_visibility(options, replaying).items()}
+    out["/wsn/hulls"] = options.show_hulls
     for k in range(num_clusters):
         out[f"/wsn/labels/c{k}"] = options.show_labels
     return out

@@ -31,12 +31,16 @@ from core.game.timeline import Route
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
 from dashboard.figures import RoutePair, comparison_document, side_by_side_figure
+from dashboard.scene_view import SceneView, ViewOptions
 from dashboard.tab_texts import (
+    OWN_LIVE_PREFIX,
+    ROUTE_CHOICES,
     SHOW_CHOICES,
     SORTS,
     TabOptions,
     breakdown_markdown,
     layer_visibility,
+    live_visibility,
     nearest_sensor,
     pick_markdown,
     replay_markdown,
@@ -45,11 +49,17 @@ from dashboard.tab_texts import (
 
 REPLAY_COLOR = (130, 50, 200)
 PICK_COLOR = (245, 130, 0)
+CURRENT_COLOR = (140, 180, 240)
 TEXT_HZ = 3.0
 
 
 def _empty_segments() -> np.ndarray:
     return np.zeros((1, 2, 3), np.float32)
+
+
+def _set_visible(handle, visible: bool) -> None:
+    if handle.visible != visible:
+        handle.visible = visible
 
 
 def _send(client: viser.ClientHandle, message: object) -> None:
@@ -148,7 +158,7 @@ class TabViews:
             if view.client.client_id not in connected:
                 continue  # closing: its handles are being removed
             try:
-                view.refresh(snap, dt, now)
+                view.refresh(snap, baseline, dt, now)
             except Exception as e:  # one tab's trouble must not stop the others
                 print(f"dashboard: tab {view.client.client_id}: {type(e).__name__}: {e}", file=sys.stderr)
 
@@ -172,6 +182,9 @@ class TabView:
         self._drawn_pick: tuple | None = None
         self._text_at = 0.0
         self._table_key: tuple | None = None
+        self._drawn_current: tuple | None = None
+        self.own: SceneView | None = None
+        """This tab's own live layer, built the first time its heights or animation leave the defaults."""
         gui = client.gui
         with manager.view_tab:  # first in the tab (the shared settings follow)
             gui.add_markdown("**This tab's view** (other tabs keep their own):", order=-60.0)
@@ -182,10 +195,28 @@ class TabView:
             self.w_hulls = gui.add_checkbox("Cluster outlines", self.options.show_hulls, order=-57.0)
             self.w_labels = gui.add_checkbox("Cluster labels", self.options.show_labels, order=-56.0)
             self.w_uav = gui.add_checkbox("UAV model", self.options.show_uav, order=-55.0)
+            self.w_route_drawn = gui.add_dropdown(
+                "Route drawn (this tab)", tuple(ROUTE_CHOICES), initial_value="best route so far", order=-54.8
+            )
+            self.w_animation = gui.add_slider(
+                "UAV animation (× real speed)",
+                min=1.0,
+                max=1000.0,
+                step=1.0,
+                initial_value=self.options.animation_speed,
+                order=-54.6,
+            )
+            self.w_exaggeration = gui.add_slider(
+                "Height exaggeration ×",
+                min=1.0,
+                max=10.0,
+                step=0.5,
+                initial_value=self.options.vertical_exaggeration,
+                order=-54.4,
+            )
             self.w_view_defaults = gui.add_button(
                 "Restore view defaults", icon=viser.Icon.REFRESH, order=-54.0
             )
-            gui.add_markdown("**Shared by every tab:**", order=-53.0)
         for handle, name in (
             (self.w_game, "show_game_route"),
             (self.w_central, "show_central_route"),
@@ -194,6 +225,13 @@ class TabView:
             (self.w_uav, "show_uav"),
         ):
             handle.on_update(lambda e, n=name: self._set_option(e, **{n: bool(e.target.value)}))
+        self.w_route_drawn.on_update(
+            lambda e: self._set_option(e, show_current=ROUTE_CHOICES[str(e.target.value)])
+        )
+        self.w_animation.on_update(lambda e: self._set_option(e, animation_speed=float(e.target.value)))
+        self.w_exaggeration.on_update(
+            lambda e: self._set_option(e, vertical_exaggeration=float(e.target.value))
+        )
         self.w_view_defaults.on_click(lambda e: self._restore_view_defaults())
         with manager.comparison_tab:
             self.w_show = gui.add_dropdown(
@@ -262,6 +300,14 @@ class TabView:
             thickness_units="screen",
             visible=False,
         )
+        self.current_route = scene.add_line_segments(
+            "/tab/current/route",
+            _empty_segments(),
+            CURRENT_COLOR,
+            thickness=1.5,
+            thickness_units="screen",
+            visible=False,
+        )
         self.pick_sinks = scene.add_point_cloud(
             "/tab/pick/sinks",
             np.zeros((1, 3), np.float32),
@@ -293,6 +339,9 @@ class TabView:
             (self.w_uav, self.options.show_uav),
             (self.w_show, "Game"),
             (self.w_sort, self.options.sort),
+            (self.w_route_drawn, "best route so far"),
+            (self.w_animation, self.options.animation_speed),
+            (self.w_exaggeration, self.options.vertical_exaggeration),
         ):
             handle.value = value
         self._table_key = None
@@ -393,7 +442,7 @@ class TabView:
 
     # ------------------------------------------------------------------ drawing loop
 
-    def refresh(self, snap: Snapshot, dt: float, now: float) -> None:
+    def refresh(self, snap: Snapshot, baseline: CentralBaseline | None, dt: float, now: float) -> None:
         frame = self.app.scene.frame
         if frame is None:
             return
@@ -416,9 +465,11 @@ class TabView:
             if self.replay_epoch >= last:
                 self._go_live()
         self._apply_visibility(snap)
+        frame = self._draw_own_live(snap, baseline, dt, frame)  # the frame at this tab's heights
         point = None if self.live else timeline.at(int(self.replay_epoch))
         self._draw_replay(snap, frame, point)
         self._draw_pick(snap, frame)
+        self._draw_current(snap, frame)
         if now - self._text_at >= 1.0 / TEXT_HZ:
             self._text_at = now
             self._refresh_texts(snap, timeline, point, last)
@@ -429,6 +480,60 @@ class TabView:
             if self._sent.get(name) != visible:
                 self._sent[name] = visible
                 _send(self.client, viser_messages.SetSceneNodeVisibilityMessage(name, visible))
+
+    def _draw_own_live(self, snap: Snapshot, baseline: CentralBaseline | None, dt: float, frame):
+        """This tab's own live layer when its heights or animation leave the shared defaults; returns the
+        frame the tab draws its overlays in (the shared one, or its own with its height exaggeration)."""
+        o = self.options
+        if not o.own_live_layer:
+            if self.own is not None:
+                for handle in self._own_handles():
+                    _set_visible(handle, False)
+            return frame
+        if self.own is None:
+            self.own = SceneView(
+                self.app.server, scene=self.client.scene, prefix=OWN_LIVE_PREFIX, live_only=True
+            )
+        want = live_visibility(o, not self.live)
+        view = ViewOptions(
+            show_game_route=want["/uav/route"],
+            show_central_route=want["/baseline/route"],
+            show_uav=o.show_uav,
+            route="best",
+            animation_speed=o.animation_speed,
+            vertical_exaggeration=o.vertical_exaggeration,
+        )
+        own = self.own
+        own.update(snap, baseline, view)
+        own.advance_uav(dt, snap.uav.speed_mps, view)
+        _set_visible(own.sinks, want["/wsn/sinks"])  # update() sets the others' visibility itself
+        _set_visible(own.offsets, want["/wsn/sink_offsets"])
+        if own.scale_label is not None:
+            _set_visible(own.scale_label, True)
+        return own.frame
+
+    def _own_handles(self) -> list:
+        own = self.own
+        handles = [] if own is None else [own.route, own.drops, own.uav, own.baseline_route, own.sinks]
+        return handles + ([own.offsets, own.scale_label] if own is not None else [])
+
+    def _draw_current(self, snap: Snapshot, frame) -> None:
+        """The partners' current route, thin, when the tab asks for it (over the best route so far)."""
+        shown = self.options.show_current and self.live and self.options.show_game_route
+        key = (
+            None
+            if not shown
+            else (snap.heads.tobytes(), snap.order.tobytes(), id(frame), snap.scenario.flight_height_m)
+        )
+        if key == self._drawn_current:
+            return
+        self._drawn_current = key
+        if key is None:
+            self.current_route.visible = False
+            return
+        points = sb.route_points(snap.scenario, snap.heads, snap.order, frame)
+        self.current_route.points = sb.polyline_segments(points + np.float32([0, 0, frame.z(1.0)]))
+        self.current_route.visible = True
 
     def _route_nodes(self, s, frame, heads: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         points = sb.route_points(s, heads, order, frame)

@@ -160,7 +160,8 @@ def comparison_markdown(
             f"Energy saving of the game's best route: {saving}",
             "",
             f"Central-sink route: the best tour through every cluster's central node{method}; same UAV and "
-            "height. The game's side is its best route so far.",
+            "height. The game's side is its **best route so far**: the blue route every tab's scene draws "
+            "(a tab may add the partners' current route, thin, in its View tab).",
             "",
             f"**{int(moved.sum())} of {len(moved)}** clusters moved their sink off the centre:",
             "",
@@ -184,7 +185,9 @@ def runs_markdown(runs: list[RunInfo]) -> str:
 
 
 LEGEND = (
-    '<span style="color:#1f5ad2">━━</span> UAV route (game) at height h, with drop lines to the sinks<br/>\n'
+    '<span style="color:#1f5ad2">━━</span> the game\'s best route so far at height h (the one compared), '
+    "with drop lines to its sinks<br/>\n"
+    '<span style="color:#8cb4f0">━</span> the partners\' current route (if the tab draws it)<br/>\n'
     '<span style="color:#7d7d7d">━━</span> central-sink route (baseline)<br/>\n'
     '<span style="color:#e1143c">◆</span> sink moved off the centre (red line: how far) · '
     '<span style="color:#282828">◆</span> sink at the centre<br/>\n'

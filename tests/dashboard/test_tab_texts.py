@@ -128,3 +128,13 @@ def test_the_exported_figure_keeps_legend_axis_labels_and_table(pair):
     assert pdf.startswith(b"%PDF") and len(pdf) > 5000
     with pytest.raises(ValueError, match="svg"):
         comparison_document(p, b, "jpg")
+
+
+def test_a_tab_with_its_own_heights_or_animation_hides_the_shared_live_layer():
+    assert not TabOptions().own_live_layer and not TabOptions(show_current=True).own_live_layer
+    for options in (TabOptions(vertical_exaggeration=6.0), TabOptions(animation_speed=500.0)):
+        assert options.own_live_layer
+        v = layer_visibility(options, replaying=False, num_clusters=2)
+        assert not any(v[n] for n in (*LIVE_LAYERS, "/ground/scale_bar/label"))
+        assert v["/wsn/hulls"] and v["/wsn/labels/c1"]  # the ground layer stays shared
+    assert layer_visibility(TabOptions(), False, 2)["/ground/scale_bar/label"]
