@@ -124,6 +124,13 @@ def _layout(title: str, y_title: str, game: int, **extra: Any) -> dict[str, Any]
     return layout
 
 
+def _empty_axes(layout: dict[str, Any], y_range: tuple[float, float]) -> None:
+    """Fixed axes for a figure with no data yet (a new game): with nothing to autorange, plotly would keep
+    the previous game's ranges on an open page (D9)."""
+    layout["xaxis"]["range"] = [0, 1]
+    layout["yaxis"]["range"] = list(y_range)
+
+
 def energy_figure(
     snapshot: Snapshot | None,
     baseline_energy_j: float | None = None,
@@ -187,6 +194,9 @@ def energy_figure(
             }
         )
     layout = _layout("Energy per epoch (E_total, kJ)", "kJ", game, shapes=shapes, annotations=annotations)
+    if not data:
+        level = float(baseline_energy_j) / 1000.0 if shapes else None
+        _empty_axes(layout, (0.0, 2.0 * level) if level else (0.0, 1.0))
     return FigureJson({"data": data, "layout": layout})
 
 
@@ -239,4 +249,6 @@ def utility_figure(snapshot: Snapshot | None, max_points: int = MAX_POINTS, game
         },
     )
     layout["margin"]["r"] = 44
+    if not data:
+        _empty_axes(layout, (0.0, 1.0))
     return FigureJson({"data": data, "layout": layout})

@@ -85,3 +85,11 @@ def test_each_game_has_its_own_axes_revision():
         for k in axes:
             assert one[k]["uirevision"] == again[k]["uirevision"] != two[k]["uirevision"]
             assert one[k]["uirevision"]  # a falsy revision would keep nothing
+
+
+def test_a_figure_without_data_has_fixed_axes():
+    """A new game's first figure has nothing to autorange: fixed axes, so a page drops the old ranges."""
+    assert json.loads(energy_figure(None).to_json())["layout"]["xaxis"]["range"] == [0, 1]
+    assert json.loads(utility_figure(None).to_json())["layout"]["yaxis"]["range"] == [0, 1]
+    with_baseline = json.loads(energy_figure(None, baseline_energy_j=300_000.0).to_json())["layout"]
+    assert with_baseline["yaxis"]["range"] == [0, 600]  # the baseline's dashed line stays in view

@@ -66,7 +66,12 @@ def test_reset_drops_a_zoomed_charts_old_axes(app, browser):
         time.sleep(2.0)  # chart updates keep the zoom within a game
         assert page.evaluate(AXES)["range"] == pytest.approx(zoomed["range"])
         old_last = page.evaluate(AXES)["last"]
-        app.reset(autostart=True)  # what the Reset button then Start do
+        app.reset(autostart=False)  # the Reset button: a new game, waiting for Start, no data yet
+        empty = wait_page(page, f"() => {{ const a = ({AXES})(); return a && a.n === 0; }}")
+        time.sleep(1.0)
+        empty = page.evaluate(AXES)
+        assert empty["range"] == pytest.approx([0, 1]), "the empty chart keeps no old axes"
+        app.start()
         after = wait_page(
             page,
             f"() => {{ const a = ({AXES})(); return a && a.n > 0 && a.last < {old_last} && a.last >= 10; }}",
