@@ -47,14 +47,15 @@ CHROMIUM_ARGS = [
 ]
 
 
-WATCH_CLICK = """([pattern, scope, tab]) => {
-  // Arm a watch for the next pointer press anywhere in the page: window.__watch resolves with the ms from
-  // that press (its event timestamp: when the input reached the page) until a visible text node matches
-  // ``pattern`` (inside the element whose text starts with ``scope``, if given), with ``tab`` (if given)
-  // selected, and the next frame painted; -1 after 10 s. Returns false if it is shown already.
-  const re = new RegExp(pattern);
+WATCH_CLICK = """([patterns, scope, tab]) => {
+  // Arm a watch for the next pointer press anywhere in the page: window.__watch resolves with, for each of
+  // ``patterns``, the ms from that press (its event timestamp: when the input reached the page) until a
+  // visible text node matches it (inside the element whose text starts with ``scope``, if given), with
+  // ``tab`` (if given) selected, and the next frame painted; -1 if not within 10 s. Returns false if the
+  // first pattern is shown already.
+  const res = patterns.map((p) => new RegExp(p));
   const visible = (e) => e && e.isConnected && e.getClientRects().length > 0;
-  const shown = () => {
+  const shown = (re) => {
     if (tab) {
       const t = [...document.querySelectorAll('[role="tab"]')].find((e) => e.innerText.trim() === tab);
       if (!t || t.getAttribute("aria-selected") !== "true") return false;
@@ -69,20 +70,28 @@ WATCH_CLICK = """([pattern, scope, tab]) => {
     }
     return false;
   };
-  if (shown()) return false;
+  if (shown(res[0])) return false;
   window.__watch = new Promise((resolve) => {
     let t0 = null;
+    const seen = res.map(() => false);
+    const times = res.map(() => -1);
     const observer = new MutationObserver(() => check());
-    const timer = setTimeout(() => { observer.disconnect(); resolve(-1); }, 10000);
+    const finish = () => { observer.disconnect(); clearTimeout(timer); resolve(times); };
+    const timer = setTimeout(finish, 10000);
     const check = () => {
-      if (t0 === null || !shown()) return;
-      observer.disconnect();
-      clearTimeout(timer);
-      // rAF runs just before the next paint; a message posted from it arrives after that paint.
-      requestAnimationFrame(() => {
-        const channel = new MessageChannel();
-        channel.port1.onmessage = () => resolve(performance.now() - t0);
-        channel.port2.postMessage(0);
+      if (t0 === null) return;
+      res.forEach((re, i) => {
+        if (seen[i] || !shown(re)) return;
+        seen[i] = true;
+        // rAF runs just before the next paint; a message posted from it arrives after that paint.
+        requestAnimationFrame(() => {
+          const channel = new MessageChannel();
+          channel.port1.onmessage = () => {
+            times[i] = performance.now() - t0;
+            if (times.every((t) => t >= 0)) finish();
+          };
+          channel.port2.postMessage(0);
+        });
       });
     };
     window.addEventListener("pointerdown", (e) => { t0 = e.timeStamp; check(); },
@@ -106,15 +115,17 @@ CONTROL_TABS = {
 """The control panel's tabs and a text each shows first (a label, button or folder of its own)."""
 
 
-def click_until_shown(page, locator, pattern: str, scope: str = "", tab: str = "") -> float | None:
-    """A real mouse click on ``locator`` (pointer down and up, as a person clicks) and the ms until the page
-    shows ``pattern`` (see ``WATCH_CLICK``); None if it was shown before the click or never within 10 s."""
+def click_until_shown(
+    page, locator, patterns: list[str], scope: str = "", tab: str = ""
+) -> list[float | None]:
+    """A real mouse click on ``locator`` (pointer down and up, as a person clicks) and, for each pattern, the
+    ms until the page shows it (see ``WATCH_CLICK``); None where it never was within 10 s (all None if the
+    first was shown before the click)."""
     box = locator.bounding_box()
-    if box is None or not page.evaluate(WATCH_CLICK, [pattern, scope, tab]):
-        return None
+    if box is None or not page.evaluate(WATCH_CLICK, [patterns, scope, tab]):
+        return [None] * len(patterns)
     page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
-    ms = page.evaluate("() => window.__watch")
-    return None if ms < 0 else float(ms)
+    return [None if ms < 0 else float(ms) for ms in page.evaluate("() => window.__watch")]
 
 
 def rss_mb(pid: int | None = None) -> float:
@@ -213,32 +224,33 @@ def part_clicks(args, browser) -> None:
             page.get_by_role("tab", name="Run", exact=True).wait_for(timeout=60_000)
             time.sleep(5.0)  # the first charts and the comparison arrive
             load = Path("/proc/loadavg").read_text().split()[:3]
-            shown: dict[str, list[float]] = {"Pause -> 'paused' in the status": []}
-            shown["Resume -> 'training' in the status"] = []
+            shown: dict[str, list[float]] = {
+                "Pause -> 'pausing' or 'paused' in the status": [],
+                "Pause -> 'paused' (the game applied it)": [],
+                "Resume -> 'resuming' or 'training'": [],
+            }
             shown.update({f"tab switch to {tab}": [] for tab in CONTROL_TABS})
             missed: list[str] = []
 
             def tab(name: str):
                 return page.get_by_role("tab", name=name, exact=True).first
 
+            def keep(names: list[str], values: list[float | None]) -> None:
+                for name, ms in zip(names, values):
+                    (shown[name].append(ms) if ms is not None else missed.append(name.split(" ->")[0]))
+
             for _ in range(args.repeats):
                 for name, pattern in [*list(CONTROL_TABS.items())[1:], ("Run", CONTROL_TABS["Run"])]:
                     time.sleep(0.4)
-                    ms = click_until_shown(page, tab(name), pattern, tab=name)
-                    (shown[f"tab switch to {name}"].append(ms) if ms is not None else missed.append(name))
+                    keep([f"tab switch to {name}"], click_until_shown(page, tab(name), [pattern], tab=name))
                 wait(lambda: not app.latest.paused and app.latest.epoch > 0, 30)
                 time.sleep(0.5)
                 pause = page.get_by_role("button", name="Pause", exact=True)
-                ms = click_until_shown(page, pause, "paused", scope="State:")
-                shown["Pause -> 'paused' in the status"].append(ms) if ms is not None else missed.append(
-                    "Pause"
-                )
+                ms = click_until_shown(page, pause, ["paus(ing|ed)", "paused"], scope="State:")
+                keep(list(shown)[:2], ms)
                 time.sleep(0.5)
                 resume = page.get_by_role("button", name="Resume", exact=True)
-                ms = click_until_shown(page, resume, "training", scope="State:")
-                shown["Resume -> 'training' in the status"].append(ms) if ms is not None else missed.append(
-                    "Resume"
-                )
+                keep([list(shown)[2]], click_until_shown(page, resume, ["resuming|training"], scope="State:"))
             print(
                 f"### {scenario.name}: {scenario.num_clusters} clusters, {scenario.num_sensors} sensors "
                 f"(load average before: {' '.join(load)}, after: "

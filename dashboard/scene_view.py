@@ -96,6 +96,7 @@ class SceneView:
         self._sink_lift = 0.0
         self._tick_handles: list = []
         self._route_key: tuple | None = None
+        self._heads_key: tuple | None = None
         self._baseline_key: tuple | None = None
         self._route_points = np.zeros((1, 3), np.float32)
         self._route_length = 0.0
@@ -172,7 +173,7 @@ class SceneView:
         self.frame = frame
         self._scenario_key = scenario.positions
         self._exaggeration = options.vertical_exaggeration
-        self._route_key = self._baseline_key = None
+        self._route_key = self._baseline_key = self._heads_key = None
         width, depth = frame.size
         marker = max(width, depth) / 160.0  # sizes relative to the ground keep any deployment legible
         if self.live_only:
@@ -448,6 +449,9 @@ class SceneView:
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
             self.route.points = sb.polyline_segments(points)
             self.route.colors = sb.vertex_colors(colors)
+        heads_key = (heads.tobytes(), scenario.flight_height_m, id(frame))
+        if heads_key != self._heads_key:  # the sinks' nodes change less often than the order
+            self._heads_key = heads_key
             self.drops.points = sb.drop_segments(scenario, heads, frame)
             sinks = frame.lift(sb.layout_positions(scenario)[heads], 0.0) + np.float32(
                 [0, 0, self._sink_lift]
