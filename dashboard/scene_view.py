@@ -447,8 +447,16 @@ class SceneView:
             self._route_length = sb.polyline_length(points)
             if old_length > 0:  # keep the UAV at the same fraction of its round
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
-            self.route.points = sb.polyline_segments(points)
-            self.route.colors = sb.vertex_colors(colors)
+            # A new node rather than new points and colours on the old one: viser's client drew an updated
+            # route light grey once its segment count had changed, whatever the colours sent.
+            self.route = self.scene.add_line_segments(
+                self.prefix + "/uav/route",
+                sb.polyline_segments(points),
+                sb.vertex_colors(colors),
+                thickness=3.0,
+                thickness_units="screen",
+                visible=self.route.visible,
+            )
         heads_key = (heads.tobytes(), scenario.flight_height_m, id(frame))
         if heads_key != self._heads_key:  # the sinks' nodes change less often than the order
             self._heads_key = heads_key
