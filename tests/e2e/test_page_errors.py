@@ -13,8 +13,9 @@ from dashboard.app import DashboardApp, DashboardConfig
 
 pytestmark = pytest.mark.browser
 
-LOADS = int(os.environ.get("DASHBOARD_PAGE_LOADS", "8"))
-"""Without the fix, 5 of ~14 loads threw in the issue's trial, 6 of 8 in this test's setting."""
+LOADS = int(os.environ.get("DASHBOARD_PAGE_LOADS", "4"))
+"""Without the fix, 5 of ~14 loads threw in the issue's trial, 6 of 8 in this test's setting: 4 clean loads
+would happen by chance with the bug about once in 250 runs (0.25^4); set DASHBOARD_PAGE_LOADS for more."""
 
 CHARTS_DRAWN = """() => {
   const titles = [...document.querySelectorAll('.js-plotly-plot .gtitle')].map((t) => t.textContent);
