@@ -5,13 +5,10 @@ from __future__ import annotations
 import os
 import time
 
-import numpy as np
 import pytest
 
-from core.model.params import GameParams, ScenarioParams
 from core.model.radio import sink_candidates
-from core.model.scenario import generate_scenario
-from dashboard.app import DashboardApp, DashboardConfig
+from tests.e2e.dashboards import dashboard_page, small_dashboard
 from tests.e2e.test_typed_fields_browser import eventually, says, shows, type_into
 
 pytestmark = pytest.mark.browser
@@ -20,30 +17,14 @@ RANGE, WEIGHT = "Radio range (m, 0 = none)", "Sensor weight W"
 
 @pytest.fixture(scope="module")
 def app():
-    scenario = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
-    a = DashboardApp(
-        DashboardConfig(
-            port=0,
-            scenario=scenario,
-            game=GameParams(nop_epochs=400, rounds=2),
-            autostart=False,
-            baseline_time_limit_s=0.5,
-            uav_hz=4.0,
-        )
-    )
-    assert a.trainer.wait_ready(60)
-    yield a
-    a.close()
+    with small_dashboard() as a:
+        yield a
 
 
 @pytest.fixture(scope="module")
 def page(app, browser):
-    p = browser.new_page(viewport={"width": 1440, "height": 900})
-    p.set_default_timeout(30_000)
-    p.goto(app.url)
-    p.get_by_role("tab", name="UAV").wait_for()
-    yield p
-    p.close()
+    with dashboard_page(browser, app.url) as p:
+        yield p
 
 
 def test_a_typed_radio_range_starts_a_new_game_held_to_it(app, page):

@@ -12,9 +12,7 @@ import time
 import pytest
 
 from core.game.events import SetLearningRate, SetUavParams
-from core.model.params import GameParams, ScenarioParams
-from core.model.scenario import generate_scenario
-from dashboard.app import DashboardApp, DashboardConfig
+from tests.e2e.dashboards import dashboard_page, small_dashboard
 
 pytestmark = pytest.mark.browser
 
@@ -25,32 +23,14 @@ PAUSE_BEFORE_ENTER_MS = 300
 
 @pytest.fixture(scope="module")
 def app():
-    import numpy as np
-
-    scenario = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
-    a = DashboardApp(
-        DashboardConfig(
-            port=0,
-            scenario=scenario,
-            game=GameParams(nop_epochs=400, rounds=2),
-            autostart=False,
-            baseline_time_limit_s=0.5,
-            uav_hz=4.0,
-        )
-    )
-    assert a.trainer.wait_ready(60)
-    yield a
-    a.close()
+    with small_dashboard() as a:
+        yield a
 
 
 @pytest.fixture(scope="module")
 def page(app, browser):
-    p = browser.new_page(viewport={"width": 1440, "height": 900})
-    p.set_default_timeout(30_000)
-    p.goto(app.url)
-    p.get_by_role("tab", name="UAV").wait_for()
-    yield p
-    p.close()
+    with dashboard_page(browser, app.url) as p:
+        yield p
 
 
 @pytest.fixture
