@@ -110,7 +110,7 @@ CONTROL_TABS = {
     "Scenario": "^Clusters K$",
     "Mission": "^Export format$",
     "Runs": "^Resume selected$",
-    "View": "^Route drawn$",
+    "View": "^Route drawn \\(this tab\\)$",
 }
 """The control panel's tabs and a text each shows first (a label, button or folder of its own)."""
 

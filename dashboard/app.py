@@ -37,7 +37,7 @@ from core.results import RouteResult
 from core.runs.recorder import RunInfo, list_runs, resumable_run
 from core.solve import load_instance
 from dashboard.access import ControlGuard
-from dashboard.baseline import BaselineWorker
+from dashboard.baseline import BaselineWorker, baseline_energy_j
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView, ViewOptions
 from dashboard.tab_view import TabViews
@@ -419,8 +419,8 @@ class DashboardApp:
                 ):
                     last["chart"] = now
                     drawn.update(chart_version=self.trainer.version, chart_baseline=baseline)
-                    level = float(snap.energy(baseline.tour_length)) if (snap and baseline) else None
-                    self.panel.refresh_charts(snap, level, self.trainer.generation)
+                    level = baseline_energy_j(snap, baseline) if (snap and baseline) else None
+                    self.panel.refresh_charts(snap, level, self.trainer.generation, self.trainer.timeline)
                 error = (snap.error if snap is not None else None) or self.trainer.build_error
                 if error and error != shown_error:
                     self._notify_all("Training stopped", f"{error}. The server keeps running; press Reset.")

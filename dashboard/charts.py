@@ -1,7 +1,8 @@
 """Plotly charts of a snapshot's history, built as plain figure dictionaries (no plotly validation cost).
 
 ``energy_figure`` draws E_total per epoch (training route, greedy route, best so far) under the snapshot's
-current UAV parameters and flight height, with the central-sink baseline as a dashed reference line;
+current UAV parameters and flight height (the best route over its sorties, given its routes), with the
+central-sink baseline as a dashed reference line;
 ``utility_figure`` draws the CHP's and the NOP's utility 1/E per epoch and the greedy probability epsilon.
 Long histories are decimated to at most ``max_points`` points per series, always keeping the last epoch.
 """
@@ -131,15 +132,28 @@ def _empty_axes(layout: dict[str, Any], y_range: tuple[float, float]) -> None:
     layout["yaxis"]["range"] = list(y_range)
 
 
+def best_energy_steps(routes, price) -> tuple[np.ndarray, np.ndarray]:
+    """(epochs, energies in J) of a timeline's best routes (``Timeline.best_routes``): ``price(route)`` for
+    each, e.g. ``snapshot.route_energy_j`` over its sorties."""
+    epochs = np.array([r.epoch for r in routes], dtype=float)
+    return epochs, np.array([float(price(r)) for r in routes], dtype=float)
+
+
 def energy_figure(
     snapshot: Snapshot | None,
     baseline_energy_j: float | None = None,
     max_points: int = MAX_POINTS,
     game: int = 0,
+    best_steps: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> FigureJson:
     """E_total (kJ) per epoch of the running game, with the central-sink baseline as a reference line.
 
     ``game`` numbers the game drawn (``TrainingThread.generation``): its axes start afresh with each game.
+    ``best_steps`` = (epochs, energies in J): the best route from each of those epochs on, priced over its
+    sorties (``best_energy_steps``); the "best so far" line then follows it, so that it ends at the status's
+    best energy also when the route needs more than one battery. Without it (or before its first epoch) the
+    best route is priced as one flight, as the training and greedy routes always are: their sortie split
+    would need their routes, which the history does not keep (the legend says "one flight" when it matters).
     """
     data: list[dict[str, Any]] = []
     shapes: list[dict[str, Any]] = []
@@ -149,12 +163,21 @@ def energy_figure(
         idx = decimate_indices(h.n, max_points)
         epoch = h.column("epoch")[idx]
         x = _finite_list(epoch)
+        best_one_flight = np.asarray(snapshot.energy(h.column("best_tour_length")[idx]), dtype=float)
+        best = best_one_flight
+        if best_steps is not None and len(best_steps[0]):
+            steps, energies = (np.asarray(a, dtype=float) for a in best_steps)
+            at = np.searchsorted(steps, epoch, side="right") - 1
+            best = np.where(at >= 0, energies[np.maximum(at, 0)], best_one_flight)
+        split = not np.allclose(best, best_one_flight, rtol=1e-9, equal_nan=True)
+        one = " (one flight)" if split else ""
         for name, col, color, width, dash in (
-            ("training route", "tour_length", "#c7c7c7", 1, "solid"),
-            ("greedy route", "greedy_tour_length", "#9467bd", 1.5, "solid"),
-            ("best so far", "best_tour_length", BEST_COLOR, 2.5, "solid"),
+            (f"training route{one}", "tour_length", "#c7c7c7", 1, "solid"),
+            (f"greedy route{one}", "greedy_tour_length", "#9467bd", 1.5, "solid"),
+            ("best so far" + (" (over its sorties)" if split else ""), None, BEST_COLOR, 2.5, "solid"),
         ):
-            energy_kj = np.asarray(snapshot.energy(h.column(col)[idx])) / 1000.0
+            energy_j = best if col is None else np.asarray(snapshot.energy(h.column(col)[idx]))
+            energy_kj = energy_j / 1000.0
             data.append(
                 {
                     "type": "scatter",

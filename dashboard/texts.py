@@ -105,7 +105,7 @@ def status_markdown(
         f"Epoch: **{s.epoch}** (CHP {s.chp_epochs} · NOP {s.nop_epochs} / {s.nop_epoch_budget})",
         f"ε now: **{eps_now:.3f}** (CHP {s.epsilon_chp:.3f} · NOP {s.epsilon_nop:.3f})",
         f"Best energy: **{format_energy(s.best_energy_j)}** "
-        f"(tour {format_length(s.best_tour_length, metric)}) · current {format_energy(s.energy_j)}",
+        f"(tour {format_length(s.best_tour_length, metric)}) · current {format_energy(s.current_energy_j)}",
         f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
         + (
             f" ({s.equilibria}; playing on from a perturbed copy)"

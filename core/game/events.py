@@ -166,13 +166,25 @@ class Snapshot:
     def energy_j(self) -> float:
         return float(self.energy(self.tour_length))
 
+    def route_energy_j(self, heads: np.ndarray, order: np.ndarray, tour_length: float) -> float:
+        """A route's UAV energy over its sorties (J) under the snapshot's UAV, height and fleet, as the game
+        prices it (``RouteObjective.uav_energy``): eq (1) while one flight fits one battery."""
+        one = float(self.energy(tour_length))
+        if self.params.uavs == 1 and one <= self.uav.usable_energy_j:
+            return one
+        return split_route(
+            self.scenario, heads, order, self.uav, uavs=self.params.uavs, objective=self.params.objective
+        ).energy_j
+
     @property
     def best_energy_j(self) -> float:
         """The best route's UAV energy over its sorties (J): eq (1) while it fits one battery."""
-        one = float(self.energy(self.best_tour_length))
-        if self.params.uavs == 1 and one <= self.uav.usable_energy_j:
-            return one
-        return self.best_sorties.energy_j
+        return self.route_energy_j(self.best_heads, self.best_order, self.best_tour_length)
+
+    @property
+    def current_energy_j(self) -> float:
+        """The current (greedy) route's UAV energy over its sorties (J), as ``best_energy_j``."""
+        return self.route_energy_j(self.heads, self.order, self.tour_length)
 
     @property
     def best_sorties(self) -> SortiePlan:

@@ -130,6 +130,11 @@ class Timeline:
         with self._lock:
             return [r.epoch for r in self._best]
 
+    def best_routes(self) -> list[Route]:
+        """Every best route the timeline saw, in epoch order (each holds from its ``epoch`` on)."""
+        with self._lock:
+            return list(self._best)
+
     def phases(self) -> list[Phase]:
         """The game's phases so far, from the history: one per run of epochs with one round and partner."""
         history = self._history

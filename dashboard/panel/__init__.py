@@ -82,9 +82,9 @@ class ControlPanel:
         self.results.refresh_comparison(snapshot, baseline, baseline_error)
 
     def refresh_charts(
-        self, snapshot: Snapshot | None, baseline_energy_j: float | None, game: int = 0
+        self, snapshot: Snapshot | None, baseline_energy_j: float | None, game: int = 0, timeline=None
     ) -> None:
-        self.results.refresh_charts(snapshot, baseline_energy_j, game)
+        self.results.refresh_charts(snapshot, baseline_energy_j, game, timeline)
 
     def refresh_runs(self, runs: list[RunInfo]) -> None:
         self.runs.refresh(runs)

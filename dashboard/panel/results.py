@@ -1,16 +1,18 @@
-"""The panels beside the scene: "Limbic vs central" under the controls, two charts floating over the scene."""
+"""The panels over the scene: the charts (bottom left) and "Limbic vs central" (bottom right)."""
 
 from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import viser
 import viser._messages as viser_messages
 
 from core.game.events import SetSensorWeight, Snapshot
 from core.game.ledger import Ledger, ledger
+from core.game.timeline import Route, Timeline
 from dashboard.baseline import CentralBaseline
-from dashboard.charts import PLOTLY_SAFE_PURGE_JS, energy_figure, utility_figure
+from dashboard.charts import PLOTLY_SAFE_PURGE_JS, best_energy_steps, energy_figure, utility_figure
 from dashboard.ledger_texts import ledger_markdown
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
@@ -18,13 +20,16 @@ from dashboard.panel.view_tab import ViewTab
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import comparison_markdown
 
-CHART_WIDTH = 480
-"""Two charts side by side fit the scene's part of a 1440 px wide page (1440 - 430 px of panel; D7)."""
+CHART_WIDTH = 470
+RESULTS_WIDTH = 500
+PANEL_HEIGHT = 360
+"""The charts and the comparison side by side fit the scene's part of a 1440 px wide page (1440 - 430 px of
+controls; D7), under a 7 km x 2 km area."""
 
 
 class ResultsPanels:
-    """The comparison docks under the controls; the two charts float over the lower part of the scene,
-    which the camera leaves free (a 7 km x 2 km area fills only the top of a landscape view)."""
+    """The comparison and the charts (two tabs) float over the lower part of the scene; the controls keep
+    the right-hand column to themselves."""
 
     def __init__(self, gui: viser.GuiApi, app: Controller, feedback: Feedback, view_tab: ViewTab) -> None:
         self.app, self.feedback, self.view_tab = app, feedback, view_tab
@@ -60,21 +65,25 @@ class ResultsPanels:
             self.trade_off.add_lines(gui)
             self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")
         self._ledger_key: tuple | None = None
+        self._priced_key: tuple | None = None
+        self._priced: dict[tuple, float] = {}
         self.book: Ledger | None = None
         """The ledger shown (``core.game.ledger``), recomputed when the route, UAV or parameters change."""
-        self.results_panel.dock_below(gui.main_panel)
+        # The controls keep the whole right-hand column (a panel docked below them would take half its
+        # height: viser splits a column 50/50, D7). The comparison and the charts float over the lower part
+        # of the scene, which the camera leaves free (a 7 km x 2 km area fills only the top of a landscape
+        # view): the charts on the left, the comparison on the right, side by side in a 1440 px page.
+        self.results_panel.float(x=-12, y=-12, width=RESULTS_WIDTH, height=PANEL_HEIGHT)
         # Before the first chart (which sends plotly.js; both are replayed to every new page, in order).
         gui._websock_interface.queue_message(  # noqa: SLF001 (viser has no public "run this script")
             viser_messages.RunJavascriptMessage(source=PLOTLY_SAFE_PURGE_JS)
         )
-        self.energy_panel: viser.PanelHandle = gui.add_panel()
-        with self.energy_panel.add_tab("Energy per epoch", viser.Icon.CHART_LINE):
+        self.charts_panel: viser.PanelHandle = gui.add_panel()
+        with self.charts_panel.add_tab("Energy per epoch", viser.Icon.CHART_LINE):
             self.energy_chart: viser.GuiPlotlyHandle = gui.add_plotly(energy_figure(None), aspect=0.5)
-        self.energy_panel.float(x=12, y=-12, width=CHART_WIDTH, height=330)
-        self.utility_panel: viser.PanelHandle = gui.add_panel()
-        with self.utility_panel.add_tab("Utility & ε", viser.Icon.CHART_DOTS):
+        with self.charts_panel.add_tab("Utility & ε", viser.Icon.CHART_DOTS):
             self.utility_chart: viser.GuiPlotlyHandle = gui.add_plotly(utility_figure(None), aspect=0.5)
-        self.utility_panel.float(x=-12, y=-12, width=CHART_WIDTH, height=330)
+        self.charts_panel.float(x=12, y=-12, width=CHART_WIDTH, height=PANEL_HEIGHT)
 
     def refresh_comparison(
         self, snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None
@@ -117,13 +126,40 @@ class ResultsPanels:
         self.app.post(SetSensorWeight(float(value)))
         return f"Sensor weight W = {value:g} applied to the running game: its routes are re-priced."
 
+    def _route_energy(self, snapshot: Snapshot, route: Route) -> float:
+        """A best route's energy over its sorties under the snapshot's UAV, height and fleet (cached: the
+        chart prices every best route of the game at each redraw, and a split is O(K^2))."""
+        p = snapshot.params
+        key = (snapshot.uav, snapshot.scenario.flight_height_m, p.uavs, p.objective)
+        if self._priced_key != key:
+            self._priced_key, self._priced = key, {}
+        route_key = (route.epoch, route.tour_length, route.heads.tobytes(), route.order.tobytes())
+        if route_key not in self._priced:
+            self._priced[route_key] = snapshot.route_energy_j(route.heads, route.order, route.tour_length)
+        return self._priced[route_key]
+
     def show_game_params(self, radio_range_m: float | None, sensor_weight: float) -> None:
         """Show the settings in force (a resumed run brings its own)."""
         self.radio_range.show(float(radio_range_m or 0.0))
         self.sensor_weight.show(float(sensor_weight))
 
     def refresh_charts(
-        self, snapshot: Snapshot | None, baseline_energy_j: float | None, game: int = 0
+        self,
+        snapshot: Snapshot | None,
+        baseline_energy_j: float | None,
+        game: int = 0,
+        timeline: Timeline | None = None,
     ) -> None:
-        self.energy_chart.figure = energy_figure(snapshot, baseline_energy_j, game=game)
+        steps = None
+        if snapshot is not None and timeline is not None:
+            # The timeline may already hold a newer epoch, or (just after a reset) another game: use it only
+            # up to the snapshot's epoch, and only if its best route there is the snapshot's.
+            routes = [r for r in timeline.best_routes() if r.epoch <= snapshot.epoch]
+            if (
+                routes
+                and np.array_equal(routes[-1].heads, snapshot.best_heads)
+                and np.array_equal(routes[-1].order, snapshot.best_order)
+            ):
+                steps = best_energy_steps(routes, lambda r: self._route_energy(snapshot, r))
+        self.energy_chart.figure = energy_figure(snapshot, baseline_energy_j, game=game, best_steps=steps)
         self.utility_chart.figure = utility_figure(snapshot, game=game)

@@ -11,7 +11,7 @@ import pytest
 from core.game.game import StackelbergGame
 from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import generate_scenario
-from dashboard.charts import decimate_indices, energy_figure, utility_figure
+from dashboard.charts import best_energy_steps, decimate_indices, energy_figure, utility_figure
 
 
 @pytest.fixture(scope="module")
@@ -93,3 +93,46 @@ def test_a_figure_without_data_has_fixed_axes():
     assert json.loads(utility_figure(None).to_json())["layout"]["yaxis"]["range"] == [0, 1]
     with_baseline = json.loads(energy_figure(None, baseline_energy_j=300_000.0).to_json())["layout"]
     assert with_baseline["yaxis"]["range"] == [0, 600]  # the baseline's dashed line stays in view
+
+
+def _played_with_timeline(uav: UavParams):
+    from core.game.timeline import Timeline
+
+    s = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
+    game = StackelbergGame(s, "gf-dueling", seed=0, game=GameParams(nop_epochs=200, rounds=2), uav=uav)
+    timeline = Timeline()
+    game.subscribe(timeline.observe)
+    game.run(max_epochs=150)
+    return game.snapshot(), timeline
+
+
+def test_the_best_line_is_priced_over_its_sorties_and_ends_at_the_status_figure():
+    snap, timeline = _played_with_timeline(UavParams(battery_wh=40.0))
+    one_flight = float(snap.energy(snap.best_tour_length))
+    assert snap.best_energy_j > one_flight * 1.01  # the battery forces sorties: the two prices differ
+    steps = best_energy_steps(
+        timeline.best_routes(), lambda r: snap.route_energy_j(r.heads, r.order, r.tour_length)
+    )
+    fig = json.loads(energy_figure(snap, best_steps=steps).to_json())
+    names = [t["name"] for t in fig["data"]]
+    assert names == [
+        "training route (one flight)",
+        "greedy route (one flight)",
+        "best so far (over its sorties)",
+    ]
+    best = np.array(fig["data"][2]["y"], dtype=float)
+    assert best[-1] == pytest.approx(snap.best_energy_j / 1000, rel=1e-5)  # what the status says (6 digits)
+    lower = snap.energy(snap.history.column("best_tour_length")) / 1000  # one flight: a lower bound
+    assert np.all(best >= lower * (1 - 1e-5))
+    assert snap.current_energy_j >= float(snap.energy(snap.tour_length)) * (1 - 1e-9)
+
+
+def test_without_sorties_the_best_line_is_the_one_flight_energy():
+    snap, timeline = _played_with_timeline(UavParams(battery_wh=10_000.0))  # even a random tour fits
+    steps = best_energy_steps(
+        timeline.best_routes(), lambda r: snap.route_energy_j(r.heads, r.order, r.tour_length)
+    )
+    fig = json.loads(energy_figure(snap, best_steps=steps).to_json())
+    assert [t["name"] for t in fig["data"]] == ["training route", "greedy route", "best so far"]
+    expected = snap.energy(snap.history.column("best_tour_length")) / 1000
+    np.testing.assert_allclose(np.array(fig["data"][2]["y"], dtype=float), expected, rtol=1e-5)

@@ -1,5 +1,6 @@
 """Page loads raise no JavaScript errors (issue 12, D10): each load in a fresh browser context, while the
-game trains and the charts are re-sent, collecting ``pageerror`` until both charts have been drawn."""
+game trains and the charts are re-sent, collecting ``pageerror`` while both charts (two tabs of one panel)
+are drawn in turn."""
 
 from __future__ import annotations
 
@@ -17,10 +18,8 @@ LOADS = int(os.environ.get("DASHBOARD_PAGE_LOADS", "4"))
 """Without the fix, 5 of ~14 loads threw in the issue's trial, 6 of 8 in this test's setting: 4 clean loads
 would happen by chance with the bug about once in 250 runs (0.25^4); set DASHBOARD_PAGE_LOADS for more."""
 
-CHARTS_DRAWN = """() => {
-  const titles = [...document.querySelectorAll('.js-plotly-plot .gtitle')].map((t) => t.textContent);
-  return titles.some((t) => t.startsWith('Energy per epoch')) && titles.some((t) => t.startsWith('Utility'));
-}"""
+CHART_DRAWN = """(title) => [...document.querySelectorAll('.js-plotly-plot .gtitle')]
+  .some((t) => t.textContent.startsWith(title))"""
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +51,12 @@ def test_page_loads_raise_no_errors(app, browser):
         errors: list[str] = []
         page.on("pageerror", lambda e, errors=errors: errors.append(str(e)))
         page.goto(app.url)
-        page.wait_for_function(CHARTS_DRAWN, timeout=90_000)
-        page.wait_for_timeout(3000)  # chart updates keep arriving; a late purge would throw in here
+        page.wait_for_function(CHART_DRAWN, arg="Energy per epoch", timeout=90_000)
+        # The two charts are tabs of one panel: switching draws one and drops the other, back and forth.
+        for tab, title in (("Utility & ε", "Utility"), ("Energy per epoch", "Energy per epoch")):
+            page.get_by_role("tab", name=tab).click()
+            page.wait_for_function(CHART_DRAWN, arg=title, timeout=90_000)
+            page.wait_for_timeout(1500)  # chart updates keep arriving; a late purge would throw in here
         assert page.evaluate("() => window.Plotly.__purgeWaitsForDraw === true")
         context.close()
         if errors:
