@@ -145,9 +145,17 @@ def replay_markdown(point: TimelinePoint | None, live: bool, last_epoch: int, en
 
 
 def pick_markdown(
-    picked: PickedRoute | None, game_energy_j: float | None, scenario: Scenario | None, central_energy_j=None
+    picked: PickedRoute | None,
+    game_energy_j: float | None,
+    scenario: Scenario | None,
+    central_energy_j=None,
+    game_cost_j: float | None = None,
+    sensor_weight: float = 0.0,
 ) -> str:
-    """The hand-picked route's energy next to the game's best (and the central-sink route's)."""
+    """The hand-picked route's energy next to the game's best (and the central-sink route's).
+
+    With a sensor weight W > 0 the game minimises the UAV's energy plus W x the sensors' energy per round:
+    ``game_cost_j`` (the game's best priced so) and ``picked.cost_j`` are then what is compared."""
     if picked is None or scenario is None:
         return (
             "Tick the box, then click a sensor in the scene: it becomes its cluster's sink (click it again "
@@ -157,16 +165,30 @@ def pick_markdown(
         f"C{int(scenario.cluster_ids[c])}: {int(scenario.node_ids[picked.heads[c]])}" for c in picked.fixed
     )
     lines = [f"Your sinks: {ids or '(none)'}"]
-    lines.append(f"Your route (best order): **{format_energy(picked.energy_j)}** (orange)")
+    weighted = sensor_weight > 0 and game_cost_j is not None
+    if weighted:
+        lines.append(
+            f"Your route (best order): UAV {format_energy(picked.energy_j)}, cost with the sensors "
+            f"(W = {sensor_weight:g}) **{format_energy(picked.cost_j)}** (orange)"
+        )
+    else:
+        lines.append(f"Your route (best order): **{format_energy(picked.energy_j)}** (orange)")
     if game_energy_j is not None:
-        diff = picked.energy_j - game_energy_j
+        mine, theirs = (picked.cost_j, game_cost_j) if weighted else (picked.energy_j, game_energy_j)
+        diff = mine - theirs
         verdict = (
             "you beat the game!" if diff < -1e-6 else ("a tie" if abs(diff) <= 1e-6 else "the game wins")
         )
-        lines.append(
-            f"The game's best: **{format_energy(game_energy_j)}** · "
-            f"difference {diff / 1e3:+,.2f} kJ: {verdict}"
-        )
+        if weighted:
+            lines.append(
+                f"The game's best: UAV {format_energy(game_energy_j)}, cost **{format_energy(theirs)}** · "
+                f"difference in cost {diff / 1e3:+,.2f} kJ: {verdict}"
+            )
+        else:
+            lines.append(
+                f"The game's best: **{format_energy(game_energy_j)}** · "
+                f"difference {diff / 1e3:+,.2f} kJ: {verdict}"
+            )
     if central_energy_j is not None:
         lines.append(f"Central-sink route: {format_energy(central_energy_j)}")
     lines.append(f"(found in {picked.wall_s * 1e3:,.0f} ms)")

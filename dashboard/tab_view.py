@@ -590,9 +590,18 @@ class TabView:
             self.w_replay_text.content = text
         central_j = self.manager.breakdown.central_energy_j if self.manager.breakdown is not None else None
         picked = self.picked
+        game_cost_j = None
         if picked is not None:  # the UAV may have changed since the pick: price it under the current one
-            picked = type(picked)(**{**picked.__dict__, "energy_j": float(snap.energy(picked.tour_length))})
-        text = pick_markdown(picked, snap.best_energy_j, snap.scenario, central_j)
+            energy = snap.route_energy_j(picked.heads, picked.order, picked.tour_length)
+            cost = energy
+            if snap.params.sensor_weight > 0:  # the game minimises UAV + W x sensors: compare on that
+                objective = RouteObjective(snap.scenario, snap.uav, snap.params)
+                cost = objective.cost(picked.heads, picked.order, picked.tour_length)
+                game_cost_j = objective.cost(snap.best_heads, snap.best_order, snap.best_tour_length)
+            picked = dataclasses.replace(picked, energy_j=float(energy), cost_j=float(cost))
+        text = pick_markdown(
+            picked, snap.best_energy_j, snap.scenario, central_j, game_cost_j, snap.params.sensor_weight
+        )
         if self.pick_error:
             text = f"Not applied: {self.pick_error}\n\n" + text
         if text != self.w_pick_text.content:

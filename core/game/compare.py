@@ -39,7 +39,10 @@ class PickedRoute:
         heads: (K,) sink node of every cluster (the fixed ones as given).
         order: (K,) visiting order (cluster indices).
         tour_length: horizontal closed-tour length in the instance's convention.
-        energy_j: E_total (eq 1) under the UAV given, climb and descent included.
+        energy_j: E_total (eq 1) under the UAV given, climb and descent included (over its sorties when an
+            objective is given).
+        cost_j: the route's cost as the game prices it (``RouteObjective.cost``: the UAV's energy plus
+            W x the sensors' energy per round when the sensor weight W > 0); ``energy_j`` if no objective.
         fixed: the clusters whose sink was fixed, ascending.
         others: "best" (the other sinks chosen for the order) or "keep" (left where they were).
         wall_s: seconds the search took.
@@ -52,6 +55,7 @@ class PickedRoute:
     fixed: tuple[int, ...]
     others: Others
     wall_s: float
+    cost_j: float = float("nan")
 
 
 def check_picks(scenario: Scenario, fixed: Mapping[int, int]) -> dict[int, int]:
@@ -92,8 +96,10 @@ def route_for_sinks(
     nothing fixed and ``others="keep"`` it is at most the route given. Deterministic for a given ``seed``.
 
     ``objective`` (the game's ``RouteObjective``): the sinks keep to its radio-range candidates (a pick
-    outside them is refused in one line) and ``energy_j`` is the route's energy over its battery sorties,
-    as the game's best is priced; without it, every node may be a sink and ``energy_j`` is eq (1).
+    outside them is refused in one line), the search minimises the tour length plus the sensors' term of a
+    sensor weight W > 0 (``objective.node_cost_m``, as the game's own local search does), ``energy_j`` is
+    the route's energy over its battery sorties and ``cost_j`` its cost, as the game's best is priced;
+    without it, every node may be a sink, the length alone is minimised and ``energy_j`` is eq (1).
     """
     start = time.perf_counter()
     if others not in ("best", "keep"):
@@ -115,14 +121,21 @@ def route_for_sinks(
     for c, node in picks.items():
         base[c] = node
     keep = others == "keep"
-    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    node_cost = objective.node_cost_m if objective is not None else None
+
+    def value(h: np.ndarray, length: float) -> float:
+        return length if node_cost is None else length + float(node_cost[h].sum())
+
+    best: tuple[float, np.ndarray, np.ndarray, float] | None = None
     for start_order in (order, *more_orders):
         start_order = np.asarray(start_order, dtype=np.int64)
         if sorted(start_order.tolist()) != list(range(k)):
             raise ValueError(f"an order must be a permutation of the {k} clusters")
-        h, o, length = descend(scenario, base, start_order, fixed_heads=keep, fixed=picks, candidates=mask)
-        if best is None or length < best[0] - 1e-9:
-            best = (length, h, o)
+        h, o, length = descend(
+            scenario, base, start_order, fixed_heads=keep, fixed=picks, candidates=mask, node_cost=node_cost
+        )
+        if best is None or value(h, length) < best[3] - 1e-9:
+            best = (length, h, o, value(h, length))
     rng = np.random.default_rng(seed)
     for i in range(max(0, int(kicks))):
         if i % 2:  # a fresh random order: on a few clusters a double-bridge has few distinct kicks
@@ -131,21 +144,26 @@ def route_for_sinks(
                 kicked = np.concatenate([[0], kicked[kicked != 0]])
         else:
             kicked = double_bridge(best[2], rng, fixed_first=not scenario.has_base)
-        h = best[1] if keep else best_heads(scenario, kicked, picks, mask)  # the sinks follow the kick first
-        h, o, length = descend(scenario, h, kicked, fixed_heads=keep, fixed=picks, candidates=mask)
-        if length < best[0] - 1e-9:
-            best = (length, h, o)
-    length, h, o = best
+        # the sinks follow the kick first
+        h = best[1] if keep else best_heads(scenario, kicked, picks, mask, node_cost)
+        h, o, length = descend(
+            scenario, h, kicked, fixed_heads=keep, fixed=picks, candidates=mask, node_cost=node_cost
+        )
+        if value(h, length) < best[3] - 1e-9:
+            best = (length, h, o, value(h, length))
+    length, h, o, _ = best
+    energy_j = float(
+        route_energy(scenario, uav, length) if objective is None else objective.uav_energy(h, o, length)
+    )
     return PickedRoute(
         heads=np.asarray(h, dtype=np.int64).copy(),
         order=np.asarray(o, dtype=np.int64).copy(),
         tour_length=float(length),
-        energy_j=float(
-            route_energy(scenario, uav, length) if objective is None else objective.uav_energy(h, o, length)
-        ),
+        energy_j=energy_j,
         fixed=tuple(sorted(picks)),
         others=others,
         wall_s=time.perf_counter() - start,
+        cost_j=energy_j if objective is None else float(objective.cost(h, o, length)),
     )
 
 

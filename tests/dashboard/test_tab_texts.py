@@ -1,6 +1,7 @@
 """The per-tab views' pure parts: which layers a tab shows, picking a sensor from a click, the texts; and the
 limbic-vs-central figures (plotly side by side with tied axes, SVG/PDF with legend, axis labels, table)."""
 
+import dataclasses
 import re
 
 import numpy as np
@@ -85,6 +86,12 @@ def test_pick_and_replay_texts_name_the_energies():
     assert "you beat the game" in better and f"C{int(s.cluster_ids[2])}" in better
     assert "the game wins" in pick_markdown(picked, picked.energy_j - 1000.0, s)
     assert "click a sensor" in pick_markdown(None, None, None)
+    # With a sensor weight the verdict is on the game's cost (UAV + W x sensors), not the UAV's energy.
+    weighted = dataclasses.replace(picked, cost_j=picked.energy_j + 5000.0)
+    text = pick_markdown(
+        weighted, picked.energy_j + 1000.0, s, game_cost_j=picked.energy_j + 3000.0, sensor_weight=2
+    )
+    assert "W = 2" in text and "difference in cost +2.00 kJ: the game wins" in text
     route = Route(5, s.central_nodes, np.arange(4), 1234.0)
     point = TimelinePoint(5, 1, "NOP", 2, route, route, 1300.0)
     text = replay_markdown(point, live=False, last_epoch=40, energy=lambda length: length * 10.0)

@@ -207,3 +207,30 @@ def test_picks_keep_to_the_radio_range_and_are_priced_by_sorties():
     assert picked.energy_j == pytest.approx(
         objective.uav_energy(picked.heads, picked.order, picked.tour_length)
     )
+
+
+def test_with_a_sensor_weight_the_picks_route_minimises_the_games_cost():
+    """W > 0: the other sinks and the order minimise tour length + the sensors' term, as the game does
+    (brute force over every sink and order); with W = 0 the same picks give another route."""
+    from core.game.objective import RouteObjective
+    from core.model.params import GameParams
+
+    s = limbic_scenario(seed=2, clusters=5, per_cluster=3)
+    objective = RouteObjective(s, UAV, GameParams(sensor_weight=100.0))
+    cost = objective.node_cost_m
+    fixed = {1: int(s.members[1][0])}
+    choices = [[fixed[c]] if c in fixed else list(m) for c, m in enumerate(s.members)]
+    best = min(
+        s.tour_length(np.array(h), o) + cost[list(h)].sum()
+        for h in itertools.product(*choices)
+        for o in _orders(s)
+    )
+    picked = route_for_sinks(s, UAV, fixed, s.central_nodes, np.arange(5), objective=objective)
+    assert picked.tour_length + cost[picked.heads].sum() == pytest.approx(best, rel=1e-9)
+    assert picked.cost_j == pytest.approx(objective.cost(picked.heads, picked.order, picked.tour_length))
+    assert picked.cost_j > picked.energy_j  # the sensors' term is in the cost, not in the UAV's energy
+    unweighted = route_for_sinks(
+        s, UAV, fixed, s.central_nodes, np.arange(5), objective=RouteObjective(s, UAV, GameParams())
+    )
+    assert not np.array_equal(unweighted.heads, picked.heads)  # the weight changes the answer here
+    assert unweighted.cost_j == pytest.approx(unweighted.energy_j)
