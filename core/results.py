@@ -22,6 +22,8 @@ The document, in key order::
                                 their tours one after the other are ``tour``
     feasible                    every sortie fits the usable battery (battery less reserve)
     uavs, objective             how the sorties were planned (M UAVs; "energy" or "makespan")
+    sensor_weight, sensor_energy_j, cost_j   metric instances only: the weight W, the sensors' radio
+                                energy of one collection round with these sinks, and energy_j + W x that
     wall_s, epochs
     chp_epochs ... learning_rate_chp   the training figures (``Training``), for a game's result only
     equilibrium                 a Nash equilibrium was reached (at least once)
@@ -125,6 +127,23 @@ class RouteResult:
     feasible: bool | None = None
     uavs: int = 1
     objective: str = "energy"
+    sensor_weight: float = 0.0
+    """The sensor weight W the route was priced with (0: the paper's objective, the UAV's energy alone)."""
+    sensor_energy_j: float | None = None
+    """The sensors' radio energy of one collection round with these sinks (members -> sink, the sink's
+    aggregation; ``core.model.radio``); None for a non-metric instance (GTSPLIB) or an older document."""
+    cost_j: float | None = None
+    """``energy_j`` + W x ``sensor_energy_j``: the cost the energy objective minimises (Model note 20)."""
+
+    @property
+    def sensor_line(self) -> str:
+        """The sensors' side in words ("" when unknown): their energy per round, and the cost with W > 0."""
+        if self.sensor_energy_j is None:
+            return ""
+        text = f"sensors {self.sensor_energy_j:,.0f} J per round"
+        if self.sensor_weight > 0 and self.cost_j is not None:
+            text += f", cost {self.cost_j:,.0f} J (UAV + {self.sensor_weight:g} x sensors)"
+        return text
 
     @property
     def battery_line(self) -> str:
@@ -161,10 +180,15 @@ class RouteResult:
         training: Training | None = None,
         uavs: int = 1,
         objective: str = "energy",
+        radio_range_m: float | None = None,
+        sensor_weight: float = 0.0,
     ) -> RouteResult:
         """The result of a route: (K,) ``heads`` (node indices) visited in ``order`` (cluster indices).
 
-        Its sorties are the exact optimal split of the order for the battery (``core.model.sorties``).
+        Its sorties are the exact optimal split of the order for the battery (``core.model.sorties``). On a
+        metric instance it also says what the sensors pay per round with these sinks, and the cost with the
+        sensor weight (``radio_range_m``: the game's range, which sets nothing here but is part of its
+        parameters).
         """
         ids, cids = scenario.node_ids, scenario.cluster_ids
         heads = np.asarray(heads, dtype=np.int64)
@@ -204,6 +228,14 @@ class RouteResult:
             feasible=all(x.energy_j <= uav.usable_energy_j for x in sorties),
             uavs=int(uavs),
             objective=str(objective),
+            **_sensor_fields(
+                scenario,
+                uav,
+                heads,
+                one_flight if single else float(plan.energy_j),
+                radio_range_m,
+                sensor_weight,
+            ),
         )
 
     @classmethod
@@ -242,6 +274,8 @@ class RouteResult:
             training=training,
             uavs=snap.params.uavs,
             objective=snap.params.objective,
+            radio_range_m=snap.params.radio_range_m,
+            sensor_weight=snap.params.sensor_weight,
         )
 
     def with_run(self, *, run_dir: str | None = None, run: str | None = None) -> RouteResult:
@@ -273,6 +307,10 @@ class RouteResult:
                 feasible=self.feasible,
                 uavs=self.uavs,
                 objective=self.objective,
+            )
+        if self.sensor_energy_j is not None:
+            doc.update(
+                sensor_weight=self.sensor_weight, sensor_energy_j=self.sensor_energy_j, cost_j=self.cost_j
             )
         doc.update(
             wall_s=self.wall_s,
@@ -336,6 +374,9 @@ class RouteResult:
         objective = get.value("objective", str, "energy")
         if uavs < 1 or objective not in OBJECTIVES:
             raise ValueError(f"{source}: 'uavs' must be >= 1 and 'objective' one of {', '.join(OBJECTIVES)}")
+        sensor_weight = get.value("sensor_weight", float, 0.0)
+        sensor_energy_j = get.value("sensor_energy_j", (float, None), None)
+        cost_j = get.value("cost_j", (float, None), None)
         history = doc.get("history")
         if history is not None and not isinstance(history, dict):
             raise ValueError(f"{source}: 'history' must be an object of columns, got {_show(history)}")
@@ -363,7 +404,33 @@ class RouteResult:
             feasible=feasible,
             uavs=uavs,
             objective=objective,
+            sensor_weight=sensor_weight,
+            sensor_energy_j=sensor_energy_j,
+            cost_j=cost_j,
         )
+
+
+def _sensor_fields(
+    scenario: Scenario,
+    uav: UavParams,
+    heads: np.ndarray,
+    energy_j: float,
+    radio_range_m: float | None,
+    sensor_weight: float,
+) -> dict[str, Any]:
+    """``sensor_weight``, ``sensor_energy_j`` and ``cost_j`` of a route on a metric instance (else none)."""
+    if scenario.distance != "euclidean":  # GTSPLIB's coordinates are not metres: no radio model there
+        return {}
+    from core.game.objective import RouteObjective
+    from core.model.params import GameParams
+
+    objective = RouteObjective(scenario, uav, GameParams(radio_range_m=radio_range_m))
+    sensors = objective.sensor_energy(heads)
+    return {
+        "sensor_weight": float(sensor_weight),
+        "sensor_energy_j": sensors,
+        "cost_j": float(energy_j) + float(sensor_weight) * sensors,
+    }
 
 
 def _sorties(value: Any, source: str) -> tuple[SortieRecord, ...]:

@@ -30,6 +30,9 @@ DOCUMENT_KEYS = [
     "feasible",
     "uavs",
     "objective",
+    "sensor_weight",
+    "sensor_energy_j",
+    "cost_j",
     "wall_s",
     "epochs",
     "chp_epochs",
@@ -128,6 +131,24 @@ def test_sorties_in_the_document_for_a_small_battery(game):
         RouteResult.from_dict({**doc, "sorties": [{"tour": "x"}]})
     old = {k: v for k, v in doc.items() if k not in ("sorties", "feasible")}
     assert RouteResult.from_dict(old).sorties is None  # documents from before sorties still read
+
+
+def test_the_sensors_side_and_the_weighted_cost_are_in_the_document(tiny_scenario):
+    from core.model.radio import RadioParams, sink_costs
+
+    w = 2.5
+    result = solve(tiny_scenario, "reference", 0, time_limit_s=0.2, game=GameParams(sensor_weight=w))
+    doc = result.to_dict()
+    heads = np.searchsorted(tiny_scenario.node_ids, doc["heads"])  # node ids -> indices
+    by_hand = float(sink_costs(tiny_scenario, UavParams(), RadioParams())[heads].sum())  # default radio
+    assert doc["sensor_weight"] == w and doc["sensor_energy_j"] == pytest.approx(by_hand)
+    assert doc["cost_j"] == pytest.approx(doc["energy_j"] + w * by_hand)
+    assert RouteResult.from_dict(json.loads(json.dumps(doc))) == result
+    assert f"cost {doc['cost_j']:,.0f} J (UAV + 2.5 x sensors)" in result.sensor_line
+    old = {k: v for k, v in doc.items() if k not in ("sensor_weight", "sensor_energy_j", "cost_j")}
+    assert RouteResult.from_dict(old).sensor_energy_j is None  # older documents still read
+    with pytest.raises(ValueError, match="'sensor_energy_j' must be"):
+        RouteResult.from_dict({**doc, "sensor_energy_j": "lots"})
 
 
 def test_explicit_instance_has_no_scenario_document():

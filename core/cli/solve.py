@@ -208,7 +208,9 @@ def _run(args: argparse.Namespace) -> int:
     eq = f" (Nash equilibrium{f', {n_eq} reached' if n_eq > 1 else ''})" if doc.get("equilibrium") else ""
     print(
         f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
-        f"energy {doc['energy_j']:,.0f} J ({result.battery_line}), {doc['epochs']} epochs{eq}, "
+        f"energy {doc['energy_j']:,.0f} J ({result.battery_line}), "
+        + (f"{result.sensor_line}, " if result.sensor_line else "")
+        + f"{doc['epochs']} epochs{eq}, "
         f"{doc['wall_s']:.1f} s"
         + (f" -> {args.out}" if args.out else "")
         + (f" (run {doc['run_dir']})" if doc.get("run_dir") else "")
