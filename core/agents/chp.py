@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from core.agents.networks import BatchedQNetwork, DeepQLearner, masked_argmax, masked_max
+from core.agents.networks import Adam, BatchedQNetwork, DeepQLearner, masked_argmax, masked_max
 from core.agents.replay import ReplayBuffer
 from core.agents.schedule import AnnealedEpsilon
 from core.model.params import AgentParams
@@ -66,7 +66,7 @@ class ClusterHeadProcessor(DeepQLearner):
         self.online = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
         self.target = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
         self.target.load_state_dict(self.online.state_dict())
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate, foreach=True)
+        self.optimizer = Adam(self.online.parameters(), lr=params.learning_rate)
         self.set_params(params)
         self.memory = ReplayBuffer(
             params.memory_capacity, {"state": ((k,), np.int64), "action": ((k,), np.int64)}

@@ -48,24 +48,122 @@ class _RowSum(torch.autograd.Function):
     receives its contributions in the same (increasing bag) order as the sorted dense backward: the same
     floating-point sums. PyTorch sums in another order below ``FAST_MIN_INDICES`` indices, so smaller
     inputs keep its own backward (tests check both sides bitwise).
+
+    ``apply(x, w1)`` takes the grouped indices ``x`` (G, B, M) and weights ``w1`` (G, in_dim, H) and returns
+    (G B, H). When columns 1.. of ``x`` are the same in every group (the CHP's global state, shared by all
+    choosers) a column adds one (G, H) slab per bag instead of G rows of H: the gradient is built slot-major,
+    (in_dim, G, H), and each ``index_add_`` moves G H contiguous numbers per index (25,600 -> 256 indices of
+    6,400 numbers at K = 100). Every number still receives its terms column by column, bags in increasing
+    order within a column, starting from zero: the same sums as the per-column scatter, bit for bit.
     """
 
     FAST_MIN_INDICES = 32_768
 
     @staticmethod
-    def forward(ctx, idx: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
-        ctx.save_for_backward(idx)
-        ctx.weight_shape = weight.shape
-        return nn.functional.embedding_bag(idx, weight, mode="sum")
+    def forward(ctx, x: torch.Tensor, w1: torch.Tensor) -> torch.Tensor:
+        g, b, m = x.shape
+        in_dim = w1.shape[1]
+        flat_idx = (x + (torch.arange(g) * in_dim)[:, None, None]).reshape(g * b, m)
+        shared = m > 1 and torch.equal(x[1:, :, 1:], x[:-1, :, 1:])
+        ctx.save_for_backward(x if shared else flat_idx)
+        ctx.shared = shared
+        ctx.w1_shape = w1.shape
+        return nn.functional.embedding_bag(flat_idx, w1.reshape(g * in_dim, -1), mode="sum")
 
     @staticmethod
     def backward(ctx, grad: torch.Tensor) -> tuple[None, torch.Tensor]:
         (idx,) = ctx.saved_tensors
-        out = torch.zeros(ctx.weight_shape, dtype=grad.dtype)
+        g, in_dim, h = ctx.w1_shape
         grad = grad.contiguous()
-        for c in range(idx.shape[1]):
-            out.index_add_(0, idx[:, c], grad)
-        return None, out
+        if not ctx.shared:
+            out = torch.zeros(g * in_dim, h, dtype=grad.dtype)
+            for c in range(idx.shape[1]):
+                out.index_add_(0, idx[:, c], grad)
+            return None, out.view(g, in_dim, h)
+        b = idx.shape[1]
+        out = torch.zeros(in_dim, g, h, dtype=grad.dtype)  # slot-major: row r of group i at out[r, i]
+        local = (idx[:, :, 0] * g + torch.arange(g)[:, None]).reshape(g * b)  # bag order: group, then bag
+        out.view(in_dim * g, h).index_add_(0, local, grad)
+        slabs = grad.view(g, b, h).transpose(0, 1).reshape(b, g * h)  # bag b's (G, H) gradient rows
+        flat = out.view(in_dim, g * h)
+        shared = idx[0]
+        for c in range(1, idx.shape[2]):
+            flat.index_add_(0, shared[:, c], slabs)
+        return None, out.transpose(0, 1)
+
+
+class Adam(torch.optim.Adam):
+    """``torch.optim.Adam(foreach=True)``, bitwise the same steps, with the square root of the second moments
+    taken where it is cheap.
+
+    PyTorch's CPU ``sqrt`` is about 10x slower on zeros than on normal numbers, and most of the CHP's
+    first-layer second moments are zero at large K (a weight row no state has used yet; 50-75 % of 6.5 M at
+    K = 100). The step takes the root of ``max(v, floor)`` instead of ``v``, with ``floor`` chosen so that
+    ``sqrt(floor) / sqrt(1 - beta2 ** t) <= eps * 2 ** -28``: any ``v <= floor`` then gives the denominator
+    ``sqrt(v) / sqrt(1 - beta2 ** t) + eps == eps`` exactly (the added term is below half an ulp of eps),
+    as the clamped value does, and larger ``v`` are untouched. Every other operation is PyTorch's own
+    ``_multi_tensor_adam``, in its order. Configurations outside that (amsgrad, weight decay, maximize,
+    capturable, differentiable, fused, tensor hyperparameters, eps too small for a normal floor) run
+    PyTorch's step. The state dict is PyTorch's.
+    """
+
+    def __init__(self, params, lr: float = 1e-3, **kwargs) -> None:
+        super().__init__(params, lr=lr, foreach=True, **kwargs)
+
+    @staticmethod
+    def _floor(group: dict) -> float | None:
+        """The clamp of the second moments for ``group``, or None where PyTorch's own step must run."""
+        beta1, beta2 = group["betas"]
+        plain = (
+            group["amsgrad"]
+            or group["weight_decay"] != 0
+            or group["maximize"]
+            or group["capturable"]
+            or group["differentiable"]
+            or group["fused"]
+            or not group["foreach"]
+        )
+        if plain or not all(isinstance(v, float) for v in (group["lr"], beta1, beta2, group["eps"])):
+            return None
+        if not 0.0 < beta2 < 1.0:
+            return None
+        floor = (group["eps"] * math.sqrt(1.0 - beta2) * 2.0**-28) ** 2
+        return floor if floor >= torch.finfo(torch.float32).tiny else None
+
+    @torch.no_grad()
+    def step(self, closure=None):
+        tensors = [p for g in self.param_groups for p in g["params"] if p.grad is not None]
+        if (
+            closure is not None
+            or any(self._floor(g) is None for g in self.param_groups)
+            or any(p.dtype != torch.float32 or p.device.type != "cpu" for p in tensors)
+        ):
+            return super().step(closure)
+        for group in self.param_groups:
+            params: list[torch.Tensor] = []
+            grads: list[torch.Tensor] = []
+            exp_avgs: list[torch.Tensor] = []
+            exp_avg_sqs: list[torch.Tensor] = []
+            steps: list[torch.Tensor] = []
+            self._init_group(group, params, grads, exp_avgs, exp_avg_sqs, [], steps)
+            if not params:
+                continue
+            beta1, beta2 = group["betas"]
+            lr, eps = group["lr"], group["eps"]
+            torch._foreach_add_(steps, torch.tensor(1.0, device="cpu"), alpha=1.0)
+            torch._foreach_lerp_(exp_avgs, grads, 1 - beta1)
+            torch._foreach_mul_(exp_avg_sqs, beta2)
+            torch._foreach_addcmul_(exp_avg_sqs, grads, grads, 1 - beta2)
+            bias_correction1 = [1 - beta1 ** t.item() for t in steps]
+            bias_correction2 = [1 - beta2 ** t.item() for t in steps]
+            step_size = [(lr / bc) * -1 for bc in bias_correction1]
+            bias_correction2_sqrt = [bc**0.5 for bc in bias_correction2]
+            denom = torch._foreach_clamp_min(exp_avg_sqs, self._floor(group))  # noqa: SLF001
+            torch._foreach_sqrt_(denom)
+            torch._foreach_div_(denom, bias_correction2_sqrt)
+            torch._foreach_add_(denom, eps)
+            torch._foreach_addcdiv_(params, exp_avgs, denom, step_size)
+        return None
 
 
 class BatchedQNetwork(nn.Module):
@@ -96,13 +194,12 @@ class BatchedQNetwork(nn.Module):
         """
         if x.dtype == torch.long:
             g, b, m = x.shape
-            in_dim = self.w1.shape[1]
-            flat_idx = (x + (torch.arange(g) * in_dim)[:, None, None]).reshape(g * b, m)
-            weight = self.w1.reshape(g * in_dim, -1)
-            if flat_idx.numel() > _RowSum.FAST_MIN_INDICES:
-                first = _RowSum.apply(flat_idx, weight)
+            if x.numel() > _RowSum.FAST_MIN_INDICES and torch.is_grad_enabled() and self.w1.requires_grad:
+                first = _RowSum.apply(x, self.w1)
             else:
-                first = nn.functional.embedding_bag(flat_idx, weight, mode="sum")
+                in_dim = self.w1.shape[1]
+                flat_idx = (x + (torch.arange(g) * in_dim)[:, None, None]).reshape(g * b, m)
+                first = nn.functional.embedding_bag(flat_idx, self.w1.reshape(g * in_dim, -1), mode="sum")
             h = torch.relu(first.reshape(g, b, -1) + self.b1)
         else:
             h = torch.relu(torch.baddbmm(self.b1, x, self.w1))
