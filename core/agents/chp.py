@@ -62,6 +62,7 @@ class ClusterHeadProcessor(DeepQLearner):
             self.valid &= np.asarray(candidates, dtype=bool)[self.member_idx]
         self.node_cost_m = None if node_cost_m is None else np.asarray(node_cost_m, dtype=float)
         self._valid_t = torch.from_numpy(self.valid)
+        self._all_valid = bool(self.valid.all())
         in_dim = self.n_max * (k + 1)
         self.online = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
         self.target = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
@@ -233,7 +234,10 @@ class ClusterHeadProcessor(DeepQLearner):
             r_all = torch.from_numpy(self.all_action_rewards(s).transpose(1, 0, 2).astype(np.float32))
             y = r_all + p.gamma * v_next[..., None]  # (K, B, n_max)
             q = self.online(xs)
-            loss = torch.nn.functional.smooth_l1_loss(q[mask], y[mask])
+            if self._all_valid:  # q[mask] is every element in order: the same loss without the gathers
+                loss = torch.nn.functional.smooth_l1_loss(q.reshape(-1), y.reshape(-1))
+            else:
+                loss = torch.nn.functional.smooth_l1_loss(q[mask], y[mask])
         else:
             r = torch.from_numpy(self.marginal_rewards(s, a).T.astype(np.float32))  # (K, B)
             y = r + p.gamma * v_next

@@ -10,6 +10,7 @@ from core.agents.chp import ClusterHeadProcessor
 from core.agents.networks import BatchedQNetwork, QNetwork, masked_argmax
 from core.agents.schedule import AnnealedEpsilon
 from core.model.params import chp_defaults
+from core.model.scenario import Scenario
 
 
 def _chp(s, greedy=0.9):
@@ -160,3 +161,33 @@ def test_epsilon_state_dict_round_trip():
     a.advance(3)
     b.advance(3)
     assert b.value == a.value
+
+
+def test_all_valid_learning_step_is_bitwise_the_masked_one():
+    """Equal cluster sizes (every slot valid): the loss without the mask's gathers, the same bits."""
+    rng = np.random.default_rng(5)
+    k, size = 12, 6
+    cluster = np.repeat(np.arange(k), size)
+    pos = rng.uniform(0, 200, (k, 2))[cluster] * 10 + rng.normal(0, 30, (k * size, 2))
+    s = Scenario(
+        positions=pos,
+        cluster=cluster,
+        node_ids=np.arange(k * size),
+        cluster_ids=np.arange(k),
+        base_station=np.array([0.0, 0.0]),
+        flight_height_m=100.0,
+        name="equal-sizes",
+    )
+    chps = []
+    for all_valid in (True, False):
+        torch.manual_seed(0)
+        chp = _chp(s, greedy=0.5)
+        assert chp._all_valid
+        chp._all_valid = all_valid
+        for _ in range(40):
+            chp.step(train=True)
+        chps.append(chp)
+    a, b = chps
+    assert a.learn_steps == b.learn_steps > 0 and a.last_loss == b.last_loss
+    for x, y in zip(a.online.parameters(), b.online.parameters()):
+        assert torch.equal(x.detach().view(torch.int32), y.detach().view(torch.int32))
