@@ -180,15 +180,13 @@ class RouteResult:
         training: Training | None = None,
         uavs: int = 1,
         objective: str = "energy",
-        radio_range_m: float | None = None,
         sensor_weight: float = 0.0,
     ) -> RouteResult:
         """The result of a route: (K,) ``heads`` (node indices) visited in ``order`` (cluster indices).
 
         Its sorties are the exact optimal split of the order for the battery (``core.model.sorties``). On a
         metric instance it also says what the sensors pay per round with these sinks, and the cost with the
-        sensor weight (``radio_range_m``: the game's range, which sets nothing here but is part of its
-        parameters).
+        sensor weight.
         """
         ids, cids = scenario.node_ids, scenario.cluster_ids
         heads = np.asarray(heads, dtype=np.int64)
@@ -233,7 +231,6 @@ class RouteResult:
                 uav,
                 heads,
                 one_flight if single else float(plan.energy_j),
-                radio_range_m,
                 sensor_weight,
             ),
         )
@@ -274,7 +271,6 @@ class RouteResult:
             training=training,
             uavs=snap.params.uavs,
             objective=snap.params.objective,
-            radio_range_m=snap.params.radio_range_m,
             sensor_weight=snap.params.sensor_weight,
         )
 
@@ -415,17 +411,15 @@ def _sensor_fields(
     uav: UavParams,
     heads: np.ndarray,
     energy_j: float,
-    radio_range_m: float | None,
     sensor_weight: float,
 ) -> dict[str, Any]:
-    """``sensor_weight``, ``sensor_energy_j`` and ``cost_j`` of a route on a metric instance (else none)."""
+    """``sensor_weight``, ``sensor_energy_j`` and ``cost_j`` of a route on a metric instance (else none);
+    the sensors' energy is the game's (``RouteObjective.sensor_energy``, the default radio)."""
     if scenario.distance != "euclidean":  # GTSPLIB's coordinates are not metres: no radio model there
         return {}
-    from core.game.objective import RouteObjective
-    from core.model.params import GameParams
+    from core.model.radio import RadioParams, sink_costs
 
-    objective = RouteObjective(scenario, uav, GameParams(radio_range_m=radio_range_m))
-    sensors = objective.sensor_energy(heads)
+    sensors = float(sink_costs(scenario, uav, RadioParams())[np.asarray(heads, dtype=np.int64)].sum())
     return {
         "sensor_weight": float(sensor_weight),
         "sensor_energy_j": sensors,

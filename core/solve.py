@@ -92,7 +92,6 @@ def solve(
             wall_s=time.perf_counter() - t0,
             uavs=game.uavs,
             objective=game.objective,
-            radio_range_m=game.radio_range_m,
             sensor_weight=game.sensor_weight,
         )
 
