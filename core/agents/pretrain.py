@@ -33,6 +33,7 @@ from core.agents.attention import (
     AttentionPolicy,
     PolicyConfig,
     WeightsError,
+    load_policy,
     policy_tour,
     random_symmetry,
     save_policy,
@@ -283,13 +284,18 @@ def pretrain(
     log: Callable[[str], None] | None = None,
     max_steps: int | None = None,
     learning_rate: float | None = None,
+    init: str | Path | None = None,
 ) -> TrainState:
     """Train until ``minutes`` of training in all (resumed runs count what they had), validating and
     checkpointing on the way; writes FILE, FILE.ckpt and FILE.valid.npz (see the module docstring).
 
     ``max_steps`` also stops at that step count (in all), with a checkpoint (tests use it: minutes are
     wall-clock and differ between machines). ``learning_rate`` on a resumed run replaces the checkpoint's
-    (a step decay of the schedule: the change is kept in the checkpoint's config and commands)."""
+    (a step decay of the schedule: the change is kept in the checkpoint's config and commands).
+
+    ``init`` starts a new run (no checkpoint yet) from a weights file (``load_policy``): its model and
+    its minutes, step and commands carry on, the optimiser starts afresh (a weights file holds no Adam
+    moments) and the instances come from ``config.seed`` (choose a seed the earlier run did not use)."""
     out = Path(out)
     ckpt_path = Path(f"{out}.ckpt")
     valid_path = Path(f"{out}.valid.npz")
@@ -314,13 +320,20 @@ def pretrain(
     else:
         config = config or PretrainConfig()
         torch.manual_seed(config.seed)
-        policy = AttentionPolicy()
+        state = TrainState()
+        meta = {"commands": [command]}
+        if init is not None:
+            policy, init_meta = load_policy(init)
+            state.minutes = float(init_meta.get("minutes", 0.0))
+            state.step = int(init_meta.get("step", 0))
+            meta["commands"] = [*init_meta.get("commands", []), command]
+            meta["init"] = str(init)
+        else:
+            policy = AttentionPolicy()
         opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
         rng = np.random.default_rng(config.seed)
         gen = torch.Generator()
         gen.manual_seed(config.seed)
-        state = TrainState()
-        meta = {"commands": [command]}
     if valid_path.exists():
         valid = ValidationSet.load(valid_path)
     else:

@@ -37,6 +37,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="FILE", help="weights file to write")
     p.add_argument("--resume", action="store_true", help="continue from FILE.ckpt")
     p.add_argument(
+        "--init",
+        metavar="WEIGHTS",
+        help="start a new run from this weights file (e.g. the shipped assets/attention_nop.pt): its "
+        "model, minutes and step carry on, Adam starts afresh; use a --seed the earlier run did not use",
+    )
+    p.add_argument(
         "--lr",
         type=positive_float,
         default=None,
@@ -64,6 +70,10 @@ def _pretrain(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     ckpt = Path(f"{out}.ckpt")
+    if args.init and args.resume:
+        raise CliError("--init starts a new run and --resume continues one: pass one of them")
+    if args.init and not Path(args.init).is_file():
+        raise CliError(f"--init: {args.init} does not exist")
     if args.resume and not ckpt.exists():
         raise CliError(f"--resume: {ckpt} does not exist")
     if not args.resume and ckpt.exists():
@@ -105,6 +115,7 @@ def _pretrain(args: argparse.Namespace) -> int:
             command=command,
             log=log,
             learning_rate=args.lr if args.resume else None,
+            init=args.init,
         )
     finally:
         if bar:

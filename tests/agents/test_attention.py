@@ -1,6 +1,7 @@
 """The attention NOP: masks, any K, symmetries, weights files and exactly resumable pretraining."""
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -161,3 +162,31 @@ def test_a_resumed_run_can_lower_the_learning_rate(tmp_path):
     # Without it the checkpoint's rate carries on.
     pretrain(tmp_path / "b.pt", resume=True, max_steps=4, **kw)
     assert load_checkpoint(tmp_path / "b.pt.ckpt")["config"]["learning_rate"] == 5e-5
+
+
+def test_a_new_run_can_start_from_a_weights_file(tmp_path):
+    config = PretrainConfig(min_clusters=5, max_clusters=8, rollouts_cost=400, validate_every_min=1e9)
+    kw = dict(minutes=1e9, valid_ks=(5,), valid_per_k=1)
+    first = pretrain(tmp_path / "a.pt", config=config, max_steps=3, command="first", **kw)
+    weights, _ = load_policy(tmp_path / "a.pt")
+    # No step to take: the new run's checkpoint holds exactly the weights it started from.
+    again = pretrain(tmp_path / "b.pt", config=config, max_steps=3, init=tmp_path / "a.pt", command="b", **kw)
+    assert again.step == first.step == 3
+    b = load_checkpoint(tmp_path / "b.pt.ckpt")
+    assert all(torch.equal(v, b["model"][k]) for k, v in weights.state_dict().items())
+    assert b["meta"]["commands"] == ["first", "b"]
+    # It trains on from there, counting steps on from the file's.
+    on = pretrain(
+        tmp_path / "c.pt", config=replace(config, seed=1), max_steps=5, init=tmp_path / "a.pt", **kw
+    )
+    assert on.step == 5
+    c = load_checkpoint(tmp_path / "c.pt.ckpt")["model"]
+    assert not all(torch.equal(v, c[k]) for k, v in weights.state_dict().items())
+
+
+def test_init_from_a_missing_or_corrupt_file_is_a_one_line_error(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not torch")
+    with pytest.raises(WeightsError) as e:
+        pretrain(tmp_path / "b.pt", minutes=1, init=bad, valid_ks=(5,), valid_per_k=1)
+    assert "\n" not in str(e.value)

@@ -33,3 +33,18 @@ def test_resume_without_checkpoint_and_overwrite_are_refused(tmp_path, capsys):
     assert main(["pretrain", "--minutes", "1", "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.strip()
     assert "not a readable pretraining checkpoint" in err and len(err.splitlines()) == 1
+
+
+def test_init_with_resume_or_from_a_missing_file_is_refused(tmp_path, capsys):
+    out = tmp_path / "w.pt"
+    weights = tmp_path / "start.pt"
+    weights.write_bytes(b"x")
+    assert main(["pretrain", "--minutes", "1", "--out", str(out), "--init", str(weights), "--resume"]) == 2
+    assert "pass one of them" in capsys.readouterr().err
+    assert main(["pretrain", "--minutes", "1", "--out", str(out), "--init", str(tmp_path / "no.pt")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--init" in err and "does not exist" in err and len(err.splitlines()) == 1
+    assert main(["pretrain", "--minutes", "1", "--out", str(out), "--init", str(weights)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "start.pt" in err and len(err.splitlines()) == 1
+    assert not out.exists()
