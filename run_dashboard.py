@@ -97,6 +97,13 @@ def build_parser() -> argparse.ArgumentParser:
         "browser has no GPU",
     )
     parser.add_argument(
+        "--no-uav",
+        action="store_true",
+        help="open pages with the flying UAV model hidden (tick 'UAV model' in a page's View tab to show "
+        "it). Each of its moves makes the browser redraw the scene: in a browser without a GPU that "
+        "takes about a core, and clicks are answered faster without it",
+    )
+    parser.add_argument(
         "--torch-threads",
         type=int,
         default=max(1, (os.cpu_count() or 2) - 1),
@@ -163,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
             autostart=not args.no_train,
             scene_hz=args.fps,
             uav_hz=args.fps,
+            show_uav=not args.no_uav,
             runs_root=None if args.no_record else Path(args.runs_root),
             resume_from=resume,
             control_token=token,

@@ -69,6 +69,9 @@ class DashboardConfig:
     uav_hz: float = 10.0
     """UAV model pose updates per second (the drawing loop's rate). Every update makes each browser redraw
     the scene: cheap on a GPU, about 5 ms of CPU per frame and megapixel in a browser without one."""
+    show_uav: bool = True
+    """New browser tabs start with the flying UAV model shown (False: hidden until a tab ticks "UAV model"
+    in its View tab). While no page shows it the model is not moved, so no browser redraws for it."""
     status_hz: float = 4.0
     chart_hz: float = 1.0
     baseline_time_limit_s: float = 2.0
@@ -399,7 +402,8 @@ class DashboardApp:
                                 self._frame_camera()
                                 self.panel.sync_height(snap.scenario.flight_height_m)
                             self.scene.set_layer_visibility(view)
-                        self.scene.advance_uav(dt, snap.uav.speed_mps, view)
+                        if self.tabs.shared_uav_shown():  # no page shows it: no pose updates, no redraws
+                            self.scene.advance_uav(dt, snap.uav.speed_mps, view)
                     self.tabs.refresh(snap, baseline, dt, now)  # each browser tab's own view and replay
                 if now - last["status"] >= 1.0 / cfg.status_hz:
                     last["status"] = now

@@ -107,6 +107,23 @@ class TabViews:
         with self._lock:
             return list(self._tabs.values())
 
+    def default_options(self) -> TabOptions:
+        """A new tab's view settings (and what "Restore view defaults" goes back to): ``TabOptions``' with
+        the UAV model shown or not as the dashboard was started (``DashboardConfig.show_uav``)."""
+        return TabOptions(show_uav=bool(getattr(self.app.config, "show_uav", True)))
+
+    def shared_uav_shown(self) -> bool:
+        """Whether any connected tab shows the shared UAV model (live, not replaying, not its own copy).
+
+        The drawing loop moves the shared model only then: each pose update makes every open browser
+        redraw its scene, which costs a browser without a GPU about a core."""
+        connected = self.server.get_clients()
+        return any(
+            view.client.client_id in connected
+            and layer_visibility(view.options, not view.live, 0)["/uav/model"]
+            for view in self.tabs
+        )
+
     def tab(self, client_id: int) -> TabView | None:
         with self._lock:
             return self._tabs.get(client_id)
@@ -168,7 +185,7 @@ class TabView:
 
     def __init__(self, manager: TabViews, client: viser.ClientHandle) -> None:
         self.manager, self.client, self.app = manager, client, manager.app
-        self.options = TabOptions()
+        self.options = manager.default_options()
         self.live = True
         self.playing = False
         self.replay_epoch = 0.0
@@ -330,7 +347,7 @@ class TabView:
         self._table_key = None
 
     def _restore_view_defaults(self) -> None:
-        self.options = TabOptions()
+        self.options = self.manager.default_options()
         for handle, value in (
             (self.w_game, self.options.show_game_route),
             (self.w_central, self.options.show_central_route),

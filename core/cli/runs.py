@@ -13,7 +13,6 @@ from core.cli.args import positive_float, positive_int
 from core.cli.solve import ProgressBar
 from core.results import RouteResult
 from core.runs.atomic import write_text_atomic
-from core.runs.recorder import list_runs, resume_run
 from core.solve import torch_threads
 
 
@@ -56,6 +55,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _resume(args: argparse.Namespace) -> int:
+    from core.runs.recorder import resume_run  # the game (and torch) only when a run resumes
+
     torch_threads(args.threads)
     game, recorder = resume_run(args.run_dir, checkpoint_every=args.checkpoint_every)
     start = game.epoch
@@ -83,6 +84,8 @@ def _resume(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
+    from core.runs.recorder import list_runs
+
     runs = list_runs(args.root, limit=args.limit)
     if args.json:
         for r in runs:

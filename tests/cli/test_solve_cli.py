@@ -3,9 +3,11 @@
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
 
+from core.model.params import GameParams
 from core.solve import load_instance, solve
 
 
@@ -68,9 +70,12 @@ def test_gtsplib_ids_are_one_based(instances_dir, tmp_path):
 
 
 def test_identical_seeds_identical_results(tiny_scenario):
-    a = solve(tiny_scenario, "gf-dqn", 3, epochs=64)
-    b = solve(tiny_scenario, "gf-dqn", 3, epochs=64)
+    # Two rounds with short CHP phases: every learner, the local search and a restart still play.
+    game = GameParams(nop_epochs=64, rounds=2, chp_max_epochs=60, chp_patience=20)
+    a = solve(tiny_scenario, "gf-dqn", 3, game=game)
+    b = solve(tiny_scenario, "gf-dqn", 3, game=game)
     assert a.tour == b.tour and a.tour_length == b.tour_length
+    assert replace(a.training, train_wall_s=0.0) == replace(b.training, train_wall_s=0.0)
 
 
 @pytest.mark.parametrize(

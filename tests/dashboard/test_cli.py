@@ -37,6 +37,7 @@ def test_help_documents_every_option():
         "--runs-root",
         "--no-record",
         "--resume",
+        "--no-uav",
     ):
         assert re.search(rf"^\s+{option}\b.*\n?.*\S", out, flags=re.MULTILINE), option
     assert "gf-dueling" in out and "gf-dqn" in out and "127.0.0.1" in out and "exposes" in out

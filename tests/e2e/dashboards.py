@@ -12,8 +12,9 @@ from dashboard.app import DashboardApp, DashboardConfig
 
 
 @contextlib.contextmanager
-def small_dashboard():
-    """A dashboard on a generated 8-cluster scenario, waiting for Start; closed on exit."""
+def small_dashboard(**changes):
+    """A dashboard on a generated 8-cluster scenario, waiting for Start, pages opening with the UAV model
+    hidden (no pose updates, so the browser redraws only for changes); ``changes``: other config fields."""
     scenario = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
     a = DashboardApp(
         DashboardConfig(
@@ -22,7 +23,7 @@ def small_dashboard():
             game=GameParams(nop_epochs=400, rounds=2),
             autostart=False,
             baseline_time_limit_s=0.5,
-            uav_hz=4.0,
+            **{"uav_hz": 4.0, "show_uav": False, **changes},
         )
     )
     try:

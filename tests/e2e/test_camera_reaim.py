@@ -20,6 +20,7 @@ def app():
     a = DashboardApp(
         DashboardConfig(
             port=0,
+            show_uav=False,  # no UAV moves, no redraws: the browser's software WebGL costs a core
             scenario=small_scenario(),
             game=GameParams(nop_epochs=200, rounds=2),
             autostart=False,

@@ -29,6 +29,7 @@ def app():
     a = DashboardApp(
         DashboardConfig(
             port=0,
+            show_uav=False,  # no UAV moves, no redraws: the browser's software WebGL costs a core
             scenario=small_scenario(),
             game=GameParams(nop_epochs=100_000, rounds=20),
             autostart=True,

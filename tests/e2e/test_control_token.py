@@ -26,6 +26,7 @@ def app():
     a = DashboardApp(
         DashboardConfig(
             port=0,
+            show_uav=False,  # no UAV moves, no redraws: the browser's software WebGL costs a core
             scenario=paper_scenario(0),
             game=GameParams(nop_epochs=4000, rounds=5),
             autostart=False,

@@ -31,6 +31,7 @@ def app():
     a = DashboardApp(
         DashboardConfig(
             port=0,
+            show_uav=False,  # no UAV moves, no redraws: the browser's software WebGL costs a core
             scenario=paper_scenario(0),
             game=GameParams(nop_epochs=20_000, rounds=50),
             autostart=True,

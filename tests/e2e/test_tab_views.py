@@ -34,6 +34,7 @@ def app():
     a = DashboardApp(
         DashboardConfig(
             port=0,
+            show_uav=False,  # no UAV moves, no redraws: the browser's software WebGL costs a core
             scenario=paper_scenario(0),
             game=GameParams(nop_epochs=4000, rounds=5),
             autostart=True,
@@ -83,6 +84,13 @@ def tab_of(app, index):
 
 def test_view_toggles_and_the_scene_choice_are_per_tab(app, pages):
     a, b = pages
+    # Started with show_uav=False: the UAV model is hidden in both pages and not moved at all.
+    wait_visible(a, "/uav/model", False)
+    assert visible(b, "/uav/model") is False
+    assert not any(t.options.show_uav for t in app.tabs.tabs)
+    first = np.array(app.scene.uav.position, copy=True)
+    time.sleep(1.0)
+    assert np.array_equal(app.scene.uav.position, first)
     wait_visible(a, "/wsn/labels/c0", True)
     a.get_by_role("tab", name="View").click()
     a.get_by_text("Cluster labels").first.click()

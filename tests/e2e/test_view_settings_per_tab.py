@@ -111,6 +111,25 @@ def test_route_animation_and_heights_are_per_tab(app, browser):
         wait_state(a, "/uav/route", lambda s: s["visible"])
         wait_state(a, "/tab/live/uav/route", lambda s: not s["visible"])
         wait_state(a, "/tab/current/route", lambda s: not s["visible"])
+
+        # The shared UAV model flies while a page shows it, and is not moved (no redraws) once none does.
+        def shared_uav_moves() -> bool:
+            first = np.array(app.scene.uav.position, copy=True)
+            time.sleep(1.0)
+            return not np.allclose(app.scene.uav.position, first)
+
+        assert shared_uav_moves()
+        a.get_by_text("UAV model").first.click()
+        wait_state(a, "/uav/model", lambda s: not s["visible"])
+        assert shared_uav_moves()  # page b still shows it
+        b.get_by_role("tab", name="View").click()
+        b.get_by_text("UAV model").first.click()
+        wait_state(b, "/uav/model", lambda s: not s["visible"])
+        time.sleep(0.5)
+        assert not shared_uav_moves()
+        a.get_by_text("UAV model").first.click()
+        wait_state(a, "/uav/model", lambda s: s["visible"])
+        assert shared_uav_moves()
     finally:
         for c in contexts:
             c.close()

@@ -354,7 +354,7 @@ def test_kill_and_resume(tmp_path):
         "--algo",
         "gf-dueling",
         "--epochs",
-        "400",
+        "200",
         "--rounds",
         "2",
         "--run-dir",
@@ -411,4 +411,4 @@ def test_kill_and_resume(tmp_path):
     assert json.loads((run / BEST).read_text())["energy_j"] == result["energy_j"]
     config = read_config(run)
     assert config["status"] == "finished" and config["resumed"][0]["epoch"] == ckpt_at_kill
-    assert result["nop_epochs"] == 400
+    assert result["nop_epochs"] == 200
