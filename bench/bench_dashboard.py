@@ -211,6 +211,7 @@ def part_clicks(args, browser) -> None:
                 autostart=True,
                 scene_hz=args.fps,
                 uav_hz=args.fps,
+                show_uav=not args.no_uav,
             )
         )
         page = browser.new_page(viewport={"width": 1440, "height": 900})
@@ -300,6 +301,11 @@ def main(argv: list[str] | None = None) -> None:
         default=10.0,
         help="the dashboard's scene rate (run_dashboard.py --fps); each frame makes the browser redraw",
     )
+    parser.add_argument(
+        "--no-uav",
+        action="store_true",
+        help="pages open with the UAV model hidden (run_dashboard.py --no-uav): no pose updates to redraw",
+    )
     args = parser.parse_args(argv)
 
     import torch
@@ -345,6 +351,7 @@ def main(argv: list[str] | None = None) -> None:
             autostart=False,
             scene_hz=args.fps,
             uav_hz=args.fps,
+            show_uav=not args.no_uav,
         )
     )
     playwright = browser = page = None

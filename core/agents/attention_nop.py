@@ -39,6 +39,7 @@ from core.agents.attention import (
     tour_from_order,
     tour_lengths,
 )
+from core.agents.networks import Adam
 from core.agents.schedule import AnnealedEpsilon
 from core.model.params import AgentParams
 
@@ -112,7 +113,8 @@ class AttentionNOP:
         self.k = scenario.num_clusters
         self.n_points = self.k + 1 if scenario.has_base else self.k
         self.adapter = Adapter(self.policy.config.embed_dim)
-        self.optimizer = torch.optim.Adam(self.adapter.parameters(), lr=params.learning_rate)
+        # torch.optim.Adam()'s CPU default step, without importing torch._dynamo
+        self.optimizer = Adam(self.adapter.parameters(), lr=params.learning_rate, foreach=False)
         self.generator = torch.Generator().manual_seed(int(seed))
         self.env_steps = 0
         self.learn_steps = 0

@@ -92,64 +92,111 @@ class _RowSum(torch.autograd.Function):
         return None, out.transpose(0, 1)
 
 
-class Adam(torch.optim.Adam):
-    """``torch.optim.Adam(foreach=True)``, bitwise the same steps, with the square root of the second moments
-    taken where it is cheap.
+class Adam:
+    """Adam with PyTorch's defaults, step for step bitwise ``torch.optim.Adam``'s, without ``torch.optim``.
 
-    PyTorch's CPU ``sqrt`` is about 10x slower on zeros than on normal numbers, and most of the CHP's
-    first-layer second moments are zero at large K (a weight row no state has used yet; 50-75 % of 6.5 M at
-    K = 100). The step takes the root of ``max(v, floor)`` instead of ``v``, with ``floor`` chosen so that
-    ``sqrt(floor) / sqrt(1 - beta2 ** t) <= eps * 2 ** -28``: any ``v <= floor`` then gives the denominator
-    ``sqrt(v) / sqrt(1 - beta2 ** t) + eps == eps`` exactly (the added term is below half an ulp of eps),
-    as the clamped value does, and larger ``v`` are untouched. Every other operation is PyTorch's own
-    ``_multi_tensor_adam``, in its order. Configurations outside that (amsgrad, weight decay, maximize,
-    capturable, differentiable, fused, tensor hyperparameters, eps too small for a normal floor) run
-    PyTorch's step. The state dict is PyTorch's.
+    Building a ``torch.optim`` optimiser imports ``torch._dynamo`` (about 2 s of every process that plays a
+    game, a third of a small solve). This class holds the same state (``param_groups``, ``state``, the same
+    ``state_dict`` format both ways, so checkpoints written with ``torch.optim.Adam`` read back) and takes
+    the same steps: ``foreach=True`` PyTorch's multi-tensor step, ``foreach=False`` its single-tensor step
+    (what ``torch.optim.Adam()`` runs on CPU by default). No weight decay, amsgrad, maximize or closures.
+
+    The multi-tensor step takes the square root of ``max(v, floor)`` instead of ``v``: PyTorch's CPU
+    ``sqrt`` is about 10x slower on zeros than on normal numbers, and most of the CHP's first-layer second
+    moments are zero at large K (a weight row no state has used yet; 50-75 % of 6.5 M at K = 100). With
+    ``floor`` chosen so that ``sqrt(floor) / sqrt(1 - beta2 ** t) <= eps * 2 ** -28``, any ``v <= floor``
+    gives the denominator ``sqrt(v) / sqrt(1 - beta2 ** t) + eps == eps`` exactly (the added term is below
+    half an ulp of eps), as the clamped value does, and larger ``v`` are untouched.
     """
 
-    def __init__(self, params, lr: float = 1e-3, **kwargs) -> None:
-        super().__init__(params, lr=lr, foreach=True, **kwargs)
+    HYPER = ("lr", "betas", "eps")
+
+    def __init__(
+        self,
+        params,
+        lr: float = 1e-3,
+        betas: tuple[float, float] = (0.9, 0.999),
+        eps: float = 1e-8,
+        foreach: bool = True,
+    ) -> None:
+        params = list(params)
+        if not params:
+            raise ValueError("Adam got an empty parameter list")
+        if not (isinstance(lr, (int, float)) and lr >= 0):
+            raise ValueError(f"Adam: invalid learning rate {lr!r}")
+        # The keys of torch.optim.Adam's groups, so a state dict reads in either optimiser.
+        self.param_groups = [
+            {
+                "params": params,
+                "lr": lr,
+                "betas": tuple(betas),
+                "eps": eps,
+                "weight_decay": 0,
+                "amsgrad": False,
+                "maximize": False,
+                "foreach": bool(foreach),
+                "capturable": False,
+                "differentiable": False,
+                "fused": None,
+                "decoupled_weight_decay": False,
+            }
+        ]
+        self.state: dict[torch.Tensor, dict[str, torch.Tensor]] = {}
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        for group in self.param_groups:
+            for p in group["params"]:
+                if p.grad is None:
+                    continue
+                if set_to_none:
+                    p.grad = None
+                else:
+                    p.grad.detach_().zero_()
 
     @staticmethod
     def _floor(group: dict) -> float | None:
-        """The clamp of the second moments for ``group``, or None where PyTorch's own step must run."""
-        beta1, beta2 = group["betas"]
-        plain = (
-            group["amsgrad"]
-            or group["weight_decay"] != 0
-            or group["maximize"]
-            or group["capturable"]
-            or group["differentiable"]
-            or group["fused"]
-            or not group["foreach"]
-        )
-        if plain or not all(isinstance(v, float) for v in (group["lr"], beta1, beta2, group["eps"])):
-            return None
+        """The clamp of the second moments (at or below it the denominator is eps exactly, see above), or
+        None where it would not be a normal float32 (an eps that small: the plain root is taken)."""
+        beta2 = group["betas"][1]
         if not 0.0 < beta2 < 1.0:
             return None
         floor = (group["eps"] * math.sqrt(1.0 - beta2) * 2.0**-28) ** 2
         return floor if floor >= torch.finfo(torch.float32).tiny else None
 
+    def _moments(self, p: torch.Tensor) -> dict[str, torch.Tensor]:
+        state = self.state.get(p)
+        if state is None:  # as torch.optim.Adam._init_group
+            state = self.state[p] = {
+                "step": torch.tensor(0.0, dtype=torch.float32),
+                "exp_avg": torch.zeros_like(p, memory_format=torch.preserve_format),
+                "exp_avg_sq": torch.zeros_like(p, memory_format=torch.preserve_format),
+            }
+        return state
+
     @torch.no_grad()
-    def step(self, closure=None):
-        tensors = [p for g in self.param_groups for p in g["params"] if p.grad is not None]
-        if (
-            closure is not None
-            or any(self._floor(g) is None for g in self.param_groups)
-            or any(p.dtype != torch.float32 or p.device.type != "cpu" for p in tensors)
-        ):
-            return super().step(closure)
+    def step(self) -> None:
         for group in self.param_groups:
-            params: list[torch.Tensor] = []
-            grads: list[torch.Tensor] = []
-            exp_avgs: list[torch.Tensor] = []
-            exp_avg_sqs: list[torch.Tensor] = []
-            steps: list[torch.Tensor] = []
-            self._init_group(group, params, grads, exp_avgs, exp_avg_sqs, [], steps)
+            params = [p for p in group["params"] if p.grad is not None]
             if not params:
                 continue
+            grads = [p.grad for p in params]
+            states = [self._moments(p) for p in params]
+            exp_avgs = [s["exp_avg"] for s in states]
+            exp_avg_sqs = [s["exp_avg_sq"] for s in states]
+            steps = [s["step"] for s in states]
             beta1, beta2 = group["betas"]
             lr, eps = group["lr"], group["eps"]
+            if not group["foreach"]:  # torch.optim.adam._single_tensor_adam
+                for p, g, m, v, t in zip(params, grads, exp_avgs, exp_avg_sqs, steps, strict=True):
+                    t += 1
+                    m.lerp_(g, 1 - beta1)
+                    v.mul_(beta2).addcmul_(g, g, value=1 - beta2)
+                    step = t.item()
+                    step_size = lr / (1 - beta1**step)
+                    denom = (v.sqrt() / (1 - beta2**step) ** 0.5).add_(eps)
+                    p.addcdiv_(m, denom, value=-step_size)
+                continue
+            # torch.optim.adam._multi_tensor_adam, with the cheap root of max(v, floor)
             torch._foreach_add_(steps, torch.tensor(1.0, device="cpu"), alpha=1.0)
             torch._foreach_lerp_(exp_avgs, grads, 1 - beta1)
             torch._foreach_mul_(exp_avg_sqs, beta2)
@@ -158,12 +205,52 @@ class Adam(torch.optim.Adam):
             bias_correction2 = [1 - beta2 ** t.item() for t in steps]
             step_size = [(lr / bc) * -1 for bc in bias_correction1]
             bias_correction2_sqrt = [bc**0.5 for bc in bias_correction2]
-            denom = torch._foreach_clamp_min(exp_avg_sqs, self._floor(group))  # noqa: SLF001
-            torch._foreach_sqrt_(denom)
+            floor = self._floor(group)
+            if floor is None:
+                denom = torch._foreach_sqrt(exp_avg_sqs)  # noqa: SLF001
+            else:
+                denom = torch._foreach_clamp_min(exp_avg_sqs, floor)  # noqa: SLF001
+                torch._foreach_sqrt_(denom)
             torch._foreach_div_(denom, bias_correction2_sqrt)
             torch._foreach_add_(denom, eps)
             torch._foreach_addcdiv_(params, exp_avgs, denom, step_size)
-        return None
+
+    def state_dict(self) -> dict:
+        """``torch.optim.Optimizer.state_dict``'s format: parameters by index, the state's own tensors."""
+        index: dict[int, int] = {}
+        groups = []
+        for group in self.param_groups:
+            for p in group["params"]:
+                index.setdefault(id(p), len(index))
+            packed = {k: v for k, v in group.items() if k != "params"}
+            packed["params"] = [index[id(p)] for p in group["params"]]
+            groups.append(packed)
+        state = {index[id(p)]: s for p, s in self.state.items() if id(p) in index}
+        return {"state": state, "param_groups": groups}
+
+    def load_state_dict(self, state_dict: dict) -> None:
+        """Read a state dict of this class or of ``torch.optim.Adam`` over the same parameters."""
+        groups = state_dict["param_groups"]
+        if len(groups) != len(self.param_groups) or any(
+            len(g["params"]) != len(mine["params"]) for g, mine in zip(groups, self.param_groups, strict=True)
+        ):
+            raise ValueError("the optimiser state does not fit these parameters")
+        state: dict[torch.Tensor, dict[str, torch.Tensor]] = {}
+        for g, mine in zip(groups, self.param_groups, strict=True):
+            for i, p in zip(g["params"], mine["params"], strict=True):
+                saved = state_dict["state"].get(i)
+                if saved is None:
+                    continue
+                state[p] = {
+                    "step": saved["step"].detach().clone().to(torch.float32),
+                    "exp_avg": saved["exp_avg"].detach().to(dtype=p.dtype, device=p.device).clone(),
+                    "exp_avg_sq": saved["exp_avg_sq"].detach().to(dtype=p.dtype, device=p.device).clone(),
+                }
+        for g, mine in zip(groups, self.param_groups, strict=True):
+            for key in self.HYPER:
+                if key in g:
+                    mine[key] = tuple(g[key]) if key == "betas" else g[key]
+        self.state = state
 
 
 class BatchedQNetwork(nn.Module):

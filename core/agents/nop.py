@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from core.agents.networks import DeepQLearner, QNetwork, masked_argmax, masked_max
+from core.agents.networks import Adam, DeepQLearner, QNetwork, masked_argmax, masked_max
 from core.agents.replay import ReplayBuffer
 from core.agents.schedule import AnnealedEpsilon
 from core.model.energy import flight_power
@@ -183,7 +183,7 @@ class NavigationOrderProcessor(DeepQLearner):
         self.online = QNetwork(2 * k + 1, k, params.hidden, params.dueling)
         self.target = QNetwork(2 * k + 1, k, params.hidden, params.dueling)
         self.target.load_state_dict(self.online.state_dict())
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=params.learning_rate, foreach=True)
+        self.optimizer = Adam(self.online.parameters(), lr=params.learning_rate, foreach=True)
         self.set_params(params)
         self.memory = ReplayBuffer(
             params.memory_capacity,

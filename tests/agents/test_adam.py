@@ -1,4 +1,9 @@
-"""The CHP's Adam: bitwise PyTorch's foreach Adam, with the square roots of zero moments taken cheaply."""
+"""The learners' Adam: bitwise PyTorch's (multi-tensor, with the cheap roots of zero moments, and
+single-tensor), its state dicts read by either optimiser, and no ``torch._dynamo`` import."""
+
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 import torch
@@ -49,10 +54,64 @@ def test_steps_are_bitwise_torch_adam(lr, betas, scale):
     assert resumed.state_dict()["param_groups"][0]["lr"] == lr
 
 
-def test_other_configurations_run_torch_step():
-    params = _params(1)
-    opt = Adam(params, lr=1e-3, amsgrad=True)
-    assert opt._floor(opt.param_groups[0]) is None
-    _grads(params, 0, 1.0)
+def _same(a: list[torch.Tensor], b: list[torch.Tensor]) -> bool:
+    return all(torch.equal(x.detach().view(torch.int32), y.detach().view(torch.int32)) for x, y in zip(a, b))
+
+
+@pytest.mark.parametrize("foreach", [True, False])
+def test_either_step_matches_torch_and_state_dicts_cross_over(foreach):
+    """foreach=False is what torch.optim.Adam() runs on CPU by default (the attention NOP's fine-tuning)."""
+    ours, theirs = _params(2), _params(2)
+    opt = Adam(ours, lr=2e-3, foreach=foreach)
+    ref = torch.optim.Adam(theirs, lr=2e-3, foreach=True if foreach else None)
+    for step in range(12):
+        for params, o in ((ours, opt), (theirs, ref)):
+            o.zero_grad(set_to_none=True)
+            _grads(params, step, 1e-2)
+            o.step()
+        assert _same(ours, theirs)
+    # Hand over mid-run both ways and keep stepping: still bitwise the same.
+    ours2, theirs2 = (
+        [p.detach().clone().requires_grad_() for p in ours],
+        [p.detach().clone().requires_grad_() for p in theirs],
+    )
+    opt2 = Adam(ours2, lr=1.0, foreach=foreach)
+    opt2.load_state_dict(ref.state_dict())
+    ref2 = torch.optim.Adam(theirs2, lr=1.0, foreach=foreach or None)
+    ref2.load_state_dict(opt.state_dict())
+    assert opt2.param_groups[0]["lr"] == 2e-3 and ref2.param_groups[0]["lr"] == 2e-3
+    for step in range(12, 18):
+        for params, o in ((ours2, opt2), (theirs2, ref2)):
+            o.zero_grad(set_to_none=True)
+            _grads(params, step, 1e-2)
+            o.step()
+        assert _same(ours2, theirs2)
+
+
+def test_a_parameter_without_gradient_is_left_alone_and_bad_state_is_refused():
+    a, b = _params(3)[:2]
+    opt = Adam([a, b], lr=1e-3)
+    before = b.detach().clone()
+    a.grad = torch.ones_like(a)
     opt.step()
-    assert "max_exp_avg_sq" in opt.state[params[0]]
+    assert torch.equal(b, before) and b not in opt.state and opt.state[a]["step"].item() == 1.0
+    with pytest.raises(ValueError, match="does not fit"):
+        Adam([a], lr=1e-3).load_state_dict(opt.state_dict())
+
+
+def test_playing_a_game_does_not_import_torch_dynamo():
+    """torch.optim imports torch._dynamo on its first optimiser (about 2 s of every solve)."""
+    code = (
+        "import sys\n"
+        "from core.solve import solve\n"
+        "from core.model.params import GameParams\n"
+        "from tests.conftest import limbic_scenario\n"
+        "for algo in ('gf-dueling', 'gf-attention'):\n"
+        "    game = GameParams(nop_epochs=8, rounds=1, chp_max_epochs=5)\n"
+        "    solve(limbic_scenario(seed=1), algo, 0, game=game)\n"
+        "print('torch._dynamo' in sys.modules)\n"
+    )
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "False"
