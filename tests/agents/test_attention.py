@@ -9,6 +9,7 @@ import torch
 
 from core.agents.attention import (
     AttentionPolicy,
+    PolicyConfig,
     WeightsError,
     all_starts,
     load_policy,
@@ -167,21 +168,24 @@ def test_a_resumed_run_can_lower_the_learning_rate(tmp_path):
 def test_a_new_run_can_start_from_a_weights_file(tmp_path):
     config = PretrainConfig(min_clusters=5, max_clusters=8, rollouts_cost=400, validate_every_min=1e9)
     kw = dict(minutes=1e9, valid_ks=(5,), valid_per_k=1)
-    first = pretrain(tmp_path / "a.pt", config=config, max_steps=3, command="first", **kw)
-    weights, _ = load_policy(tmp_path / "a.pt")
+    pretrain(tmp_path / "a.pt", config=config, max_steps=3, command="first", **kw)
+    # A weights file of the policy after those 3 steps (as a validation would have written it).
+    ckpt = load_checkpoint(tmp_path / "a.pt.ckpt")
+    trained = AttentionPolicy(PolicyConfig(**ckpt["policy_config"]))
+    trained.load_state_dict(ckpt["model"])
+    weights = tmp_path / "w.pt"
+    save_policy(trained, weights, {"minutes": ckpt["state"]["minutes"], "step": 3, "commands": ["first"]})
     # No step to take: the new run's checkpoint holds exactly the weights it started from.
-    again = pretrain(tmp_path / "b.pt", config=config, max_steps=3, init=tmp_path / "a.pt", command="b", **kw)
-    assert again.step == first.step == 3
+    again = pretrain(tmp_path / "b.pt", config=config, max_steps=3, init=weights, command="b", **kw)
+    assert again.step == 3 and again.minutes == ckpt["state"]["minutes"]
     b = load_checkpoint(tmp_path / "b.pt.ckpt")
-    assert all(torch.equal(v, b["model"][k]) for k, v in weights.state_dict().items())
+    assert all(torch.equal(v, b["model"][k]) for k, v in trained.state_dict().items())
     assert b["meta"]["commands"] == ["first", "b"]
     # It trains on from there, counting steps on from the file's.
-    on = pretrain(
-        tmp_path / "c.pt", config=replace(config, seed=1), max_steps=5, init=tmp_path / "a.pt", **kw
-    )
+    on = pretrain(tmp_path / "c.pt", config=replace(config, seed=1), max_steps=5, init=weights, **kw)
     assert on.step == 5
     c = load_checkpoint(tmp_path / "c.pt.ckpt")["model"]
-    assert not all(torch.equal(v, c[k]) for k, v in weights.state_dict().items())
+    assert not all(torch.equal(v, c[k]) for k, v in trained.state_dict().items())
 
 
 def test_init_from_a_missing_or_corrupt_file_is_a_one_line_error(tmp_path):
