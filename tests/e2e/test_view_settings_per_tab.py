@@ -68,7 +68,8 @@ def type_into_slider(page, label: str, text: str) -> None:
 
 
 def test_route_animation_and_heights_are_per_tab(app, browser):
-    contexts = [browser.new_context(viewport={"width": 1440, "height": 900}) for _ in range(2)]
+    # Small pages: the UAV flies in both, so their software WebGL draws all the time (cost ~ pixels).
+    contexts = [browser.new_context(viewport={"width": 1024, "height": 640}) for _ in range(2)]
     a, b = (c.new_page() for c in contexts)
     try:
         for page in (a, b):
