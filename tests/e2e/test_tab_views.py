@@ -86,7 +86,7 @@ def test_view_toggles_and_the_scene_choice_are_per_tab(app, pages):
     a, b = pages
     # Started with show_uav=False: the UAV model is hidden in both pages and not moved at all.
     wait_visible(a, "/uav/model", False)
-    assert visible(b, "/uav/model") is False
+    wait_visible(b, "/uav/model", False)
     assert not any(t.options.show_uav for t in app.tabs.tabs)
     first = np.array(app.scene.uav.position, copy=True)
     time.sleep(1.0)
