@@ -110,7 +110,7 @@ class TabViews:
     def default_options(self) -> TabOptions:
         """A new tab's view settings (and what "Restore view defaults" goes back to): ``TabOptions``' with
         the UAV model shown or not as the dashboard was started (``DashboardConfig.show_uav``)."""
-        return TabOptions(show_uav=bool(getattr(self.app.config, "show_uav", True)))
+        return TabOptions(show_uav=self.app.config.show_uav)
 
     def shared_uav_shown(self) -> bool:
         """Whether any connected tab shows the shared UAV model (live, not replaying, not its own copy).
