@@ -540,6 +540,13 @@ def sortie_route(
     return np.vstack(parts).astype(np.float32), np.concatenate(colors).astype(np.uint8)
 
 
+def route_segment_bound(scenario: Scenario) -> int:
+    """The most segments ``sortie_route`` can give for ``scenario``: with a base, K sinks in at most K
+    sorties (K + 4 + 3 (S - 1) <= 4 K + 1 points); without one, the closed cycle's K."""
+    k = max(1, scenario.num_clusters)
+    return 4 * k if scenario.has_base else k
+
+
 def polyline_segments(points: np.ndarray) -> np.ndarray:
     """(P, 3) polyline -> (P - 1, 2, 3) segments."""
     p = np.asarray(points, dtype=np.float32)

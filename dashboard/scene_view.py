@@ -63,6 +63,15 @@ def _empty_segments() -> np.ndarray:
     return np.zeros((1, 2, 3), np.float32)  # viser wants at least one segment; a zero-length one is invisible
 
 
+def _padded(segments: np.ndarray, colors: np.ndarray, capacity: int) -> tuple[np.ndarray, np.ndarray]:
+    """``segments`` and their colours padded to ``capacity`` with zero-length segments at the last point."""
+    pad = capacity - len(segments)
+    if pad <= 0:
+        return segments, colors
+    end = np.broadcast_to(segments[-1, 1], (pad, 2, 3))
+    return np.concatenate([segments, end]), np.concatenate([colors, np.broadcast_to(colors[-1], (pad, 2, 3))])
+
+
 class SceneView:
     """The scene nodes of one dashboard and how to refresh them from a snapshot.
 
@@ -113,9 +122,9 @@ class SceneView:
             self.scene.add_light_hemisphere(
                 "/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180), intensity=0.9
             )
-        self.route = self.scene.add_line_segments(
-            prefix + "/uav/route", _empty_segments(), ROUTE_COLOR, thickness=3.0, thickness_units="screen"
-        )
+        self.route = None
+        self._route_capacity = self._route_drawn = 0
+        self._add_route(1)
         self.drops = self.scene.add_line_segments(
             prefix + "/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5, thickness_units="screen"
         )
@@ -147,6 +156,25 @@ class SceneView:
 
     # ------------------------------------------------------------------ static layer (one per deployment)
 
+    @property
+    def route_segments(self) -> tuple[np.ndarray, np.ndarray]:
+        """The route's drawn segments and their (linear) colours, without the node's zero-length padding."""
+        n = self._route_drawn
+        return np.asarray(self.route.points)[:n], np.asarray(self.route.colors)[:n]
+
+    def _add_route(self, capacity: int) -> None:
+        """(Re)create the route's node with room for ``capacity`` segments (kept visible as it was)."""
+        self._route_capacity, self._route_drawn = capacity, 0
+        segments = np.zeros((capacity, 2, 3), np.float32)
+        self.route = self.scene.add_line_segments(
+            self.prefix + "/uav/route",
+            segments,
+            np.broadcast_to(np.uint8(sb.vertex_colors(np.uint8(ROUTE_COLOR))), (capacity, 2, 3)).copy(),
+            thickness=3.0,
+            thickness_units="screen",
+            visible=True if self.route is None else self.route.visible,
+        )
+
     def _add_uav(self, size_scene: float):
         if (
             self._uav_glb is None
@@ -174,6 +202,7 @@ class SceneView:
         self._scenario_key = scenario.positions
         self._exaggeration = options.vertical_exaggeration
         self._route_key = self._baseline_key = self._heads_key = None
+        self._add_route(sb.route_segment_bound(scenario))
         width, depth = frame.size
         marker = max(width, depth) / 160.0  # sizes relative to the ground keep any deployment legible
         if self.live_only:
@@ -447,16 +476,15 @@ class SceneView:
             self._route_length = sb.polyline_length(points)
             if old_length > 0:  # keep the UAV at the same fraction of its round
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
-            # A new node rather than new points and colours on the old one: viser's client drew an updated
-            # route light grey once its segment count had changed, whatever the colours sent.
-            self.route = self.scene.add_line_segments(
-                self.prefix + "/uav/route",
-                sb.polyline_segments(points),
-                sb.vertex_colors(colors),
-                thickness=3.0,
-                thickness_units="screen",
-                visible=self.route.visible,
-            )
+            segments, vertex_colors = sb.polyline_segments(points), sb.vertex_colors(colors)
+            if len(segments) > self._route_capacity:  # never for a route of this scenario; kept safe
+                self._add_route(len(segments))
+            # Padded to the node's fixed segment count and updated in place: the node is never replaced
+            # while the scenario stays, so a tab's own visibility of it (sent to that tab alone) holds.
+            # (Replacing it broadcast a new node, visible, which overtook or undid a replaying tab's
+            # "hidden"; a changing segment count was once drawn light grey by viser's client.)
+            self.route.points, self.route.colors = _padded(segments, vertex_colors, self._route_capacity)
+            self._route_drawn = len(segments)
         heads_key = (heads.tobytes(), scenario.flight_height_m, id(frame))
         if heads_key != self._heads_key:  # the sinks' nodes change less often than the order
             self._heads_key = heads_key

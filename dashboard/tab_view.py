@@ -193,6 +193,7 @@ class TabView:
         self.picked: PickedRoute | None = None
         self.pick_error: str | None = None
         self._sent: dict[str, bool] = {}
+        self._resend_at = float("inf")
         self._frame = None
         self._timeline = None
         self._drawn_replay: tuple | None = None
@@ -472,6 +473,12 @@ class TabView:
         if frame is not self._frame:  # the shared scene was rebuilt: its nodes have their shared visibility
             self._frame = frame
             self._sent = {}
+            # and once more a second later: the new nodes are broadcast and this tab's visibility is sent to
+            # it alone, on two streams whose order viser does not keep, so a node's broadcast "visible" may
+            # come after this tab's "hidden".
+            self._resend_at = now + 1.0
+        elif now >= self._resend_at:
+            self._sent, self._resend_at = {}, float("inf")
             self._drawn_replay = self._drawn_pick = ("redraw",)
             marker = max(frame.size) / 160.0
             self.replay_sinks.point_size = marker * 2.3

@@ -134,11 +134,18 @@ def one_battery_flies_it(app) -> None:
 
 def test_route_points_change_after_a_few_training_steps(app):
     one_battery_flies_it(app)
-    before = np.array(app.scene.route.points, copy=True)
+    node = app.scene.route
+    before = np.array(app.scene.route_segments[0], copy=True)
     app.start()
-    wait_for(lambda: not np.array_equal(np.asarray(app.scene.route.points), before) and app.latest.epoch >= 5)
-    pts = np.asarray(app.scene.route.points)
-    assert pts.shape == (app.latest.scenario.num_clusters + 3, 2, 3)  # base up, K+1 legs at h, base down
+    wait_for(lambda: not np.array_equal(app.scene.route_segments[0], before) and app.latest.epoch >= 5)
+    pts = app.scene.route_segments[0]
+    k = app.latest.scenario.num_clusters
+    assert pts.shape == (k + 3, 2, 3)  # base up, K+1 legs at h, base down
+    # The same node, updated in place and padded to the scenario's bound with zero-length segments (a tab's
+    # own visibility of a replaced node would be lost): see test_tab_views' replay test.
+    assert app.scene.route is node
+    padding = np.asarray(node.points)[k + 3 :]
+    assert len(padding) == 4 * k - (k + 3) and np.allclose(padding[:, 0], padding[:, 1])
 
 
 def test_flight_height_moves_the_route(app):
@@ -153,7 +160,9 @@ def test_flight_height_moves_the_route(app):
         points = np.asarray(points)
         return len(points) == n and np.isclose(points[:, 0, 2], z).all()
 
-    wait_for(lambda: drawn_at(app.scene.route.points[1:-1], k + 1) and drawn_at(app.scene.drops.points, k))
+    wait_for(
+        lambda: drawn_at(app.scene.route_segments[0][1:-1], k + 1) and drawn_at(app.scene.drops.points, k)
+    )
 
 
 # ---------------------------------------------------------------------------------------------- controls

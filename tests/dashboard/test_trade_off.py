@@ -92,6 +92,6 @@ def test_sorties_are_listed_and_drawn_each_in_its_colour(app):
     assert "| 1 | blue |" in text and "| 2 | orange |" in text
 
     def drawn_colours() -> int:
-        return len(np.unique(np.asarray(app.scene.route.colors).reshape(-1, 3), axis=0))
+        return len(np.unique(app.scene.route_segments[1].reshape(-1, 3), axis=0))
 
     wait_for(lambda: drawn_colours() >= min(n, 8))

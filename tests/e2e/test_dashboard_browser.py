@@ -41,6 +41,15 @@ POINTS_HASH = """(name) => {
   return `${bytes.length}:${h}`;
 }"""
 
+# True once a node's points are not all zero (the route's node starts as zero-length segments).
+POINTS_DRAWN = """(name) => {
+  const node = window.__viserSceneTree && window.__viserSceneTree.getState()[name];
+  const p = node && node.message && node.message.props && node.message.props.points;
+  if (!p || !p.buffer) return false;
+  const f = new Float32Array(p.buffer, p.byteOffset, p.byteLength / 4);
+  return f.some((v) => v !== 0);
+}"""
+
 
 @pytest.fixture(scope="module")
 def app():
@@ -100,9 +109,7 @@ def test_scene_nodes_exist_and_the_route_changes_while_training(app, page, tmp_p
     connected(page)
     assert set(NODES) <= node_names(page)
     assert page.evaluate(POINTS_HASH, "/wsn/sensors") is not None
-    page.wait_for_function(
-        f"() => ({POINTS_HASH})('/uav/route') && !({POINTS_HASH})('/uav/route').startsWith('72:')"
-    )
+    page.wait_for_function(f"() => ({POINTS_DRAWN})('/uav/route')")  # the first route, not the empty node
     before = page.evaluate(POINTS_HASH, "/uav/route")
     page.get_by_role("button", name="Start").click()
     page.wait_for_function(f"(before) => ({POINTS_HASH})('/uav/route') !== before", arg=before)
