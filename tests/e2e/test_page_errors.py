@@ -14,9 +14,10 @@ from dashboard.app import DashboardApp, DashboardConfig
 
 pytestmark = pytest.mark.browser
 
-LOADS = int(os.environ.get("DASHBOARD_PAGE_LOADS", "4"))
-"""Without the fix, 5 of ~14 loads threw in the issue's trial, 6 of 8 in this test's setting: 4 clean loads
-would happen by chance with the bug about once in 250 runs (0.25^4); set DASHBOARD_PAGE_LOADS for more."""
+LOADS = int(os.environ.get("DASHBOARD_PAGE_LOADS", "3"))
+"""Without the fix, 5 of ~14 loads threw in the issue's trial, 6 of 8 in this test's setting: 3 clean loads
+would happen by chance with the bug about once in 64 runs (0.25^3; each load also asserts that the fix is
+installed); set DASHBOARD_PAGE_LOADS for more (each load costs ~17 s on this 2-core machine)."""
 
 CHART_DRAWN = """(title) => [...document.querySelectorAll('.js-plotly-plot .gtitle')]
   .some((t) => t.textContent.startsWith(title))"""

@@ -35,7 +35,7 @@ def app():
             port=0,
             scenario=small_scenario(),
             game=GameParams(nop_epochs=100_000, rounds=20),
-            autostart=True,
+            autostart=False,  # started by the test once the views are set (training slows the pages ~2x)
             baseline_time_limit_s=0.2,
         )
     )
@@ -107,6 +107,23 @@ def test_route_animation_and_heights_are_per_tab(app, browser):
         first = np.array(tabs[0].own.uav.position, copy=True)
         time.sleep(1.0)
         assert not np.allclose(tabs[0].own.uav.position, first)
+        # Training starts: the presenter's own layer follows the best route as the shared layer does
+        initial = app.scene.route_segments[0][:, :, :2].copy()
+
+        def follows() -> bool:
+            shared_xy = app.scene.route_segments[0][:, :, :2]
+            own_xy = tabs[0].own.route_segments[0][:, :, :2]
+            return (
+                (shared_xy.shape != initial.shape or not np.allclose(shared_xy, initial))
+                and own_xy.shape == shared_xy.shape
+                and np.allclose(own_xy, shared_xy, atol=1e-4)
+            )
+
+        app.start()
+        deadline = time.monotonic() + 30
+        while not follows() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert follows(), "the presenter's own route did not follow the new best route"
         # Restore view defaults: back to the shared layer
         a.get_by_role("button", name="Restore view defaults").click()
         wait_state(a, "/uav/route", lambda s: s["visible"])
