@@ -1,5 +1,6 @@
 """A new area re-aims every open page's camera (issue 12, D6): after a person orbited the view, a new
-3 km x 3 km scenario lands framed and upright in both pages, without a reload."""
+3 km x 3 km scenario lands framed and upright in both pages, without a reload. A page's own view settings
+hold on the rebuilt scene's new nodes (its visibility is sent to it alone, the new nodes to every page)."""
 
 from __future__ import annotations
 
@@ -30,6 +31,13 @@ def app():
     assert a.trainer.wait_ready(30)
     yield a
     a.close()
+
+
+VISIBLE = """(name) => {
+  const node = window.__viserSceneTree.getState()[name];
+  if (!node) return null;
+  return node.visibility === undefined ? true : node.visibility;
+}"""
 
 
 def wait_for(predicate, timeout=30.0):
@@ -80,6 +88,10 @@ def test_a_new_area_reaims_every_open_page(app, browser):
         page.mouse.down(button="right")
         page.mouse.move(300, 200, steps=8)
         page.mouse.up(button="right")
+        # ... and hides the cluster labels in its own view (the other page keeps them).
+        page.get_by_role("tab", name="View").click()
+        page.get_by_text("Cluster labels").first.click()
+        page.wait_for_function(f"() => ({VISIBLE})('/wsn/labels/c0') === false")
         before = {c.client_id: np.asarray(c.camera.look_at).copy() for c in clients}
         old_frame = app.scene.frame
         scenario = app.new_scenario(
@@ -100,6 +112,14 @@ def test_a_new_area_reaims_every_open_page(app, browser):
             assert max(np.ptp(ndc[:, 0]), np.ptp(ndc[:, 1])) > 0.8, "the area fills a good part of the view"
             assert abs(right[2]) < 1e-3, f"page {c.client_id} is rolled: right = {right}"
             assert np.allclose(c.camera.up_direction, (0, 0, 1))
+        # The new scenario's labels are new nodes: hidden in the first page (its choice), shown in the other,
+        # and still so once the first page's visibility has been sent again (a second after the rebuild).
+        assert app.latest.scenario.num_clusters == 6
+        pages[0].wait_for_function(f"() => ({VISIBLE})('/wsn/labels/c5') === false")
+        time.sleep(1.5)
+        for k in range(6):
+            assert pages[0].evaluate(VISIBLE, f"/wsn/labels/c{k}") is False
+            assert pages[1].evaluate(VISIBLE, f"/wsn/labels/c{k}") is True
     finally:
         for c in contexts:
             c.close()
