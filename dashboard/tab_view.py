@@ -477,12 +477,12 @@ class TabView:
             # it alone, on two streams whose order viser does not keep, so a node's broadcast "visible" may
             # come after this tab's "hidden".
             self._resend_at = now + 1.0
-        elif now >= self._resend_at:
-            self._sent, self._resend_at = {}, float("inf")
             self._drawn_replay = self._drawn_pick = ("redraw",)
             marker = max(frame.size) / 160.0
             self.replay_sinks.point_size = marker * 2.3
             self.pick_sinks.point_size = marker * 2.6
+        elif now >= self._resend_at:
+            self._sent, self._resend_at = {}, float("inf")
         last = timeline.last_epoch
         if self.playing and not self.live:
             self.replay_epoch += dt * float(self.w_speed.value)
