@@ -35,7 +35,7 @@ def app():
             port=0,
             scenario=small_scenario(),
             game=GameParams(nop_epochs=100_000, rounds=20),
-            autostart=False,  # started by the test once the views are set (training slows the pages ~2x)
+            autostart=False,  # started once the views are set (training from the start: 60 s against 35)
             baseline_time_limit_s=0.2,
         )
     )
