@@ -122,8 +122,7 @@ class SceneView:
             self.scene.add_light_hemisphere(
                 "/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180), intensity=0.9
             )
-        self.route = None
-        self._route_capacity = self._route_drawn = 0
+        self.route = None  # _add_route keeps a replaced node's visibility; there is none yet
         self._add_route(1)
         self.drops = self.scene.add_line_segments(
             prefix + "/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5, thickness_units="screen"
@@ -169,7 +168,7 @@ class SceneView:
         self.route = self.scene.add_line_segments(
             self.prefix + "/uav/route",
             segments,
-            np.broadcast_to(np.uint8(sb.vertex_colors(np.uint8(ROUTE_COLOR))), (capacity, 2, 3)).copy(),
+            np.broadcast_to(sb.vertex_colors(np.uint8(ROUTE_COLOR)), (capacity, 2, 3)).copy(),
             thickness=3.0,
             thickness_units="screen",
             visible=True if self.route is None else self.route.visible,

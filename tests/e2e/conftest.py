@@ -22,6 +22,13 @@ CHROMIUM_ARGS = [
 ]
 VIEWPORT = {"width": 1600, "height": 900}
 
+# A scene node's visibility in a page (null while the node is missing).
+VISIBLE = """(name) => {
+  const node = window.__viserSceneTree.getState()[name];
+  if (!node) return null;
+  return node.visibility === undefined ? true : node.visibility;
+}"""
+
 
 def pytest_collection_modifyitems(config, items):
     here = Path(__file__).resolve().parent

@@ -12,6 +12,7 @@ import pytest
 from core.model.params import GameParams, ScenarioParams
 from dashboard.app import DashboardApp, DashboardConfig
 from tests.dashboard.test_app import small_scenario
+from tests.e2e.conftest import VISIBLE
 
 pytestmark = pytest.mark.browser
 
@@ -31,13 +32,6 @@ def app():
     assert a.trainer.wait_ready(30)
     yield a
     a.close()
-
-
-VISIBLE = """(name) => {
-  const node = window.__viserSceneTree.getState()[name];
-  if (!node) return null;
-  return node.visibility === undefined ? true : node.visibility;
-}"""
 
 
 def wait_for(predicate, timeout=30.0):

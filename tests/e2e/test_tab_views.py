@@ -14,15 +14,9 @@ from core.model.params import GameParams
 from core.model.scenario import paper_scenario
 from dashboard import scene as sb
 from dashboard.app import DashboardApp, DashboardConfig
-from tests.e2e.conftest import VIEWPORT
+from tests.e2e.conftest import VIEWPORT, VISIBLE
 
 pytestmark = pytest.mark.browser
-
-VISIBLE = """(name) => {
-  const node = window.__viserSceneTree.getState()[name];
-  if (!node) return null;
-  return node.visibility === undefined ? true : node.visibility;
-}"""
 
 
 @pytest.fixture(scope="module")
