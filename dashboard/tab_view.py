@@ -51,6 +51,10 @@ REPLAY_COLOR = (130, 50, 200)
 PICK_COLOR = (245, 130, 0)
 CURRENT_COLOR = (140, 180, 240)
 TEXT_HZ = 3.0
+# When a tab sends its visibility of the shared nodes again after they were (re)built, in seconds, and then
+# how often: see ``TabView.refresh``.
+RESEND_AFTER_S = (1.0, 3.0, 10.0, 30.0)
+RESEND_EVERY_S = 30.0
 
 
 def _empty_segments() -> np.ndarray:
@@ -193,7 +197,7 @@ class TabView:
         self.picked: PickedRoute | None = None
         self.pick_error: str | None = None
         self._sent: dict[str, bool] = {}
-        self._resend_at = float("inf")
+        self._resends: list[float] = []
         self._frame = None
         self._timeline = None
         self._drawn_replay: tuple | None = None
@@ -470,19 +474,21 @@ class TabView:
             self.live, self.playing, self.replay_epoch = True, False, 0.0
             if self.picks:
                 self._set_picks({})
-        if frame is not self._frame:  # the shared scene was rebuilt: its nodes have their shared visibility
+        if frame is not self._frame:  # a new tab, or the shared scene was rebuilt
             self._frame = frame
             self._sent = {}
-            # and once more a second later: the new nodes are broadcast and this tab's visibility is sent to
-            # it alone, on two streams whose order viser does not keep, so a node's broadcast "visible" may
-            # come after this tab's "hidden".
-            self._resend_at = now + 1.0
+            # The shared nodes are broadcast with their shared visibility and this tab's visibility goes to it
+            # alone, on two streams whose order viser does not keep: a node's broadcast "visible" may come
+            # after this tab's "hidden" (a new tab's page load takes seconds on a slow machine). So the tab
+            # sends it again a few times, and then now and then.
+            self._resends = [now + s for s in RESEND_AFTER_S]
             self._drawn_replay = self._drawn_pick = ("redraw",)
             marker = max(frame.size) / 160.0
             self.replay_sinks.point_size = marker * 2.3
             self.pick_sinks.point_size = marker * 2.6
-        elif now >= self._resend_at:
-            self._sent, self._resend_at = {}, float("inf")
+        elif self._resends and now >= self._resends[0]:
+            self._sent = {}
+            self._resends = [t for t in self._resends if t > now] or [now + RESEND_EVERY_S]
         last = timeline.last_epoch
         if self.playing and not self.live:
             self.replay_epoch += dt * float(self.w_speed.value)

@@ -113,6 +113,31 @@ def test_no_browser_message_can_open_a_share_tunnel(app, monkeypatch):
     assert created == [] and app.server._share_tunnel is None
 
 
+def test_a_new_tab_sends_its_visibility_again_while_its_page_loads(app, monkeypatch):
+    """A tab's visibility of the shared nodes goes to it alone, on a stream viser does not order with its
+    broadcast of the nodes themselves; so a new tab sends it again 1 s and 3 s later (test_tab_views)."""
+    import viser
+    from websockets.sync.client import connect
+
+    from dashboard import tab_view
+
+    sent: list[float] = []
+    monkeypatch.setattr(
+        tab_view, "_send", lambda client, m: sent.append(time.monotonic()) if m.name == "/uav/model" else None
+    )
+    camera = {
+        "type": "ViewerCameraMessage",
+        **dict(wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, 10.0), fov=1.0, near=0.1, far=100.0),
+        **dict(image_height=600, image_width=800, look_at=(0.0, 0.0, 0.0), up_direction=(0.0, 0.0, 1.0)),
+    }
+    with connect(
+        f"ws://127.0.0.1:{app.port}", subprotocols=[f"viser-v{viser.__version__}"], max_size=None
+    ) as ws:
+        ws.send(msgspec.msgpack.encode(camera))  # viser counts a page as connected at its first camera
+        wait_for(lambda: len(sent) >= 3, timeout=30)
+    assert sent[1] - sent[0] >= 0.9 and sent[2] - sent[1] >= 1.9, sent
+
+
 # ---------------------------------------------------------------------------------------------- scene
 
 
