@@ -38,6 +38,9 @@ class Algorithm:
     game_defaults: tuple[tuple[str, Any], ...] = ()
     """``GameParams`` fields whose default differs for this algorithm (Model note 28: gf-attention's short
     CHP phases); the paper's algorithms have none."""
+    local_search_defaults: tuple[tuple[str, Any], ...] = ()
+    """More of them, for games with local search only (Model note 28: gf-attention's CHP phases are shorter
+    still when the look-ahead finishes the CHP's answer)."""
 
     @property
     def is_rl(self) -> bool:
@@ -48,9 +51,12 @@ class Algorithm:
         return chp_defaults(self.dueling) if self.plays_chp else None
 
     def game_params(self, **changes: Any) -> GameParams:
-        """The game's parameters for this algorithm: ``GameParams``' defaults, this algorithm's own, then
-        ``changes``."""
-        return GameParams(**{**dict(self.game_defaults), **changes})
+        """The game's parameters for this algorithm: ``GameParams``' defaults, this algorithm's own (with
+        its local-search ones when the game has local search), then ``changes``."""
+        defaults = dict(self.game_defaults)
+        if changes.get("local_search", GameParams.local_search):
+            defaults.update(self.local_search_defaults)
+        return GameParams(**{**defaults, **changes})
 
     def nop_defaults(self) -> AgentParams:
         """Table 1's NOP agent for this algorithm (the attention NOP: its fine-tuning defaults)."""
@@ -72,6 +78,7 @@ ALGORITHMS: dict[str, Algorithm] = {
             dueling=True,
             nop="attention",
             game_defaults=(("chp_patience", 20), ("chp_max_epochs", 100)),
+            local_search_defaults=(("chp_max_epochs", 50),),
         ),
         Algorithm("attention", "Attention (zero-shot)", "zero-shot"),
         Algorithm("reference", "Reference (PyVRP)", "reference"),

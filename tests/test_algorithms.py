@@ -42,11 +42,13 @@ def test_game_defaults_per_algorithm():
     for name in PAPER_ALGORITHMS:
         assert algorithm(name).game_params() == GameParams()
     short = algorithm("gf-attention").game_params()
-    assert (short.chp_patience, short.chp_max_epochs) == (20, 100)
-    assert short == GameParams(chp_patience=20, chp_max_epochs=100)
-    # Explicit changes win over the algorithm's own defaults, the rest stay.
-    mine = algorithm("gf-attention").game_params(chp_patience=7, local_search=False)
-    assert (mine.chp_patience, mine.chp_max_epochs, mine.local_search) == (7, 100, False)
+    assert (short.chp_patience, short.chp_max_epochs) == (20, 50)
+    assert short == GameParams(chp_patience=20, chp_max_epochs=50)
+    # The learners alone keep longer phases; explicit changes win over the algorithm's own defaults.
+    alone = algorithm("gf-attention").game_params(local_search=False)
+    assert alone == GameParams(chp_patience=20, chp_max_epochs=100, local_search=False)
+    mine = algorithm("gf-attention").game_params(chp_patience=7, chp_max_epochs=30)
+    assert (mine.chp_patience, mine.chp_max_epochs, mine.local_search) == (7, 30, True)
 
 
 def test_the_game_and_the_cli_apply_the_algorithm_game_defaults(monkeypatch):
@@ -55,7 +57,7 @@ def test_the_game_and_the_cli_apply_the_algorithm_game_defaults(monkeypatch):
     from core.model.scenario import paper_scenario
 
     s = paper_scenario(0)
-    assert StackelbergGame(s, "gf-attention").params.chp_max_epochs == 100
+    assert StackelbergGame(s, "gf-attention").params.chp_max_epochs == 50
     assert StackelbergGame(s, "gf-dueling").params == GameParams()
     # A game given its own parameters plays exactly those.
     assert StackelbergGame(s, "gf-attention", game=GameParams()).params == GameParams()
@@ -71,6 +73,9 @@ def test_the_game_and_the_cli_apply_the_algorithm_game_defaults(monkeypatch):
             main(["solve", "paper", "--algo", algo, "--quiet", "--no-local-search"])
     assert seen["gf-attention"] == GameParams(chp_patience=20, chp_max_epochs=100, local_search=False)
     assert seen["gf-dueling"] == GameParams(local_search=False)
+    with pytest.raises(SystemExit):
+        main(["solve", "paper", "--algo", "gf-attention", "--quiet"])
+    assert seen["gf-attention"] == GameParams(chp_patience=20, chp_max_epochs=50)
 
 
 @pytest.mark.parametrize("name", PAPER_ALGORITHMS)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 
@@ -154,7 +153,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _run(args: argparse.Namespace) -> int:
     scenario = load_instance(args.instance, args.seed)
     torch_threads(args.threads)
-    game = algorithm(args.algo).game_params()
     changes = {
         "uavs": args.uavs,
         "objective": args.objective,
@@ -177,7 +175,7 @@ def _run(args: argparse.Namespace) -> int:
         changes["restart_at_equilibrium"] = False
     if args.paper_method:
         changes["battery_sorties"] = False
-    game = dataclasses.replace(game, **changes)
+    game = algorithm(args.algo).game_params(**changes)  # its defaults follow the switches (Model note 28)
     bar = None
     if algorithm(args.algo).is_rl and not args.quiet and sys.stderr.isatty():
         bar = ProgressBar(args.epochs or game.nop_epochs, args.algo)

@@ -113,11 +113,15 @@ class RunTab:
         return ", ".join(f"{k} = {v}" for k, v in changes.items()) + ": applies on Reset."
 
     def _on_switch(self, event: viser.GuiEvent) -> None:
+        old = self.app.settings
+        local_search = bool(self.local_search.value)
         game = dataclasses.replace(
-            self.app.settings.game,
-            local_search=bool(self.local_search.value),
-            restart_at_equilibrium=bool(self.play_on.value),
+            old.game, local_search=local_search, restart_at_equilibrium=bool(self.play_on.value)
         )
+        # the algorithm's defaults that follow local search (gf-attention's CHP phase cap, Model note 28)
+        spec = algorithm(old.algo)
+        before = spec.game_params(local_search=old.game.local_search)
+        game = carry_game(game, before, spec.game_params(local_search=local_search))
         self.app.update_settings(game=game)
         self.message.content = "Applies on Reset."
 

@@ -12,7 +12,7 @@ def test_carry_game_takes_the_new_defaults_and_keeps_the_persons_values():
     dueling, attention = algorithm("gf-dueling").game_params(), algorithm("gf-attention").game_params()
     mine = GameParams(nop_epochs=800, chp_patience=60, chp_max_epochs=400)
     moved = carry_game(mine, dueling, attention)
-    assert (moved.nop_epochs, moved.chp_patience, moved.chp_max_epochs) == (800, 20, 100)
+    assert (moved.nop_epochs, moved.chp_patience, moved.chp_max_epochs) == (800, 20, 50)
     assert carry_game(moved, attention, dueling) == mine  # and back
     own = GameParams(chp_patience=33)
     assert carry_game(own, dueling, attention).chp_patience == 33
@@ -30,7 +30,11 @@ def test_switching_to_gf_attention_trains_its_nop_with_the_typed_rate(app):
     assert learning.target_interval.text.disabled
     assert learning.note is not None and learning.note.visible
     assert not app.panel.learning.agents["CHP"].gamma.text.disabled
-    assert app.settings.game.chp_max_epochs == 100  # Model note 28
+    assert app.settings.game.chp_max_epochs == 50  # Model note 28: with local search
+    app.panel.run.local_search.value = False  # the learners alone: the longer phases chosen for them
+    assert app.settings.game.chp_max_epochs == 100 and not app.settings.game.local_search
+    app.panel.run.local_search.value = True
+    assert app.settings.game.chp_max_epochs == 50 and app.settings.game.local_search
     old = app.trainer.game
     app.panel.run.reset.value = True
     wait_for(lambda: app.trainer.game is not old)
