@@ -53,7 +53,7 @@ CURRENT_COLOR = (140, 180, 240)
 TEXT_HZ = 3.0
 # When a tab sends its visibility of the shared nodes again after they were (re)built, in seconds, and then
 # how often: see ``TabView.refresh``.
-RESEND_AFTER_S = (1.0, 3.0, 10.0, 30.0)
+RESEND_AFTER_S = (1.0, 2.0, 4.0, 7.0, 11.0, 16.0, 22.0, 30.0)
 RESEND_EVERY_S = 30.0
 
 

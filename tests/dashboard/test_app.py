@@ -115,7 +115,8 @@ def test_no_browser_message_can_open_a_share_tunnel(app, monkeypatch):
 
 def test_a_new_tab_sends_its_visibility_again_while_its_page_loads(app, monkeypatch):
     """A tab's visibility of the shared nodes goes to it alone, on a stream viser does not order with its
-    broadcast of the nodes themselves; so a new tab sends it again 1 s and 3 s later (test_tab_views)."""
+    broadcast of the nodes themselves; so a new tab sends it again 1 s and 2 s later, and on
+    (test_tab_views)."""
     import viser
     from websockets.sync.client import connect
 
@@ -135,7 +136,7 @@ def test_a_new_tab_sends_its_visibility_again_while_its_page_loads(app, monkeypa
     ) as ws:
         ws.send(msgspec.msgpack.encode(camera))  # viser counts a page as connected at its first camera
         wait_for(lambda: len(sent) >= 3, timeout=30)
-    assert sent[1] - sent[0] >= 0.9 and sent[2] - sent[1] >= 1.9, sent
+    assert sent[1] - sent[0] >= 0.9 and sent[2] - sent[1] >= 0.9, sent
 
 
 # ---------------------------------------------------------------------------------------------- scene
