@@ -135,7 +135,10 @@ class RunTab:
         chp = carry_agent(old.chp, chp)
         if spec.nop == algorithm(old.algo).nop:
             nop = dataclasses.replace(carry_agent(old.nop, nop), learning_rate=nop.learning_rate)
-        game = carry_game(old.game, algorithm(old.algo).game_params(), spec.game_params())
+        ls = old.game.local_search  # the defaults that follow local search (Model note 28) follow the switch
+        game = carry_game(
+            old.game, algorithm(old.algo).game_params(local_search=ls), spec.game_params(local_search=ls)
+        )
         self.app.update_settings(algo=algo, chp=chp, nop=nop, game=game)
         for show in self.on_lr_defaults:
             show(float(nop.learning_rate))

@@ -35,6 +35,15 @@ def test_switching_to_gf_attention_trains_its_nop_with_the_typed_rate(app):
     assert app.settings.game.chp_max_epochs == 100 and not app.settings.game.local_search
     app.panel.run.local_search.value = True
     assert app.settings.game.chp_max_epochs == 50 and app.settings.game.local_search
+    # switching algorithm with local search off gives the learners-alone cap
+    app.panel.run.local_search.value = False
+    app.panel.run.algo.value = "G-F Dueling"
+    wait_for(lambda: app.settings.game.chp_max_epochs == 400)
+    app.panel.run.algo.value = "G-F Attention"
+    wait_for(lambda: app.settings.algo == "gf-attention")
+    assert app.settings.game.chp_max_epochs == 100
+    app.panel.run.local_search.value = True
+    assert app.settings.game.chp_max_epochs == 50
     old = app.trainer.game
     app.panel.run.reset.value = True
     wait_for(lambda: app.trainer.game is not old)
