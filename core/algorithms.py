@@ -10,6 +10,7 @@ NOP phase) and the same Dueling CHP, and "attention", that policy with no traini
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -38,6 +39,9 @@ class Algorithm:
     game_defaults: tuple[tuple[str, Any], ...] = ()
     """``GameParams`` fields whose default differs for this algorithm (Model note 28: gf-attention's short
     CHP phases); the paper's algorithms have none."""
+    chp_changes: tuple[tuple[str, Any], ...] = ()
+    """``AgentParams`` fields of the CHP that differ from Table 1 for this algorithm (Model note 28:
+    gf-attention's smaller CHP batch); the paper's algorithms have none."""
     local_search_defaults: tuple[tuple[str, Any], ...] = ()
     """More of them, for games with local search only (Model note 28: gf-attention's CHP phases are shorter
     still when the look-ahead finishes the CHP's answer)."""
@@ -47,8 +51,10 @@ class Algorithm:
         return self.kind == "rl"
 
     def chp_defaults(self) -> AgentParams | None:
-        """Table 1's CHP agent for this algorithm (None: no CHP plays)."""
-        return chp_defaults(self.dueling) if self.plays_chp else None
+        """Table 1's CHP agent for this algorithm, with its ``chp_changes`` (None: no CHP plays)."""
+        if not self.plays_chp:
+            return None
+        return dataclasses.replace(chp_defaults(self.dueling), **dict(self.chp_changes))
 
     def game_params(self, **changes: Any) -> GameParams:
         """The game's parameters for this algorithm: ``GameParams``' defaults, this algorithm's own (with
@@ -77,6 +83,7 @@ ALGORITHMS: dict[str, Algorithm] = {
             plays_chp=True,
             dueling=True,
             nop="attention",
+            chp_changes=(("batch_size", 128),),
             game_defaults=(("chp_patience", 20), ("chp_max_epochs", 100)),
             local_search_defaults=(("chp_max_epochs", 50),),
         ),

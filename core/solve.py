@@ -109,7 +109,7 @@ def solve(
 
     if epochs is not None:
         game = dataclasses.replace(game, nop_epochs=epochs)
-    chp = chp_defaults(spec.dueling)
+    chp = spec.chp_defaults() or chp_defaults(spec.dueling)  # the baselines: their ε schedule
     nop = spec.nop_defaults()
     if lr_nop is not None:
         nop = dataclasses.replace(nop, learning_rate=lr_nop)

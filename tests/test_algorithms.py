@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 from pathlib import Path
@@ -34,7 +35,7 @@ def test_attention_defaults():
     a = algorithm("gf-attention")
     assert a.plays_chp and a.dueling and a.nop == "attention"
     assert a.nop_defaults() == attention_nop_defaults()
-    assert a.chp_defaults() == chp_defaults(True)
+    assert a.chp_defaults() == dataclasses.replace(chp_defaults(True), batch_size=128)  # Model note 28
 
 
 def test_game_defaults_per_algorithm():
@@ -58,6 +59,8 @@ def test_the_game_and_the_cli_apply_the_algorithm_game_defaults(monkeypatch):
 
     s = paper_scenario(0)
     assert StackelbergGame(s, "gf-attention").params.chp_max_epochs == 50
+    assert StackelbergGame(s, "gf-attention").chp_params.batch_size == 128
+    assert StackelbergGame(s, "gf-dueling").chp_params == chp_defaults(True)
     assert StackelbergGame(s, "gf-dueling").params == GameParams()
     # A game given its own parameters plays exactly those.
     assert StackelbergGame(s, "gf-attention", game=GameParams()).params == GameParams()

@@ -117,7 +117,7 @@ class StackelbergGame:
         self.seed = seed
         self.uav = uav or UavParams()
         self.params = game or spec.game_params()
-        self.chp_params = chp or chp_defaults(spec.dueling)
+        self.chp_params = chp or spec.chp_defaults() or chp_defaults(spec.dueling)
         self.nop_params = nop or spec.nop_defaults()
         self.rng = np.random.default_rng(seed)
         self._commands: queue.Queue[Command] = queue.Queue()

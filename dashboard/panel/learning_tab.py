@@ -218,8 +218,12 @@ class LearningTab:
             agent.gamma.show(float(params.gamma))
             agent.batch.show(int(params.batch_size))
             agent.target_interval.show(int(params.target_update_interval))
+        extra = "."
+        if spec.chp_changes or spec.nop == "attention":
+            batch = spec.chp_defaults().batch_size
+            extra = f"; {spec.label}'s own: its NOP's fine-tuning, a CHP batch of {batch} (Model note 28)."
         self.message.content = (
-            "Table 1 defaults restored for both partners (applied to the running training)."
+            "Table 1 defaults restored for both partners (applied to the running training)" + extra
         )
 
     @property

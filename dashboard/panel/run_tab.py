@@ -132,7 +132,7 @@ class RunTab:
         # Table 1's values for the new algorithm (the NOP's LR differs; the attention NOP's fields are its
         # fine-tuning's); they take effect on Reset.
         chp, nop = spec.chp_defaults(), spec.nop_defaults()
-        chp = carry_agent(old.chp, chp)
+        chp = carry_agent(old.chp, chp, algorithm(old.algo).chp_defaults())
         if spec.nop == algorithm(old.algo).nop:
             nop = dataclasses.replace(carry_agent(old.nop, nop), learning_rate=nop.learning_rate)
         ls = old.game.local_search  # the defaults that follow local search (Model note 28) follow the switch
@@ -168,15 +168,18 @@ def carry_game(game: GameParams, old_defaults: GameParams, new_defaults: GamePar
     return dataclasses.replace(game, **changes)
 
 
-def carry_agent(old: AgentParams | None, new: AgentParams) -> AgentParams:
-    """Table 1's ``new`` with the person's own gamma, batch, interval, LR and epsilon from ``old``."""
+def carry_agent(
+    old: AgentParams | None, new: AgentParams, old_defaults: AgentParams | None = None
+) -> AgentParams:
+    """Table 1's ``new`` with the person's own gamma, batch, interval, LR and epsilon from ``old``; with
+    ``old_defaults``, a field the person left at the old algorithm's default takes the new one's
+    (gf-attention's CHP batch, Model note 28)."""
     if old is None:
         return new
-    return dataclasses.replace(
-        new,
-        learning_rate=old.learning_rate,
-        gamma=old.gamma,
-        batch_size=old.batch_size,
-        target_update_interval=old.target_update_interval,
-        epsilon_growth=old.epsilon_growth,
-    )
+    names = ("learning_rate", "gamma", "batch_size", "target_update_interval", "epsilon_growth")
+    own = {
+        n: getattr(old, n)
+        for n in names
+        if old_defaults is None or getattr(old, n) != getattr(old_defaults, n)
+    }
+    return dataclasses.replace(new, **own)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from core.algorithms import algorithm
-from core.model.params import GameParams, attention_nop_defaults
+from core.model.params import GameParams, attention_nop_defaults, chp_defaults
 from dashboard.panel.run_tab import carry_game
 from tests.dashboard.test_app import typed, wait_for
 
@@ -31,6 +31,7 @@ def test_switching_to_gf_attention_trains_its_nop_with_the_typed_rate(app):
     assert learning.note is not None and learning.note.visible
     assert not app.panel.learning.agents["CHP"].gamma.text.disabled
     assert app.settings.game.chp_max_epochs == 50  # Model note 28: with local search
+    assert app.settings.chp.batch_size == 128  # and its CHP batch
     app.panel.run.local_search.value = False  # the learners alone: the longer phases chosen for them
     assert app.settings.game.chp_max_epochs == 100 and not app.settings.game.local_search
     app.panel.run.local_search.value = True
@@ -57,6 +58,9 @@ def test_switching_to_gf_attention_trains_its_nop_with_the_typed_rate(app):
     assert "does not apply to the attention NOP" in app.panel.learning.message.content
     assert app.settings.nop.gamma == attention_nop_defaults().gamma
     app.panel.learning.restore_defaults()
+    assert "a CHP batch of 128" in app.panel.learning.message.content
+    assert app.settings.chp.batch_size == 128
+    assert app.panel.learning.agents["CHP"].batch.value == 128
     wait_for(lambda: game.nop.optimizer.param_groups[0]["lr"] == attention_nop_defaults().learning_rate)
     assert game.error is None
     app.start()
@@ -67,3 +71,4 @@ def test_switching_to_gf_attention_trains_its_nop_with_the_typed_rate(app):
     wait_for(lambda: app.settings.algo == "gf-dueling")
     assert not learning.gamma.text.disabled and not learning.note.visible
     assert app.settings.game.chp_max_epochs == 400
+    assert app.settings.chp == chp_defaults(True)  # Table 1's batch again
