@@ -186,7 +186,7 @@ class JobSpec:
         if self.kind == "train":
             spec = algorithm(self.algo)
             material["agents"] = {
-                "chp": dataclasses.asdict(chp_defaults(spec.dueling)),
+                "chp": dataclasses.asdict(spec.chp_defaults() or chp_defaults(spec.dueling)),
                 "nop": dataclasses.asdict(spec.nop_defaults()),
             }
         return material
