@@ -52,8 +52,11 @@ class Algorithm:
 
     def chp_defaults(self) -> AgentParams | None:
         """Table 1's CHP agent for this algorithm, with its ``chp_changes`` (None: no CHP plays)."""
-        if not self.plays_chp:
-            return None
+        return self.game_chp() if self.plays_chp else None
+
+    def game_chp(self) -> AgentParams:
+        """The CHP agent a game of this algorithm is built with; the baselines' too (their sinks stay the
+        central nodes, but the game keeps its ε schedule)."""
         return dataclasses.replace(chp_defaults(self.dueling), **dict(self.chp_changes))
 
     def game_params(self, **changes: Any) -> GameParams:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from core.algorithms import algorithm
-from core.model.params import GameParams, UavParams, chp_defaults
+from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario, ScenarioError, paper_scenario
 from core.results import RouteResult
 
@@ -109,7 +109,7 @@ def solve(
 
     if epochs is not None:
         game = dataclasses.replace(game, nop_epochs=epochs)
-    chp = spec.chp_defaults() or chp_defaults(spec.dueling)  # the baselines: their ε schedule
+    chp = spec.game_chp()
     nop = spec.nop_defaults()
     if lr_nop is not None:
         nop = dataclasses.replace(nop, learning_rate=lr_nop)

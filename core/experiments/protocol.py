@@ -28,7 +28,7 @@ from typing import Any, Literal
 import numpy as np
 
 from core.algorithms import algorithm
-from core.model.params import GameParams, ScenarioParams, UavParams, chp_defaults
+from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import Scenario, generate_scenario, paper_scenario
 
 JOB_FORMAT_VERSION = 1
@@ -186,7 +186,7 @@ class JobSpec:
         if self.kind == "train":
             spec = algorithm(self.algo)
             material["agents"] = {
-                "chp": dataclasses.asdict(spec.chp_defaults() or chp_defaults(spec.dueling)),
+                "chp": dataclasses.asdict(spec.game_chp()),
                 "nop": dataclasses.asdict(spec.nop_defaults()),
             }
         return material

@@ -52,7 +52,7 @@ from core.game.events import (
 )
 from core.game.localsearch import best_heads, double_bridge, improve_order
 from core.game.objective import RouteObjective
-from core.model.params import AgentParams, GameParams, UavParams, chp_defaults
+from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
 
 Listener = Callable[[Snapshot], None]
@@ -117,7 +117,7 @@ class StackelbergGame:
         self.seed = seed
         self.uav = uav or UavParams()
         self.params = game or spec.game_params()
-        self.chp_params = chp or spec.chp_defaults() or chp_defaults(spec.dueling)
+        self.chp_params = chp or spec.game_chp()
         self.nop_params = nop or spec.nop_defaults()
         self.rng = np.random.default_rng(seed)
         self._commands: queue.Queue[Command] = queue.Queue()
