@@ -37,14 +37,15 @@ class Algorithm:
     nop: Literal["dqn", "attention"] = "dqn"
     """The NOP: the paper's (Dueling) DQN, or the pretrained attention policy fine-tuned per instance."""
     game_defaults: tuple[tuple[str, Any], ...] = ()
-    """``GameParams`` fields whose default differs for this algorithm (Model note 28: gf-attention's short
-    CHP phases); the paper's algorithms have none."""
+    """``GameParams`` fields whose default differs for this algorithm (Model notes 28-29: gf-attention's
+    short CHP phases and the learners' look-ahead); the paper's algorithms have none."""
     chp_changes: tuple[tuple[str, Any], ...] = ()
     """``AgentParams`` fields of the CHP that differ from Table 1 for this algorithm (Model note 28:
     gf-attention's smaller CHP batch); the paper's algorithms have none."""
     local_search_defaults: tuple[tuple[str, Any], ...] = ()
-    """More of them, for games with local search only (Model note 28: gf-attention's CHP phases are shorter
-    still when the look-ahead finishes the CHP's answer)."""
+    """More of them, for games with local search only (Model notes 28-29: gf-attention's CHP phases are
+    shorter still, and its learners' look-ahead is off, when the local search's own look-ahead finishes the
+    CHP's answer)."""
 
     @property
     def is_rl(self) -> bool:
@@ -87,8 +88,8 @@ ALGORITHMS: dict[str, Algorithm] = {
             dueling=True,
             nop="attention",
             chp_changes=(("batch_size", 128),),
-            game_defaults=(("chp_patience", 20), ("chp_max_epochs", 100)),
-            local_search_defaults=(("chp_max_epochs", 50),),
+            game_defaults=(("chp_patience", 20), ("chp_max_epochs", 100), ("reply_lookahead", 4)),
+            local_search_defaults=(("chp_max_epochs", 50), ("reply_lookahead", 0)),
         ),
         Algorithm("attention", "Attention (zero-shot)", "zero-shot"),
         Algorithm("reference", "Reference (PyVRP)", "reference"),

@@ -39,15 +39,17 @@ def test_attention_defaults():
 
 
 def test_game_defaults_per_algorithm():
-    """gf-attention's CHP phases are short (Model note 28); the paper's algorithms keep GameParams()."""
+    """gf-attention's CHP phases are short (Model note 28) and its learners alone look ahead by the NOP's
+    reply (Model note 29); the paper's algorithms keep GameParams()."""
     for name in PAPER_ALGORITHMS:
         assert algorithm(name).game_params() == GameParams()
     short = algorithm("gf-attention").game_params()
     assert (short.chp_patience, short.chp_max_epochs) == (20, 50)
     assert short == GameParams(chp_patience=20, chp_max_epochs=50)
-    # The learners alone keep longer phases; explicit changes win over the algorithm's own defaults.
+    # The learners alone keep longer phases and look ahead; explicit changes win over the algorithm's own.
     alone = algorithm("gf-attention").game_params(local_search=False)
-    assert alone == GameParams(chp_patience=20, chp_max_epochs=100, local_search=False)
+    assert alone == GameParams(chp_patience=20, chp_max_epochs=100, reply_lookahead=4, local_search=False)
+    assert algorithm("gf-attention").game_params(local_search=False, reply_lookahead=0).reply_lookahead == 0
     mine = algorithm("gf-attention").game_params(chp_patience=7, chp_max_epochs=30)
     assert (mine.chp_patience, mine.chp_max_epochs, mine.local_search) == (7, 30, True)
 
@@ -74,7 +76,9 @@ def test_the_game_and_the_cli_apply_the_algorithm_game_defaults(monkeypatch):
     for algo in ("gf-attention", "gf-dueling"):
         with pytest.raises(SystemExit):
             main(["solve", "paper", "--algo", algo, "--quiet", "--no-local-search"])
-    assert seen["gf-attention"] == GameParams(chp_patience=20, chp_max_epochs=100, local_search=False)
+    assert seen["gf-attention"] == GameParams(
+        chp_patience=20, chp_max_epochs=100, reply_lookahead=4, local_search=False
+    )
     assert seen["gf-dueling"] == GameParams(local_search=False)
     with pytest.raises(SystemExit):
         main(["solve", "paper", "--algo", "gf-attention", "--quiet"])

@@ -49,6 +49,8 @@ MIN_TEMPERATURE = 0.3
 IMITATION = 0.01
 MAX_STARTS = 20
 """First moves per symmetry in one fine-tuning batch (all of them for K <= 20): 8 x 20 = 160 tours."""
+REPLY_STARTS = 5
+"""First moves of each reply the leader's look-ahead prices (``AttentionNOP.replies``, Model note 29)."""
 
 _POLICIES: dict[str, AttentionPolicy] = {}
 
@@ -224,6 +226,32 @@ class AttentionNOP:
             lengths = tour_lengths(self._xy, tours)
             tour = tours.reshape(-1, self.n_points - 1)[int(lengths.argmin())].numpy()
         return order_from_tour(tour, self.scenario.has_base)
+
+    def replies(self, heads: np.ndarray, chunk: int = 128) -> np.ndarray:
+        """(B, K) sink sets -> (B, K) the fine-tuned policy's greedy visiting order for each: the follower's
+        reply that the leader's look-ahead prices (Model note 29). One symmetry, batched; each set's best of
+        ``REPLY_STARTS`` first moves, to the points nearest the start (all of them when there are fewer)."""
+        heads = np.asarray(heads, dtype=np.int64)
+        n = self.n_points
+        out = []
+        with torch.inference_mode():
+            for lo in range(0, len(heads), chunk):
+                part = heads[lo : lo + chunk]
+                b = len(part)
+                xy = torch.as_tensor(
+                    np.stack([normalise(points_for(self.scenario, h))[0] for h in part]), dtype=torch.float32
+                )
+                enc = self.policy.encode(xy)
+                if n - 1 <= REPLY_STARTS:
+                    first = torch.arange(1, n).expand(b, -1).contiguous()
+                else:  # the start's nearest points: a tour leaves it to one of its two neighbours
+                    gap = (xy[:, 1:] - xy[:, :1]).norm(dim=-1)
+                    first = gap.topk(REPLY_STARTS, dim=1, largest=False).indices + 1
+                tours, _ = self.policy.rollout(enc, first, greedy=True, adapter=self.adapter)
+                best = tour_lengths(xy, tours).argmin(dim=1)
+                picked = tours[torch.arange(b), best].numpy()
+                out += [order_from_tour(t, self.scenario.has_base) for t in picked]
+        return np.stack(out)
 
     # ------------------------------------------------------------------ checkpoints
 

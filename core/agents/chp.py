@@ -190,6 +190,23 @@ class ClusterHeadProcessor(DeepQLearner):
             q = self.online(self._encode(s[None]))[:, 0]
         return masked_argmax(q, self._valid_t).numpy()
 
+    def ranked_moves(self, heads: np.ndarray, per_chooser: int, limit: int) -> list[tuple[int, int]]:
+        """(cluster, node) moves away from ``heads`` (K node indices): each chooser's ``per_chooser`` best
+        other sinks by its Q-values in that state, then the ``limit`` moves with the largest Q advantage
+        over the chooser's present sink, best first; candidates only (the radio range)."""
+        state = self.local_index(heads)
+        with torch.no_grad():
+            q = self.online(self._encode(state[None]))[:, 0].numpy()  # (K, n_max)
+        advantage = np.where(self.valid, q - q[np.arange(self.k), state][:, None], -np.inf)
+        advantage[np.arange(self.k), state] = -np.inf
+        moves = []
+        for i in range(self.k):
+            for j in np.argsort(-advantage[i], kind="stable")[:per_chooser]:
+                if np.isfinite(advantage[i, j]):
+                    moves.append((float(advantage[i, j]), i, int(self.member_idx[i, j])))
+        moves.sort(key=lambda m: -m[0])
+        return [(i, node) for _, i, node in moves[:limit]]
+
     def step(self, train: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """One CHP epoch: every chooser decides once (ε-greedy), the joint choice becomes the new state.
 

@@ -57,6 +57,11 @@ from core.model.scenario import Scenario
 
 Listener = Callable[[Snapshot], None]
 
+REPLY_CHOICES = 3
+"""Other sinks each chooser proposes, by its Q-values, in the learners' look-ahead (Model note 29)."""
+REPLY_PROPOSALS = 128
+"""At most this many of them per look-ahead step (those with the largest Q advantage): K <= 32 keeps all."""
+
 
 @dataclass(frozen=True)
 class GameResult:
@@ -484,6 +489,8 @@ class StackelbergGame:
         if converged or self._phase_epochs >= self.params.chp_max_epochs:
             if self.params.local_search:
                 self._anticipate()
+            elif self.attention and self.params.reply_lookahead:
+                self._anticipate_reply()
             _, self.heads, self.order = self._phase_best
             self.chp.set_heads(self.heads)
             self.chp_utility = self._utility(self.heads, self.order)
@@ -536,6 +543,33 @@ class StackelbergGame:
         self._consider(
             best[1], best[2], s.tour_length(best[1], best[2])
         )  # the NOP then starts its phase from the anticipated reply
+
+    def _anticipate_reply(self) -> None:
+        """The leader's look-ahead of the learners alone (Model note 29): sink moves priced by the follower's
+        learned reply. From the phase's answer, every chooser proposes its ``REPLY_CHOICES`` best other sinks
+        by its Q-values (one cluster moves per proposal), the attention policy orders every proposal, and
+        the cheapest reply that beats the answer becomes it; up to ``reply_lookahead`` such steps."""
+        s = self.scenario
+        cost, heads, order = self._phase_best
+        for _ in range(self.params.reply_lookahead):
+            moves = self.chp.ranked_moves(heads, REPLY_CHOICES, REPLY_PROPOSALS)
+            if not moves:
+                return
+            proposals = np.repeat(heads[None], len(moves), axis=0)
+            for b, (cluster, node) in enumerate(moves):
+                proposals[b, cluster] = node
+            best = None
+            for h, o in zip(proposals, self.nop.replies(proposals)):
+                length = s.tour_length(h, o)
+                if self.objective.lower_bound(h, length) >= cost:
+                    continue
+                c = self.objective.cost(h, o, length)
+                if c < cost - 1e-9 * cost:
+                    cost, best = c, (h, o, length)
+            if best is None:
+                return
+            heads, order, length = best
+            self._consider(heads, order, length)
 
     def _reprice(self) -> None:
         """A new UAV or height changes every route's cost: rebuild the objective, re-price the best routes."""

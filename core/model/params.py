@@ -266,6 +266,12 @@ class GameParams:
     """Best distinct sink sets of a CHP phase priced in the look-ahead (0: only the exact best sinks)."""
     local_search_tours: int = 4
     """Shortest tours of each lockstep batch that the NOP's local search polishes (plus the greedy one)."""
+    reply_lookahead: int = 0
+    """Games without local search and with the attention NOP (Model note 29): at the end of each CHP phase
+    the leader takes up to this many steps of a look-ahead that prices sink moves by the follower's learned
+    reply: every chooser proposes its best alternative sinks by its Q-values, one cluster at a time, the
+    attention policy orders each proposal greedily, and the best reply shorter than the phase's answer
+    replaces it. No 2-opt, Or-opt or exact sinks. 0: off (the paper's alternating best responses)."""
     restart_at_equilibrium: bool = True
     """At a Nash equilibrium with budget left, play on from a perturbed copy (a double-bridge kick of the
     order) of the best route instead of stopping (Model note 16). False: stop at the first equilibrium."""
@@ -306,6 +312,7 @@ class GameParams:
         )
         _positive_int("local_search_candidates", self.local_search_candidates, minimum=0)
         _positive_int("local_search_tours", self.local_search_tours, minimum=0)
+        _positive_int("reply_lookahead", self.reply_lookahead, minimum=0)
         for name in (
             "local_search",
             "restart_at_equilibrium",

@@ -118,7 +118,7 @@ class RunTab:
         game = dataclasses.replace(
             old.game, local_search=local_search, restart_at_equilibrium=bool(self.play_on.value)
         )
-        # the algorithm's defaults that follow local search (gf-attention's CHP phase cap, Model note 28)
+        # the algorithm's defaults that follow local search (gf-attention's look-ahead, Model note 29)
         spec = algorithm(old.algo)
         before = spec.game_params(local_search=old.game.local_search)
         game = carry_game(game, before, spec.game_params(local_search=local_search))
@@ -135,7 +135,7 @@ class RunTab:
         chp = carry_agent(old.chp, chp, algorithm(old.algo).chp_defaults())
         if spec.nop == algorithm(old.algo).nop:
             nop = dataclasses.replace(carry_agent(old.nop, nop), learning_rate=nop.learning_rate)
-        ls = old.game.local_search  # the defaults that follow local search (Model note 28) follow the switch
+        ls = old.game.local_search  # the defaults that follow local search (Model note 29) follow the switch
         game = carry_game(
             old.game, algorithm(old.algo).game_params(local_search=ls), spec.game_params(local_search=ls)
         )
@@ -159,7 +159,8 @@ class RunTab:
 
 def carry_game(game: GameParams, old_defaults: GameParams, new_defaults: GameParams) -> GameParams:
     """``game`` for another algorithm: each field the person left at the old algorithm's default takes the
-    new one's (gf-attention's short CHP phases, Model note 28); the person's own values stay."""
+    new one's (gf-attention's short CHP phases and look-ahead, Model notes 28-29); the person's own values
+    stay."""
     changes = {
         f.name: getattr(new_defaults, f.name)
         for f in dataclasses.fields(GameParams)

@@ -156,3 +156,82 @@ def test_shipped_weights_reach_their_stated_gap(monkeypatch):
     _, meta = load_policy(path)
     gaps = validation_gaps(pretrained_policy(path), ValidationSet.load(valid_path))
     assert float(gaps.mean()) == pytest.approx(meta["validation_gap_pct"], abs=0.01)
+
+
+def test_replies_are_the_fine_tuned_policys_greedy_tours(weights):
+    """Each reply is the greedy tour of the policy with its instance layer, from every first move (K <= 5),
+    or from the ``REPLY_STARTS`` points nearest the base (a valid visiting order either way)."""
+    from core.agents.attention import order_from_tour, points_for, policy_tour
+
+    s = scenario(4)
+    nop = AttentionNOP(s, AgentParams(learning_rate=3e-3), AnnealedEpsilon(0.9, 1.0, 1), None)
+    nop.begin_phase(s.central_nodes)
+    for _ in range(3):
+        nop.run_episodes()  # the instance layer is no longer zero
+    assert any(float(p.detach().abs().sum()) > 0 for p in nop.adapter.down.parameters())
+    rng = np.random.default_rng(0)
+    sets = np.stack([[rng.choice(m) for m in s.members] for _ in range(5)])
+    for heads, order in zip(sets, nop.replies(sets)):
+        tour, _ = policy_tour(nop.policy, points_for(s, heads), augment=False, adapter=nop.adapter)
+        np.testing.assert_array_equal(order, order_from_tour(tour, True))
+
+    big = scenario(12)
+    nop = AttentionNOP(big, AgentParams(), AnnealedEpsilon(0.9, 1.0, 1), None)
+    sets = np.stack([[rng.choice(m) for m in big.members] for _ in range(3)])
+    for heads, order in zip(sets, nop.replies(sets)):
+        assert sorted(order.tolist()) == list(range(12))
+        gaps = np.linalg.norm(big.positions[heads] - big.base_station, axis=1)
+        assert order[0] in np.argsort(gaps)[: attention_nop.REPLY_STARTS]
+
+
+def test_ranked_moves_are_each_choosers_best_other_candidates():
+    from core.game.objective import RouteObjective
+    from core.model.params import UavParams
+
+    s = scenario(8, seed=2)
+    params = GameParams(radio_range_m=500.0)
+    mask = RouteObjective(s, UavParams(), params).mask
+    assert not mask.all()
+    g = StackelbergGame(s, "gf-attention", 0, game=tiny_params(local_search=False, radio_range_m=500.0))
+    chp, heads = g.chp, g.heads
+    moves = chp.ranked_moves(heads, 2, 9)
+    assert 0 < len(moves) <= 9
+    per_cluster = {}
+    for cluster, node in moves:
+        assert node in s.members[cluster] and node != heads[cluster] and mask[node]
+        per_cluster[cluster] = per_cluster.get(cluster, 0) + 1
+    assert max(per_cluster.values()) <= 2
+    # best first: by the Q advantage over the chooser's present sink
+    with torch.no_grad():
+        q = chp.online(chp._encode(chp.local_index(heads)[None]))[:, 0].numpy()
+    pos = {int(n): j for i in range(s.num_clusters) for j, n in enumerate(chp.member_idx[i])}
+    state = chp.local_index(heads)
+    adv = [q[c, pos[n]] - q[c, state[c]] for c, n in moves]
+    assert adv == sorted(adv, reverse=True)
+
+
+def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch):
+    """With the shipped policy the look-ahead never worsens a CHP phase's answer, improves some, and the
+    learners alone end shorter than without it (scenario seed 3: 10,538 m against 11,044 m when built)."""
+    monkeypatch.delenv(attention_nop.WEIGHTS_ENV, raising=False)
+    s = scenario(10, seed=3)
+    seen = []
+    original = StackelbergGame._anticipate_reply
+
+    def record(game):
+        before = game._phase_best[0]
+        original(game)
+        seen.append((before, game._phase_best[0]))
+
+    monkeypatch.setattr(StackelbergGame, "_anticipate_reply", record)
+    params = tiny_params(local_search=False, reply_lookahead=4)
+    ahead = StackelbergGame(s, "gf-attention", 1, game=params).run()
+    assert len(seen) == 3 and all(after <= before for before, after in seen)
+    assert any(after < before for before, after in seen)
+    seen.clear()
+    alone = StackelbergGame(s, "gf-attention", 1, game=tiny_params(local_search=False)).run()
+    assert seen == []  # reply_lookahead 0: off
+    assert ahead.tour_length < 0.98 * alone.tour_length
+    # with local search the local search's own look-ahead plays instead
+    StackelbergGame(s, "gf-attention", 1, game=tiny_params(reply_lookahead=4)).run(max_epochs=60)
+    assert seen == []

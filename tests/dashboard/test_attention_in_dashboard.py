@@ -32,19 +32,23 @@ def test_switching_to_gf_attention_trains_its_nop_with_the_typed_rate(app):
     assert not app.panel.learning.agents["CHP"].gamma.text.disabled
     assert app.settings.game.chp_max_epochs == 50  # Model note 28: with local search
     assert app.settings.chp.batch_size == 128  # and its CHP batch
-    app.panel.run.local_search.value = False  # the learners alone: the longer phases chosen for them
-    assert app.settings.game.chp_max_epochs == 100 and not app.settings.game.local_search
+    assert app.settings.game.reply_lookahead == 0  # Model note 29: the local search looks ahead itself
+    app.panel.run.local_search.value = False  # the learners alone: longer phases, the NOP's-reply look-ahead
+    game = app.settings.game
+    assert (game.chp_max_epochs, game.reply_lookahead, game.local_search) == (100, 4, False)
     app.panel.run.local_search.value = True
-    assert app.settings.game.chp_max_epochs == 50 and app.settings.game.local_search
-    # switching algorithm with local search off gives the learners-alone cap
+    game = app.settings.game
+    assert (game.chp_max_epochs, game.reply_lookahead, game.local_search) == (50, 0, True)
+    # switching algorithm with local search off gives the learners-alone look-ahead
     app.panel.run.local_search.value = False
     app.panel.run.algo.value = "G-F Dueling"
     wait_for(lambda: app.settings.game.chp_max_epochs == 400)
+    assert app.settings.game.reply_lookahead == 0
     app.panel.run.algo.value = "G-F Attention"
     wait_for(lambda: app.settings.algo == "gf-attention")
-    assert app.settings.game.chp_max_epochs == 100
+    assert app.settings.game.chp_max_epochs == 100 and app.settings.game.reply_lookahead == 4
     app.panel.run.local_search.value = True
-    assert app.settings.game.chp_max_epochs == 50
+    assert app.settings.game.chp_max_epochs == 50 and app.settings.game.reply_lookahead == 0
     old = app.trainer.game
     app.panel.run.reset.value = True
     wait_for(lambda: app.trainer.game is not old)
