@@ -76,7 +76,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-local-search",
         action="store_true",
-        help="the paper's learners alone: no 2-opt/Or-opt or exact-sink polishing (Model note 15)",
+        help="the learners alone: no 2-opt/Or-opt or exact-sink polishing (Model note 15); gf-attention's "
+        "CHP then looks ahead by the NOP's learned reply (Model note 29)",
     )
     p.add_argument(
         "--stop-at-equilibrium",

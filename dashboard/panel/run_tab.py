@@ -70,7 +70,7 @@ class RunTab:
             "Local search",
             bool(settings.game.local_search),
             hint="Finish each partner's answer by 2-opt/Or-opt and exact sinks "
-            "(off: the paper's learners alone)",
+            "(off: the learners alone; G-F Attention's CHP then looks ahead by the NOP's reply)",
         )
         self.play_on: viser.GuiCheckboxHandle = gui.add_checkbox(
             "Play on after an equilibrium",
