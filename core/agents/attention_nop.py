@@ -208,9 +208,10 @@ class AttentionNOP:
                 self._enc, forced[:, :, 0], temperature=temperature, actions=forced, adapter=self.adapter
             )
             loss = loss - IMITATION * inc_logp.mean()
-        self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.optimizer.step()
+        if loss.requires_grad:  # else one point after the start: a single tour, nothing to learn
+            self.optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            self.optimizer.step()
         self.last_loss = float(loss.detach())
         self.learn_steps += 1
         self.env_steps += len(orders) * self.k

@@ -235,3 +235,32 @@ def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch
     # with local search the local search's own look-ahead plays instead
     StackelbergGame(s, "gf-attention", 1, game=tiny_params(reply_lookahead=4)).run(max_epochs=60)
     assert seen == []
+
+
+@pytest.mark.parametrize("k", [2, 7, 200])
+@pytest.mark.parametrize("cycle", [False, True])
+def test_replies_are_visiting_orders_for_any_k(weights, k, cycle):
+    from core.agents.pretrain import sample_scenario
+
+    rng = np.random.default_rng(k)
+    sc, heads = sample_scenario(rng, k, cycle=cycle)
+    nop = AttentionNOP(sc, AgentParams(), AnnealedEpsilon(0.9, 1.0, 1), None)
+    other = np.array([rng.choice(m) for m in sc.members])
+    for order in nop.replies(np.stack([heads, other])):
+        assert sorted(order.tolist()) == list(range(k))
+        if cycle:
+            assert order[0] == 0
+
+
+@pytest.mark.parametrize("cycle", [False, True])
+@pytest.mark.parametrize("local_search", [False, True])
+def test_gf_attention_plays_two_clusters(weights, cycle, local_search):
+    """A 2-cluster cycle has one tour: the fine-tuning has nothing to learn and must not fail on it."""
+    from core.agents.pretrain import sample_scenario
+    from core.algorithms import algorithm
+
+    sc, _ = sample_scenario(np.random.default_rng(2), 2, cycle=cycle)
+    params = algorithm("gf-attention").game_params(local_search=local_search, nop_epochs=100, rounds=2)
+    res = StackelbergGame(sc, "gf-attention", 0, game=params).run()
+    assert sorted(res.order.tolist()) == [0, 1] and res.nop_epochs >= 100
+    assert res.tour_length == pytest.approx(sc.tour_length(res.heads, res.order))
