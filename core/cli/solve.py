@@ -176,7 +176,7 @@ def _run(args: argparse.Namespace) -> int:
         changes["restart_at_equilibrium"] = False
     if args.paper_method:
         changes["battery_sorties"] = False
-    game = algorithm(args.algo).game_params(**changes)  # its defaults follow the switches (Model note 29)
+    game = algorithm(args.algo).game_params(**changes)  # its defaults follow the switches (notes 28-29)
     bar = None
     if algorithm(args.algo).is_rl and not args.quiet and sys.stderr.isatty():
         bar = ProgressBar(args.epochs or game.nop_epochs, args.algo)

@@ -270,7 +270,7 @@ class GameParams:
     """Games without local search and with the attention NOP (Model note 29): at the end of each CHP phase
     the leader takes up to this many steps of a look-ahead that prices sink moves by the follower's learned
     reply: every chooser proposes its best alternative sinks by its Q-values, one cluster at a time, the
-    attention policy orders each proposal greedily, and the best reply shorter than the phase's answer
+    attention policy orders each proposal greedily, and the best reply cheaper than the phase's answer
     replaces it. No 2-opt, Or-opt or exact sinks. 0: off (the paper's alternating best responses)."""
     restart_at_equilibrium: bool = True
     """At a Nash equilibrium with budget left, play on from a perturbed copy (a double-bridge kick of the

@@ -118,7 +118,7 @@ class RunTab:
         game = dataclasses.replace(
             old.game, local_search=local_search, restart_at_equilibrium=bool(self.play_on.value)
         )
-        # the algorithm's defaults that follow local search (gf-attention's look-ahead, Model note 29)
+        # the algorithm's defaults that follow local search (gf-attention's cap, look-ahead: notes 28-29)
         spec = algorithm(old.algo)
         before = spec.game_params(local_search=old.game.local_search)
         game = carry_game(game, before, spec.game_params(local_search=local_search))
@@ -135,7 +135,7 @@ class RunTab:
         chp = carry_agent(old.chp, chp, algorithm(old.algo).chp_defaults())
         if spec.nop == algorithm(old.algo).nop:
             nop = dataclasses.replace(carry_agent(old.nop, nop), learning_rate=nop.learning_rate)
-        ls = old.game.local_search  # the defaults that follow local search (Model note 29) follow the switch
+        ls = old.game.local_search  # the defaults that follow local search (notes 28-29) follow the switch
         game = carry_game(
             old.game, algorithm(old.algo).game_params(local_search=ls), spec.game_params(local_search=ls)
         )
