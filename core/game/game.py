@@ -235,7 +235,9 @@ class StackelbergGame:
             return True
         if self._t0 is None:
             self._t0 = time.perf_counter() - self._wall
-        if self.phase == "CHP":
+        if self.phase == "CHP" and self._lookahead_steps is not None:
+            self._lookahead_step()  # no epoch: the learners' look-ahead, one step per call (a Pause between)
+        elif self.phase == "CHP":
             self._chp_epoch()
         else:
             self._nop_epoch()
@@ -377,6 +379,7 @@ class StackelbergGame:
             "window": self._window,
             "candidates": self._candidates,
             "phase_epochs": self._phase_epochs,
+            "lookahead_steps": self._lookahead_steps,
             "utilities": self._utilities,
             "wall_s": self._wall,
             "rng": self.rng.bit_generator.state,
@@ -416,6 +419,7 @@ class StackelbergGame:
         self._window = copy(state["window"])
         self._candidates = copy(state["candidates"])
         self._phase_epochs = state["phase_epochs"]
+        self._lookahead_steps = state.get("lookahead_steps")  # absent before the learners' look-ahead
         self._utilities = copy(state["utilities"])
         self._wall = state["wall_s"]
         self.rng.bit_generator.state = state["rng"]  # the learners share this generator object
@@ -429,6 +433,8 @@ class StackelbergGame:
     # ------------------------------------------------------------------ the two phases
 
     def _begin_round(self) -> None:
+        self._lookahead_steps: int | None = None
+        """Steps of the learners' look-ahead played so far while it runs (None: it does not)."""
         self._phase_best: tuple[float, np.ndarray, np.ndarray] | None = None
         self._window: list[float] = []
         self._candidates: dict[str, tuple[float, np.ndarray]] = {}  # CHP sink sets seen, for the look-ahead
@@ -490,11 +496,16 @@ class StackelbergGame:
             if self.params.local_search:
                 self._anticipate()
             elif self.attention and self.params.reply_lookahead:
-                self._anticipate_reply()
-            _, self.heads, self.order = self._phase_best
-            self.chp.set_heads(self.heads)
-            self.chp_utility = self._utility(self.heads, self.order)
-            self._begin_nop()
+                self._lookahead_steps = 0  # the next calls of ``step`` play it
+                return
+            self._end_chp_phase()
+
+    def _end_chp_phase(self) -> None:
+        """The CHP's answer is the phase's best route: the NOP's phase starts from it."""
+        _, self.heads, self.order = self._phase_best
+        self.chp.set_heads(self.heads)
+        self.chp_utility = self._utility(self.heads, self.order)
+        self._begin_nop()
 
     def _nop_epoch(self) -> None:
         """``nop_parallel_tours`` NOP epochs at once: that many tours in lockstep, then the greedy tour."""
@@ -544,32 +555,39 @@ class StackelbergGame:
             best[1], best[2], s.tour_length(best[1], best[2])
         )  # the NOP then starts its phase from the anticipated reply
 
-    def _anticipate_reply(self) -> None:
-        """The leader's look-ahead of the learners alone (Model note 29): sink moves priced by the follower's
-        learned reply. From the phase's answer, every chooser proposes its ``REPLY_CHOICES`` best other sinks
-        by its Q-values (one cluster moves per proposal), the attention policy orders every proposal, and
-        the cheapest reply that beats the answer becomes it; up to ``reply_lookahead`` such steps."""
+    def _lookahead_step(self) -> None:
+        """One step of the learners' look-ahead; the CHP's phase ends after the last (or a step that found
+        nothing better)."""
+        self._lookahead_steps += 1
+        if not self._anticipate_reply() or self._lookahead_steps >= self.params.reply_lookahead:
+            self._lookahead_steps = None
+            self._end_chp_phase()
+
+    def _anticipate_reply(self) -> bool:
+        """A step of the leader's look-ahead of the learners alone (Model note 29): sink moves priced by the
+        follower's learned reply. From the phase's answer, every chooser proposes its ``REPLY_CHOICES`` best
+        other sinks by its Q-values (one cluster moves per proposal), the attention policy orders every
+        proposal, and the cheapest reply that beats the answer becomes it (True; False: none did)."""
         s = self.scenario
-        cost, heads, order = self._phase_best
-        for _ in range(self.params.reply_lookahead):
-            moves = self.chp.ranked_moves(heads, REPLY_CHOICES, REPLY_PROPOSALS)
-            if not moves:
-                return
-            proposals = np.repeat(heads[None], len(moves), axis=0)
-            for b, (cluster, node) in enumerate(moves):
-                proposals[b, cluster] = node
-            best = None
-            for h, o in zip(proposals, self.nop.replies(proposals)):
-                length = s.tour_length(h, o)
-                if self.objective.lower_bound(h, length) >= cost:
-                    continue
-                c = self.objective.cost(h, o, length)
-                if c < cost - 1e-9 * cost:
-                    cost, best = c, (h, o, length)
-            if best is None:
-                return
-            heads, order, length = best
-            self._consider(heads, order, length)
+        cost, heads, _ = self._phase_best
+        moves = self.chp.ranked_moves(heads, REPLY_CHOICES, REPLY_PROPOSALS)
+        if not moves:
+            return False
+        proposals = np.repeat(heads[None], len(moves), axis=0)
+        for b, (cluster, node) in enumerate(moves):
+            proposals[b, cluster] = node
+        best = None
+        for h, o in zip(proposals, self.nop.replies(proposals)):
+            length = s.tour_length(h, o)
+            if self.objective.lower_bound(h, length) >= cost:
+                continue
+            c = self.objective.cost(h, o, length)
+            if c < cost - 1e-9 * cost:
+                cost, best = c, (h, o, length)
+        if best is None:
+            return False
+        self._consider(*best)
+        return True
 
     def _reprice(self) -> None:
         """A new UAV or height changes every route's cost: rebuild the objective, re-price the best routes."""

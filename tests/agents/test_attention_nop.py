@@ -220,14 +220,17 @@ def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch
 
     def record(game):
         before = game._phase_best[0]
-        original(game)
-        seen.append((before, game._phase_best[0]))
+        found = original(game)
+        seen.append((game.round, before, game._phase_best[0], found))
+        return found
 
     monkeypatch.setattr(StackelbergGame, "_anticipate_reply", record)
     params = tiny_params(local_search=False, reply_lookahead=4)
     ahead = StackelbergGame(s, "gf-attention", 1, game=params).run()
-    assert len(seen) == 3 and all(after <= before for before, after in seen)
-    assert any(after < before for before, after in seen)
+    assert {r for r, *_ in seen} == {0, 1, 2}  # every CHP phase looks ahead, up to 4 steps each
+    assert all(sum(r == x for x, *_ in seen) <= 4 for r in range(3))
+    assert all((after < before) == found and after <= before for _, before, after, found in seen)
+    assert any(found for *_, found in seen)
     seen.clear()
     alone = StackelbergGame(s, "gf-attention", 1, game=tiny_params(local_search=False)).run()
     assert seen == []  # reply_lookahead 0: off
@@ -235,6 +238,41 @@ def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch
     # with local search the local search's own look-ahead plays instead
     StackelbergGame(s, "gf-attention", 1, game=tiny_params(reply_lookahead=4)).run(max_epochs=60)
     assert seen == []
+
+
+def test_a_pause_stops_the_look_ahead_between_its_steps_and_a_checkpoint_resumes_it(tmp_path):
+    """Each look-ahead step is a call of ``step`` with no epoch of its own: a Pause posted when the look-ahead
+    starts holds it at step 0, and a game saved between two of its steps continues exactly."""
+    from core.game.events import Pause, Resume
+
+    s = scenario(10, seed=3)
+    params = tiny_params(local_search=False, reply_lookahead=4)
+    plain = StackelbergGame(s, "gf-attention", 1, game=params).run()
+
+    game = StackelbergGame(s, "gf-attention", 1, game=params)
+    posted = []
+
+    def pause_at_look_ahead(snap):
+        if game._lookahead_steps == 0 and not posted:
+            posted.append(snap.epoch)
+            game.post(Pause())
+
+    game.subscribe(pause_at_look_ahead)
+    game.run(time_limit_s=1.0)
+    assert game.paused and game.phase == "CHP" and game._lookahead_steps == 0
+    assert game.epoch == posted[0] == game.chp_epochs
+    game.post(Resume())
+    assert game.run().tour_length == plain.tour_length
+
+    game = StackelbergGame(s, "gf-attention", 1, game=params)
+    while not (game._lookahead_steps or 0) >= 1:
+        assert game.step()
+    path = tmp_path / "ck.pt"
+    save_checkpoint(path, game_state(game))
+    a = game.run()
+    b = restore_game(load_checkpoint(path)).run()
+    assert a.tour_length == b.tour_length == plain.tour_length and a.epochs == b.epochs
+    np.testing.assert_array_equal(a.heads, b.heads)
 
 
 @pytest.mark.parametrize("k", [2, 7, 200])
