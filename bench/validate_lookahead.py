@@ -31,11 +31,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import bench_attention  # noqa: E402
 from bench_core import row, wsn_instance  # noqa: E402
 
 from core.algorithms import algorithm  # noqa: E402
 from core.game import game as game_module  # noqa: E402
-from core.game.reference import solve_reference  # noqa: E402
 from core.model.gtsplib import read_gtsp  # noqa: E402
 from core.model.scenario import paper_scenario  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
@@ -91,7 +91,10 @@ def main() -> None:
     if args.cap is not None:
         changes["chp_max_epochs"] = args.cap
     params = algorithm("gf-attention").game_params(**changes)
-    cache = json.loads(args.ref_cache.read_text()) if args.ref_cache and args.ref_cache.exists() else {}
+    if args.ref_cache is not None:  # the references are cached as bench_attention.py caches them
+        bench_attention.CACHE_PATH = args.ref_cache
+        if args.ref_cache.exists():
+            bench_attention.REF_CACHE.update(json.loads(args.ref_cache.read_text()))
     print(
         f"learners alone, look-ahead {params.reply_lookahead} steps x {args.choices} choices, "
         f"CHP cap {params.chp_max_epochs}, set {args.set}"
@@ -101,16 +104,12 @@ def main() -> None:
     gaps = []
     with tempfile.TemporaryDirectory() as tmp:
         for s, seed in instances(args.set, Path(tmp)):
-            key = f"{s.name}|{seed}|10.0"
-            if key not in cache:
-                cache[key] = solve_reference(s, time_limit_s=10.0, seed=seed).tour_length
-                if args.ref_cache is not None:
-                    args.ref_cache.write_text(json.dumps(cache, indent=1))
+            reference = bench_attention.reference_length(s, seed, 10.0)
             t = time.process_time()
             res = solve(s, "gf-attention", seed, game=params)
             cpu = time.process_time() - t
-            gaps.append(100 * (res.tour_length / cache[key] - 1))
-            length, ref = f"{res.tour_length:.1f}", f"{cache[key]:.1f}"
+            gaps.append(100 * (res.tour_length / reference - 1))
+            length, ref = f"{res.tour_length:.1f}", f"{reference:.1f}"
             print(row(s.name, s.num_clusters, seed, length, ref, f"{gaps[-1]:.2f}", f"{cpu:.1f}"), flush=True)
     median, mean = statistics.median(gaps), statistics.mean(gaps)
     print(f"\nmedian gap {median:.2f} %, mean {mean:.2f} % over {len(gaps)}")
