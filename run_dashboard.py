@@ -99,9 +99,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--no-uav",
         action="store_true",
-        help="open pages with the flying UAV model hidden (tick 'UAV model' in a page's View tab to show "
-        "it). Each of its moves makes the browser redraw the scene: in a browser without a GPU that "
-        "takes about a core, and clicks are answered faster without it",
+        help="open pages with the UAV model hidden (tick 'UAV model' in a page's View tab to show it)",
+    )
+    parser.add_argument(
+        "--fly-uav",
+        action="store_true",
+        help="open pages with the UAV model flying along the route (default: it waits at the route's "
+        "start; a page's View tab can fly it). Each of its moves makes the browser redraw the scene: "
+        "free with a GPU, but in a browser without one that takes about a core and slows its answers "
+        "to clicks several times",
+    )
+    parser.add_argument(
+        "--training-nice",
+        type=int,
+        default=10,
+        metavar="N",
+        help="raise the training thread's nice value by N (Linux; 0-19): it then yields the CPU to a "
+        "browser on the same machine whenever they compete, so clicks are answered at once, and trains "
+        "at full speed otherwise; 0 keeps the process's priority",
     )
     parser.add_argument(
         "--torch-threads",
@@ -121,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--port must be in 0..65535, got {args.port}")
         if args.fps <= 0:
             raise ValueError(f"--fps must be > 0, got {args.fps}")
+        if not 0 <= args.training_nice <= 19:
+            raise ValueError(f"--training-nice must be between 0 and 19, got {args.training_nice}")
         if args.torch_threads < 1:
             raise ValueError(f"--torch-threads must be >= 1, got {args.torch_threads}")
         token = args.control_token
@@ -171,6 +188,8 @@ def main(argv: list[str] | None = None) -> int:
             scene_hz=args.fps,
             uav_hz=args.fps,
             show_uav=not args.no_uav,
+            fly_uav=args.fly_uav,
+            training_nice=args.training_nice,
             runs_root=None if args.no_record else Path(args.runs_root),
             resume_from=resume,
             control_token=token,

@@ -212,6 +212,8 @@ def part_clicks(args, browser) -> None:
                 scene_hz=args.fps,
                 uav_hz=args.fps,
                 show_uav=not args.no_uav,
+                fly_uav=args.fly_uav,
+                training_nice=args.training_nice,
             )
         )
         page = browser.new_page(viewport={"width": 1440, "height": 900})
@@ -304,7 +306,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--no-uav",
         action="store_true",
-        help="pages open with the UAV model hidden (run_dashboard.py --no-uav): no pose updates to redraw",
+        help="pages open with the UAV model hidden (run_dashboard.py --no-uav)",
+    )
+    parser.add_argument(
+        "--training-nice",
+        type=int,
+        default=10,
+        help="the training thread's nice increment (run_dashboard.py --training-nice)",
+    )
+    parser.add_argument(
+        "--fly-uav",
+        action="store_true",
+        help="pages open with the UAV model flying (run_dashboard.py --fly-uav): each pose update redraws",
     )
     args = parser.parse_args(argv)
 
@@ -323,7 +336,9 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"# Dashboard benchmark: {scenario.name}, {args.algo}, seed {args.seed}, torch threads "
         f"{args.torch_threads}, {os.cpu_count()} CPUs, browser: {'chromium' if use_browser else 'none'}, "
-        f"scene {args.fps:g} fps"
+        f"scene {args.fps:g} fps, UAV model "
+        + ("hidden" if args.no_uav else "flying" if args.fly_uav else "waiting at the route's start")
+        + f", training nice +{args.training_nice}"
     )
     print(f"load average at start: {Path('/proc/loadavg').read_text().split()[:3]}\n")
     if args.part == "clicks" and use_browser:
@@ -352,6 +367,8 @@ def main(argv: list[str] | None = None) -> None:
             scene_hz=args.fps,
             uav_hz=args.fps,
             show_uav=not args.no_uav,
+            fly_uav=args.fly_uav,
+            training_nice=args.training_nice,
         )
     )
     playwright = browser = page = None

@@ -70,8 +70,15 @@ class DashboardConfig:
     """UAV model pose updates per second (the drawing loop's rate). Every update makes each browser redraw
     the scene: cheap on a GPU, about 5 ms of CPU per frame and megapixel in a browser without one."""
     show_uav: bool = True
-    """New browser tabs start with the flying UAV model shown (False: hidden until a tab ticks "UAV model"
-    in its View tab). While no page shows it the model is not moved, so no browser redraws for it."""
+    """New browser tabs start with the UAV model shown (False: hidden until a tab ticks "UAV model" in its
+    View tab)."""
+    fly_uav: bool = False
+    """New browser tabs start with the UAV model flying along the route (False: it waits at the route's
+    start until a tab ticks "Fly the UAV along the route"). While no page flies it the model is not moved,
+    so no browser redraws for it: a page without a GPU then draws only when the route or a sink changes."""
+    training_nice: int = 0
+    """The training thread's nice increment (Linux): above 0 it yields the CPU to a browser on the same
+    machine, and to the server's own threads, whenever they compete (``training.lower_thread_priority``)."""
     status_hz: float = 4.0
     chart_hz: float = 1.0
     baseline_time_limit_s: float = 2.0
@@ -124,14 +131,18 @@ class DashboardApp:
         self.settings = GameSettings(
             scenario=scenario, algo=config.algo, seed=config.seed, uav=config.uav, game=config.game
         )
-        self.view = ViewOptions()
+        self.view = ViewOptions(show_uav=config.show_uav, fly_uav=config.fly_uav)
         self.server = LocalViserServer(host=config.host, port=config.port, verbose=config.verbose)
         self.baseline = BaselineWorker(config.baseline_time_limit_s, seed=config.seed)
         self.baseline.request(scenario, config.game.radio_range_m)
         first = dataclasses.replace(self.settings, resume_from=config.resume_from)
         self.panel: ControlPanel | None = None
         self.trainer = TrainingThread(
-            first, autostart=config.autostart, runs_root=config.runs_root, on_resume=self._adopt_resumed
+            first,
+            autostart=config.autostart,
+            runs_root=config.runs_root,
+            on_resume=self._adopt_resumed,
+            nice=config.training_nice,
         )
         try:
             self.scene = SceneView(self.server)
@@ -402,8 +413,12 @@ class DashboardApp:
                                 self._frame_camera()
                                 self.panel.sync_height(snap.scenario.flight_height_m)
                             self.scene.set_layer_visibility(view)
-                        if self.tabs.shared_uav_shown():  # no page shows it: no pose updates, no redraws
-                            self.scene.advance_uav(dt, snap.uav.speed_mps, view)
+                        if self.tabs.shared_uav_shown():  # no page flies it: no pose updates, no redraws
+                            # Some page flies it, whatever new pages start with (the shared view's default).
+                            flying = dataclasses.replace(
+                                view, show_game_route=True, show_uav=True, fly_uav=True
+                            )
+                            self.scene.advance_uav(dt, snap.uav.speed_mps, flying)
                     self.tabs.refresh(snap, baseline, dt, now)  # each browser tab's own view and replay
                 if now - last["status"] >= 1.0 / cfg.status_hz:
                     last["status"] = now

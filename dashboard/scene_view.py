@@ -5,7 +5,7 @@ Node names (shared by every tab; a new tab receives all of them at once):
     /ground/grid, /ground/ticks/*, /ground/scale_bar, /ground/scale_bar/label, /ground/axis_*
     /wsn/sensors, /wsn/hulls, /wsn/labels/c<k>, /wsn/central, /wsn/sinks, /wsn/sink_offsets,
     /wsn/base, /wsn/base/label
-    /uav/route, /uav/drops, /uav/model
+    /uav/route, /uav/drops, /uav/model (flying), /uav/parked (waiting at the route's start)
     /baseline/route
 
 Only the drawing loop calls ``SceneView`` (inside ``server.atomic()``); nothing here runs in a GUI callback.
@@ -37,6 +37,8 @@ CLUSTER_LABEL_SCALE = 0.7
 LABEL_VIEW_PX = (1040.0, 800.0)
 """The view in which cluster labels are kept apart: the scene's part of a 1440 x 900 page (screen labels
 keep their size relative to the view's height, so only the aspect matters)."""
+PARKED_NAME = "/uav/parked"
+"""The UAV model that waits at the route's start (shown instead of the flying one unless a tab flies it)."""
 UAV_SIZE_SCENE_FRACTION = 0.055
 """The UAV model is drawn this fraction of the ground's width across (not to scale, or it would vanish)."""
 
@@ -50,6 +52,9 @@ class ViewOptions:
     show_hulls: bool = True
     show_labels: bool = True
     show_uav: bool = True
+    fly_uav: bool = False
+    """The UAV model flies along the route (True) or waits at its start (False: nothing moves between route
+    changes, so a browser without a GPU draws no frames in between)."""
     route: str = "best"
     """"best" (the best route found so far: the one the comparison, the ledger and the exports use) or
     "current" (the partners' greedy route now)."""
@@ -152,6 +157,7 @@ class SceneView:
             thickness_units="screen",
         )
         self.uav = self._add_uav(1.0)
+        self.uav_parked = self._add_uav(1.0, PARKED_NAME)
 
     # ------------------------------------------------------------------ static layer (one per deployment)
 
@@ -174,12 +180,13 @@ class SceneView:
             visible=True if self.route is None else self.route.visible,
         )
 
-    def _add_uav(self, size_scene: float):
+    def _add_uav(self, size_scene: float, name: str = "/uav/model"):
+        """The UAV model node ``name``: the flying one (moved by ``advance_uav``) or the parked one."""
         if (
             self._uav_glb is None
         ):  # the asset is missing: a plain box keeps the node (and the tests) meaningful
             return self.scene.add_box(
-                self.prefix + "/uav/model",
+                self.prefix + name,
                 color=(255, 140, 0),
                 dimensions=(size_scene,) * 3,
                 cast_shadow=False,
@@ -187,7 +194,7 @@ class SceneView:
             )
         # The model is ~0.62 m across; scale it to ``size_scene`` scene units.
         return self.scene.add_glb(
-            self.prefix + "/uav/model",
+            self.prefix + name,
             self._uav_glb,
             scale=size_scene / 0.62,
             cast_shadow=False,
@@ -217,9 +224,13 @@ class SceneView:
             )
         else:
             self._draw_static(scenario, frame, marker, options)
+        size = max(width, depth) * UAV_SIZE_SCENE_FRACTION
         self.uav.remove()
-        self.uav = self._add_uav(max(width, depth) * UAV_SIZE_SCENE_FRACTION)
-        self.uav.visible = options.show_uav
+        self.uav = self._add_uav(size)
+        self.uav.visible = options.show_uav and options.fly_uav
+        self.uav_parked.remove()
+        self.uav_parked = self._add_uav(size, PARKED_NAME)
+        self.uav_parked.visible = options.show_uav and not options.fly_uav
         return frame
 
     def _draw_static(
@@ -475,6 +486,11 @@ class SceneView:
             self._route_length = sb.polyline_length(points)
             if old_length > 0:  # keep the UAV at the same fraction of its round
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
+            # The parked model waits at the route's start (the base station, where there is one), facing its
+            # first horizontal leg.
+            position, yaw = sb.polyline_pose(points, 0.0)
+            self.uav_parked.position = position
+            self.uav_parked.wxyz = sb.yaw_quaternion(yaw)
             segments, vertex_colors = sb.polyline_segments(points), sb.vertex_colors(colors)
             if len(segments) > self._route_capacity:  # never for a route of this scenario; kept safe
                 self._add_route(len(segments))
@@ -507,7 +523,9 @@ class SceneView:
         self._set_visible(self.baseline_route, options.show_central_route and baseline is not None)
         self._set_visible(self.route, options.show_game_route)
         self._set_visible(self.drops, options.show_game_route)
-        self._set_visible(self.uav, options.show_uav and options.show_game_route)
+        shown = options.show_uav and options.show_game_route
+        self._set_visible(self.uav, shown and options.fly_uav)
+        self._set_visible(self.uav_parked, shown and not options.fly_uav)
         return rebuilt
 
     def set_layer_visibility(self, options: ViewOptions) -> None:
@@ -527,9 +545,9 @@ class SceneView:
         if (
             self.frame is None
             or self._route_length <= 0
-            or not (options.show_uav and options.show_game_route)
+            or not (options.show_uav and options.show_game_route and options.fly_uav)
         ):
-            return  # a hidden model needs no pose updates (each one makes every browser redraw)
+            return  # a hidden or parked model needs no pose updates (each one makes every browser redraw)
         self._uav_distance += dt * speed_mps * options.animation_speed / self.frame.units_per_scene
         self._uav_distance %= self._route_length
         position, yaw = sb.polyline_pose(self._route_points, self._uav_distance)

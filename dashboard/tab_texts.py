@@ -25,8 +25,9 @@ SORTS = {
 SHOW_CHOICES = {"Game": (True, False), "Central": (False, True), "Both": (True, True)}
 """Which of (game route, central-sink route) a tab's scene draws."""
 
-LIVE_LAYERS = ("/uav/route", "/uav/drops", "/uav/model", "/wsn/sinks", "/wsn/sink_offsets")
-"""The shared scene's nodes that draw the live game route (hidden in a tab that replays)."""
+LIVE_LAYERS = ("/uav/route", "/uav/drops", "/uav/parked", "/wsn/sinks", "/wsn/sink_offsets")
+"""The shared scene's nodes that draw the live game route by default (hidden in a tab that replays); a tab
+that flies the UAV shows the flying model, "/uav/model", instead of the parked one."""
 
 ROUTE_CHOICES = {"best route so far": False, "best + current route": True}
 """The View tab's "Route drawn (this tab)": whether the partners' current route is drawn too (thin)."""
@@ -44,6 +45,9 @@ class TabOptions:
     show_hulls: bool = True
     show_labels: bool = True
     show_uav: bool = True
+    fly_uav: bool = False
+    """The UAV model flies along the route; False: it waits at the route's start, so nothing in the scene
+    moves between route changes and a browser without a GPU draws no frames in between."""
     sort: str = "energy saved"
     show_current: bool = False
     """Draw the partners' current route too (thin), over the best route so far that every tab draws."""
@@ -68,7 +72,8 @@ def live_visibility(options: TabOptions, replaying: bool) -> dict[str, bool]:
     return {
         "/uav/route": live,
         "/uav/drops": live,
-        "/uav/model": live and options.show_uav,
+        "/uav/model": live and options.show_uav and options.fly_uav,
+        "/uav/parked": live and options.show_uav and not options.fly_uav,
         "/wsn/sinks": live,
         "/wsn/sink_offsets": live,
         "/baseline/route": options.show_central_route,

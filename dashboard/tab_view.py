@@ -114,10 +114,11 @@ class TabViews:
     def default_options(self) -> TabOptions:
         """A new tab's view settings (and what "Restore view defaults" goes back to): ``TabOptions``' with
         the UAV model shown or not as the dashboard was started (``DashboardConfig.show_uav``)."""
-        return TabOptions(show_uav=self.app.config.show_uav)
+        return TabOptions(show_uav=self.app.config.show_uav, fly_uav=self.app.config.fly_uav)
 
     def shared_uav_shown(self) -> bool:
-        """Whether any connected tab shows the shared UAV model (live, not replaying, not its own copy).
+        """Whether any connected tab shows the shared UAV model flying (live, not replaying, not its own copy;
+        the others show the parked model, or none).
 
         The drawing loop moves the shared model only then: each pose update makes every open browser
         redraw its scene, which costs a browser without a GPU about a core."""
@@ -217,6 +218,13 @@ class TabView:
             self.w_hulls = gui.add_checkbox("Cluster outlines", self.options.show_hulls, order=-57.0)
             self.w_labels = gui.add_checkbox("Cluster labels", self.options.show_labels, order=-56.0)
             self.w_uav = gui.add_checkbox("UAV model", self.options.show_uav, order=-55.0)
+            self.w_fly = gui.add_checkbox(
+                "Fly the UAV along the route",
+                self.options.fly_uav,
+                hint="Unticked, the model waits at the route's start. A flying model makes this page redraw "
+                "all the time: free with a GPU, about a CPU core in a browser without one.",
+                order=-54.9,
+            )
             self.w_route_drawn = gui.add_dropdown(
                 "Route drawn (this tab)", tuple(ROUTE_CHOICES), initial_value="best route so far", order=-54.8
             )
@@ -245,6 +253,7 @@ class TabView:
             (self.w_hulls, "show_hulls"),
             (self.w_labels, "show_labels"),
             (self.w_uav, "show_uav"),
+            (self.w_fly, "fly_uav"),
         ):
             handle.on_update(lambda e, n=name: self._set_option(e, **{n: bool(e.target.value)}))
         self.w_route_drawn.on_update(
@@ -359,6 +368,7 @@ class TabView:
             (self.w_hulls, self.options.show_hulls),
             (self.w_labels, self.options.show_labels),
             (self.w_uav, self.options.show_uav),
+            (self.w_fly, self.options.fly_uav),
             (self.w_show, "Game"),
             (self.w_sort, self.options.sort),
             (self.w_route_drawn, "best route so far"),
@@ -529,6 +539,7 @@ class TabView:
             show_game_route=want["/uav/route"],
             show_central_route=want["/baseline/route"],
             show_uav=o.show_uav,
+            fly_uav=o.fly_uav,
             route="best",
             animation_speed=o.animation_speed,
             vertical_exaggeration=o.vertical_exaggeration,
@@ -544,8 +555,18 @@ class TabView:
 
     def _own_handles(self) -> list:
         own = self.own
-        handles = [] if own is None else [own.route, own.drops, own.uav, own.baseline_route, own.sinks]
-        return handles + ([own.offsets, own.scale_label] if own is not None else [])
+        if own is None:
+            return []
+        return [
+            own.route,
+            own.drops,
+            own.uav,
+            own.uav_parked,
+            own.baseline_route,
+            own.sinks,
+            own.offsets,
+            own.scale_label,
+        ]
 
     def _draw_current(self, snap: Snapshot, frame) -> None:
         """The partners' current route, thin, when the tab asks for it (over the best route so far)."""

@@ -14,7 +14,9 @@ With ``runs_root`` set, every game built is recorded as a run folder (``core.run
 from __future__ import annotations
 
 import dataclasses
+import os
 import queue
+import sys
 import threading
 import traceback
 from collections.abc import Callable
@@ -51,6 +53,20 @@ class GameSettings:
         )
 
 
+def lower_thread_priority(increment: int) -> bool:
+    """Raise the calling thread's nice value by ``increment``, so that it yields the CPU to the processes and
+    threads it competes with (a browser on the same machine, the server's own threads) and runs at full speed
+    when nothing competes. Linux only (a thread has its own nice value there); True if it was applied."""
+    if increment <= 0 or not sys.platform.startswith("linux"):
+        return False
+    tid = threading.get_native_id()
+    try:
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + increment)
+    except OSError:  # not permitted (e.g. a seccomp sandbox): run at the process's priority
+        return False
+    return True
+
+
 class TrainingThread:
     """Owns the current game and the one thread that runs it.
 
@@ -60,6 +76,7 @@ class TrainingThread:
         runs_root: record every game built as a run folder under it (None: record nothing).
         on_resume: called from the training thread with the settings of a resumed run's game (what a
             later Reset rebuilds) after it is built.
+        nice: the training thread's nice increment (``lower_thread_priority``; 0: the process's priority).
     """
 
     def __init__(
@@ -68,8 +85,10 @@ class TrainingThread:
         autostart: bool = False,
         runs_root: Path | None = None,
         on_resume: Callable[[GameSettings], None] | None = None,
+        nice: int = 0,
     ) -> None:
         self.runs_root = runs_root
+        self.nice = nice
         self.on_resume = on_resume
         self._requests: queue.Queue[tuple[GameSettings, bool] | None] = queue.Queue()
         self._wake = threading.Event()
@@ -165,6 +184,7 @@ class TrainingThread:
             request = None if later is None or request is None else later
 
     def _main(self) -> None:
+        lower_thread_priority(self.nice)
         while True:
             request = self._next_request()
             if request is None:

@@ -149,6 +149,33 @@ def test_scene_has_the_stable_nodes(app):
     assert s.route.name == "/uav/route" and s.drops.name == "/uav/drops"
     assert s.sinks.name == "/wsn/sinks" and s.uav.name == "/uav/model"
     assert s.baseline_route.name == "/baseline/route" and s.central.name == "/wsn/central"
+    assert s.uav_parked.name == "/uav/parked"
+
+
+def test_the_uav_model_waits_at_the_route_start_and_flies_only_when_asked(app):
+    """By default the model waits at the route's first point, facing its first leg, and the drawing loop
+    does not move it (each move makes every page redraw); a view that flies it moves it along the route."""
+    from dashboard import scene as sb
+    from dashboard.scene_view import ViewOptions
+
+    s = app.scene
+    wait_for(lambda: app.frames > 3)
+    assert app.view.fly_uav is False
+    assert s.uav_parked.visible and not s.uav.visible
+    start = s.route_segments[0][0, 0]
+    np.testing.assert_allclose(s.uav_parked.position, start, atol=1e-6)
+    _, yaw = sb.polyline_pose(s._route_points, 0.0)
+    np.testing.assert_allclose(s.uav_parked.wxyz, sb.yaw_quaternion(yaw), atol=1e-6)
+    parked = np.array(s.uav.position, copy=True)
+    time.sleep(0.5)
+    np.testing.assert_array_equal(s.uav.position, parked)  # no page flies it: not moved at all
+    flying = ViewOptions(fly_uav=True)
+    s.advance_uav(5.0, app.latest.uav.speed_mps, flying)
+    assert not np.allclose(s.uav.position, parked)
+    s.advance_uav(5.0, app.latest.uav.speed_mps, ViewOptions())  # parked view: the flying one stays put
+    moved = np.array(s.uav.position, copy=True)
+    s.advance_uav(5.0, app.latest.uav.speed_mps, ViewOptions())
+    np.testing.assert_array_equal(s.uav.position, moved)
 
 
 def one_battery_flies_it(app) -> None:

@@ -38,6 +38,8 @@ def test_help_documents_every_option():
         "--no-record",
         "--resume",
         "--no-uav",
+        "--fly-uav",
+        "--training-nice",
     ):
         assert re.search(rf"^\s+{option}\b.*\n?.*\S", out, flags=re.MULTILINE), option
     assert "gf-dueling" in out and "gf-dqn" in out and "127.0.0.1" in out and "exposes" in out
@@ -50,6 +52,7 @@ def test_help_documents_every_option():
         (("--epochs", "0"), "nop_epochs must be an integer >= 1"),
         (("--algo", "dqn"), "invalid choice"),
         (("--resume", "/no/such/run"), "no such run folder"),
+        (("--training-nice", "20"), "--training-nice must be between 0 and 19, got 20"),
     ],
 )
 def test_bad_options_fail_in_one_line(args, message):

@@ -38,7 +38,11 @@ def test_layer_visibility_follows_the_tab_and_hides_the_live_route_while_replayi
     assert not any(replay[n] for n in LIVE_LAYERS)
     quiet = layer_visibility(TabOptions(show_labels=False, show_hulls=False, show_uav=False), False, 2)
     assert not quiet["/wsn/labels/c0"] and not quiet["/wsn/hulls"] and not quiet["/uav/model"]
-    assert quiet["/uav/route"]
+    assert quiet["/uav/route"] and not quiet["/uav/parked"]
+    assert not v["/uav/model"]  # by default the model waits at the route's start: nothing flies
+    flying = layer_visibility(TabOptions(fly_uav=True), False, 2)
+    assert flying["/uav/model"] and not flying["/uav/parked"]
+    assert not layer_visibility(TabOptions(fly_uav=True), True, 2)["/uav/model"]  # replaying: no live model
 
 
 def test_a_click_ray_picks_the_sensor_under_it():

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import sys
+import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,7 +13,7 @@ import pytest
 from core.game.events import Pause, Resume, SetLearningRate, SetUavParams
 from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import generate_scenario
-from dashboard.training import GameSettings, TrainingThread
+from dashboard.training import GameSettings, TrainingThread, lower_thread_priority
 
 
 def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
@@ -108,3 +111,27 @@ def test_a_bad_reset_is_reported_without_killing_the_thread(trainer, settings):
     assert "no-such-algorithm" in trainer.build_error
     trainer.reset(settings, autostart=True)
     wait_for(lambda: trainer.build_error is None and trainer.latest.epoch >= 2)
+
+
+def thread_nice(native_id: int) -> int:
+    """A thread's nice value, from /proc (field 19 of its stat line, after the parenthesised name)."""
+    stat = Path(f"/proc/self/task/{native_id}/stat").read_text()
+    return int(stat.rsplit(")", 1)[1].split()[16])
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="a thread's own nice value is Linux's")
+def test_the_training_thread_yields_the_cpu_by_its_nice_increment_and_nothing_else_does(settings):
+    """run_dashboard.py's --training-nice: the training thread alone runs at the lower priority (the server's
+    threads, which answer the page, keep the process's), and 0 leaves it as it was."""
+    base = thread_nice(threading.get_native_id())
+    t = TrainingThread(settings, autostart=False, nice=3)
+    plain = TrainingThread(settings, autostart=False)
+    try:
+        assert t.wait_ready(30) and plain.wait_ready(30)
+        assert thread_nice(t._thread.native_id) == min(19, base + 3)
+        assert thread_nice(plain._thread.native_id) == base
+        assert thread_nice(threading.get_native_id()) == base
+    finally:
+        t.close()
+        plain.close()
+    assert lower_thread_priority(0) is False

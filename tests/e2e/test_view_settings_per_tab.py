@@ -68,7 +68,7 @@ def type_into_slider(page, label: str, text: str) -> None:
 
 
 def test_route_animation_and_heights_are_per_tab(app, browser):
-    # Small pages: the UAV flies in both, so their software WebGL draws all the time (cost ~ pixels).
+    # Small pages: where the UAV flies, software WebGL draws all the time (cost ~ pixels).
     contexts = [browser.new_context(viewport={"width": 1024, "height": 640}) for _ in range(2)]
     a, b = (c.new_page() for c in contexts)
     try:
@@ -88,6 +88,7 @@ def test_route_animation_and_heights_are_per_tab(app, browser):
         a.get_by_role("tab", name="View").click()
         type_into_slider(a, "Height exaggeration ×", "6")
         type_into_slider(a, "UAV animation (× real speed)", "500")
+        a.get_by_text("Fly the UAV along the route").first.click()
         a.get_by_label("Route drawn (this tab)").click()
         a.get_by_role("option", name="best + current route").click()
         own = wait_state(a, "/tab/live/uav/route", lambda s: s["visible"] and s["maxZ"] is not None)
@@ -96,6 +97,7 @@ def test_route_animation_and_heights_are_per_tab(app, browser):
         wait_state(a, "/tab/current/route", lambda s: s["visible"])
         wait_state(a, "/tab/live/ground/scale_bar/label", lambda s: s["visible"])
         assert tabs[0].options.animation_speed == 500 and tabs[0].options.vertical_exaggeration == 6
+        assert tabs[0].options.fly_uav
         # ... the audience's page (b) is untouched
         time.sleep(1.0)
         assert state(b, "/uav/route")["visible"] and state(b, "/tab/live/uav/route") is None
@@ -130,19 +132,24 @@ def test_route_animation_and_heights_are_per_tab(app, browser):
         wait_state(a, "/tab/live/uav/route", lambda s: not s["visible"])
         wait_state(a, "/tab/current/route", lambda s: not s["visible"])
 
-        # The shared UAV model flies while a page shows it, and is not moved (no redraws) once none does.
+        # The shared UAV model waits at the route's start in every page, and is not moved (no redraws), until
+        # a page flies it; then it flies in that page only, and stops again once no page flies it.
         def shared_uav_moves() -> bool:
             first = np.array(app.scene.uav.position, copy=True)
             time.sleep(1.0)
             return not np.allclose(app.scene.uav.position, first)
 
+        wait_state(a, "/uav/parked", lambda s: s["visible"])
+        assert state(a, "/uav/model")["visible"] is False and not tabs[0].options.fly_uav
+        assert not shared_uav_moves()
+        a.get_by_text("Fly the UAV along the route").first.click()
+        wait_state(a, "/uav/model", lambda s: s["visible"])
+        wait_state(a, "/uav/parked", lambda s: not s["visible"])
         assert shared_uav_moves()
+        assert state(b, "/uav/model")["visible"] is False and state(b, "/uav/parked")["visible"]
         a.get_by_text("UAV model").first.click()
         wait_state(a, "/uav/model", lambda s: not s["visible"])
-        assert shared_uav_moves()  # page b still shows it
-        b.get_by_role("tab", name="View").click()
-        b.get_by_text("UAV model").first.click()
-        wait_state(b, "/uav/model", lambda s: not s["visible"])
+        wait_state(a, "/uav/parked", lambda s: not s["visible"])
         time.sleep(0.5)
         assert not shared_uav_moves()
         a.get_by_text("UAV model").first.click()
