@@ -590,6 +590,15 @@ def polyline_length(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
 
 
+def climb_length(points: np.ndarray) -> float:
+    """The length of a route polyline's first segment if it is the vertical climb from the base (0 if the
+    route starts at flight height)."""
+    if len(points) < 2:
+        return 0.0
+    first = np.asarray(points[1], float) - np.asarray(points[0], float)
+    return float(abs(first[2])) if np.allclose(first[:2], 0.0) else 0.0
+
+
 def polyline_pose(points: np.ndarray, distance: float) -> tuple[np.ndarray, float]:
     """Where a craft is after flying ``distance`` (scene units, wrapping around) along a (P, 3) polyline.
 

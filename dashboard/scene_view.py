@@ -486,9 +486,9 @@ class SceneView:
             self._route_length = sb.polyline_length(points)
             if old_length > 0:  # keep the UAV at the same fraction of its round
                 self._uav_distance = self._uav_distance % old_length / old_length * self._route_length
-            # The parked model waits at the route's start (the base station, where there is one), facing its
-            # first horizontal leg.
-            position, yaw = sb.polyline_pose(points, 0.0)
+            # The parked model waits at the route's start at flight height (above the base station, where the
+            # route climbs from one), facing its first leg.
+            position, yaw = sb.polyline_pose(points, sb.climb_length(points))
             self.uav_parked.position = position
             self.uav_parked.wxyz = sb.yaw_quaternion(yaw)
             segments, vertex_colors = sb.polyline_segments(points), sb.vertex_colors(colors)

@@ -153,7 +153,7 @@ def test_scene_has_the_stable_nodes(app):
 
 
 def test_the_uav_model_waits_at_the_route_start_and_flies_only_when_asked(app):
-    """By default the model waits at the route's first point, facing its first leg, and the drawing loop
+    """By default the model waits above the base at flight height, facing its first leg, and the drawing loop
     does not move it (each move makes every page redraw); a view that flies it moves it along the route."""
     from dashboard import scene as sb
     from dashboard.scene_view import ViewOptions
@@ -162,9 +162,11 @@ def test_the_uav_model_waits_at_the_route_start_and_flies_only_when_asked(app):
     wait_for(lambda: app.frames > 3)
     assert app.view.fly_uav is False
     assert s.uav_parked.visible and not s.uav.visible
-    start = s.route_segments[0][0, 0]
-    np.testing.assert_allclose(s.uav_parked.position, start, atol=1e-6)
-    _, yaw = sb.polyline_pose(s._route_points, 0.0)
+    climb = s.route_segments[0][0]  # the base station, then the same point at flight height
+    np.testing.assert_allclose(climb[0, :2], climb[1, :2])
+    assert climb[1, 2] > climb[0, 2]
+    np.testing.assert_allclose(s.uav_parked.position, climb[1], atol=1e-6)
+    _, yaw = sb.polyline_pose(s._route_points, float(climb[1, 2] - climb[0, 2]))
     np.testing.assert_allclose(s.uav_parked.wxyz, sb.yaw_quaternion(yaw), atol=1e-6)
     parked = np.array(s.uav.position, copy=True)
     time.sleep(0.5)

@@ -211,6 +211,14 @@ def test_pose_along_a_polyline_wraps_and_faces_the_leg():
     np.testing.assert_allclose(sb.polyline_pose(pts, total + 2.0)[0], sb.polyline_pose(pts, 2.0)[0])
 
 
+def test_climb_length_is_the_vertical_first_segment_only():
+    pts = np.array([[0.0, 0, 0], [0, 0, 1.5], [2, 0, 1.5]])
+    assert sb.climb_length(pts) == pytest.approx(1.5)
+    np.testing.assert_allclose(sb.polyline_pose(pts, sb.climb_length(pts))[0], [0, 0, 1.5])
+    assert sb.climb_length(pts[1:]) == 0.0  # a cycle through the sinks starts at flight height
+    assert sb.climb_length(pts[:1]) == 0.0
+
+
 def test_yaw_quaternion_is_a_unit_rotation_about_z():
     q = sb.yaw_quaternion(math.pi / 2)
     assert np.linalg.norm(q) == pytest.approx(1.0)
