@@ -259,11 +259,12 @@ def part_clicks(args, browser) -> None:
                 f"(load average before: {' '.join(load)}, after: "
                 f"{' '.join(Path('/proc/loadavg').read_text().split()[:3])}; epoch {app.latest.epoch})\n"
             )
-            print("| click | median | max | samples |")
-            print("|---|---:|---:|---:|")
+            print("| click | median | max | samples, in order (ms; a tab's first is its first visit) |")
+            print("|---|---:|---:|---|")
             for name, values in shown.items():
                 if values:
-                    print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {len(values)} |")
+                    each = " ".join(f"{v:.0f}" for v in values)
+                    print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {each} |")
             print(f"\n({len(missed)} clicks not timed{': ' + ', '.join(missed) if missed else ''}.)\n")
         finally:
             page.close()

@@ -193,6 +193,7 @@ LEGEND = (
     '<span style="color:#282828">◆</span> sink at the centre<br/>\n'
     '<span style="color:#6e6e6e">◯</span> the cluster\'s central node · '
     "● sensors, coloured by cluster, with their outline<br/>\n"
-    "■ base station · grid: 500 m cells, 1 km sections · "
+    "■ base station, the quadrotor waiting above it (the View tab can fly it) · grid: 500 m cells, "
+    "1 km sections · "
     "heights drawn × the View tab's exaggeration (default 3)\n"
 )
