@@ -78,7 +78,8 @@ class DashboardConfig:
     so no browser redraws for it: a page without a GPU then draws only when the route or a sink changes."""
     training_nice: int = 0
     """The training thread's nice increment (Linux): above 0 it yields the CPU to a browser on the same
-    machine, and to the server's own threads, whenever they compete (``training.lower_thread_priority``)."""
+    machine, and to the server's own threads, whenever they compete (``training.lower_thread_priority``;
+    run_dashboard.py's default is 10)."""
     status_hz: float = 4.0
     chart_hz: float = 1.0
     baseline_time_limit_s: float = 2.0

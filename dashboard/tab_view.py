@@ -113,7 +113,8 @@ class TabViews:
 
     def default_options(self) -> TabOptions:
         """A new tab's view settings (and what "Restore view defaults" goes back to): ``TabOptions``' with
-        the UAV model shown or not as the dashboard was started (``DashboardConfig.show_uav``)."""
+        the UAV model shown and flying or not as the dashboard was started (``DashboardConfig.show_uav``,
+        ``fly_uav``)."""
         return TabOptions(show_uav=self.app.config.show_uav, fly_uav=self.app.config.fly_uav)
 
     def shared_uav_shown(self) -> bool:
@@ -221,8 +222,8 @@ class TabView:
             self.w_fly = gui.add_checkbox(
                 "Fly the UAV along the route",
                 self.options.fly_uav,
-                hint="Unticked, the model waits at the route's start. A flying model makes this page redraw "
-                "all the time: free with a GPU, about a CPU core in a browser without one.",
+                hint="Unticked, the model waits above the base, where the route starts. A flying model makes "
+                "this page redraw all the time: free with a GPU, about a CPU core in a browser without one.",
                 order=-54.9,
             )
             self.w_route_drawn = gui.add_dropdown(
