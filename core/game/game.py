@@ -61,6 +61,10 @@ REPLY_CHOICES = 3
 """Other sinks each chooser proposes, by its Q-values, in the learners' look-ahead (Model note 29)."""
 REPLY_PROPOSALS = 128
 """At most this many of them per look-ahead step (those with the largest Q advantage): K <= 32 keeps all."""
+ANTICIPATION_STEP_S = 0.25
+"""The local search's look-ahead prices its candidates for about this long per call of ``step`` (at 100
+clusters all of them take about 10 s), so that a command (a Pause) is applied between two calls. The
+split does not change the result: the candidates are priced in the same order either way."""
 
 
 @dataclass(frozen=True)
@@ -237,6 +241,8 @@ class StackelbergGame:
             self._t0 = time.perf_counter() - self._wall
         if self.phase == "CHP" and self._lookahead_steps is not None:
             self._lookahead_step()  # no epoch: the learners' look-ahead, one step per call (a Pause between)
+        elif self.phase == "CHP" and self._anticipation is not None:
+            self._anticipate_step()  # no epoch: the local search's look-ahead, a share per call
         elif self.phase == "CHP":
             self._chp_epoch()
         else:
@@ -380,6 +386,7 @@ class StackelbergGame:
             "candidates": self._candidates,
             "phase_epochs": self._phase_epochs,
             "lookahead_steps": self._lookahead_steps,
+            "anticipation": _copied(self._anticipation),
             "utilities": self._utilities,
             "wall_s": self._wall,
             "rng": self.rng.bit_generator.state,
@@ -420,6 +427,7 @@ class StackelbergGame:
         self._candidates = copy(state["candidates"])
         self._phase_epochs = state["phase_epochs"]
         self._lookahead_steps = state.get("lookahead_steps")  # absent before the learners' look-ahead
+        self._anticipation = copy(state.get("anticipation"))  # absent before it was played in steps
         self._utilities = copy(state["utilities"])
         self._wall = state["wall_s"]
         self.rng.bit_generator.state = state["rng"]  # the learners share this generator object
@@ -435,6 +443,9 @@ class StackelbergGame:
     def _begin_round(self) -> None:
         self._lookahead_steps: int | None = None
         """Steps of the learners' look-ahead played so far while it runs (None: it does not)."""
+        self._anticipation: dict | None = None
+        """The local search's look-ahead while it runs (None: it does not): the candidate sink sets still to
+        price, in order ("queue"), and the best (cost, heads, order) so far ("best")."""
         self._phase_best: tuple[float, np.ndarray, np.ndarray] | None = None
         self._window: list[float] = []
         self._candidates: dict[str, tuple[float, np.ndarray]] = {}  # CHP sink sets seen, for the look-ahead
@@ -494,8 +505,9 @@ class StackelbergGame:
         )
         if converged or self._phase_epochs >= self.params.chp_max_epochs:
             if self.params.local_search:
-                self._anticipate()
-            elif self.attention and self.params.reply_lookahead:
+                self._begin_anticipation()  # the next calls of ``step`` play it
+                return
+            if self.attention and self.params.reply_lookahead:
                 self._lookahead_steps = 0  # the next calls of ``step`` play it
                 return
             self._end_chp_phase()
@@ -535,25 +547,39 @@ class StackelbergGame:
         if self._phase_epochs >= quota:
             self._end_round()
 
-    def _anticipate(self) -> None:
-        """The leader's look-ahead: price its best candidate sink sets by the NOP's polished reply."""
+    def _begin_anticipation(self) -> None:
+        """The leader's look-ahead: its best candidate sink sets, to be priced by the NOP's polished reply
+        (``_anticipate_step``), the exact best sinks for the current order first."""
         s = self.scenario
         exact = self._best_heads(self.order)
         self._consider(exact, self.order, s.tour_length(exact, self.order))
-        best = self._phase_best
         ranked = sorted(self._candidates.values(), key=lambda c: c[0])[: self.params.local_search_candidates]
-        for _, heads in [(0.0, exact), *ranked]:
-            order = improve_order(s.head_distances(heads), self.order, s.has_base)
+        self._candidates = {}
+        self._anticipation = {"queue": [exact, *(heads for _, heads in ranked)], "best": self._phase_best}
+
+    def _anticipate_step(self) -> None:
+        """Price look-ahead candidates for about ``ANTICIPATION_STEP_S``: each by 2-opt and Or-opt on the
+        current order with its sinks, then the exact best sinks for that order. After the last, the best
+        becomes the CHP's answer (the NOP then starts its phase from it) and the phase ends."""
+        s, a = self.scenario, self._anticipation
+        best = a["best"]
+        deadline = time.perf_counter() + ANTICIPATION_STEP_S
+        while a["queue"]:
+            order = improve_order(s.head_distances(a["queue"].pop(0)), self.order, s.has_base)
             heads = self._best_heads(order)
             length = s.tour_length(heads, order)
             if self.objective.lower_bound(heads, length) < best[0]:
                 cost = self.objective.cost(heads, order, length)
                 if cost < best[0] - 1e-9 * best[0]:
                     best = (cost, heads, order)
-        self._candidates = {}
-        self._consider(
-            best[1], best[2], s.tour_length(best[1], best[2])
-        )  # the NOP then starts its phase from the anticipated reply
+            if time.perf_counter() >= deadline:
+                break
+        a["best"] = best
+        if a["queue"]:
+            return
+        self._anticipation = None
+        self._consider(best[1], best[2], s.tour_length(best[1], best[2]))
+        self._end_chp_phase()
 
     def _lookahead_step(self) -> None:
         """One step of the learners' look-ahead; the CHP's phase ends after the last (or a step that found
@@ -596,6 +622,13 @@ class StackelbergGame:
         if getattr(self, "_phase_best", None) is not None:
             _, heads, order = self._phase_best
             self._phase_best = (
+                self.objective.cost(heads, order, self.scenario.tour_length(heads, order)),
+                heads,
+                order,
+            )
+        if getattr(self, "_anticipation", None) is not None:
+            _, heads, order = self._anticipation["best"]
+            self._anticipation["best"] = (
                 self.objective.cost(heads, order, self.scenario.tour_length(heads, order)),
                 heads,
                 order,

@@ -127,3 +127,47 @@ def test_paper_method_switches_both_off():
         GameParams(local_search_tours=-1)
     with pytest.raises(ValueError, match="local_search must be True or False"):
         GameParams(local_search="yes")
+
+
+def _anticipating_game(s, params):
+    game = StackelbergGame(s, "gf-dueling", 0, game=params)
+    while game._anticipation is None:
+        assert game.step()
+    return game
+
+
+def test_the_look_ahead_plays_in_steps_a_pause_holds_it_and_a_checkpoint_resumes_it(tmp_path, monkeypatch):
+    """The local search's look-ahead prices its candidates a share per call of ``step`` (no epoch of its
+    own): a Pause posted when it starts holds the game there, a checkpoint taken between two of its steps
+    continues exactly, and however the candidates are split over the calls the game is the same."""
+    from core.game import game as game_module
+    from core.game.events import Pause, Resume
+    from core.model.params import ScenarioParams
+    from core.model.scenario import generate_scenario
+    from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
+
+    s = generate_scenario(ScenarioParams(num_sensors=60, num_clusters=15), np.random.default_rng(3))
+    params = GameParams(nop_epochs=160, rounds=2, chp_max_epochs=30, chp_patience=5, tolerance=0.01)
+    plain = StackelbergGame(s, "gf-dueling", 0, game=params).run()  # all candidates in one call, if quick
+
+    monkeypatch.setattr(game_module, "ANTICIPATION_STEP_S", 0.0)  # one candidate per call
+    game = _anticipating_game(s, params)
+    queued = len(game._anticipation["queue"])
+    assert queued > 2 and game.phase == "CHP"
+    epoch = game.epoch
+    game.step()
+    assert game.epoch == epoch and len(game._anticipation["queue"]) == queued - 1  # no epoch, one priced
+    game.post(Pause())
+    game.run(time_limit_s=1.0)
+    assert game.paused and game.epoch == epoch and len(game._anticipation["queue"]) == queued - 1
+    path = tmp_path / "ck.pt"
+    save_checkpoint(path, game_state(game))
+    game.post(Resume())
+    a = game.run()
+    b = restore_game(load_checkpoint(path))
+    assert len(b._anticipation["queue"]) == queued - 1 and b.epoch == epoch
+    b = b.run()
+    for r in (a, b):
+        assert r.tour_length == plain.tour_length and r.epochs == plain.epochs
+        np.testing.assert_array_equal(r.heads, plain.heads)
+        np.testing.assert_array_equal(r.order, plain.order)
