@@ -155,6 +155,7 @@ class DashboardApp:
                 self,
                 PanelConfig(config.scenario_seed, config.max_upload_bytes, config.runs_root),
             )
+            self._show_grid(scenario)
             self.access = ControlGuard(self.server, config.control_token)
             self.access.install()
             results = self.panel.results
@@ -365,6 +366,10 @@ class DashboardApp:
 
     # ------------------------------------------------------------------ drawing loop
 
+    def _show_grid(self, scenario: Scenario) -> None:
+        """The legend's grid sizes for the deployment drawn (the scene's frame)."""
+        self.panel.view.show_grid(self.scene.frame.cell, scenario.distance == "euclidean")
+
     def _frame_camera(self) -> None:
         """Aim the camera of every open page, and of pages opened later, at the whole ground."""
         position, look_at = self.scene.camera_pose()
@@ -412,6 +417,7 @@ class DashboardApp:
                             last["scene"] = now
                             if self.scene.update(snap, baseline, view):
                                 self._frame_camera()
+                                self._show_grid(snap.scenario)
                                 self.panel.sync_height(snap.scenario.flight_height_m)
                             self.scene.set_layer_visibility(view)
                         if self.tabs.shared_uav_shown():  # no page flies it: no pose updates, no redraws

@@ -193,7 +193,20 @@ LEGEND = (
     '<span style="color:#282828">◆</span> sink at the centre<br/>\n'
     '<span style="color:#6e6e6e">◯</span> the cluster\'s central node · '
     "● sensors, coloured by cluster, with their outline<br/>\n"
-    "■ base station, the quadrotor waiting above it (the View tab can fly it) · grid: 500 m cells, "
-    "1 km sections · "
+    "■ base station, the quadrotor waiting above it (the View tab can fly it) · {grid} · "
     "heights drawn × the View tab's exaggeration (default 3)\n"
 )
+"""The View tab's legend; ``{grid}`` is filled in by ``legend_markdown`` for the deployment drawn."""
+
+
+def _grid_size(size: float, metric: bool) -> str:
+    if not metric:
+        return f"{size:g} units"
+    return f"{size / 1000:g} km" if size >= 1000 else f"{size:g} m"
+
+
+def legend_markdown(cell: float, metric: bool = True) -> str:
+    """The legend with the grid as drawn for the deployment on screen: ``cell`` (metres, or the instance's
+    units when not ``metric``) a cell, two cells a section (``SceneView._draw_ground``)."""
+    grid = f"grid: {_grid_size(cell, metric)} cells, {_grid_size(2 * cell, metric)} sections"
+    return LEGEND.replace("{grid}", grid)

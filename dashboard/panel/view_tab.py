@@ -6,9 +6,15 @@ from __future__ import annotations
 import viser
 
 from dashboard.panel.controller import Controller
-from dashboard.texts import LEGEND
+from dashboard.texts import legend_markdown
 
 
 class ViewTab:
     def __init__(self, gui: viser.GuiApi, app: Controller) -> None:
-        self.legend: viser.GuiMarkdownHandle = gui.add_markdown(LEGEND)
+        self.legend: viser.GuiMarkdownHandle = gui.add_markdown(legend_markdown(500.0))
+
+    def show_grid(self, cell: float, metric: bool) -> None:
+        """Say the grid's cell and section of the deployment drawn (a new scenario changes them)."""
+        text = legend_markdown(cell, metric)
+        if self.legend.content != text:
+            self.legend.content = text

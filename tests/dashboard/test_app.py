@@ -432,6 +432,9 @@ def test_new_scenario_rebuilds_the_deployment_and_resets(app):
     wait_for(lambda: len(app.scene.sensors.points) == 30)
     assert np.asarray(app.scene.sensors.points)[:, 0].max() <= 3.0 + 1e-6  # km: the 3 km wide area
     wait_for(lambda: app.baseline.result(app.latest.scenario) is not None, timeout=30)
+    # the legend names the grid drawn for the new area (250 m cells over 3 km, not the paper's 500 m)
+    assert app.scene.frame.cell == 250.0
+    wait_for(lambda: "grid: 250 m cells, 500 m sections" in app.panel.view.legend.content)
 
 
 def test_comparison_panel_shows_both_energies_the_saving_and_moved_sinks(app):

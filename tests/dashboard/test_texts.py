@@ -136,3 +136,12 @@ def test_a_pause_or_resume_click_shows_at_once_until_the_game_answers(game):
     assert pending_settled("pause", "finished") and pending_settled("pause", "ready")
     assert not pending_settled("resume", "paused") and not pending_settled("resume", "ready")
     assert pending_settled("resume", "training") and pending_settled(None, "training")
+
+
+def test_the_legend_names_the_grid_drawn():
+    from dashboard.texts import legend_markdown
+
+    assert "grid: 500 m cells, 1 km sections" in legend_markdown(500.0)
+    assert "grid: 2.5 km cells, 5 km sections" in legend_markdown(2500.0)
+    assert "grid: 10 units cells, 20 units sections" in legend_markdown(10.0, metric=False)
+    assert "{grid}" not in legend_markdown(500.0) and "central node" in legend_markdown(500.0)
