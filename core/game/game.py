@@ -620,19 +620,14 @@ class StackelbergGame:
         self.objective = RouteObjective(self.scenario, self.uav, self.params)
         self.best_cost = self.objective.cost(self.best_heads, self.best_order, self.best_length)
         if getattr(self, "_phase_best", None) is not None:
-            _, heads, order = self._phase_best
-            self._phase_best = (
-                self.objective.cost(heads, order, self.scenario.tour_length(heads, order)),
-                heads,
-                order,
-            )
+            self._phase_best = self._repriced(self._phase_best)
         if getattr(self, "_anticipation", None) is not None:
-            _, heads, order = self._anticipation["best"]
-            self._anticipation["best"] = (
-                self.objective.cost(heads, order, self.scenario.tour_length(heads, order)),
-                heads,
-                order,
-            )
+            self._anticipation["best"] = self._repriced(self._anticipation["best"])
+
+    def _repriced(self, entry: tuple[float, np.ndarray, np.ndarray]) -> tuple[float, np.ndarray, np.ndarray]:
+        """A (cost, heads, order) entry with its cost by the current objective."""
+        _, heads, order = entry
+        return self.objective.cost(heads, order, self.scenario.tour_length(heads, order)), heads, order
 
     def _best_heads(self, order: np.ndarray) -> np.ndarray:
         """The exact best sinks for ``order`` among the radio-range candidates, with the sensor term."""
