@@ -20,6 +20,8 @@ PAPER_LEARNING_RATES = (0.01, 0.004, 0.002, 0.001, 0.0004, 0.00004)
 """Every learning rate of the paper's Table 1 and section 5 (slider marks; typed exactly in the fields)."""
 NO_RUNS = "(no runs)"
 """The runs dropdown's only option while no run is recorded."""
+NO_SELECTION = "(choose a run)"
+"""The runs dropdown's choice after the selected run left the listing (its folder was removed)."""
 
 
 def format_energy(joules: float | None) -> str:

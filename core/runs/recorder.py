@@ -496,6 +496,7 @@ class RunInfo:
 
     path: Path
     name: str
+    """The folder's name (unique under its root; a copied or renamed folder lists under its own name)."""
     instance: str
     algo: str
     seed: int
@@ -567,7 +568,7 @@ def run_info(run_dir: str | Path) -> RunInfo:
     modified = _modified(path) or 0.0
     return RunInfo(
         path=path,
-        name=config.get("name", path.name),
+        name=path.name,
         instance=str(config.get("instance", "")),
         algo=str(config.get("algo", "")),
         seed=int(config.get("seed", 0)),

@@ -9,7 +9,7 @@ import viser
 from core.runs.recorder import RunInfo
 from dashboard.panel.controller import Controller, PanelConfig
 from dashboard.panel.widgets import Feedback
-from dashboard.texts import NO_RUNS, runs_markdown
+from dashboard.texts import NO_RUNS, NO_SELECTION, runs_markdown
 
 
 class RunsTab:
@@ -58,13 +58,24 @@ class RunsTab:
             self.resume_selected.disabled = disabled
 
     def refresh(self, runs: list[RunInfo]) -> None:
-        """Show ``runs`` (``list_runs``) in the table and the dropdown; keep the selection if it is listed."""
+        """Show ``runs`` (``list_runs``) in the table and the dropdown; keep the selection if it is listed.
+
+        A selected run that is no longer listed (its folder was removed) is not swapped for another run:
+        the dropdown shows ``NO_SELECTION`` (Resume disabled) until the user picks one, so a click on
+        Resume never resumes a run the user did not choose.
+        """
         with self._lock:
+            selected = self.run_choice.value
+            gone = selected in self._runs and all(r.name != selected for r in runs)
             self._runs = {r.name: r for r in runs}
             text = runs_markdown(runs)
             if text != self.table.content:
                 self.table.content = text
             options = tuple(self._runs) or (NO_RUNS,)
+            if self._runs and (gone or selected == NO_SELECTION):
+                options = (NO_SELECTION, *options)
             if options != tuple(self.run_choice.options):
-                self.run_choice.options = options
+                self.run_choice.options = options  # viser selects options[0] if the value is not listed
+            if gone:
+                self.feedback.report(self.message, f"{selected} is no longer in the runs folder")
         self._enable_resume()

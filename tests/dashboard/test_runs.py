@@ -15,6 +15,7 @@ import pytest
 from core.model.params import GameParams
 from core.runs.recorder import CHECKPOINT, CONFIG, HISTORY
 from dashboard.app import DashboardApp, DashboardConfig
+from dashboard.texts import NO_SELECTION
 from tests.dashboard.test_app import small_scenario, wait_for
 
 
@@ -28,6 +29,7 @@ def app(tmp_path):
             autostart=True,
             baseline_time_limit_s=0.2,
             runs_root=tmp_path,
+            runs_hz=1e-4,  # the listing is read once, then on Refresh clicks: the tests say when
         )
     )
     assert a.trainer.wait_ready(30)
@@ -114,6 +116,30 @@ def test_a_run_that_cannot_resume_is_refused_and_the_game_runs_on(app, tmp_path)
     epoch = app.latest.epoch
     assert app.trainer.game is game and not app.latest.done
     wait_for(lambda: app.latest.epoch > epoch)  # still training
+
+
+def test_a_selected_run_that_leaves_the_listing_is_not_swapped_for_another(app, tmp_path):
+    first = stopped_run(app, tmp_path)
+    running = only_new(tmp_path, first)
+    shutil.copytree(first, tmp_path / "another-stopped-run")  # a second resumable run
+    panel = app.panel
+    panel.runs.refresh_button.value = True
+    panel.runs.run_choice.value = first.name
+    assert not panel.runs.resume_selected.disabled
+    shutil.rmtree(first)
+    panel.runs.refresh_button.value = True  # the listing no longer has the selected run
+    assert panel.runs.run_choice.value == NO_SELECTION
+    assert panel.runs.resume_selected.disabled
+    assert f"{first.name} is no longer in the runs folder" in panel.runs.message.content
+    assert set(panel.runs.run_choice.options) == {NO_SELECTION, running.name, "another-stopped-run"}
+    game = app.trainer.game
+    panel.runs.resume_selected.value = True  # a click that raced the disabling resumes nothing
+    assert "no run selected" in panel.runs.message.content and app.trainer.game is game
+    panel.runs.run_choice.value = "another-stopped-run"  # the user picks one
+    assert not panel.runs.resume_selected.disabled
+    panel.runs.refresh_button.value = True
+    assert panel.runs.run_choice.value == "another-stopped-run"
+    assert set(panel.runs.run_choice.options) == {running.name, "another-stopped-run"}
 
 
 def test_no_runs_root_records_nothing(tmp_path, monkeypatch):
