@@ -94,12 +94,25 @@ def stations(tmp: Path, width_km: float, depth_km: float, seed: int) -> Path:
     return p
 
 
-def part_wide(time_limit: float) -> None:
-    uav = UavParams(battery_wh=150.0)
+def area(text: str) -> tuple[float, float]:
+    """'80x70' -> (80.0, 70.0): width and depth in km."""
+    try:
+        width, depth = (float(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxDEPTH in km such as 80x70, got {text!r}") from None
+    if not (width > 0 and depth > 0):
+        raise argparse.ArgumentTypeError(f"width and depth must be positive, got {text!r}")
+    return width, depth
+
+
+def part_wide(
+    time_limit: float, battery_wh: float = 150.0, areas: tuple = ((80.0, 70.0), (16.0, 14.0))
+) -> None:
+    uav = UavParams(battery_wh=battery_wh)
     rows, plan_rows = [], []
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        for width, depth in ((80.0, 70.0), (16.0, 14.0)):
+        for width, depth in areas:
             for seed in range(3):
                 scenario = import_sensors(stations(tmp, width, depth, seed), num_clusters=6, seed=0)
                 # The farthest cluster's best sink, flown alone: can one battery reach it at all?
@@ -280,6 +293,17 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--part", choices=("all", "paper", "wide", "radio", "geo"), default="all")
     ap.add_argument("--time-limit", type=float, default=10.0, help="PyVRP search time per reference (s)")
+    ap.add_argument(
+        "--battery-wh", type=float, default=150.0, help="battery of the wide part (Wh; default 150)"
+    )
+    ap.add_argument(
+        "--areas",
+        type=area,
+        nargs="+",
+        default=[(80.0, 70.0), (16.0, 14.0)],
+        metavar="WxD",
+        help="deployments of the wide part, width x depth in km (default: 80x70 16x14)",
+    )
     args = ap.parse_args()
     torch_threads(1)
     if args.part in ("all", "geo"):
@@ -289,7 +313,9 @@ def main() -> None:
     if args.part in ("all", "paper"):
         part_paper(args.time_limit)
     if args.part in ("all", "wide"):
-        part_wide(args.time_limit)
+        if not args.battery_wh > 0:
+            ap.error(f"--battery-wh must be positive, got {args.battery_wh:g}")
+        part_wide(args.time_limit, args.battery_wh, tuple(args.areas))
 
 
 if __name__ == "__main__":

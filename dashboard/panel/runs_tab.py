@@ -60,13 +60,17 @@ class RunsTab:
     def refresh(self, runs: list[RunInfo]) -> None:
         """Show ``runs`` (``list_runs``) in the table and the dropdown; keep the selection if it is listed.
 
-        A selected run that is no longer listed (its folder was removed) is not swapped for another run:
-        the dropdown shows ``NO_SELECTION`` (Resume disabled) until the user picks one, so a click on
-        Resume never resumes a run the user did not choose.
+        A selected run that is no longer listed (its folder was removed, or newer runs pushed it off the
+        list) is not swapped for another run: the dropdown shows ``NO_SELECTION`` (Resume disabled) until
+        the user picks one, so a click on Resume never resumes a run the user did not choose.
         """
         with self._lock:
             selected = self.run_choice.value
             gone = selected in self._runs and all(r.name != selected for r in runs)
+            if gone and self._runs[selected].path.is_dir():
+                why = f"no longer listed (the list shows the {len(runs)} most recent readable runs)"
+            else:
+                why = "no longer in the runs folder"
             self._runs = {r.name: r for r in runs}
             text = runs_markdown(runs)
             if text != self.table.content:
@@ -77,5 +81,5 @@ class RunsTab:
             if options != tuple(self.run_choice.options):
                 self.run_choice.options = options  # viser selects options[0] if the value is not listed
             if gone:
-                self.feedback.report(self.message, f"{selected} is no longer in the runs folder")
+                self.feedback.report(self.message, f"{selected} is {why}")
         self._enable_resume()

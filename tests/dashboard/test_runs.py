@@ -142,6 +142,19 @@ def test_a_selected_run_that_leaves_the_listing_is_not_swapped_for_another(app, 
     assert set(panel.runs.run_choice.options) == {running.name, "another-stopped-run"}
 
 
+def test_a_selected_run_pushed_off_the_list_is_unselected_and_named(app, tmp_path):
+    first = stopped_run(app, tmp_path)
+    panel = app.panel
+    panel.runs.refresh_button.value = True
+    panel.runs.run_choice.value = first.name
+    panel.runs.refresh([r for r in app.runs() if r.name != first.name])  # newer runs filled the list
+    assert panel.runs.run_choice.value == NO_SELECTION and panel.runs.resume_selected.disabled
+    assert f"{first.name} is no longer listed (the list shows the 1 most recent" in panel.runs.message.content
+    panel.runs.refresh_button.value = True  # listed again: the user may pick it
+    panel.runs.run_choice.value = first.name
+    assert not panel.runs.resume_selected.disabled
+
+
 def test_no_runs_root_records_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     a = DashboardApp(
