@@ -54,8 +54,9 @@ def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
     )
 
 
-def sorties_markdown(result: RouteResult) -> str:
-    """The best route's sorties: colour, UAV, sinks, length, energy and battery used."""
+def sorties_markdown(result: RouteResult, reach: str = "") -> str:
+    """The best route's sorties: colour, UAV, sinks, length, energy and battery used; ``reach``
+    (``ClusterReach.message``) follows an over-battery route's warning."""
     uav = result.uav
     n = len(result.sorties)
     head = (
@@ -75,5 +76,6 @@ def sorties_markdown(result: RouteResult) -> str:
         "Every sortie fits the usable battery."
         if result.feasible
         else "⚠ A sortie needs more than the usable battery (a sink out of reach): export refuses it."
+        + (f" {reach[0].upper()}{reach[1:]}." if reach else "")
     )
     return "\n".join([head, "", *rows, "", f"Total {format_energy(result.energy_j)}. {tail}"])

@@ -1,7 +1,7 @@
 """``python -m core import`` (sensor file -> scenario JSON) and ``python -m core export`` (result -> mission).
 
     python -m core import sensors.csv --out scenario.json --clusters 20 [--balanced] [--seed N]
-                          [--height H] [--base X,Y]
+                          [--height H] [--base X,Y] [--radio-range M] [--battery-wh WH [--reserve PCT]]
     python -m core export result.json --format plan|geojson|csv|waypoints --out mission.plan
                           [--allow-over-battery]
 
@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from core.cli.args import positive_float
+from core.cli.args import percent, positive_float
 from core.missions.exporters import (
     EXPORT_FORMATS,
     battery_line,
@@ -25,7 +25,9 @@ from core.missions.exporters import (
     write_export,
 )
 from core.missions.importers import import_regions, import_sensors
+from core.model.params import UavParams
 from core.model.radio import sink_candidates
+from core.model.sorties import cluster_reach
 
 
 def _xy(text: str) -> tuple[float, float]:
@@ -82,6 +84,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(no sink candidate; `solve --radio-range` refuses them)",
     )
     p.add_argument(
+        "--battery-wh",
+        type=positive_float,
+        default=None,
+        metavar="WH",
+        help="UAV battery in Wh: report the clusters that no sortie from the base can serve on it, and the "
+        "battery that would reach them all (with --reserve alone: the default 129.96 Wh)",
+    )
+    p.add_argument(
+        "--reserve",
+        type=percent,
+        default=None,
+        metavar="PCT",
+        help="share of the battery never planned for, in %% (default 20); reports the reach as --battery-wh",
+    )
+    p.add_argument(
         "--split-regions",
         action="store_true",
         help="a lat/lon deployment wider than the local frame's 100 km: write one scenario per region "
@@ -127,6 +144,27 @@ def _range_report(scenario, radio_range: float | None) -> str:
     )
 
 
+def _reach_report(scenario, args: argparse.Namespace) -> str:
+    """'' without --battery-wh or --reserve; else whether one base reaches every cluster (a warning on
+    stderr if not)."""
+    if args.battery_wh is None and args.reserve is None:
+        return ""
+    changes = {}
+    if args.battery_wh is not None:
+        changes["battery_wh"] = args.battery_wh
+    if args.reserve is not None:
+        changes["reserve_percent"] = args.reserve
+    uav = UavParams(**changes)
+    reach = cluster_reach(scenario, uav, sink_candidates(scenario, args.radio_range).mask)
+    if reach.out_of_reach:
+        print(f"warning: {reach.message(scenario)}", file=sys.stderr)
+        return f"; {len(reach.out_of_reach)} cluster(s) out of reach on {uav.battery_wh:g} Wh"
+    return (
+        f"; every cluster in reach on {uav.battery_wh:g} Wh (the farthest needs "
+        f"{reach.need_j.max() / 3600:.1f} of {uav.usable_energy_j / 3600:.1f} Wh usable)"
+    )
+
+
 def _summary(scenario, out: Path) -> str:
     sizes = scenario.cluster_sizes
     if scenario.origin_latlon is None:
@@ -154,7 +192,12 @@ def run_import(args: argparse.Namespace) -> int:
             scenario.save(out)
         for r, (scenario, out) in enumerate(zip(scenarios, outs), start=1):
             prefix = f"region {r} of {len(scenarios)}: " if len(scenarios) > 1 else ""
-            print(prefix + _summary(scenario, out) + _range_report(scenario, args.radio_range))
+            print(
+                prefix
+                + _summary(scenario, out)
+                + _range_report(scenario, args.radio_range)
+                + _reach_report(scenario, args)
+            )
         return 0
     scenario = import_sensors(
         args.file,
@@ -165,7 +208,11 @@ def run_import(args: argparse.Namespace) -> int:
         flight_height_m=args.height,
     )
     scenario.save(args.out)
-    print(_summary(scenario, args.out) + _range_report(scenario, args.radio_range))
+    print(
+        _summary(scenario, args.out)
+        + _range_report(scenario, args.radio_range)
+        + _reach_report(scenario, args)
+    )
     return 0
 
 

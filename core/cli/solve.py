@@ -10,6 +10,8 @@ from core.algorithms import ALGORITHMS, algorithm
 from core.cli.args import nonnegative_float, percent, positive_float, positive_int
 from core.game.events import Snapshot
 from core.model.params import UavParams
+from core.model.radio import sink_candidates
+from core.model.sorties import cluster_reach
 from core.runs.atomic import write_text_atomic
 from core.solve import load_instance, solve, torch_threads
 
@@ -215,9 +217,14 @@ def _run(args: argparse.Namespace) -> int:
         + (f" (run {doc['run_dir']})" if doc.get("run_dir") else "")
     )
     if not result.feasible:
+        reach = (
+            cluster_reach(scenario, uav, sink_candidates(scenario, args.radio_range).mask).message(scenario)
+            if scenario.has_base
+            else ""
+        )
         print(
             "warning: a sortie needs more than the usable battery (a sink out of reach and back); "
-            "`export` refuses it unless --allow-over-battery",
+            "`export` refuses it unless --allow-over-battery" + (f"\nwarning: {reach}" if reach else ""),
             file=sys.stderr,
         )
     return 0

@@ -18,7 +18,8 @@ its own sorties; a UAV's time is the sum of its sorties' flight and hover times 
   so each stretch's time-optimal split is also its energy-optimal one.
 
 A stop that cannot be served even alone (out and back exceeds the usable battery) makes the plan infeasible:
-it is then flown alone, and ``SortiePlan.feasible`` is False.
+it is then flown alone, and ``SortiePlan.feasible`` is False. ``cluster_reach`` says, before any game, which
+clusters no sink of theirs can serve from the base, and the smallest battery that reaches them all.
 """
 
 from __future__ import annotations
@@ -294,3 +295,73 @@ def split_route(
         uavs=uavs,
         objective=objective,
     )
+
+
+@dataclass(frozen=True)
+class ClusterReach:
+    """Whether one base can serve every cluster: each cluster's cheapest sortie that serves it alone.
+
+    Attributes:
+        need_j: (K,) the least energy of base -> the cluster's best-placed sink -> base, its hover included,
+            over the cluster's sink candidates (J; inf for a cluster without a candidate).
+        usable_energy_j: the limit one sortie is held to (J).
+        reserve_percent: the battery's reserve (%), to turn a need into a battery size.
+    """
+
+    need_j: np.ndarray
+    usable_energy_j: float
+    reserve_percent: float
+
+    @property
+    def out_of_reach(self) -> tuple[int, ...]:
+        """Cluster indices that no sortie from the base can serve within the usable battery."""
+        return tuple(int(c) for c in np.flatnonzero(self.need_j > self.usable_energy_j))
+
+    @property
+    def min_battery_wh(self) -> float:
+        """The smallest battery (Wh, at this reserve) with which every cluster is in reach from the base."""
+        return float(self.need_j.max()) / (1.0 - self.reserve_percent / 100.0) / 3600.0
+
+    def message(self, scenario, where: str = "--battery-wh") -> str:
+        """One line naming the clusters out of reach and the battery that would reach them ('' if none);
+        ``where`` names the setting to change."""
+        far = self.out_of_reach
+        if not far:
+            return ""
+        shown = ", ".join(
+            f"{int(scenario.cluster_ids[c])} "
+            + (f"({self.need_j[c] / 3600:.0f} Wh)" if np.isfinite(self.need_j[c]) else "(no sink candidate)")
+            for c in sorted(far, key=lambda c: -self.need_j[c])[:5]
+        )
+        more = f" and {len(far) - 5} more" if len(far) > 5 else ""
+        if not np.isfinite(self.min_battery_wh):
+            return f"{len(far)} cluster(s) have no sink candidate and cannot be served: {shown}{more}"
+        return (
+            f"{len(far)} cluster(s) out of reach from the base on {self.usable_energy_j / 3600:.1f} Wh "
+            f"usable, even alone out and back from their best sink: {shown}{more}; one base reaches "
+            f"every cluster only with a battery of at least {np.ceil(self.min_battery_wh):.0f} Wh at "
+            f"{self.reserve_percent:g} % reserve ({where})"
+        )
+
+
+def cluster_reach(scenario, uav: UavParams, candidates: ArrayLike | None = None) -> ClusterReach:
+    """Each cluster's cheapest single-sink sortie from the base (``ClusterReach``).
+
+    ``candidates`` is an (N,) mask of the nodes that may be sinks (``radio.sink_candidates(...).mask``);
+    None: every node. A scenario without a base station raises ValueError (a GTSPLIB cycle has no sorties).
+    """
+    if not scenario.has_base:
+        raise ValueError("a scenario without a base station has no sorties to reach its clusters with")
+    mask = np.ones(scenario.num_sensors, dtype=bool) if candidates is None else np.asarray(candidates, bool)
+    if mask.shape != (scenario.num_sensors,):
+        raise ValueError(f"candidates must be an (N,) mask with N = {scenario.num_sensors}")
+    out_and_back = 2.0 * scenario.distance_matrix[scenario.base_index, : scenario.num_sensors]
+    length = out_and_back + 2.0 * scenario.flight_height_m
+    hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
+    j_per_m, p_hover = flight_power(uav) / uav.speed_mps, hover_power(uav)
+    need = np.full(scenario.num_clusters, np.inf)
+    for c, members in enumerate(scenario.members):
+        nodes = np.asarray(members)[mask[members]]
+        if len(nodes):
+            need[c] = j_per_m * float(length[nodes].min()) + p_hover * float(hold[c])
+    return ClusterReach(need, uav.usable_energy_j, uav.reserve_percent)

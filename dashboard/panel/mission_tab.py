@@ -6,6 +6,8 @@ from __future__ import annotations
 import viser
 
 from core.game.events import Snapshot
+from core.model.radio import sink_candidates
+from core.model.sorties import cluster_reach
 from core.results import RouteResult
 from dashboard.ledger_texts import sorties_markdown
 from dashboard.panel.controller import Controller
@@ -41,7 +43,13 @@ class MissionTab:
         if key == self._sorties_key:
             return
         self._sorties_key = key
-        text = sorties_markdown(RouteResult.from_snapshot(snap))
+        result = RouteResult.from_snapshot(snap)
+        reach = ""
+        if not result.feasible and snap.scenario.has_base:
+            mask = sink_candidates(snap.scenario, snap.params.radio_range_m).mask
+            far = cluster_reach(snap.scenario, snap.uav, mask)
+            reach = far.message(snap.scenario, "UAV tab: Battery (Wh)")
+        text = sorties_markdown(result, reach)
         if text != self.sorties.content:
             self.sorties.content = text
 

@@ -1,5 +1,6 @@
 """Battery and sorties: UavParams' battery fields, and the optimal split checked against brute force."""
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -7,8 +8,9 @@ import pytest
 
 from core.model.energy import flight_power, hover_power, total_energy
 from core.model.params import UavParams
-from core.model.scenario import paper_scenario
-from core.model.sorties import split_order, split_route
+from core.model.radio import sink_candidates
+from core.model.scenario import Scenario, paper_scenario
+from core.model.sorties import cluster_reach, split_order, split_route
 
 
 def test_battery_fields_validated_and_usable_energy():
@@ -146,3 +148,60 @@ def test_bad_arguments():
         split_order([1.0], [], [0.0], UavParams(), uavs=0)
     with pytest.raises(ValueError, match="objective"):
         split_order([1.0], [], [0.0], UavParams(), objective="time")
+
+
+def _spread(scale: float) -> Scenario:
+    """The paper's seed-0 deployment stretched ``scale`` times (far clusters may be out of reach)."""
+    s = paper_scenario(0)
+    return dataclasses.replace(s, positions=s.positions * scale, base_station=s.base_station * scale)
+
+
+def test_cluster_reach_is_each_clusters_cheapest_sortie_alone():
+    scenario, uav = _spread(4.0), UavParams(battery_wh=150.0)
+    reach = cluster_reach(scenario, uav)
+    heads = scenario.central_nodes.copy()
+    for c, members in enumerate(scenario.members):  # the oracle: every member flown alone by split_route
+        alone = []
+        for n in members:
+            heads[c] = n
+            alone.append(split_route(scenario, heads, np.array([c]), uav).energy_j)
+        assert reach.need_j[c] == pytest.approx(min(alone))
+    far = reach.out_of_reach
+    over = {c for c in range(scenario.num_clusters) if reach.need_j[c] > uav.usable_energy_j}
+    assert far and set(far) == over
+    # the smallest battery that reaches every cluster does, and a hair less does not
+    enough = UavParams(battery_wh=reach.min_battery_wh * 1.0001)
+    assert not cluster_reach(scenario, enough).out_of_reach
+    short = cluster_reach(scenario, UavParams(battery_wh=reach.min_battery_wh * 0.999))
+    assert short.out_of_reach == (int(np.argmax(reach.need_j)),)
+    text = reach.message(scenario)
+    worst = int(np.argmax(reach.need_j))
+    assert f"{len(far)} cluster(s) out of reach" in text
+    assert f": {int(scenario.cluster_ids[worst])} ({reach.need_j[worst] / 3600:.0f} Wh)" in text
+    assert f"at least {np.ceil(reach.min_battery_wh):.0f} Wh at 20 % reserve (--battery-wh)" in text
+    assert cluster_reach(paper_scenario(0), UavParams()).message(paper_scenario(0)) == ""
+
+
+def test_cluster_reach_by_hand_and_with_candidates():
+    # base at the origin; cluster 0: nodes 300 m and 1000 m east; cluster 1: one node 2000 m north
+    scenario = Scenario(
+        positions=np.array([[300.0, 0.0], [1000.0, 0.0], [0.0, 2000.0]]),
+        cluster=np.array([0, 0, 1]),
+        node_ids=np.array([1, 2, 3]),
+        cluster_ids=np.array([0, 1]),
+        base_station=np.array([0.0, 0.0]),
+        flight_height_m=100.0,
+    )
+    uav = UavParams()
+    j_per_m, p_hover = flight_power(uav) / uav.speed_mps, hover_power(uav)
+    hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
+    reach = cluster_reach(scenario, uav)
+    assert reach.need_j[0] == pytest.approx(j_per_m * (2 * 300 + 200) + p_hover * hold[0])
+    assert reach.need_j[1] == pytest.approx(j_per_m * (2 * 2000 + 200) + p_hover * hold[1])
+    masked = cluster_reach(scenario, uav, np.array([False, True, True]))  # the near node may not be a sink
+    assert masked.need_j[0] == pytest.approx(j_per_m * (2 * 1000 + 200) + p_hover * hold[0])
+    none = cluster_reach(scenario, UavParams(battery_wh=0.001), np.array([True, True, False]))
+    assert np.isinf(none.need_j[1]) and "have no sink candidate" in none.message(scenario)
+    with pytest.raises(ValueError, match="mask"):
+        cluster_reach(scenario, uav, np.ones(2, dtype=bool))
+    assert sink_candidates(scenario, None).mask.all()
