@@ -222,15 +222,30 @@ class ControlGuard:
     def _add_presenter_folder(self, client: viser.ClientHandle) -> None:
         with client.gui.add_folder("Presenter", order=-1000.0):
             status = client.gui.add_markdown(_status_text(False))
-            field = client.gui.add_text("Control token", initial_value="")
+            # One-line multiline input, as the typed fields (dashboard.panel.fields): Enter puts a newline in
+            # the value, so the newest message carries the whole token and the commit. viser's 50 ms
+            # throttle keeps only the newest GUI message, so a button click right after the last keystroke
+            # replaces those keystrokes and the server would judge a token cut short.
+            field = client.gui.add_text(
+                "Control token", initial_value="", multiline=True, hint="Type the token, then Enter"
+            )
             unlock = client.gui.add_button("Unlock controls")
         self._status[client.client_id] = status
 
-        @unlock.on_click
-        def _(event: viser.GuiEvent) -> None:
-            ok = self.unlock(client.client_id, field.value)
+        def attempt() -> None:
+            token = field.value.replace("\r", "").replace("\n", "").strip()
+            ok = self.unlock(client.client_id, token)
             field.value = ""
             status.content = _status_text(self.may_control(client.client_id), tried=not ok)
+
+        @field.on_update
+        def _(event: viser.GuiEvent) -> None:
+            if "\n" in field.value or "\r" in field.value:
+                attempt()
+
+        @unlock.on_click
+        def _(event: viser.GuiEvent) -> None:
+            attempt()
 
     def _forget(self, client: viser.ClientHandle) -> None:
         with self._lock:
@@ -249,7 +264,7 @@ def _status_text(controls: bool, tried: bool = False) -> str:
     lead = "Wrong token. " if tried else ""
     return (
         f"{lead}**This page watches.** It sees everything and keeps its own view settings; to change the "
-        "run, the scenario or the files, type the control token printed by `run_dashboard.py`."
+        "run, the scenario or the files, type the control token printed by `run_dashboard.py`, then Enter."
     )
 
 

@@ -32,8 +32,9 @@ ONE_LINE_CSS = """<style>
   padding-top: 0 !important; padding-bottom: 0 !important; }
 </style>"""
 """viser draws a multiline text input two rows tall (its autosize sets an inline ``height``, which only
-``max-height`` overrides); the typed fields are one line. They are the panel's only multiline inputs. Added
-once per panel with ``GuiApi.add_html``."""
+``max-height`` overrides); the typed fields are one line. They and the Presenter folder's control-token field
+(``dashboard.access``, the same Enter commit) are the only multiline inputs. Added once per panel with
+``GuiApi.add_html``."""
 
 
 def draft_of(text: str) -> str:

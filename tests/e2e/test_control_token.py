@@ -82,14 +82,14 @@ def test_only_the_page_with_the_token_controls_the_run(app, browser):
         # A wrong token does not unlock; the right one does, for the presenter's page only.
         # viser's text inputs are not tied to their label (for= names another id): find it next to the label
         row = "xpath=//label[text()='Control token']/ancestor::div[contains(@class,'mantine-Flex-root')][1]"
-        field = presenter.locator(row).locator("input")
+        field = presenter.locator(row).locator("textarea")
         field.click()
         presenter.keyboard.type("guess-0000")
         presenter.get_by_role("button", name="Unlock controls").click()
         presenter.get_by_text("Wrong token").first.wait_for()
         field.click()
-        presenter.keyboard.type(TOKEN)
-        presenter.get_by_role("button", name="Unlock controls").click()
+        presenter.keyboard.type(TOKEN)  # and Enter, at once: the newest message carries the whole token
+        presenter.keyboard.press("Enter")
         presenter.get_by_text("This page controls the run").first.wait_for()
         assert len(app.access.controllers) == 1
 
