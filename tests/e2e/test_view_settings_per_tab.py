@@ -65,6 +65,9 @@ def type_into_slider(page, label: str, text: str) -> None:
     field.select_text()
     page.keyboard.type(text, delay=40)
     page.keyboard.press("Enter")
+    # A person's pause before the next control: viser sends a page's GUI messages through one 50 ms
+    # throttle that keeps only the newest, so a click within 50 ms would replace the last keystroke.
+    page.wait_for_timeout(120)
 
 
 def test_route_animation_and_heights_are_per_tab(app, browser):
