@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from core.model.params import UavParams
+
 
 def positive_int(text: str) -> int:
     """argparse type: an integer >= 1."""
@@ -44,6 +46,16 @@ def percent(text: str) -> float:
     if v >= 100:
         raise argparse.ArgumentTypeError(f"must be below 100, got {text}")
     return v
+
+
+def battery_uav(args: argparse.Namespace) -> UavParams:
+    """The default UAV with ``--battery-wh`` and ``--reserve`` applied where given."""
+    changes = {}
+    if args.battery_wh is not None:
+        changes["battery_wh"] = args.battery_wh
+    if args.reserve is not None:
+        changes["reserve_percent"] = args.reserve
+    return UavParams(**changes)
 
 
 class CliError(Exception):

@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from core.cli.args import percent, positive_float
+from core.cli.args import battery_uav, percent, positive_float
 from core.missions.exporters import (
     EXPORT_FORMATS,
     battery_line,
@@ -25,7 +25,6 @@ from core.missions.exporters import (
     write_export,
 )
 from core.missions.importers import import_regions, import_sensors
-from core.model.params import UavParams
 from core.model.radio import sink_candidates
 from core.model.sorties import cluster_reach
 
@@ -149,12 +148,7 @@ def _reach_report(scenario, args: argparse.Namespace) -> str:
     stderr if not)."""
     if args.battery_wh is None and args.reserve is None:
         return ""
-    changes = {}
-    if args.battery_wh is not None:
-        changes["battery_wh"] = args.battery_wh
-    if args.reserve is not None:
-        changes["reserve_percent"] = args.reserve
-    uav = UavParams(**changes)
+    uav = battery_uav(args)
     reach = cluster_reach(scenario, uav, sink_candidates(scenario, args.radio_range).mask)
     if reach.out_of_reach:
         print(f"warning: {reach.message(scenario)}", file=sys.stderr)

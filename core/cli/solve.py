@@ -7,9 +7,8 @@ import json
 import sys
 
 from core.algorithms import ALGORITHMS, algorithm
-from core.cli.args import nonnegative_float, percent, positive_float, positive_int
+from core.cli.args import battery_uav, nonnegative_float, percent, positive_float, positive_int
 from core.game.events import Snapshot
-from core.model.params import UavParams
 from core.model.radio import sink_candidates
 from core.model.sorties import cluster_reach
 from core.runs.atomic import write_text_atomic
@@ -162,12 +161,7 @@ def _run(args: argparse.Namespace) -> int:
         "radio_range_m": args.radio_range,
         "sensor_weight": args.sensor_weight,
     }
-    uav_changes = {}
-    if args.battery_wh is not None:
-        uav_changes["battery_wh"] = args.battery_wh
-    if args.reserve is not None:
-        uav_changes["reserve_percent"] = args.reserve
-    uav = UavParams(**uav_changes)
+    uav = battery_uav(args)
     if args.rounds is not None:
         changes["rounds"] = args.rounds
     if args.nop_reward is not None:
