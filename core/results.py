@@ -18,8 +18,10 @@ The document, in key order::
     flight_length_m, energy_j       energy_j: the UAV's energy over all sorties (eq 1 per sortie)
     sorties                     the battery-feasible flights from the base and back, in flying order (one
                                 entry for a route one battery flies): each {tour (node ids), uav (0-based),
-                                length_m, energy_j, time_s, battery_used (fraction of the full battery)};
-                                their tours one after the other are ``tour``
+                                length_m, energy_j, time_s, battery_used (fraction of the full battery),
+                                site (where it takes off and lands: 0 the base station, i launch site i of
+                                the scenario's ``launch_sites``)}; their tours one after the other are
+                                ``tour``
     feasible                    every sortie fits the usable battery (battery less reserve)
     uavs, objective             how the sorties were planned (M UAVs; "energy" or "makespan")
     sensor_weight, sensor_energy_j, cost_j   metric instances only: the weight W, the sensors' radio
@@ -47,7 +49,7 @@ from core.algorithms import algorithm
 from core.game.events import Snapshot, route_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario
-from core.model.sorties import OBJECTIVES, split_route
+from core.model.sorties import OBJECTIVES, sites_phrase, split_route
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,8 @@ class SortieRecord:
     energy_j: float
     time_s: float
     battery_used: float
+    site: int = 0
+    """Where it takes off and lands: 0 the base station, i >= 1 the scenario's launch site i."""
 
 
 @dataclass(frozen=True)
@@ -154,6 +158,7 @@ class RouteResult:
         noun = "sortie" if len(self.sorties) == 1 else "sorties"
         fleet = len({s.uav for s in self.sorties})
         flown = f" by {fleet} UAVs" if fleet > 1 else ""
+        flown += sites_phrase(s.site for s in self.sorties)
         over = "" if self.feasible else "; OVER THE USABLE BATTERY"
         return (
             f"{len(self.sorties)} {noun}{flown}, {used} % of a {self.uav.battery_wh:g} Wh battery "
@@ -193,7 +198,7 @@ class RouteResult:
         order = np.asarray(order, dtype=np.int64)
         plan = split_route(scenario, heads, order, uav, uavs=uavs, objective=objective)
         one_flight = float(route_energy(scenario, uav, tour_length))
-        single = len(plan.sorties) == 1
+        single = len(plan.sorties) == 1 and plan.sorties[0].site == 0
         sorties = tuple(
             SortieRecord(
                 tour=tuple(int(ids[h]) for h in heads[order[x.start : x.stop]]),
@@ -202,6 +207,7 @@ class RouteResult:
                 energy_j=one_flight if single else float(x.energy_j),
                 time_s=float(x.time_s),
                 battery_used=(one_flight if single else float(x.energy_j)) / uav.battery_j,
+                site=int(x.site),
             )
             for x in plan.sorties
         )
@@ -444,8 +450,11 @@ def _sorties(value: Any, source: str) -> tuple[SortieRecord, ...]:
                 energy_j=get.value("energy_j", float),
                 time_s=get.value("time_s", float, 0.0),
                 battery_used=get.value("battery_used", float),
+                site=get.value("site", int, 0),
             )
         )
+        if out[-1].site < 0:
+            raise ValueError(f"{source}: sorties[{i}].site must be an integer >= 0, got {out[-1].site}")
     return tuple(out)
 
 

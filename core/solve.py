@@ -141,9 +141,11 @@ def reference_route(
     PyVRP's single tour (``core.game.reference``) among the radio-range candidates, with the sensor term
     (``--sensor-weight``) folded into its edges; then, for ``--objective makespan`` with M > 1 UAVs, the
     bisection on the routes' duration limit (``core.game.makespan_reference``), otherwise, when the tour
-    needs more than one battery, PyVRP with the usable battery as every route's duration limit
-    (``core.game.sortie_reference``), each searching ``time_limit_s``; the lower-cost route is kept
-    (``RouteObjective``: the sorties' energy, the makespan for M UAVs, the sensor term).
+    needs more than one battery or the scenario has launch sites, PyVRP with the usable battery as every
+    route's duration limit and a depot per site (``core.game.sortie_reference``), each searching
+    ``time_limit_s``; the lower-cost route is kept (``RouteObjective``: the sorties' energy, the makespan for
+    M UAVs, the sensor term). The makespan bisection plans from the base alone: with launch sites the makespan
+    reference is the single tour, split by the exact DP.
     """
     from core.game.makespan_reference import solve_makespan_reference
     from core.game.objective import RouteObjective
@@ -163,11 +165,11 @@ def reference_route(
         tour.tour_length,
     )
     other = None
-    if scenario.has_base and objective.kind == "makespan":
+    if scenario.has_base and objective.kind == "makespan" and scenario.num_sites == 1:
         other = solve_makespan_reference(
             scenario, uav, objective.uavs, mask, time_limit_s=time_limit_s, seed=seed, node_cost_j=node_j
         )
-    elif scenario.has_base and not objective.fits_one_flight(tour.tour_length):
+    elif scenario.has_base and objective.kind == "energy" and not objective.fits_one_flight(tour.tour_length):
         try:
             other = solve_sortie_reference(
                 scenario, uav, candidates=mask, time_limit_s=time_limit_s, seed=seed, node_cost_j=node_j

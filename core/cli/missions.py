@@ -2,6 +2,7 @@
 
     python -m core import sensors.csv --out scenario.json --clusters 20 [--balanced] [--seed N]
                           [--height H] [--base X,Y] [--radio-range M] [--battery-wh WH [--reserve PCT]]
+                          [--launch-sites auto|X,Y[;X,Y...]] [--split-regions]
     python -m core export result.json --format plan|geojson|csv|waypoints --out mission.plan
                           [--allow-over-battery]
 
@@ -11,10 +12,13 @@ Both print one summary line; input errors end as one line on stderr with exit co
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
-from core.cli.args import battery_uav, percent, positive_float
+import numpy as np
+
+from core.cli.args import CliError, battery_uav, percent, positive_float
 from core.missions.exporters import (
     EXPORT_FORMATS,
     battery_line,
@@ -26,6 +30,7 @@ from core.missions.exporters import (
 )
 from core.missions.importers import import_regions, import_sensors
 from core.model.radio import sink_candidates
+from core.model.sites import choose_launch_sites
 from core.model.sorties import cluster_reach
 
 
@@ -39,6 +44,21 @@ def _xy(text: str) -> tuple[float, float]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected X,Y in metres (two numbers), got {text!r}") from None
     return x, y
+
+
+def _sites(text: str) -> str | list[tuple[float, float]]:
+    """``auto``, or ``X,Y;X,Y;...`` in metres -> a list of (x, y)."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        sites = [_xy(part) for part in text.split(";") if part.strip()]
+    except argparse.ArgumentTypeError:
+        sites = []
+    if not sites:
+        raise argparse.ArgumentTypeError(
+            f"expected auto, or X,Y;X,Y;... in metres (pairs of numbers separated by ;), got {text!r}"
+        )
+    return sites
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -96,6 +116,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         metavar="PCT",
         help="share of the battery never planned for, in %% (default 20); reports the reach as --battery-wh",
+    )
+    p.add_argument(
+        "--launch-sites",
+        type=_sites,
+        default=None,
+        metavar="auto|X,Y;...",
+        help="places besides the base that sorties may take off from and land at (the UAV is driven "
+        "there): auto chooses the fewest sensor positions from which every cluster is in reach on the "
+        "battery (--battery-wh; default 129.96 Wh), or give them as X,Y;X,Y in metres in the scenario "
+        "frame (write --launch-sites=-5,3 for a negative X)",
     )
     p.add_argument(
         "--split-regions",
@@ -159,6 +189,31 @@ def _reach_report(scenario, args: argparse.Namespace) -> str:
     )
 
 
+def _with_sites(scenario, args: argparse.Namespace):
+    """(scenario, text): the scenario with ``--launch-sites`` added and a summary fragment ('' without)."""
+    if args.launch_sites is None:
+        return scenario, ""
+    if args.launch_sites == "auto":
+        uav = battery_uav(args)
+        mask = sink_candidates(scenario, args.radio_range).mask if args.radio_range is not None else None
+        try:
+            sites = choose_launch_sites(scenario, uav, mask)
+        except ValueError as e:
+            raise CliError(f"--launch-sites auto: {e}") from None
+        scenario = dataclasses.replace(
+            scenario,
+            launch_sites=np.vstack([scenario.sites[1:], sites]) if len(sites) else scenario.launch_sites,
+        )
+        return scenario, (
+            f"; {len(sites)} launch site(s) chosen so that every cluster is in reach on {uav.battery_wh:g} Wh"
+            if len(sites)
+            else f"; no launch site needed: the base reaches every cluster on {uav.battery_wh:g} Wh"
+        )
+    sites = np.array(args.launch_sites, dtype=float)
+    scenario = dataclasses.replace(scenario, launch_sites=np.vstack([scenario.sites[1:], sites]))
+    return scenario, f"; {len(sites)} launch site(s) given"
+
+
 def _summary(scenario, out: Path) -> str:
     sizes = scenario.cluster_sizes
     if scenario.origin_latlon is None:
@@ -182,13 +237,15 @@ def run_import(args: argparse.Namespace) -> int:
             flight_height_m=args.height,
         )
         outs = [args.out] if len(scenarios) == 1 else sortie_paths(args.out, len(scenarios))
-        for scenario, out in zip(scenarios, outs):
+        placed = [_with_sites(scenario, args) for scenario in scenarios]  # all checked before any write
+        for (scenario, _), out in zip(placed, outs):
             scenario.save(out)
-        for r, (scenario, out) in enumerate(zip(scenarios, outs), start=1):
+        for r, ((scenario, sites), out) in enumerate(zip(placed, outs), start=1):
             prefix = f"region {r} of {len(scenarios)}: " if len(scenarios) > 1 else ""
             print(
                 prefix
                 + _summary(scenario, out)
+                + sites
                 + _range_report(scenario, args.radio_range)
                 + _reach_report(scenario, args)
             )
@@ -201,9 +258,11 @@ def run_import(args: argparse.Namespace) -> int:
         base_station=args.base,
         flight_height_m=args.height,
     )
+    scenario, sites = _with_sites(scenario, args)
     scenario.save(args.out)
     print(
         _summary(scenario, args.out)
+        + sites
         + _range_report(scenario, args.radio_range)
         + _reach_report(scenario, args)
     )

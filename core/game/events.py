@@ -170,7 +170,7 @@ class Snapshot:
         """A route's UAV energy over its sorties (J) under the snapshot's UAV, height and fleet, as the game
         prices it (``RouteObjective.uav_energy``): eq (1) while one flight fits one battery."""
         one = float(self.energy(tour_length))
-        if self.params.uavs == 1 and one <= self.uav.usable_energy_j:
+        if self.params.uavs == 1 and self.scenario.num_sites <= 1 and one <= self.uav.usable_energy_j:
             return one
         return split_route(
             self.scenario, heads, order, self.uav, uavs=self.params.uavs, objective=self.params.objective

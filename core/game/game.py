@@ -52,6 +52,7 @@ from core.game.events import (
 )
 from core.game.localsearch import best_heads, double_bridge, improve_order
 from core.game.objective import RouteObjective
+from core.game.sortie_search import polish_sorties
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
 
@@ -551,8 +552,8 @@ class StackelbergGame:
         """The leader's look-ahead: its best candidate sink sets, to be priced by the NOP's polished reply
         (``_anticipate_step``), the exact best sinks for the current order first."""
         s = self.scenario
-        exact = self._best_heads(self.order)
-        self._consider(exact, self.order, s.tour_length(exact, self.order))
+        exact, order = self._sortie_reply(self._best_heads(self.order), self.order)
+        self._consider(exact, order, s.tour_length(exact, order))
         ranked = sorted(self._candidates.values(), key=lambda c: c[0])[: self.params.local_search_candidates]
         self._candidates = {}
         self._anticipation = {"queue": [exact, *(heads for _, heads in ranked)], "best": self._phase_best}
@@ -566,7 +567,7 @@ class StackelbergGame:
         deadline = time.perf_counter() + ANTICIPATION_STEP_S
         while a["queue"]:
             order = improve_order(s.head_distances(a["queue"].pop(0)), self.order, s.has_base)
-            heads = self._best_heads(order)
+            heads, order = self._sortie_reply(self._best_heads(order), order)
             length = s.tour_length(heads, order)
             if self.objective.lower_bound(heads, length) < best[0]:
                 cost = self.objective.cost(heads, order, length)
@@ -635,6 +636,14 @@ class StackelbergGame:
         return best_heads(
             self.scenario, order, candidates=o.mask if o.restricted else None, node_cost=o.node_cost_m
         )
+
+    def _sortie_reply(self, heads: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """With launch sites, the route polished sortie by sortie (``core.game.sortie_search``): the sinks
+        that make the base's tour shortest need not suit the sites that fly them. Else the route as given."""
+        if self.scenario.num_sites <= 1:
+            return heads, order
+        heads, order, _ = polish_sorties(self.objective, heads, order)
+        return heads, order
 
     def _polish(self, orders: list[np.ndarray]) -> None:
         """The NOP's local search: 2-opt and Or-opt on its tours with the sinks fixed."""

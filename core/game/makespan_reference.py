@@ -103,12 +103,17 @@ def solve_makespan_reference(
         tolerance: stop when the bisection interval is within this fraction of its upper end.
 
     Raises:
-        ValueError: no base station, a cluster without a candidate, bad numbers.
+        ValueError: no base station, launch sites (not planned here), a cluster without a candidate, bad
+            numbers.
         RuntimeError: PyVRP found no solution even without a limit.
     """
     start = time.perf_counter()
     if not scenario.has_base:
         raise ValueError("a fleet needs a base station to fly from; this scenario has none")
+    if scenario.num_sites > 1:
+        raise ValueError(
+            "the makespan reference plans the fleet from the base alone; this scenario has launch sites"
+        )
     if not (isinstance(uavs, int) and not isinstance(uavs, bool) and uavs >= 1):
         raise ValueError(f"uavs must be an integer >= 1, got {uavs!r}")
     if not (isinstance(time_limit_s, (int, float)) and np.isfinite(time_limit_s) and time_limit_s > 0):

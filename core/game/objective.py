@@ -3,8 +3,9 @@
 ``RouteObjective`` prices a route (sinks and visiting order):
 
 * UAV part: the energy of its exact optimal split into sorties (``core.model.sorties``); while the route fits
-  one battery and one UAV flies it, that is the one-flight energy E_total of eq (1), so at the paper's scale
-  with the default battery the game plays exactly the paper's objective. With ``objective="makespan"`` the
+  one battery, one UAV flies it and the base is the only site, that is the one-flight energy E_total of
+  eq (1), so at the paper's scale with the default battery the game plays exactly the paper's objective.
+  With launch sites every sortie flies from the site that makes it shortest. With ``objective="makespan"`` the
   UAV part is the longest UAV's time in seconds, converted to joules at the flight power (so that the sensor
   term below adds in the same unit).
 * sensor part: ``sensor_weight`` x the sensors' energy of one collection round with these sinks
@@ -72,7 +73,7 @@ class RouteObjective:
         self._hover_j = hover_power(uav) * float(self._volumes.sum() / uav.transmission_rate_bps)
         self._climb = 2.0 * scenario.flight_height_m if scenario.has_base else 0.0
         self._hold_j = hover_power(uav) * self._volumes / uav.transmission_rate_bps  # (K,) per cluster
-        self._base = scenario.base_index
+        self._site_d = scenario.site_distances  # (S, N)
         self.sensor_j = sink_costs(scenario, uav, self.radio) if self.weight else None
         # The sensor term in metres of flight, per node (index N = the base: 0), for the CHP and best sinks.
         self.node_cost_m = None
@@ -88,7 +89,12 @@ class RouteObjective:
         return split_route(self.scenario, heads, order, self.uav, uavs=self.uavs, objective=self.kind)
 
     def fits_one_flight(self, length: float) -> bool:
-        return self.uavs == 1 and self.single_flight_j(length) <= self.uav.usable_energy_j
+        """One UAV flies the route from the base in one flight, and no launch site could make it cheaper."""
+        return (
+            self.uavs == 1
+            and self.scenario.num_sites <= 1
+            and self.single_flight_j(length) <= self.uav.usable_energy_j
+        )
 
     def uav_energy(self, heads: np.ndarray, order: np.ndarray, length: float) -> float:
         """The UAV energy the route needs over its sorties (J)."""
@@ -105,13 +111,15 @@ class RouteObjective:
         d = s.distance_matrix
         stops = np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]
         k = len(stops)
-        to_base = d[self._base, stops]
+        to_base = self._site_d[:, stops]  # (S, K)
         legs = np.concatenate([[0.0], np.cumsum(d[stops[:-1], stops[1:]])])
         hold = np.concatenate([[0.0], np.cumsum(self._hold_j[order])])
         i = np.arange(k)[:, None]
         j = np.arange(1, k + 1)[None, :]
         ii, jj = np.broadcast_arrays(i, j)
-        length = to_base[ii] + legs[jj - 1] - legs[ii] + to_base[jj - 1] + self._climb
+        ends = to_base[:, ii] + to_base[:, jj - 1]
+        ends = ends[0] if len(to_base) == 1 else ends.min(axis=0)
+        length = ends + legs[jj - 1] - legs[ii] + self._climb
         energy = self.j_per_m * length + hold[jj] - hold[ii]
         ok = (ii < jj) & ((energy <= self.uav.usable_energy_j) | (jj - ii == 1))
         energy = np.where(ok, energy, np.inf)
@@ -128,8 +136,15 @@ class RouteObjective:
         return float(costs[np.asarray(heads, dtype=np.int64)].sum())
 
     def lower_bound(self, heads: np.ndarray, length: float) -> float:
-        """A cost no split of this route can go below (the one-flight energy plus the sensor term)."""
-        if self.kind == "energy":
+        """A cost no split of this route can go below: the one-flight energy plus the sensor term (with
+        launch sites only the hover, one climb and the sensor term: a sortie from a site may be shorter)."""
+        if self.scenario.num_sites > 1:
+            if self.kind == "energy":
+                bound = self._hover_j + self._climb * self.j_per_m
+            else:
+                seconds = self._hover_j / hover_power(self.uav) + self._climb / self.uav.speed_mps
+                bound = seconds / self.uavs * flight_power(self.uav)
+        elif self.kind == "energy":
             bound = self.single_flight_j(length)
         else:  # the UAVs' times add up to at least the one-flight time
             p = flight_power(self.uav)

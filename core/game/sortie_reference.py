@@ -2,7 +2,9 @@
 
 Every sortie is a PyVRP route from the base (the depot) and back, so several vehicles of one type stand for
 the sorties (battery swaps between them; sorties are independent, so M UAVs change nothing in the total
-energy). The units are millijoules of the UAV's energy model (eqs 1-7):
+energy). With launch sites (``Scenario.sites``) every site is a depot with its own vehicle type, so PyVRP
+chooses which site each sortie flies from (a multi-depot problem). The units are millijoules of the UAV's
+energy model (eqs 1-7):
 
 * the distance and duration of an edge = the energy of flying it, E_flight = P_flight / v x d; every edge to
   or from the base also carries the climb or the descent h (2h per sortie, Model note 2);
@@ -98,33 +100,40 @@ def solve_sortie_reference(
 
     j_per_m = flight_power(uav) / uav.speed_mps
     hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
-    base = scenario.base_index
-    location_node = np.concatenate([[base], *groups])
-    d = scenario.distance_matrix[np.ix_(location_node, location_node)]
+    sites = scenario.num_sites
+    clients = np.concatenate(groups)
+    # Locations: the S sites (depots) first, then the clients; d between them all.
+    points = np.vstack([scenario.sites, scenario.positions[clients]])
+    d = np.zeros((len(points), len(points)))
+    d[:sites, sites:] = scenario.site_distances[:, clients]
+    d[sites:, :sites] = d[:sites, sites:].T
+    d[sites:, sites:] = scenario.distance_matrix[np.ix_(clients, clients)]
     energy = d * j_per_m
     climb = scenario.flight_height_m * j_per_m
-    energy[0, 1:] += climb
-    energy[1:, 0] += climb
+    energy[:sites, sites:] += climb
+    energy[sites:, :sites] += climb
     weights = np.rint(energy * MILLIJOULES_PER_JOULE).astype(np.int64)
     service = np.rint(hover_power(uav) * hold * MILLIJOULES_PER_JOULE).astype(np.int64)
     limit = int(np.floor(uav.usable_energy_j * MILLIJOULES_PER_JOULE))
-    out_and_back = weights[0, 1:] + weights[1:, 0] + service[scenario.cluster[location_node[1:]]]
+    out_and_back = (weights[:sites, sites:] + weights[sites:, :sites].T).min(axis=0)
+    out_and_back += service[scenario.cluster[clients]]
     for c, g in enumerate(groups):
-        reachable = out_and_back[np.isin(location_node[1:], g)] <= limit
+        reachable = out_and_back[np.isin(clients, g)] <= limit
         if not reachable.any():
+            where = "the base" if sites == 1 else f"the base or any of its {sites - 1} launch site(s)"
             raise ValueError(
-                f"cluster {int(scenario.cluster_ids[c])} is out of reach: no sink can be visited and left "
-                f"for the base on one usable battery ({uav.usable_energy_j / 3600:.1f} Wh)"
+                f"cluster {int(scenario.cluster_ids[c])} is out of reach: no sink can be visited from "
+                f"{where} and left on one usable battery ({uav.usable_energy_j / 3600:.1f} Wh)"
             )
 
     model = pyvrp.Model()
-    points = np.vstack([scenario.positions, scenario.base_station])[location_node]
     locations = [model.add_location(x=float(x), y=float(y)) for x, y in points]
-    depot = model.add_depot(locations[0])
-    model.add_vehicle_type(
-        num_available=scenario.num_clusters, start_depot=depot, end_depot=depot, shift_duration=limit
-    )
-    at = 1
+    for site in range(sites):
+        depot = model.add_depot(locations[site])
+        model.add_vehicle_type(
+            num_available=scenario.num_clusters, start_depot=depot, end_depot=depot, shift_duration=limit
+        )
+    at = sites
     for c, g in enumerate(groups):
         group = model.add_client_group(required=True) if len(g) > 1 else None
         for _ in g:
@@ -137,7 +146,7 @@ def solve_sortie_reference(
         cost = np.asarray(node_cost_j, dtype=float)
         if cost.shape != (scenario.num_sensors,) or not np.all(np.isfinite(cost)) or np.any(cost < 0):
             raise ValueError(f"node_cost_j must be {scenario.num_sensors} finite costs >= 0")
-        half = np.concatenate([[0.0], cost[location_node[1:]]]) * MILLIJOULES_PER_JOULE / 2.0
+        half = np.concatenate([np.zeros(sites), cost[clients]]) * MILLIJOULES_PER_JOULE / 2.0
         distances = weights + np.rint(half[:, None] + half[None, :]).astype(np.int64)
         np.fill_diagonal(distances, 0)
     data = model.data().replace(distance_matrices=[distances], duration_matrices=[weights])
@@ -150,11 +159,9 @@ def solve_sortie_reference(
             f"PyVRP found no feasible set of sorties for {scenario.name!r}: feasible={best.is_feasible()}, "
             f"missing groups={best.num_missing_groups()}"
         )
-    # Client c sits at location 1 + c (the depot is location 0).
-    visited = [
-        location_node[1 + np.array([a.idx for a in r if a.is_client()], dtype=np.int64)]
-        for r in best.routes()
-    ]
+    # Client c sits at location S + c (the depots are locations 0..S-1); a visit's idx counts the clients.
+    routes = [r for r in best.routes() if len(r)]
+    visited = [clients[np.array([a.idx for a in r if a.is_client()], dtype=np.int64)] for r in routes]
     stops = np.concatenate(visited)
     clusters = scenario.cluster[stops]
     if len(np.unique(clusters)) != scenario.num_clusters or len(stops) != scenario.num_clusters:
@@ -164,9 +171,9 @@ def solve_sortie_reference(
     order = clusters.astype(np.int64)
     pyvrp_energy = 0.0
     at = 0
-    for route_nodes in visited:
+    for route, route_nodes in zip(routes, visited):
         sub = order[at : at + len(route_nodes)]
-        length = scenario.flight_length(heads, sub)
+        length = scenario.flight_length(heads, sub, int(route.start_depot()))
         pyvrp_energy += j_per_m * length + hover_power(uav) * float(hold[sub].sum())
         at += len(route_nodes)
     plan = split_route(scenario, heads, order, uav)

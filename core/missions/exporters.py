@@ -9,7 +9,8 @@ result.json`` writes; ``RouteResult.from_dict`` checks its fields):
     tour                        the heads' node ids in visiting order; closed implicitly. With a base station
                                 the UAV starts and ends at the base, which is not listed
     tour_length, flight_length_m, energy_j, wall_s, epochs, equilibrium
-    sorties                     optional: the battery-feasible flights, each {"tour": node ids, ...}; their
+    sorties                     optional: the battery-feasible flights, each {"tour": node ids, "site": 0
+                                (the base) or a launch site of the scenario, ...}; their
                                 tours concatenated are ``tour``. Without it the exporter splits the tour
                                 itself (``core.model.sorties.split_route``, ``uavs`` and ``objective`` of
                                 the result if given)
@@ -25,8 +26,10 @@ A sortie over the usable battery (a sink the UAV cannot reach and come back from
 caller allows it explicitly. Lengths, energy and hold times in the exports are recomputed from the scenario
 with the energy model (eqs 1-7), so they always describe the geometry written beside them.
 
-The start of the route is the base station; a scenario without one (a GTSPLIB cycle) starts at the first
-sink of the tour. The hold time at sink i is its cluster's data-collection time c_i^data / r_trans (eq 6).
+The start of the route is the base station, or the sortie's launch site (its take-off and landing point:
+the .plan's planned home, the .waypoints' home item); a scenario without one (a GTSPLIB cycle) starts at
+the first sink of the tour. The hold time at sink i is its cluster's data-collection time c_i^data /
+r_trans (eq 6).
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ from core.missions.importers import METRIC_CRS
 from core.model.energy import total_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario, ScenarioError
-from core.model.sorties import split_route
+from core.model.sorties import sites_phrase, split_route
 from core.results import RouteResult
 from core.runs.atomic import write_text_atomic
 
@@ -95,6 +98,7 @@ class MissionRoute:
         uav: the UAV flying it (0-based).
         battery_used: ``energy_j`` over the full battery (a fraction).
         over_battery: the route needs more than the usable battery (``UavParams.usable_energy_j``).
+        site: where it takes off and lands (``Scenario.sites``: 0 the base station, i launch site i).
     """
 
     start_xy: np.ndarray
@@ -112,6 +116,7 @@ class MissionRoute:
     uav: int = 0
     battery_used: float = 0.0
     over_battery: bool = False
+    site: int = 0
 
 
 # --------------------------------------------------------------------------------------------- loading
@@ -219,14 +224,16 @@ def _mission_route(
     uav: UavParams,
     sortie: int = 0,
     uav_index: int = 0,
+    site: int = 0,
 ) -> MissionRoute:
-    """The route base -> heads[order] -> base (or the cycle through them without a base), from the model."""
+    """The route site -> heads[order] -> site (site 0 the base station; the cycle through them without a
+    base), from the model."""
     if scenario.distance == "explicit":
         raise ExportError("an explicit-distance instance has no coordinates to export")
     volumes = scenario.cluster_data_volume(uav.data_volume_bits)
     nodes = heads[order]
-    start = scenario.base_station if scenario.has_base else scenario.positions[nodes[0]]
-    flight = scenario.flight_length(heads, order)
+    start = scenario.sites[site] if scenario.has_base else scenario.positions[nodes[0]]
+    flight = scenario.flight_length(heads, order, site)
     energy = float(total_energy(flight, volumes[order], uav))
     return MissionRoute(
         start_xy=np.array(start, dtype=float),
@@ -237,11 +244,12 @@ def _mission_route(
         hold_s=volumes[order] / uav.transmission_rate_bps,
         data_volume_bits=volumes[order].copy(),
         height_m=float(scenario.flight_height_m),
-        tour_length_m=scenario.tour_length(heads, order),
+        tour_length_m=scenario.tour_length(heads, order, site),
         flight_length_m=flight,
         energy_j=energy,
         sortie=sortie,
         uav=uav_index,
+        site=site,
         battery_used=energy / uav.battery_j,
         over_battery=energy > uav.usable_energy_j,
     )
@@ -255,8 +263,9 @@ def route_from_result(result: dict, scenario: Scenario, uav: UavParams) -> Missi
 
 def _sortie_bounds(
     result: dict, scenario: Scenario, uav: UavParams, heads, order
-) -> list[tuple[int, int, int]]:
-    """(start, stop, uav) of each sortie over the visiting order: the result's own, or the optimal split."""
+) -> list[tuple[int, int, int, int]]:
+    """(start, stop, uav, site) of each sortie over the visiting order: the result's own, or the optimal
+    split."""
     if result.get("sorties") is None:
         uavs = result.get("uavs", 1)
         objective = result.get("objective", "energy")
@@ -264,7 +273,7 @@ def _sortie_bounds(
             plan = split_route(scenario, heads, order, uav, uavs=uavs, objective=objective)
         except ValueError as e:
             raise ExportError(f"result: {e}") from None
-        return [(s.start, s.stop, s.uav) for s in plan.sorties]
+        return [(s.start, s.stop, s.uav, s.site) for s in plan.sorties]
     sorties = result["sorties"]
     if not isinstance(sorties, list) or not sorties:
         raise ExportError("result: 'sorties' must be a non-empty list")
@@ -276,7 +285,13 @@ def _sortie_bounds(
         u = item.get("uav", 0)
         if not isinstance(u, int) or isinstance(u, bool) or u < 0:
             raise ExportError(f"result: sorties[{i}].uav must be an integer >= 0, got {u!r}")
-        bounds.append((at, at + len(tour), u))
+        site = item.get("site", 0)
+        if not isinstance(site, int) or isinstance(site, bool) or not 0 <= site < max(1, scenario.num_sites):
+            raise ExportError(
+                f"result: sorties[{i}].site must be 0 (the base) or a launch site "
+                f"1..{scenario.num_sites - 1} of its scenario, got {site!r}"
+            )
+        bounds.append((at, at + len(tour), u, site))
         at += len(tour)
     if [node for item in sorties for node in item["tour"]] != result["tour"]:
         raise ExportError("result: the sorties' tours, one after the other, must be the result's 'tour'")
@@ -286,10 +301,14 @@ def _sortie_bounds(
 
 
 def sorties_from_result(result: dict, scenario: Scenario, uav: UavParams) -> list[MissionRoute]:
-    """One ``MissionRoute`` per sortie of a (checked) result, each from the base and back to it."""
+    """One ``MissionRoute`` per sortie of a (checked) result, each from its site (the base, or a launch site)
+    and back to it."""
     heads, order = check_result(result, scenario)
     bounds = _sortie_bounds(result, scenario, uav, heads, order)
-    return [_mission_route(scenario, heads, order[i:j], uav, n, u) for n, (i, j, u) in enumerate(bounds)]
+    return [
+        _mission_route(scenario, heads, order[i:j], uav, n, u, site)
+        for n, (i, j, u, site) in enumerate(bounds)
+    ]
 
 
 def battery_line(routes: list[MissionRoute], uav: UavParams) -> str:
@@ -298,6 +317,7 @@ def battery_line(routes: list[MissionRoute], uav: UavParams) -> str:
     noun = "sortie" if len(routes) == 1 else "sorties"
     fleet = len({r.uav for r in routes})
     flown = f" by {fleet} UAVs" if fleet > 1 else ""
+    flown += sites_phrase(r.site for r in routes)
     return (
         f"{len(routes)} {noun}{flown}, {used} % of a {uav.battery_wh:g} Wh battery "
         f"(limit {100 - uav.reserve_percent:g} %)"
@@ -397,13 +417,13 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
     """A GeoJSON FeatureCollection of the route, its sinks, the base station and every sensor.
 
     Features carry a ``kind`` property: ``route``, one per sortie (LineString start -> sinks -> start; algo,
-    sortie and uav numbered from 1, energy_j, battery_used, tour_length_m, flight_length_m, height_m),
-    ``sink`` (cluster id, order index from 0 over the whole tour, sortie, node_id, hold_s, data_volume_bits),
-    ``base`` (only with a base station) and ``sensor`` (id, cluster; and, when the scenario has its own
-    volumes, data_volume_bits: the cluster's volume split evenly over its sensors, so that re-importing sums
-    it back). A geo-referenced scenario gives RFC 7946 coordinates [lon, lat]; a metric-only one gives [x, y]
-    in metres and the collection says so with a top-level ``"crs": "local metric, metres"`` member (which the
-    importer reads).
+    sortie and uav numbered from 1, site (0 the base, i launch site i), energy_j, battery_used, tour_length_m,
+    flight_length_m, height_m), ``sink`` (cluster id, order index from 0 over the whole tour, sortie, node_id,
+    hold_s, data_volume_bits), ``base`` (only with a base station), ``launch_site`` (site: i) and ``sensor``
+    (id, cluster; and, when the scenario has its own volumes, data_volume_bits: the cluster's volume split
+    evenly over its sensors, so that re-importing sums it back). A geo-referenced scenario gives RFC 7946
+    coordinates [lon, lat]; a metric-only one gives [x, y] in metres and the collection says so with a
+    top-level ``"crs": "local metric, metres"`` member (which the importer reads).
     ``core.missions.importers.import_sensors`` reads the file back: sensors, clusters, volumes and base.
     """
     routes = sorties_from_result(result, scenario, uav)
@@ -427,6 +447,7 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
                     "algo": result.get("algo"),
                     "sortie": route.sortie + 1,
                     "uav": route.uav + 1,
+                    "site": route.site,
                     "energy_j": route.energy_j,
                     "battery_used": route.battery_used,
                     "tour_length_m": route.tour_length_m,
@@ -460,13 +481,12 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
                 }
             )
             order += 1
-    route = routes[0]
-    if scenario.has_base:
+    for site, xy in enumerate(scenario.sites):
         features.append(
             {
                 "type": "Feature",
-                "geometry": {"type": "Point", "coordinates": coords(route.start_xy)[0]},
-                "properties": {"kind": "base"},
+                "geometry": {"type": "Point", "coordinates": coords(xy)[0]},
+                "properties": {"kind": "base"} if site == 0 else {"kind": "launch_site", "site": site},
             }
         )
     share = None if scenario.data_volume_bits is None else scenario.data_volume_bits / scenario.cluster_sizes
@@ -497,6 +517,7 @@ WAYPOINT_COLUMNS = (
     "alt_m",
     "hold_s",
     "sortie",
+    "site",
 )
 """Columns of ``to_waypoints_csv``; ``lat`` and ``lon`` only for a geo-referenced scenario."""
 
@@ -504,10 +525,11 @@ WAYPOINT_COLUMNS = (
 def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
     """The route as CSV text, one row per waypoint in flying order.
 
-    Columns: seq (from 0), kind (``base`` or ``sink``), cluster (id; empty for the base), node_id (empty for
-    the base), x_m, y_m, lat, lon (degrees; these two only when the scenario is geo-referenced), alt_m (0 at
-    the base, h at a sink), hold_s (0 at the base), sortie (from 1). With a base station every sortie starts
-    and ends with a base row; without one the rows are the sinks of the cycle, which closes back to the first.
+    Columns: seq (from 0), kind (``base``, ``launch_site`` or ``sink``), cluster (id; empty for the base),
+    node_id (empty for the base), x_m, y_m, lat, lon (degrees; these two only when the scenario is
+    geo-referenced), alt_m (0 at the base, h at a sink), hold_s (0 at the base), sortie (from 1), site (the
+    sortie's: 0 the base, i launch site i). With a base station every sortie starts and ends with a row of its
+    site; without one the rows are the sinks of the cycle, which closes back to the first.
     """
     routes = sorties_from_result(result, scenario, uav)
     origin = None if scenario.origin_latlon is None else geo.check_origin(scenario.origin_latlon)
@@ -525,20 +547,22 @@ def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
             "y_m": float(xy[1]),
             "alt_m": alt,
             "hold_s": hold,
+            "site": route.site,
         }
         if origin is not None:
             ((row["lat"], row["lon"]),) = _latlon(np.asarray(xy, dtype=float)[None, :], origin).tolist()
         rows.append(row)
 
     for route in routes:
+        start = "base" if route.site == 0 else "launch_site"
         if route.has_base:
-            add("base", route.start_xy, "", "", 0.0, 0.0)
+            add(start, route.start_xy, "", "", 0.0, 0.0)
         for xy, c, node, hold in zip(
             route.sink_xy, route.clusters.tolist(), route.nodes.tolist(), route.hold_s.tolist()
         ):
             add("sink", xy, int(scenario.cluster_ids[c]), int(scenario.node_ids[node]), route.height_m, hold)
         if route.has_base:
-            add("base", route.start_xy, "", "", 0.0, 0.0)
+            add(start, route.start_xy, "", "", 0.0, 0.0)
     out = io.StringIO()
     writer = csv.DictWriter(out, fieldnames=columns, lineterminator="\n")
     writer.writeheader()

@@ -15,7 +15,8 @@ GeoJSON (RFC 7946): a FeatureCollection of Point features, coordinates [lon, lat
 ignored), properties ``id``, ``cluster``, ``data_volume_bits`` as for CSV (a Feature's own ``id`` member is
 used when the properties have none). Features are numbered from 1 in errors. A file written by
 ``core.missions.exporters.to_geojson`` reads back directly: features whose property ``kind`` is
-``"route"`` or ``"sink"`` are skipped, one with ``kind: "base"`` gives the base station, and a top-level
+``"route"`` or ``"sink"`` are skipped, one with ``kind: "base"`` gives the base station, those with
+``kind: "launch_site"`` the launch sites (``Scenario.launch_sites``), and a top-level
 ``"crs": "local metric, metres"`` marks coordinates as metres [x, y] instead of degrees.
 
 Geographic input is projected with ``core.missions.geo`` around the sensors' centroid, which the Scenario
@@ -84,6 +85,8 @@ class _Table:
     volumes: list[float | None] = field(default_factory=list)
     base: tuple[float, float] | None = None  # from a GeoJSON 'base' feature, same units as coords
     base_where: str = ""
+    sites: list[tuple[float, float]] = field(default_factory=list)  # GeoJSON 'launch_site' features
+    sites_where: list[str] = field(default_factory=list)
 
 
 # --------------------------------------------------------------------------------------------- cells
@@ -340,6 +343,10 @@ def _read_feature(table: _Table, feature: Any, where: str) -> None:
             raise ValueError(f"a second base-station feature (the first is {table.base_where})")
         table.base, table.base_where = pair, where
         return
+    if kind == "launch_site":
+        table.sites.append(pair)
+        table.sites_where.append(where)
+        return
     raw_id = props.get("id", feature.get("id"))
     sensor_id = None if raw_id is None else _integer(raw_id, "property 'id'")
     cluster = None if props.get("cluster") is None else _integer(props["cluster"], "property 'cluster'")
@@ -441,6 +448,11 @@ def import_regions(
         return [_build(p, table, num_clusters=num_clusters, base_station=base_station, **kwargs)]
     if base_station is not None:
         raise SensorImportError(f"{p}: --base cannot be given when the deployment is split into regions")
+    if table.sites:
+        raise SensorImportError(
+            f"{p}: the file's launch sites cannot be kept when the deployment is split into regions "
+            "(remove them; import --launch-sites auto chooses each region's own)"
+        )
     regions = _regions(p, table, coords, seed)
     n = len(coords)
     out = []
@@ -555,8 +567,18 @@ def _build(
                     f"{geo.MAX_RADIUS_M / 1000:g} km from the sensors' centroid"
                 )
             base_from_file = (float(bx), float(by))
+        sites = []
+        for (lat, lon), where in zip(table.sites, table.sites_where):
+            sx, sy = geo.to_local(lat, lon, origin)
+            if math.hypot(sx, sy) > geo.MAX_RADIUS_M:
+                raise SensorImportError(
+                    f"{p} {where}: the launch site is more than {geo.MAX_RADIUS_M / 1000:g} km from the "
+                    "sensors' centroid"
+                )
+            sites.append((float(sx), float(sy)))
     else:
         positions = coords
+        sites = list(table.sites)
 
     # clusters
     rng = np.random.default_rng(seed)
@@ -630,6 +652,7 @@ def _build(
             distance="euclidean",
             origin_latlon=origin,
             name=p.stem if name is None else name,
+            launch_sites=np.array(sites, dtype=float) if sites else None,
         )
     except (ScenarioError, TypeError, ValueError) as e:
         raise SensorImportError(f"{p}: {e}") from None

@@ -43,6 +43,9 @@ class Scenario:
         explicit_distances: (N, N) matrix when ``distance == "explicit"``.
         origin_latlon: (lat, lon) in degrees of the local metric frame's origin, for geographic exports.
         name: a short label.
+        launch_sites: (L, 2) further places a sortie may take off from and land at (m), besides the base
+            station, or None: the UAV is driven between them (``core.model.sites``, Model note 24). Site 0 of
+            ``sites`` is the base station, site i the launch site i - 1.
     """
 
     positions: np.ndarray
@@ -56,6 +59,7 @@ class Scenario:
     explicit_distances: np.ndarray | None = None
     origin_latlon: tuple[float, float] | None = None
     name: str = "scenario"
+    launch_sites: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.positions, dtype=float)
@@ -108,6 +112,15 @@ class Scenario:
             if self.base_station is not None:
                 raise ScenarioError("an explicit-distance scenario cannot have a base station")
             object.__setattr__(self, "explicit_distances", m)
+        if self.launch_sites is not None:
+            sites = np.asarray(self.launch_sites, dtype=float)
+            if sites.size == 0:
+                sites = None
+            elif sites.ndim != 2 or sites.shape[1] != 2 or not np.all(np.isfinite(sites)):
+                raise ScenarioError("launch_sites must be a list of (x, y) pairs of finite numbers")
+            elif self.base_station is None:
+                raise ScenarioError("launch sites need a base station (site 0) to go with them")
+            object.__setattr__(self, "launch_sites", sites)
 
     # ----------------------------------------------------------------- structure
 
@@ -122,6 +135,21 @@ class Scenario:
     @property
     def has_base(self) -> bool:
         return self.base_station is not None
+
+    @property
+    def sites(self) -> np.ndarray:
+        """(S, 2) the places sorties fly from: the base station (site 0), then the launch sites; (0, 2)
+        without a base station."""
+        if self.base_station is None:
+            return np.zeros((0, 2))
+        if self.launch_sites is None:
+            return self.base_station[None, :]
+        return np.vstack([self.base_station, self.launch_sites])
+
+    @property
+    def num_sites(self) -> int:
+        """S: 1 + the number of launch sites with a base station, 0 without one."""
+        return len(self.sites)
 
     @cached_property
     def members(self) -> tuple[np.ndarray, ...]:
@@ -179,6 +207,17 @@ class Scenario:
         out[: len(pts), : len(pts)] = d
         return out
 
+    @cached_property
+    def site_distances(self) -> np.ndarray:
+        """(S, N) horizontal distances from each site (``sites``: row 0 the base station) to each sensor, in
+        the instance's distance convention; (0, N) without a base station."""
+        if not self.has_base:
+            return np.zeros((0, self.num_sensors))
+        if self.launch_sites is None:
+            return self.distance_matrix[self.base_index, : self.num_sensors][None, :]
+        d = np.linalg.norm(self.sites[:, None, :] - self.positions[None, :, :], axis=-1)
+        return np.floor(d + 0.5) if self.distance == "euc_2d" else d
+
     @property
     def base_index(self) -> int:
         """Row of the base station in ``distance_matrix`` (meaningful only when ``has_base``)."""
@@ -195,22 +234,28 @@ class Scenario:
         idx = np.append(heads, start)
         return self.distance_matrix[np.ix_(idx, idx)]
 
-    def tour_length(self, heads: np.ndarray, order: np.ndarray) -> float:
+    def tour_length(self, heads: np.ndarray, order: np.ndarray, site: int = 0) -> float:
         """Closed-tour length through ``heads`` (K node indices, one per cluster) visited in ``order``.
 
         ``order`` is a permutation of the K cluster indices. With a base station the tour is
-        base -> heads[order[0]] -> ... -> heads[order[-1]] -> base; without one it is the cycle through the
-        heads. Horizontal length only, in the instance's distance convention.
+        base -> heads[order[0]] -> ... -> heads[order[-1]] -> base (or from and back to launch site
+        ``site`` of ``sites``); without one it is the cycle through the heads. Horizontal length only, in
+        the instance's distance convention.
         """
         seq = np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]
+        if self.has_base and site:
+            d = self.site_distances[site]
+            legs = self.distance_matrix[seq[:-1], seq[1:]].sum() if len(seq) > 1 else 0.0
+            return float(d[seq[0]] + legs + d[seq[-1]])
         if self.has_base:
             seq = np.concatenate([[self.base_index], seq])
         return float(cycle_lengths(self.distance_matrix, seq))
 
-    def flight_length(self, heads: np.ndarray, order: np.ndarray) -> float:
-        """Length the UAV flies (m): the horizontal tour at height h, plus climb and descent (2h) at base."""
+    def flight_length(self, heads: np.ndarray, order: np.ndarray, site: int = 0) -> float:
+        """Length the UAV flies (m): the horizontal tour at height h, plus climb and descent (2h) at its
+        base (or launch site ``site``)."""
         climb = 2.0 * self.flight_height_m if self.has_base else 0.0
-        return self.tour_length(heads, order) + climb
+        return self.tour_length(heads, order, site) + climb
 
     # ----------------------------------------------------------------- editing
 
@@ -238,6 +283,11 @@ class Scenario:
             "origin": None
             if self.origin_latlon is None
             else {"lat": self.origin_latlon[0], "lon": self.origin_latlon[1]},
+            **(
+                {}
+                if self.launch_sites is None
+                else {"launch_sites": [[float(x), float(y)] for x, y in self.launch_sites]}
+            ),
             "clusters": clusters,
             "sensors": [
                 {"id": int(i), "x": float(x), "y": float(y), "cluster": int(self.cluster_ids[c])}
@@ -308,6 +358,17 @@ class Scenario:
                 origin = (float(origin["lat"]), float(origin["lon"]))
             except (TypeError, KeyError, ValueError):
                 raise ScenarioError(f'{source}: \'origin\' must be {{"lat": ..., "lon": ...}}') from None
+        sites = doc.get("launch_sites")
+        if sites is not None and not (
+            isinstance(sites, list)
+            and all(
+                isinstance(p, list)
+                and len(p) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in p)
+                for p in sites
+            )
+        ):
+            raise ScenarioError(f"{source}: 'launch_sites' must be a list of [x, y] pairs of numbers")
         height = doc.get("flight_height_m", 0.0)
         if not isinstance(height, (int, float)) or isinstance(height, bool):
             raise ScenarioError(f"{source}: flight_height_m must be a number, got {height!r}")
@@ -323,6 +384,7 @@ class Scenario:
                 distance=str(doc.get("distance", "euclidean")),
                 origin_latlon=origin,
                 name=str(doc.get("name", Path(source).stem)),
+                launch_sites=None if not sites else np.asarray(sites, dtype=float),
             )
         except ScenarioError as e:
             raise ScenarioError(f"{source}: {e}") from None

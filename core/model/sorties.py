@@ -8,6 +8,10 @@ first i stops are served", and an arc i -> j is the sortie base -> stop i -> ...
 when its energy fits the usable battery (``UavParams.usable_energy_j``). Every sortie climbs to h and
 descends at the base (2h, Model note 2) and hovers c_i / r_trans at each of its sinks (eq 6).
 
+With launch sites (``Scenario.sites``: the base station and the places the UAV is driven to) every sortie
+takes off from and lands at one site, the one that makes it shortest: an arc's cost is its least over the
+sites, so the split stays exact (Model note 24).
+
 With M UAVs flying in parallel every UAV flies a contiguous stretch of the order (possibly none), split into
 its own sorties; a UAV's time is the sum of its sorties' flight and hover times (battery swaps take no time).
 
@@ -46,6 +50,7 @@ class Sortie:
         energy_j: its energy, eq (1) (J).
         time_s: its flight plus hover time (s).
         battery_used: ``energy_j`` over the full battery's energy (a fraction; the reserve is not usable).
+        site: where it takes off and lands: 0 the base station, i >= 1 launch site i (``Scenario.sites``).
     """
 
     start: int
@@ -55,6 +60,7 @@ class Sortie:
     energy_j: float
     time_s: float
     battery_used: float
+    site: int = 0
 
 
 @dataclass(frozen=True)
@@ -86,10 +92,11 @@ class SortiePlan:
 
 
 class _Costs:
-    """Length, energy and time of every candidate sortie order[i:j], from cumulative sums (O(1) each)."""
+    """Length, energy and time of every candidate sortie order[i:j], from cumulative sums (O(S) each)."""
 
     def __init__(self, to_base, legs, hold_s, climb_m: float, uav: UavParams) -> None:
-        self.to_base = np.asarray(to_base, dtype=float)
+        to_base = np.asarray(to_base, dtype=float)
+        self.to_base = to_base[None, :] if to_base.ndim == 1 else to_base  # (S, K): site s to stop k
         self.legs_cum = np.concatenate([[0.0], np.cumsum(np.asarray(legs, dtype=float))])
         self.hold_cum = np.concatenate([[0.0], np.cumsum(np.asarray(hold_s, dtype=float))])
         self.climb = float(climb_m)
@@ -99,8 +106,17 @@ class _Costs:
         self.limit = uav.usable_energy_j
         self.battery = uav.battery_j
 
+    def _ends(self, i, j) -> np.ndarray:
+        """(S, ...) site -> stop i plus stop j-1 -> site, for every site (i, j scalars or arrays)."""
+        i, j = np.broadcast_arrays(np.asarray(i), np.asarray(j))
+        return self.to_base[:, i] + self.to_base[:, j - 1]
+
+    def site(self, i: int, j: int) -> int:
+        """The site sortie i..j-1 flies from: the one that makes it shortest (the lowest index on a tie)."""
+        return int(np.argmin(self._ends(i, j), axis=0))
+
     def length(self, i: int, j: int) -> float:
-        return self.to_base[i] + (self.legs_cum[j - 1] - self.legs_cum[i]) + self.to_base[j - 1] + self.climb
+        return self._ends(i, j).min(axis=0) + (self.legs_cum[j - 1] - self.legs_cum[i]) + self.climb
 
     def hold(self, i: int, j: int) -> float:
         return self.hold_cum[j] - self.hold_cum[i]
@@ -116,8 +132,10 @@ class _Costs:
         return j - i == 1 or self.energy(i, j) <= self.limit
 
     def sortie(self, i: int, j: int, uav: int) -> Sortie:
-        e = self.energy(i, j)
-        return Sortie(i, j, uav, self.length(i, j), e, self.time(i, j), e / self.battery)
+        e = float(self.energy(i, j))
+        return Sortie(
+            i, j, uav, float(self.length(i, j)), e, float(self.time(i, j)), e / self.battery, self.site(i, j)
+        )
 
 
 def _paths(costs: _Costs, lo: int, hi: int, cost) -> tuple[np.ndarray, np.ndarray]:
@@ -194,7 +212,8 @@ def split_order(
     """The exact optimal split of a visiting order into battery-feasible sorties (module docstring).
 
     Args:
-        to_base_m: (K,) distance between the base and each stop, in visiting order (m).
+        to_base_m: (K,) distance between the base and each stop, in visiting order (m); or (S, K), from
+            each of S sites (the base first): each sortie then flies from the site that makes it shortest.
         legs_m: (K-1,) distance from each stop to the next (m).
         hold_s: (K,) hover time at each stop (s).
         uav: the UAV (power model and battery).
@@ -203,7 +222,9 @@ def split_order(
         objective: "energy" (least total energy) or "makespan" (shortest longest UAV time).
     """
     to_base = np.asarray(to_base_m, dtype=float)
-    k = len(to_base)
+    if to_base.ndim not in (1, 2) or (to_base.ndim == 2 and not len(to_base)):
+        raise ValueError(f"to_base_m must have shape (K,) or (S, K) with S >= 1, got {to_base.shape}")
+    k = to_base.shape[-1]
     if k == 0:
         raise ValueError("a visiting order needs at least one stop")
     if np.shape(legs_m) != (k - 1,) or np.shape(hold_s) != (k,):
@@ -261,6 +282,15 @@ def split_order(
     )
 
 
+def sites_phrase(sites) -> str:
+    """' from 2 sites (base, launch site 3)' for the sites sorties fly from; '' when all fly from the base."""
+    used = sorted(set(sites))
+    if used in ([], [0]):
+        return ""
+    names = ", ".join("base" if s == 0 else f"launch site {s}" for s in used)
+    return f" from {len(used)} site{'s' if len(used) > 1 else ''} ({names})"
+
+
 def split_route(
     scenario,
     heads: ArrayLike,
@@ -285,9 +315,8 @@ def split_route(
         t = length / uav.speed_mps + float(hold.sum())
         sortie = Sortie(0, len(order), 0, length, e, t, e / uav.battery_j)
         return SortiePlan((sortie,), e, t, e <= uav.usable_energy_j, uav.usable_energy_j, uavs, objective)
-    base = scenario.base_index
     return split_order(
-        d[base, stops],
+        scenario.site_distances[:, stops],
         d[stops[:-1], stops[1:]],
         hold,
         uav,
@@ -299,18 +328,21 @@ def split_route(
 
 @dataclass(frozen=True)
 class ClusterReach:
-    """Whether one base can serve every cluster: each cluster's cheapest sortie that serves it alone.
+    """Whether the base (and its launch sites) can serve every cluster: each cluster's cheapest sortie that
+    serves it alone.
 
     Attributes:
-        need_j: (K,) the least energy of base -> the cluster's best-placed sink -> base, its hover included,
-            over the cluster's sink candidates (J; inf for a cluster without a candidate).
+        need_j: (K,) the least energy of site -> the cluster's best-placed sink -> site, its hover included,
+            over the cluster's sink candidates and the sites (J; inf for a cluster without a candidate).
         usable_energy_j: the limit one sortie is held to (J).
         reserve_percent: the battery's reserve (%), to turn a need into a battery size.
+        sites: S, the number of sites it was measured from (1: the base alone).
     """
 
     need_j: np.ndarray
     usable_energy_j: float
     reserve_percent: float
+    sites: int = 1
 
     @property
     def out_of_reach(self) -> tuple[int, ...]:
@@ -319,7 +351,7 @@ class ClusterReach:
 
     @property
     def min_battery_wh(self) -> float:
-        """The smallest battery (Wh, at this reserve) with which every cluster is in reach from the base."""
+        """The smallest battery (Wh, at this reserve) with which every cluster is in reach from the sites."""
         return float(self.need_j.max()) / (1.0 - self.reserve_percent / 100.0) / 3600.0
 
     def message(self, scenario, where: str = "--battery-wh") -> str:
@@ -336,16 +368,18 @@ class ClusterReach:
         more = f" and {len(far) - 5} more" if len(far) > 5 else ""
         if not np.isfinite(self.min_battery_wh):
             return f"{len(far)} cluster(s) have no sink candidate and cannot be served: {shown}{more}"
+        sites = "the base" if self.sites == 1 else f"the base and its {self.sites - 1} launch site(s)"
+        reaches = "one base reaches" if self.sites == 1 else "these sites reach"
         return (
-            f"{len(far)} cluster(s) out of reach from the base on {self.usable_energy_j / 3600:.1f} Wh "
-            f"usable, even alone out and back from their best sink: {shown}{more}; one base reaches "
+            f"{len(far)} cluster(s) out of reach from {sites} on {self.usable_energy_j / 3600:.1f} Wh "
+            f"usable, even alone out and back from their best sink: {shown}{more}; {reaches} "
             f"every cluster only with a battery of at least {np.ceil(self.min_battery_wh):.0f} Wh at "
-            f"{self.reserve_percent:g} % reserve ({where})"
+            f"{self.reserve_percent:g} % reserve ({where}), or add launch sites (import --launch-sites auto)"
         )
 
 
 def cluster_reach(scenario, uav: UavParams, candidates: ArrayLike | None = None) -> ClusterReach:
-    """Each cluster's cheapest single-sink sortie from the base (``ClusterReach``).
+    """Each cluster's cheapest single-sink sortie from the base or a launch site (``ClusterReach``).
 
     ``candidates`` is an (N,) mask of the nodes that may be sinks (``radio.sink_candidates(...).mask``);
     None: every node. A scenario without a base station raises ValueError (a GTSPLIB cycle has no sorties).
@@ -355,7 +389,7 @@ def cluster_reach(scenario, uav: UavParams, candidates: ArrayLike | None = None)
     mask = np.ones(scenario.num_sensors, dtype=bool) if candidates is None else np.asarray(candidates, bool)
     if mask.shape != (scenario.num_sensors,):
         raise ValueError(f"candidates must be an (N,) mask with N = {scenario.num_sensors}")
-    out_and_back = 2.0 * scenario.distance_matrix[scenario.base_index, : scenario.num_sensors]
+    out_and_back = 2.0 * scenario.site_distances.min(axis=0)
     length = out_and_back + 2.0 * scenario.flight_height_m
     hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
     j_per_m, p_hover = flight_power(uav) / uav.speed_mps, hover_power(uav)
@@ -364,4 +398,4 @@ def cluster_reach(scenario, uav: UavParams, candidates: ArrayLike | None = None)
         nodes = np.asarray(members)[mask[members]]
         if len(nodes):
             need[c] = j_per_m * float(length[nodes].min()) + p_hover * float(hold[c])
-    return ClusterReach(need, uav.usable_energy_j, uav.reserve_percent)
+    return ClusterReach(need, uav.usable_energy_j, uav.reserve_percent, scenario.num_sites)

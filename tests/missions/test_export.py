@@ -300,6 +300,7 @@ def test_waypoints_csv(geo_scenario, metric_scenario):
         "alt_m",
         "hold_s",
         "sortie",
+        "site",
     ]
     assert {r["sortie"] for r in rows} == {"1"}
     assert [r["kind"] for r in rows] == ["base"] + ["sink"] * 5 + ["base"]
