@@ -496,7 +496,9 @@ def aim_camera(camera: viser.CameraHandle, position: np.ndarray, look_at: np.nda
 def scenario_summary(scenario: Scenario) -> str:
     return (
         f"{scenario.name}: {scenario.num_sensors} sensors in {scenario.num_clusters} clusters, "
-        f"h = {scenario.flight_height_m:g} m" + ("" if scenario.has_base else ", no base station")
+        f"h = {scenario.flight_height_m:g} m"
+        + ("" if scenario.has_base else ", no base station")
+        + (f", {scenario.num_sites - 1} launch site(s)" if scenario.num_sites > 1 else "")
     )
 
 

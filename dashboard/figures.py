@@ -15,7 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from core.game.compare import Breakdown
+from core.model.params import UavParams
 from core.model.scenario import Scenario
+from core.model.sorties import split_route
 from dashboard.charts import FigureJson
 from dashboard.scene import layout_positions
 from dashboard.texts import format_energy
@@ -26,6 +28,7 @@ SINK_COLOR = "#e1143c"
 CENTRAL_ROUTE_COLOR = "#7d7d7d"
 GAME_ROUTE_COLOR = "#1f5ad2"
 BASE_COLOR = "#222222"
+SITE_COLOR = "#6b4f2a"
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,10 @@ class RoutePair:
     order: np.ndarray
     central_energy_j: float
     game_energy_j: float
+    uav: UavParams | None = None
+    """With it, each route is drawn as its sorties (from the base or a launch site; ``split_route``)."""
+    uavs: int = 1
+    objective: str = "energy"
 
 
 def _scale(scenario: Scenario) -> tuple[float, str]:
@@ -45,13 +52,32 @@ def _scale(scenario: Scenario) -> tuple[float, str]:
     return (1000.0, "km") if scenario.distance == "euclidean" else (1.0, "units")
 
 
-def _route_xy(scenario: Scenario, heads: np.ndarray, order: np.ndarray, div: float) -> np.ndarray:
+def _route_xy(
+    scenario: Scenario, heads: np.ndarray, order: np.ndarray, div: float, pair: RoutePair | None = None
+) -> np.ndarray:
+    """(P, 2) the route's polyline: with a base, each sortie from its site and back (with ``pair.uav``;
+    else the one tour from the base), sorties apart by a NaN row; without one, the closed cycle."""
     pos = layout_positions(scenario) / div
-    pts = pos[np.asarray(heads)[np.asarray(order)]]
-    if scenario.has_base:
-        base = np.asarray(scenario.base_station, dtype=float)[None, :] / div
-        return np.vstack([base, pts, base])
-    return np.vstack([pts, pts[:1]])
+    heads, order = np.asarray(heads), np.asarray(order)
+    if not scenario.has_base:
+        pts = pos[heads[order]]
+        return np.vstack([pts, pts[:1]])
+    sites = np.asarray(scenario.sites, dtype=float) / div
+    bounds = [(0, len(order), 0)]
+    if pair is not None and pair.uav is not None:
+        plan = split_route(scenario, heads, order, pair.uav, uavs=pair.uavs, objective=pair.objective)
+        bounds = [(x.start, x.stop, x.site) for x in plan.sorties]
+    parts = []
+    for i, (a, b, site) in enumerate(bounds):
+        if i:
+            parts.append(np.full((1, 2), np.nan))
+        parts.append(np.vstack([sites[site], pos[heads[order[a:b]]], sites[site]]))
+    return np.vstack(parts)
+
+
+def _plotly_values(values: np.ndarray) -> list:
+    """A coordinate column for plotly: NaN (a gap between sorties) as null."""
+    return [None if np.isnan(v) else float(v) for v in values]
 
 
 def side_by_side_figure(pair: RoutePair | None) -> FigureJson:
@@ -99,13 +125,13 @@ def side_by_side_figure(pair: RoutePair | None) -> FigureJson:
                 "hoverinfo": "skip",
             }
         )
-        xy = _route_xy(s, heads, order, div)
+        xy = _route_xy(s, heads, order, div, pair)
         data.append(
             {
                 "type": "scatter",
                 "mode": "lines",
-                "x": xy[:, 0].tolist(),
-                "y": xy[:, 1].tolist(),
+                "x": _plotly_values(xy[:, 0]),
+                "y": _plotly_values(xy[:, 1]),
                 "line": {"color": color, "width": 2},
                 "name": f"{label} route",
                 "xaxis": xa,
@@ -148,6 +174,23 @@ def side_by_side_figure(pair: RoutePair | None) -> FigureJson:
                     "yaxis": ya,
                 }
             )
+        if s.num_sites > 1:
+            sites = np.asarray(s.sites[1:]) / div
+            data.append(
+                {
+                    "type": "scatter",
+                    "mode": "markers",
+                    "x": sites[:, 0].tolist(),
+                    "y": sites[:, 1].tolist(),
+                    "marker": {"size": 10, "symbol": "triangle-up", "color": SITE_COLOR},
+                    "name": "launch site",
+                    "legendgroup": "site",
+                    "showlegend": first,
+                    "text": [f"site {i}" for i in range(1, s.num_sites)],
+                    "xaxis": xa,
+                    "yaxis": ya,
+                }
+            )
         layout["annotations"].append(
             {
                 "text": f"<b>{label}</b>: {format_energy(energy)}",
@@ -179,7 +222,7 @@ def comparison_document(
     s = pair.scenario
     div, unit = _scale(s)
     pos = layout_positions(s) / div
-    pts = pos if not s.has_base else np.vstack([pos, np.asarray(s.base_station)[None, :] / div])
+    pts = pos if not s.has_base else np.vstack([pos, np.asarray(s.sites) / div])
     span = np.ptp(pts, axis=0) + 1e-9
     central = s.central_nodes
     table_rows = breakdown.sorted("energy_saved_j")[:rows] if breakdown is not None else []
@@ -204,7 +247,7 @@ def comparison_document(
         axes.append(ax)
         heads = np.asarray(heads)
         ax.scatter(pos[:, 0], pos[:, 1], s=6, color=SENSOR_COLOR, label="sensor", zorder=1)
-        xy = _route_xy(s, heads, order, div)
+        xy = _route_xy(s, heads, order, div, pair)
         ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.6, label=f"{label} route", zorder=2)
         moved = heads != central
         ax.scatter(
@@ -226,6 +269,11 @@ def comparison_document(
         if s.has_base:
             b = np.asarray(s.base_station) / div
             ax.scatter([b[0]], [b[1]], s=60, marker="s", color=BASE_COLOR, label="base station", zorder=4)
+        if s.num_sites > 1:
+            sites = np.asarray(s.sites[1:]) / div
+            ax.scatter(
+                sites[:, 0], sites[:, 1], s=60, marker="^", color=SITE_COLOR, label="launch site", zorder=4
+            )
         ax.set_title(f"{label}: {format_energy(energy)}", fontsize=11, loc="left")
         ax.set_xlabel(f"x ({unit})")
         ax.set_ylabel(f"y ({unit})")

@@ -65,12 +65,18 @@ def sorties_markdown(result: RouteResult, reach: str = "") -> str:
         + (f", {result.uavs} UAVs, {result.objective}" if result.uavs > 1 else "")
         + ")"
     )
-    rows = ["| # | colour | UAV | sinks | length | energy | battery |", "|--:|:--|--:|--:|--:|--:|--:|"]
+    sited = any(s.site for s in result.sorties)
+    rows = [
+        "| # | colour | UAV | " + ("from | " if sited else "") + "sinks | length | energy | battery |",
+        "|--:|:--|--:|" + (":--|" if sited else "") + "--:|--:|--:|--:|",
+    ]
     for i, s in enumerate(result.sorties):
         over = " ⚠" if s.energy_j > uav.usable_energy_j else ""
+        where = ("base | " if s.site == 0 else f"site {s.site} | ") if sited else ""
         rows.append(
-            f"| {i + 1} | {sortie_color(i)[0]} | {s.uav + 1} | {len(s.tour)} | {s.length_m / 1000:,.2f} km "
-            f"| {format_energy(s.energy_j)} | {100 * s.battery_used:.0f} %{over} |"
+            f"| {i + 1} | {sortie_color(i)[0]} | {s.uav + 1} | {where}{len(s.tour)} | "
+            f"{s.length_m / 1000:,.2f} km | {format_energy(s.energy_j)} | "
+            f"{100 * s.battery_used:.0f} %{over} |"
         )
     tail = (
         "Every sortie fits the usable battery."

@@ -129,7 +129,7 @@ def scene_frame(scenario: Scenario, vertical_exaggeration: float = 1.0) -> Scene
     """
     pts = layout_positions(scenario)
     if scenario.has_base:
-        pts = np.vstack([pts, scenario.base_station])
+        pts = np.vstack([pts, scenario.sites])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = float(max(hi - lo))
     cell = _nice_cell(span)
@@ -473,18 +473,23 @@ def scale_bar(frame: SceneFrame) -> tuple[np.ndarray, np.ndarray, str]:
 
 
 def route_points(
-    scenario: Scenario, heads: np.ndarray, order: np.ndarray, frame: SceneFrame, height_m: float | None = None
+    scenario: Scenario,
+    heads: np.ndarray,
+    order: np.ndarray,
+    frame: SceneFrame,
+    height_m: float | None = None,
+    site: int = 0,
 ) -> np.ndarray:
     """(P, 3) float32 polyline the UAV flies: through ``heads[order]`` at height h, closed.
 
-    With a base station: base on the ground -> climb to h -> every sink in order -> back over the base ->
-    descend. Without one (a GTSPLIB cycle): the closed cycle through the sinks at h.
+    With a base station: base (or launch site ``site``) on the ground -> climb to h -> every sink in order
+    -> back over it -> descend. Without one (a GTSPLIB cycle): the closed cycle through the sinks at h.
     """
     h = scenario.flight_height_m if height_m is None else height_m
     layout = layout_positions(scenario)
     sinks = layout[np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]]
     if scenario.has_base:
-        base = scenario.base_station[None, :]
+        base = scenario.sites[site][None, :]
         top = frame.lift(np.vstack([base, sinks, base]), h)
         ground = frame.lift(base, 0.0)
         return np.vstack([ground, top, ground]).astype(np.float32)
@@ -503,6 +508,8 @@ SORTIE_COLORS: tuple[tuple[str, tuple[int, int, int]], ...] = (
 )
 """Sortie i is drawn in ``SORTIE_COLORS[i % 8]`` (one sortie: the first, the route's usual blue); the
 names are what the sortie list says."""
+DRIVE_COLOR = (150, 150, 150)
+"""The ground line between two launch sites, where the UAV is driven from one sortie's site to the next."""
 
 
 def sortie_color(index: int) -> tuple[str, tuple[int, int, int]]:
@@ -523,28 +530,39 @@ def sortie_route(
     """The route flown as ``plan``'s sorties, one after the other: (P, 3) float32 polyline points and the
     (P - 1, 2, 3) uint8 colour of each of its segments (sortie i's in ``sortie_color(i)``).
 
-    Each sortie is ``route_points`` of its stretch of the order (base, climb, its sinks, back, descend);
-    a scenario without a base has one sortie, the closed cycle.
+    Each sortie is ``route_points`` of its stretch of the order from its site (site, climb, its sinks, back,
+    descend); between sorties from two launch sites a ground line in ``DRIVE_COLOR`` joins them. A scenario
+    without a base has one sortie, the closed cycle.
     """
     order = np.asarray(order, dtype=np.int64)
-    if not scenario.has_base or len(plan.sorties) <= 1:
+    if not scenario.has_base or (len(plan.sorties) <= 1 and plan.sorties[0].site == 0):
         points = route_points(scenario, heads, order, frame)
         return points, np.broadcast_to(np.uint8(sortie_color(0)[1]), (len(points) - 1, 2, 3)).copy()
     parts, colors = [], []
+    previous = None
     for i, sortie in enumerate(plan.sorties):
-        pts = route_points(scenario, heads, order[sortie.start : sortie.stop], frame)
-        if parts:  # the previous sortie ended on the ground at the base, where this one starts
+        pts = route_points(scenario, heads, order[sortie.start : sortie.stop], frame, site=sortie.site)
+        own = np.broadcast_to(np.uint8(sortie_color(i)[1]), (len(pts) - 1, 2, 3))
+        if previous is None:
+            colors.append(own)
+        elif previous == sortie.site:  # the previous sortie ended on the ground here, where this one starts
             pts = pts[1:]
+            colors.append(own)
+        else:  # driven from the previous sortie's site to this one's
+            colors += [np.broadcast_to(np.uint8(DRIVE_COLOR), (1, 2, 3)), own]
         parts.append(pts)
-        colors.append(np.broadcast_to(np.uint8(sortie_color(i)[1]), (len(pts) - (0 if i else 1), 2, 3)))
+        previous = sortie.site
     return np.vstack(parts).astype(np.float32), np.concatenate(colors).astype(np.uint8)
 
 
 def route_segment_bound(scenario: Scenario) -> int:
     """The most segments ``sortie_route`` can give for ``scenario``: with a base, K sinks in at most K
-    sorties (K + 4 + 3 (S - 1) <= 4 K + 1 points); without one, the closed cycle's K."""
+    sorties (K + 4 + 3 (S - 1) <= 4 K + 1 points; with launch sites every sortie may start at a new site:
+    K + 4 S <= 5 K points); without one, the closed cycle's K."""
     k = max(1, scenario.num_clusters)
-    return 4 * k if scenario.has_base else k
+    if not scenario.has_base:
+        return k
+    return 5 * k if scenario.num_sites > 1 else 4 * k
 
 
 def polyline_segments(points: np.ndarray) -> np.ndarray:

@@ -240,6 +240,7 @@ class SceneView:
         self._draw_axes(frame)
         self._draw_sensors(scenario, frame, marker, options)
         self._draw_base(scenario, frame, marker)
+        self._draw_sites(scenario, frame, marker)
 
     def _draw_ground(self, frame: sb.SceneFrame) -> None:
         """The grid (cells and sections in the deployment's unit) under the whole area."""
@@ -389,6 +390,31 @@ class SceneView:
             anchor="bottom-left",
             font_screen_scale=0.85,
         )
+
+    def _draw_sites(self, scenario: Scenario, frame: sb.SceneFrame, marker: float) -> None:
+        """A brown box and a "Site i" label at every launch site (sorties may fly from there)."""
+        for handle in getattr(self, "_site_nodes", []):
+            handle.remove()
+        self._site_nodes = []
+        if scenario.num_sites <= 1:
+            return
+        for i, b in enumerate(frame.lift(scenario.sites[1:], 0.0), start=1):
+            box = self.scene.add_box(
+                f"/wsn/sites/{i}",
+                color=(107, 79, 42),
+                dimensions=(marker * 2.4, marker * 2.4, marker * 2.4),
+                position=(b[0], b[1], marker * 1.2),
+                cast_shadow=False,
+                receive_shadow=False,
+            )
+            label = self.scene.add_label(
+                f"/wsn/sites/{i}/label",
+                f"Site {i}",
+                position=(marker * 1.6, marker * 2.4, marker * 1.6),
+                anchor="bottom-left",
+                font_screen_scale=0.8,
+            )
+            self._site_nodes += [label, box]
 
     def camera_pose(
         self,

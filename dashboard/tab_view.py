@@ -159,6 +159,8 @@ class TabViews:
             id(baseline),
             id(snap.uav),
             snap.scenario.flight_height_m,
+            snap.params.uavs,
+            snap.params.objective,
         )
         if key != self._shared_key and baseline is not None:
             self._shared_key = key
@@ -171,6 +173,9 @@ class TabViews:
                 snap.best_order,
                 self.breakdown.central_energy_j,
                 self.breakdown.game_energy_j,
+                uav=snap.uav,
+                uavs=snap.params.uavs,
+                objective=snap.params.objective,
             )
             self.side_by_side.figure = side_by_side_figure(self.pair)
         elif baseline is None and self.breakdown is not None:

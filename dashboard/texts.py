@@ -102,12 +102,17 @@ def status_markdown(
     s = snapshot
     eps_now = s.epsilon_chp if s.partner == "CHP" else s.epsilon_nop
     metric = s.scenario.distance == "euclidean"
+    route = f"tour {format_length(s.best_tour_length, metric)}"
+    if s.scenario.num_sites > 1:  # the base's tour is not what is flown: each sortie leaves its own site
+        plan = s.best_sorties
+        flown = sum(x.length_m for x in plan.sorties)
+        route = f"flown {format_length(flown, metric)} in {len(plan.sorties)} sorties from launch sites"
     lines += [
         f"Game round: **{s.round + 1}** · training: **{s.partner}** ({ALGORITHM_LABELS.get(s.algo, s.algo)})",
         f"Epoch: **{s.epoch}** (CHP {s.chp_epochs} · NOP {s.nop_epochs} / {s.nop_epoch_budget})",
         f"ε now: **{eps_now:.3f}** (CHP {s.epsilon_chp:.3f} · NOP {s.epsilon_nop:.3f})",
         f"Best energy: **{format_energy(s.best_energy_j)}** "
-        f"(tour {format_length(s.best_tour_length, metric)}) · current {format_energy(s.current_energy_j)}",
+        f"({route}) · current {format_energy(s.current_energy_j)}",
         f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
         + (
             f" ({s.equilibria}; playing on from a perturbed copy)"

@@ -201,8 +201,11 @@ def _run(args: argparse.Namespace) -> int:
         write_text_atomic(args.out, json.dumps(doc, indent=1))
     n_eq = doc.get("equilibria", 0)
     eq = f" (Nash equilibrium{f', {n_eq} reached' if n_eq > 1 else ''})" if doc.get("equilibrium") else ""
+    route = f"tour {doc['tour_length']:.6g}"
+    if scenario.num_sites > 1:  # the base's tour is not what is flown: each sortie leaves its own site
+        route = f"flown {sum(s.length_m for s in result.sorties):.6g} m"
     print(
-        f"{doc['instance']} {doc['algo']} seed {doc['seed']}: tour {doc['tour_length']:.6g}, "
+        f"{doc['instance']} {doc['algo']} seed {doc['seed']}: {route}, "
         f"energy {doc['energy_j']:,.0f} J ({result.battery_line}), "
         + (f"{result.sensor_line}, " if result.sensor_line else "")
         + f"{doc['epochs']} epochs{eq}, "

@@ -25,7 +25,7 @@ import numpy as np
 from core.game.events import route_energy
 from core.game.localsearch import best_heads, descend, double_bridge
 from core.game.objective import RouteObjective
-from core.model.params import UavParams
+from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
 
 Others = Literal["best", "keep"]
@@ -238,7 +238,9 @@ def cluster_breakdown(
     """Per cluster: how far the game's sink moved off the central node and what that saves on its route.
 
     ``central_order``: the central-sink route's visiting order (its sinks are ``scenario.central_nodes``);
-    ``heads``/``order``: the game's route.
+    ``heads``/``order``: the game's route. Lengths are of the tour from the base; energies are the UAV's
+    over the route's sorties (``RouteObjective.uav_energy``: eq (1) while one flight from the base fits one
+    battery, else the exact split, from the launch sites too).
     """
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
@@ -246,7 +248,8 @@ def cluster_breakdown(
     d = scenario.distance_matrix
     game_length = scenario.tour_length(heads, order)
     central_length = scenario.tour_length(central, central_order)
-    game_j = float(route_energy(scenario, uav, game_length))
+    objective = RouteObjective(scenario, uav, GameParams())
+    game_j = float(objective.uav_energy(heads, order, game_length))
     position = np.empty(scenario.num_clusters, dtype=np.int64)
     position[order] = np.arange(1, len(order) + 1)
     rows = []
@@ -265,11 +268,15 @@ def cluster_breakdown(
                 sink_node=int(scenario.node_ids[heads[c]]),
                 moved=float(d[central[c], heads[c]]),
                 length_saved=float(saved),
-                energy_saved_j=float(route_energy(scenario, uav, game_length + saved)) - game_j,
+                energy_saved_j=(
+                    0.0
+                    if heads[c] == central[c]
+                    else float(objective.uav_energy(back, order, game_length + saved)) - game_j
+                ),
                 position=int(position[c]),
             )
         )
-    central_j = float(route_energy(scenario, uav, central_length))
+    central_j = float(objective.uav_energy(central, central_order, central_length))
     rest = (central_length - game_length) - sum(r.length_saved for r in rows)
     return Breakdown(
         rows=tuple(rows),
