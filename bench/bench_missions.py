@@ -1,6 +1,7 @@
 """Flyable missions: battery sorties, the multi-sortie reference, exported plans, radio range, geography.
 
     python bench/bench_missions.py [--part all|paper|wide|radio|geo] [--time-limit S]
+                                   [--battery-wh WH] [--areas WxD ...] [--launch-sites]
 
 Prints Markdown tables (the README's "Missions and batteries" section):
 
@@ -9,6 +10,9 @@ Prints Markdown tables (the README's "Missions and batteries" section):
 * wide: 36 air-quality-like stations spread uniformly (generated as lat/lon, imported with k-means into 6
   clusters, base at the centroid) with a 150 Wh battery: over 80 km x 70 km (the issue's deployment), and the
   same shape at 16 km x 14 km; the game's sorties against PyVRP's multi-sortie reference (same limit).
+  With --launch-sites, a deployment the base cannot serve gets the fewest launch sites that reach every
+  cluster (``core.model.sites.choose_launch_sites``, what ``import --launch-sites auto`` does), and both
+  the game and PyVRP (one depot per site) fly from them.
   Every exported .plan is re-read and its energy recomputed from its own coordinates and hold times.
 * radio: at paper scale (seeds 0-2), the range each cluster's best-placed node and its central node need
   to reach every member; the sensors' round energy and the network lifetime for the reference's sinks and
@@ -19,6 +23,7 @@ Prints Markdown tables (the README's "Missions and batteries" section):
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import tempfile
@@ -37,6 +42,7 @@ from core.model.energy import flight_power, hover_power  # noqa: E402
 from core.model.params import GameParams, UavParams  # noqa: E402
 from core.model.radio import RadioParams, lifetime_rounds, reach, round_energy, sink_candidates  # noqa: E402
 from core.model.scenario import paper_scenario  # noqa: E402
+from core.model.sites import choose_launch_sites  # noqa: E402
 from core.model.sorties import split_route  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
 
@@ -106,7 +112,10 @@ def area(text: str) -> tuple[float, float]:
 
 
 def part_wide(
-    time_limit: float, battery_wh: float = 150.0, areas: tuple = ((80.0, 70.0), (16.0, 14.0))
+    time_limit: float,
+    battery_wh: float = 150.0,
+    areas: tuple = ((80.0, 70.0), (16.0, 14.0)),
+    launch_sites: bool = False,
 ) -> None:
     uav = UavParams(battery_wh=battery_wh)
     rows, plan_rows = [], []
@@ -125,8 +134,13 @@ def part_wide(
                 ]
                 far = max(need) / 3600
                 name = f"{width:g} km x {depth:g} km, s{seed}"
-                if far > uav.usable_energy_j / 3600:
-                    rows.append([name, f"{far:.0f}", "out of reach", "", "", "", "", ""])
+                sites = 0
+                if launch_sites and far > uav.usable_energy_j / 3600:
+                    chosen = choose_launch_sites(scenario, uav)
+                    scenario = dataclasses.replace(scenario, launch_sites=chosen)
+                    sites = len(chosen)
+                elif far > uav.usable_energy_j / 3600:
+                    rows.append([name, f"{far:.0f}", 0, "out of reach", "", "", "", "", ""])
                     continue
                 t = time.perf_counter()
                 ref = solve_sortie_reference(scenario, uav, time_limit_s=time_limit, seed=0)
@@ -139,6 +153,7 @@ def part_wide(
                     [
                         name,
                         f"{far:.0f}",
+                        sites,
                         f"{game.energy_j:,.0f}",
                         len(game.sorties),
                         f"{ref.plan.energy_j:,.0f}",
@@ -166,7 +181,8 @@ def part_wide(
         table(
             [
                 "deployment",
-                "farthest cluster alone, Wh",
+                "farthest cluster alone from the base, Wh",
+                "launch sites",
                 "G-F Dueling J",
                 "sorties",
                 "PyVRP multi-sortie J",
@@ -297,6 +313,11 @@ def main() -> None:
         "--battery-wh", type=float, default=150.0, help="battery of the wide part (Wh; default 150)"
     )
     ap.add_argument(
+        "--launch-sites",
+        action="store_true",
+        help="wide part: give a deployment the base cannot serve the fewest launch sites that reach it",
+    )
+    ap.add_argument(
         "--areas",
         type=area,
         nargs="+",
@@ -315,7 +336,7 @@ def main() -> None:
     if args.part in ("all", "wide"):
         if not args.battery_wh > 0:
             ap.error(f"--battery-wh must be positive, got {args.battery_wh:g}")
-        part_wide(args.time_limit, args.battery_wh, tuple(args.areas))
+        part_wide(args.time_limit, args.battery_wh, tuple(args.areas), args.launch_sites)
 
 
 if __name__ == "__main__":
