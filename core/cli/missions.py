@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from pathlib import Path
 
@@ -54,7 +55,7 @@ def _sites(text: str) -> str | list[tuple[float, float]]:
         sites = [_xy(part) for part in text.split(";") if part.strip()]
     except argparse.ArgumentTypeError:
         sites = []
-    if not sites:
+    if not sites or not all(math.isfinite(v) for xy in sites for v in xy):
         raise argparse.ArgumentTypeError(
             f"expected auto, or X,Y;X,Y;... in metres (pairs of numbers separated by ;), got {text!r}"
         )

@@ -287,10 +287,12 @@ def _sortie_bounds(
             raise ExportError(f"result: sorties[{i}].uav must be an integer >= 0, got {u!r}")
         site = item.get("site", 0)
         if not isinstance(site, int) or isinstance(site, bool) or not 0 <= site < max(1, scenario.num_sites):
-            raise ExportError(
-                f"result: sorties[{i}].site must be 0 (the base) or a launch site "
-                f"1..{scenario.num_sites - 1} of its scenario, got {site!r}"
+            allowed = (
+                f"0 (the base) or a launch site 1..{scenario.num_sites - 1} of its scenario"
+                if scenario.num_sites > 1
+                else "0 (the base; its scenario has no launch sites)"
             )
+            raise ExportError(f"result: sorties[{i}].site must be {allowed}, got {site!r}")
         bounds.append((at, at + len(tour), u, site))
         at += len(tour)
     if [node for item in sorties for node in item["tour"]] != result["tour"]:

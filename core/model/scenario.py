@@ -44,7 +44,7 @@ class Scenario:
         origin_latlon: (lat, lon) in degrees of the local metric frame's origin, for geographic exports.
         name: a short label.
         launch_sites: (L, 2) further places a sortie may take off from and land at (m), besides the base
-            station, or None: the UAV is driven between them (``core.model.sites``, Model note 24). Site 0 of
+            station, or None: the UAV is driven between them (``core.model.sites``, Model note 30). Site 0 of
             ``sites`` is the base station, site i the launch site i - 1.
     """
 

@@ -11,11 +11,13 @@ sortie from some site can visit and come back from within the usable battery:
   hover included, fits ``UavParams.usable_energy_j`` (the same test as ``core.model.sorties.cluster_reach``);
 * the base station and any launch sites the scenario already has are kept;
 * the fewest further sites is a set cover: exact (every combination, smallest first) while the distinct,
-  undominated coverage sets allow it, greedy beyond (``exact_limit``); among covers of the least size the
-  one whose sites need the least summed out-and-back energy over the clusters is kept.
+  undominated coverage sets allow it, greedy beyond (``exact_limit``). Among covers of that size the one
+  needing the least summed out-and-back energy over the clusters (each from its nearest covering site) is
+  kept: every combination of that size over all distinct coverage sets while ``exact_limit`` allows, then
+  single-site swaps over every sensor position while one lowers it.
 
 Which site each sortie flies from is then decided by the exact split (``core.model.sorties``), the game and
-the reference (PyVRP with one depot per site); the driving between sites is not counted (Model note 24).
+the reference (PyVRP with one depot per site); the driving between sites is not counted (Model note 30).
 """
 
 from __future__ import annotations
@@ -83,6 +85,8 @@ def choose_launch_sites(
     alone = covers.any(axis=0)
     if not alone.all():
         c = int(open_[np.flatnonzero(~alone)[0]])
+        if not np.isfinite(need[:, np.flatnonzero(~alone)[0]]).any():
+            raise ValueError(f"cluster {int(scenario.cluster_ids[c])} has no sink candidate")
         raise ValueError(
             f"cluster {int(scenario.cluster_ids[c])} cannot be served on {limit / 3600:.1f} Wh usable even "
             "from a launch site at its own sink (its climb and hover alone exceed the battery)"
@@ -94,7 +98,8 @@ def choose_launch_sites(
         key = np.packbits(covers[p]).tobytes()
         if key not in best or spent[p] < spent[best[key]]:
             best[key] = int(p)
-    reps = np.array(list(best.values()), dtype=np.int64)
+    distinct = list(best.values())
+    reps = np.array(distinct, dtype=np.int64)
     sets = covers[reps].astype(np.int64)
     size = sets.sum(axis=1)
     inside = sets @ sets.T == size[:, None]  # inside[p, q]: p's clusters are all q's
@@ -103,7 +108,7 @@ def choose_launch_sites(
     greedy = _greedy(covers, need, reps)
     chosen = greedy
     tried = 0
-    for size in range(1, len(greedy)):
+    for size in range(1, len(greedy) + 1):
         if tried + comb(len(reps), size) > exact_limit:
             break
         tried += comb(len(reps), size)
@@ -111,9 +116,35 @@ def choose_launch_sites(
             combo for combo in itertools.combinations(reps, size) if covers[list(combo)].any(axis=0).all()
         ]
         if found:
-            chosen = list(min(found, key=lambda combo: _cover_energy(need, covers, combo)))
+            chosen = list(found[0])
             break
+    chosen = _least_energy(need, covers, chosen, distinct, exact_limit)
     return pool[np.array(sorted(chosen), dtype=np.int64)].copy()
+
+
+def _least_energy(need: np.ndarray, covers: np.ndarray, chosen: list[int], distinct: list[int], limit: int):
+    """The cover of ``len(chosen)`` sites with the least ``_cover_energy``: every combination over the
+    distinct coverage sets while ``limit`` allows, then single-site swaps over every position."""
+    size = len(chosen)
+    value = _cover_energy(need, covers, chosen)
+    if comb(len(distinct), size) <= limit:
+        for combo in itertools.combinations(distinct, size):
+            if covers[list(combo)].any(axis=0).all():
+                v = _cover_energy(need, covers, combo)
+                if v < value - 1e-9 * max(1.0, value):
+                    chosen, value = list(combo), v
+    improved = True
+    while improved:
+        improved = False
+        for i in range(size):
+            for p in range(len(covers)):
+                trial = chosen[:i] + [p] + chosen[i + 1 :]
+                if p in chosen or not covers[trial].any(axis=0).all():
+                    continue
+                v = _cover_energy(need, covers, trial)
+                if v < value - 1e-9 * max(1.0, value):
+                    chosen, value, improved = trial, v, True
+    return chosen
 
 
 def _cover_energy(need: np.ndarray, covers: np.ndarray, sites) -> float:

@@ -10,7 +10,7 @@ descends at the base (2h, Model note 2) and hovers c_i / r_trans at each of its 
 
 With launch sites (``Scenario.sites``: the base station and the places the UAV is driven to) every sortie
 takes off from and lands at one site, the one that makes it shortest: an arc's cost is its least over the
-sites, so the split stays exact (Model note 24).
+sites, so the split stays exact (Model note 30).
 
 With M UAVs flying in parallel every UAV flies a contiguous stretch of the order (possibly none), split into
 its own sorties; a UAV's time is the sum of its sorties' flight and hover times (battery swaps take no time).

@@ -122,7 +122,7 @@ def test_non_finite_sites_and_unservable_clusters_write_nothing(tmp_path, capsys
     csv = stations(tmp_path, 40.0, 30.0, 0)
     out = tmp_path / "s.json"
     code, _, stderr = _import(capsys, str(csv), "--out", str(out), "--clusters", "4", "--launch-sites=nan,1")
-    assert code == 2 and len(stderr.strip().splitlines()) == 1 and "launch_sites" in stderr
+    assert code == 2 and len(stderr.strip().splitlines()) == 1 and "--launch-sites" in stderr
     assert not out.exists()
     # a battery whose climb and hover alone exceed it: no site can serve the clusters
     code, _, stderr = _import(

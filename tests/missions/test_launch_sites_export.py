@@ -280,7 +280,9 @@ def test_a_site_the_scenario_lacks_is_refused(sited, result, tmp_path, capsys, s
 def test_a_site_without_launch_sites_is_refused(sited, result, tmp_path):
     plain = dataclasses.replace(sited, launch_sites=None)
     doc = dict(_with_site(result, 1), scenario=plain.to_dict())
-    with pytest.raises(ExportError, match=r"sorties\[1\]\.site must be 0 \(the base\)"):
+    with pytest.raises(
+        ExportError, match=r"sorties\[1\]\.site must be 0 \(the base; its scenario has no launch sites\)"
+    ):
         sorties_from_result(doc, plain, UAV)
 
 
