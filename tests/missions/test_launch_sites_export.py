@@ -28,7 +28,11 @@ from core.model.scenario import Scenario
 from core.model.sorties import split_route
 from core.results import RouteResult
 from tests.missions.test_export import make_result, save_result
-from tests.missions.test_sorties_export import _plan_energy, mavsdk_mission  # noqa: F401 (a fixture)
+from tests.missions.test_sorties_export import (  # noqa: F401 (mavsdk_mission: a fixture)
+    _plan_energy,
+    check_mavsdk_items,
+    mavsdk_mission,
+)
 
 ORIGIN = (47.37, 8.54)
 UAV = UavParams(battery_wh=60.0)  # 172.8 kJ usable: about 9 km of flight
@@ -171,21 +175,8 @@ def test_mavsdk_reads_a_launch_site_plan(sited, result, tmp_path, mavsdk_mission
     routes = sorties_from_result(result, sited, UAV)
     assert [r.site for r in routes] == [0, 1]
     for p, route in zip(written, routes):
-        items = mavsdk_mission.import_qgroundcontrol_mission(str(p)).mission_items
-        assert len(items) == len(route.nodes) + 2
-        assert [it.seq for it in items] == list(range(len(items)))
-        assert [it.command for it in items] == [22] + [16] * len(route.nodes) + [20]
-        assert all(it.frame == 3 and it.autocontinue == 1 for it in items)
-        home_lat, home_lon = _latlon(sited, sited.sites[route.site])
-        # MAVSDK stores degrees x 1e7 as integers: 1e-7 degree resolution.
-        assert abs(items[0].x * 1e-7 - home_lat) <= 1e-7
-        assert abs(items[0].y * 1e-7 - home_lon) <= 1e-7
-        lat, lon = geo.to_latlon(route.sink_xy[:, 0], route.sink_xy[:, 1], sited.origin_latlon)
-        for it, a, b, hold in zip(items[1:-1], lat, lon, route.hold_s):
-            assert abs(it.x * 1e-7 - a) <= 1e-7 and abs(it.y * 1e-7 - b) <= 1e-7
-            assert it.z == pytest.approx(sited.flight_height_m)
-            assert it.param1 == pytest.approx(hold, rel=1e-6)
-        assert items[0].z == pytest.approx(sited.flight_height_m)
+        assert route.start_xy.tolist() == sited.sites[route.site].tolist()  # take-off at the sortie's site
+        check_mavsdk_items(mavsdk_mission.import_qgroundcontrol_mission(str(p)).mission_items, route, sited)
 
 
 # --------------------------------------------------------------------------------------------- GeoJSON, CSV

@@ -196,21 +196,28 @@ def test_every_plan_loads_in_mavsdk_with_matching_items(wide, tmp_path, mavsdk_m
     routes = sorties_from_result(result, scenario, uav)
     assert len(written) == len(routes) >= 3
     for p, route in zip(written, routes):
-        items = mavsdk_mission.import_qgroundcontrol_mission(str(p)).mission_items
-        assert len(items) == len(route.nodes) + 2
-        assert [it.seq for it in items] == list(range(len(items)))
-        assert [it.command for it in items] == [22] + [16] * len(route.nodes) + [20]
-        assert all(it.frame == 3 and it.autocontinue == 1 for it in items)
-        lat, lon = geo.to_latlon(route.sink_xy[:, 0], route.sink_xy[:, 1], scenario.origin_latlon)
-        home_lat, home_lon = geo.to_latlon(route.start_xy[0], route.start_xy[1], scenario.origin_latlon)
-        # MAVSDK stores degrees x 1e7 as integers: 1e-7 degree resolution.
-        assert abs(items[0].x * 1e-7 - float(home_lat)) <= 1e-7
-        assert abs(items[0].y * 1e-7 - float(home_lon)) <= 1e-7
-        for it, a, b, hold in zip(items[1:-1], lat, lon, route.hold_s):
-            assert abs(it.x * 1e-7 - a) <= 1e-7 and abs(it.y * 1e-7 - b) <= 1e-7
-            assert it.z == pytest.approx(scenario.flight_height_m)
-            assert it.param1 == pytest.approx(hold, rel=1e-6)
-        assert items[0].z == pytest.approx(scenario.flight_height_m)
+        check_mavsdk_items(
+            mavsdk_mission.import_qgroundcontrol_mission(str(p)).mission_items, route, scenario
+        )
+
+
+def check_mavsdk_items(items, route, scenario) -> None:
+    """The items MAVSDK's importer returned for one sortie's .plan match the route: count, order, commands,
+    frame, the take-off at the route's start, the sinks' coordinates (to 1e-7 degree), altitude and holds."""
+    assert len(items) == len(route.nodes) + 2
+    assert [it.seq for it in items] == list(range(len(items)))
+    assert [it.command for it in items] == [22] + [16] * len(route.nodes) + [20]
+    assert all(it.frame == 3 and it.autocontinue == 1 for it in items)
+    lat, lon = geo.to_latlon(route.sink_xy[:, 0], route.sink_xy[:, 1], scenario.origin_latlon)
+    home_lat, home_lon = geo.to_latlon(route.start_xy[0], route.start_xy[1], scenario.origin_latlon)
+    # MAVSDK stores degrees x 1e7 as integers: 1e-7 degree resolution.
+    assert abs(items[0].x * 1e-7 - float(home_lat)) <= 1e-7
+    assert abs(items[0].y * 1e-7 - float(home_lon)) <= 1e-7
+    for it, a, b, hold in zip(items[1:-1], lat, lon, route.hold_s):
+        assert abs(it.x * 1e-7 - a) <= 1e-7 and abs(it.y * 1e-7 - b) <= 1e-7
+        assert it.z == pytest.approx(scenario.flight_height_m)
+        assert it.param1 == pytest.approx(hold, rel=1e-6)
+    assert items[0].z == pytest.approx(scenario.flight_height_m)
 
 
 def test_single_sortie_plan_loads_in_mavsdk(tmp_path, mavsdk_mission):
