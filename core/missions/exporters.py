@@ -184,7 +184,8 @@ def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
     """Read and check a solver result: (the document, its Scenario, its UavParams).
 
     Raises ``ExportError`` in one line: unreadable, not JSON, missing keys, no scenario (an explicit-distance
-    instance has no coordinates to export), bad UAV parameters, heads or tour inconsistent with the scenario.
+    instance has no coordinates to export), bad UAV parameters, heads, tour or sorties (their tours, their
+    sites) inconsistent with the scenario.
     """
     p = Path(path)
     source = str(p)
@@ -213,7 +214,12 @@ def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
         scenario = Scenario.from_dict(result["scenario"], source=f"{source} scenario")
     except ScenarioError as e:
         raise ExportError(str(e)) from None
-    check_result(result, scenario, source)
+    heads, order = check_result(result, scenario, source)
+    if result.get("sorties") is not None:  # their tours and sites, against the scenario
+        try:
+            _sortie_bounds(result, scenario, typed.uav, heads, order)
+        except ExportError as e:
+            raise _fail(source, str(e).removeprefix("result: ")) from None
     return result, scenario, typed.uav
 
 

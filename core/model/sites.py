@@ -43,18 +43,16 @@ def site_needs(
     mask = np.ones(scenario.num_sensors, dtype=bool) if candidates is None else np.asarray(candidates, bool)
     if mask.shape != (scenario.num_sensors,):
         raise ValueError(f"candidates must be an (N,) mask with N = {scenario.num_sensors}")
-    d = np.linalg.norm(pts[:, None, :] - scenario.positions[None, :, :], axis=-1)
-    if scenario.distance == "euc_2d":
-        d = np.floor(d + 0.5)
     j_per_m = flight_power(uav) / uav.speed_mps
     hold_j = hover_power(uav) * scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
     need = np.full((len(pts), scenario.num_clusters), np.inf)
     for c, members in enumerate(scenario.members):
         nodes = np.asarray(members)[mask[members]]
-        if len(nodes):
-            need[:, c] = (
-                j_per_m * (2.0 * d[:, nodes].min(axis=1) + 2.0 * scenario.flight_height_m) + hold_j[c]
-            )
+        if len(nodes):  # one cluster at a time: P x N distances at once would not fit for large N
+            d = np.linalg.norm(pts[:, None, :] - scenario.positions[nodes][None, :, :], axis=-1)
+            if scenario.distance == "euc_2d":
+                d = np.floor(d + 0.5)
+            need[:, c] = j_per_m * (2.0 * d.min(axis=1) + 2.0 * scenario.flight_height_m) + hold_j[c]
     return need
 
 

@@ -8,6 +8,7 @@ import csv
 import dataclasses
 import io
 import json
+import re
 
 import numpy as np
 import pytest
@@ -262,6 +263,10 @@ def test_a_site_the_scenario_lacks_is_refused(sited, result, tmp_path, capsys, s
     ):
         write_export(tmp_path / "m.plan", "plan", _with_site(result, site), sited, UAV)
     path = save_result(tmp_path, _with_site(result, site))
+    with pytest.raises(
+        ExportError, match=rf"^{re.escape(str(path))}: sorties\[1\]\.site must be 0 .*got {site}$"
+    ):
+        load_result(path)
     assert main(["export", str(path), "--out", str(tmp_path / "m.geojson")]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "sorties[1].site" in err
