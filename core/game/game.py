@@ -567,7 +567,7 @@ class StackelbergGame:
         deadline = time.perf_counter() + ANTICIPATION_STEP_S
         while a["queue"]:
             order = improve_order(s.head_distances(a["queue"].pop(0)), self.order, s.has_base)
-            heads, order = self._sortie_reply(self._best_heads(order), order)
+            heads, order = self._sortie_reply(self._best_heads(order), order, cuts=False)
             length = s.tour_length(heads, order)
             if self.objective.lower_bound(heads, length) < best[0]:
                 cost = self.objective.cost(heads, order, length)
@@ -579,6 +579,9 @@ class StackelbergGame:
         if a["queue"]:
             return
         self._anticipation = None
+        if s.num_sites > 1:  # the phase's answer: its sortie loops cut in two where that helps, too
+            heads, order = self._sortie_reply(best[1], best[2])
+            best = (self.objective.cost(heads, order, s.tour_length(heads, order)), heads, order)
         self._consider(best[1], best[2], s.tour_length(best[1], best[2]))
         self._end_chp_phase()
 
@@ -637,12 +640,16 @@ class StackelbergGame:
             self.scenario, order, candidates=o.mask if o.restricted else None, node_cost=o.node_cost_m
         )
 
-    def _sortie_reply(self, heads: np.ndarray, order: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _sortie_reply(
+        self, heads: np.ndarray, order: np.ndarray, cuts: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
         """With launch sites, the route polished sortie by sortie (``core.game.sortie_search``): the sinks
-        that make the base's tour shortest need not suit the sites that fly them. Else the route as given."""
+        that make the base's tour shortest need not suit the sites that fly them. Else the route as given.
+        ``cuts=False``: without cutting sortie loops in two (the look-ahead's many candidates; the phase's
+        answer gets them)."""
         if self.scenario.num_sites <= 1:
             return heads, order
-        heads, order, _ = polish_sorties(self.objective, heads, order)
+        heads, order, _ = polish_sorties(self.objective, heads, order, cuts=cuts)
         return heads, order
 
     def _polish(self, orders: list[np.ndarray]) -> None:

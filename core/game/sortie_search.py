@@ -7,13 +7,29 @@ own site, so the sinks that make the base's tour shortest can be far from the si
 split, every sortie in turn gets, from each site, its order by 2-opt and Or-opt and its exact best sinks (a
 shortest path through its clusters' candidate layers from the site and back, with the sensor term); the
 cheapest is kept; the route is split again and the pass repeats while the cost falls.
+
+The split only cuts the visiting order where it stands, and an order made for the base's tour can hide a
+better plan: clusters near the base at both ends of the tour and the rest best flown from a launch site, say.
+So the descent also tries to *cut a sortie's loop in two*: every stretch of the sortie becomes a sortie of
+its own and the rest another (its two pieces joined where the stretch was, or by the loop's ends), each
+priced from its own best site with the current sinks, all stretches at once with cumulative sums. The most
+promising cuts (``CUT_CANDIDATES`` per sortie, both parts within the battery) are put one after the other
+in the order and descended as above, and the first that lowers the route's cost is kept. Sorties are
+independent, so a sortie's stretch may also move next to another's (*joins*), where the split can fly the
+two as one: the split prices every such move, and the cheapest few below the route's cost are descended.
 """
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from core.game.localsearch import EPS, improve_order
+from core.model.energy import flight_power, hover_power
+
+CUT_CANDIDATES = 3
+"""Cuts of a sortie's loop descended per sortie and pass (the most promising by their estimated gain)."""
 
 
 def sortie_sinks(
@@ -52,6 +68,14 @@ def sortie_sinks(
     return sinks, float(total.min())
 
 
+def _reorder(scenario, site: int, seg: np.ndarray, sinks: np.ndarray, by_cluster: bool = True):
+    """(seg, sinks) of a sortie reordered by 2-opt and Or-opt from ``site`` with its sinks fixed; ``sinks``
+    is indexed by cluster (``by_cluster``) or holds the sortie's sinks in ``seg``'s order."""
+    nodes = sinks[seg] if by_cluster else sinks
+    sub = improve_order(_sortie_distances(scenario, site, nodes), np.arange(len(seg)), True)
+    return seg[sub], nodes[sub]
+
+
 def _sortie_distances(scenario, site: int, nodes: np.ndarray) -> np.ndarray:
     """(k+1, k+1) distances between a sortie's sinks, index k its site (``improve_order``'s layout)."""
     k = len(nodes)
@@ -62,9 +86,11 @@ def _sortie_distances(scenario, site: int, nodes: np.ndarray) -> np.ndarray:
 
 
 def polish_sorties(
-    objective, heads: np.ndarray, order: np.ndarray, max_passes: int = 20
+    objective, heads: np.ndarray, order: np.ndarray, max_passes: int = 20, cuts: bool = True
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Descend on ``objective``'s cost of the route over its sorties (module docstring).
+    """Descend on ``objective``'s cost of the route over its sorties, cutting sortie loops in two where that
+    helps (module docstring; ``cuts=False``: the descent alone, and each sortie tried from its own site and
+    the one its exact sinks prefer, not reordered from every site: the quick reply for many candidates).
 
     Returns (heads, order, cost), never costlier than the route given. A scenario without a base station has
     no sorties: the route comes back as it is.
@@ -72,25 +98,116 @@ def polish_sorties(
     s = objective.scenario
     heads = np.asarray(heads, dtype=np.int64).copy()
     order = np.asarray(order, dtype=np.int64).copy()
-    cost = objective.cost(heads, order, s.tour_length(heads, order))
     if not s.has_base:
-        return heads, order, cost
+        return heads, order, objective.cost(heads, order, s.tour_length(heads, order))
+    heads, order, cost = _descend(objective, heads, order, max_passes, every_site=cuts)
+    for _ in range(len(order) if cuts else 0):  # each kept cut adds a sortie
+        for candidate in _cuts(objective, heads, order) + _joins(objective, heads, order, cost):
+            h, o, c = _descend(objective, heads, candidate, max_passes)
+            if c < cost - EPS * max(1.0, abs(cost)):
+                heads, order, cost = h, o, c
+                break
+        else:
+            break
+    return heads, order, cost
+
+
+def _joins(objective, heads: np.ndarray, order: np.ndarray, cost: float) -> list[np.ndarray]:
+    """Orders in which one sortie's stretch is moved next to another's (either side), so that the split can
+    fly the two as one: sorties are independent, so their order in the visiting order is free. The ones the
+    split prices below ``cost`` come first, at most ``CUT_CANDIDATES``."""
+    s = objective.scenario
+    segments = [order[x.start : x.stop] for x in objective.plan(heads, order).sorties]
+    found = []
+    for a, b in itertools.permutations(range(len(segments)), 2):
+        rest = [seg for k, seg in enumerate(segments) if k != b]
+        at = a if a < b else a - 1
+        new = np.concatenate(rest[: at + 1] + [segments[b]] + rest[at + 1 :])
+        value = objective.cost(heads, new, s.tour_length(heads, new))
+        if value < cost - EPS * max(1.0, abs(cost)):
+            found.append((value, new))
+    found.sort(key=lambda f: f[0])
+    return [new for _, new in found[:CUT_CANDIDATES]]
+
+
+def _cuts(objective, heads: np.ndarray, order: np.ndarray) -> list[np.ndarray]:
+    """Orders in which one sortie's loop is cut into two arcs, flown one after the other (module docstring),
+    the most promising first: at most ``CUT_CANDIDATES`` per sortie, each estimated to save energy."""
+    s, uav = objective.scenario, objective.uav
+    d, site_d = s.distance_matrix, s.site_distances
+    j_per_m = flight_power(uav) / uav.speed_mps
+    hold_j = hover_power(uav) * s.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
+    climb = 2.0 * s.flight_height_m
+    out = []
+    for sortie in objective.plan(heads, order).sorties:
+        seg = order[sortie.start : sortie.stop]
+        m = len(seg)
+        if m < 2:
+            continue
+        nodes = heads[seg]
+        path = np.concatenate([[0.0], np.cumsum(d[nodes[:-1], nodes[1:]])])  # n_0 -> n_k
+        held = np.concatenate([[0.0], np.cumsum(hold_j[seg])])
+        i, j = np.triu_indices(m + 1, k=1)  # arc A = positions i..j-1; arc B = the others
+        keep = ~((i == 0) & (j == m))
+        i, j = i[keep], j[keep]
+        inner_a = path[j - 1] - path[i]
+        ends_a = (site_d[:, nodes[i]] + site_d[:, nodes[j - 1]]).min(axis=0)
+        hold_a = held[j] - held[i]
+        e_a = j_per_m * (ends_a + inner_a + climb) + hold_a
+        # Arc B's two pieces, positions 0..i-1 and j..m-1 (one may be empty), joined either way round.
+        first, last = np.maximum(i - 1, 0), np.minimum(j, m - 1)
+        head_len = np.where(i > 0, path[first], 0.0)  # n_0 -> n_{i-1}
+        tail_len = np.where(j < m, path[m - 1] - path[last], 0.0)  # n_j -> n_{m-1}
+        both = (i > 0) & (j < m)
+        variants = (  # (inner length, first node, last node, positions in flying order)
+            # "extract": n_0 .. n_{i-1}, bridge to n_j .. n_{m-1} (the loop without arc A)
+            (head_len + tail_len + np.where(both, d[nodes[first], nodes[last]], 0.0),
+             np.where(i > 0, nodes[0], nodes[last]), np.where(j < m, nodes[m - 1], nodes[first]),
+             lambda a, b: np.concatenate([np.arange(0, a), np.arange(b, m)])),
+            # "wrap": n_j .. n_{m-1}, then n_0 .. n_{i-1} (closing the loop's ends instead)
+            (head_len + tail_len + np.where(both, d[nodes[m - 1], nodes[0]], 0.0),
+             np.where(j < m, nodes[last], nodes[0]), np.where(i > 0, nodes[first], nodes[m - 1]),
+             lambda a, b: np.concatenate([np.arange(b, m), np.arange(0, a)])),
+        )  # fmt: skip
+        found = []
+        for inner_b, start_b, end_b, positions in variants:
+            ends_b = (site_d[:, start_b] + site_d[:, end_b]).min(axis=0)
+            e_b = j_per_m * (ends_b + inner_b + climb) + (held[m] - hold_a)
+            gain = sortie.energy_j - (e_a + e_b)
+            ok = (gain > 0) & (e_a <= uav.usable_energy_j) & (e_b <= uav.usable_energy_j)
+            found += [(float(gain[c]), int(i[c]), int(j[c]), positions) for c in np.flatnonzero(ok)]
+        found.sort(key=lambda f: -f[0])
+        for _, a, b, positions in found[:CUT_CANDIDATES]:
+            new = order.copy()
+            new[sortie.start : sortie.stop] = seg[np.concatenate([np.arange(a, b), positions(a, b)])]
+            out.append(new)
+    return out
+
+
+def _descend(
+    objective, heads: np.ndarray, order: np.ndarray, max_passes: int, every_site: bool = True
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """The per-sortie descent (module docstring) from a route with a base station; ``every_site=False``:
+    each sortie is reordered from its own site only."""
+    s = objective.scenario
+    heads, order = heads.copy(), order.copy()
+    cost = objective.cost(heads, order, s.tour_length(heads, order))
     mask = objective.mask if objective.restricted else None
     node_cost = None if objective.node_cost_m is None else objective.node_cost_m[: s.num_sensors]
     for _ in range(max_passes):
         new_heads, new_order = heads.copy(), order.copy()
         for sortie in objective.plan(heads, order).sorties:
             given = order[sortie.start : sortie.stop]
-            best = (np.inf, given, heads[given])
+            # From every site: the order for the sinks (or the order from its own site), the exact sinks for
+            # that order; then the best site's order and sinks once more.
+            own, _ = _reorder(s, sortie.site, given, heads)
+            tries = []
             for site in range(s.num_sites):
-                seg, sinks = given, heads[given]
-                for _ in range(2):  # the order for the sinks, then the sinks for that order
-                    sub = improve_order(_sortie_distances(s, site, sinks), np.arange(len(seg)), True)
-                    seg = seg[sub]
-                    sinks, value = sortie_sinks(s, site, seg, mask, node_cost)
-                if value < best[0] - EPS:
-                    best = (value, seg, sinks)
-            _, seg, sinks = best
+                seg = _reorder(s, site, given, heads)[0] if every_site and site != sortie.site else own
+                tries.append((site, seg, *sortie_sinks(s, site, seg, mask, node_cost)))
+            site, seg, sinks, _ = min(tries, key=lambda t: t[3])
+            seg, sinks = _reorder(s, site, seg, sinks, by_cluster=False)
+            sinks, _ = sortie_sinks(s, site, seg, mask, node_cost)
             new_order[sortie.start : sortie.stop] = seg
             new_heads[seg] = sinks
         new_cost = objective.cost(new_heads, new_order, s.tour_length(new_heads, new_order))

@@ -286,3 +286,36 @@ def test_game_reaches_the_brute_force_optimum_from_the_sites(seed, optimum):
 def _order(s: Scenario, result: RouteResult) -> np.ndarray:
     """The result's visiting order as cluster indices."""
     return np.array([list(s.cluster_ids).index(c) for c in result.order])
+
+
+def test_moving_and_cutting_sorties_finds_what_the_split_of_the_order_cannot():
+    """The base's loop A C D E B: A and B near the base, C, D, E near the launch site. Any split of that
+    order flies A and B apart (or everything from one site); the best plan flies A, B from the base and
+    C, D, E from the site, which only moving a sortie next to another (or cutting a loop) reaches. One sensor per cluster: the sinks are fixed,
+    so every order can be priced by its exact split (the brute-force optimum)."""
+    positions = np.array(
+        [[500.0, 300.0], [10_300.0, 400.0], [10_600.0, 0.0], [10_300.0, -400.0], [500.0, -300.0]]
+    )
+    s = Scenario(
+        positions=positions,
+        cluster=np.arange(5),
+        node_ids=np.arange(5),
+        cluster_ids=np.arange(5),
+        base_station=np.array([0.0, 0.0]),
+        flight_height_m=100.0,
+        launch_sites=np.array([[10_000.0, 0.0]]),
+    )
+    uav = UavParams(battery_wh=1000.0)  # the battery never binds: every plan is one of energy alone
+    objective = RouteObjective(s, uav, GameParams())
+    heads = np.arange(5)
+    best = min(split_route(s, heads, np.array(o), uav).energy_j for o in itertools.permutations(range(5)))
+    loop = np.array([0, 1, 2, 3, 4])
+    _, _, descended = polish_sorties(objective, heads, loop, cuts=False)
+    h, o, cut = polish_sorties(objective, heads, loop)
+    assert descended > best * 1.01  # the descent alone keeps A and B apart
+    assert cut == pytest.approx(best, rel=1e-9)
+    plan = objective.plan(h, o)
+    assert sorted((x.site, sorted(o[x.start : x.stop].tolist())) for x in plan.sorties) == [
+        (0, [0, 4]),
+        (1, [1, 2, 3]),
+    ]
