@@ -1,6 +1,6 @@
 """Flyable missions: battery sorties, the multi-sortie reference, exported plans, radio range, geography.
 
-    python bench/bench_missions.py [--part all|paper|wide|radio|geo] [--time-limit S]
+    python bench/bench_missions.py [--part all|paper|wide|sites|radio|geo] [--time-limit S]
                                    [--battery-wh WH] [--areas WxD ...] [--launch-sites]
 
 Prints Markdown tables (the README's "Missions and batteries" section):
@@ -14,6 +14,8 @@ Prints Markdown tables (the README's "Missions and batteries" section):
   cluster (``core.model.sites.choose_launch_sites``, what ``import --launch-sites auto`` does), and both
   the game and PyVRP (one depot per site) fly from them.
   Every exported .plan is re-read and its energy recomputed from its own coordinates and hold times.
+* sites: at paper scale (seeds 0-2) with two launch sites besides the base, the game against PyVRP's
+  multi-depot reference (and the reference's energy from the base alone).
 * radio: at paper scale (seeds 0-2), the range each cluster's best-placed node and its central node need
   to reach every member; the sensors' round energy and the network lifetime for the reference's sinks and
   for the central nodes, without and with a 500 m range.
@@ -197,6 +199,42 @@ def part_wide(
     print(table(["deployment", "plans", "largest plan Wh", "usable Wh", "all within"], plan_rows))
 
 
+def part_sites(time_limit: float) -> None:
+    """Paper scale (seeds 0-2), default battery, with two launch sites beside the base: the sensors nearest
+    the middle of the area and the middle of its right edge (the base is at the middle of the left edge)."""
+    uav = UavParams()
+    rows = []
+    for seed in range(3):
+        s = paper_scenario(seed)
+        width, depth = s.positions.max(axis=0)
+        spots = np.array([[width / 2, depth / 2], [width, depth / 2]])
+        near = [int(np.argmin(np.linalg.norm(s.positions - p, axis=1))) for p in spots]
+        s = dataclasses.replace(s, launch_sites=s.positions[near])
+        t = time.perf_counter()
+        ref = solve_sortie_reference(s, uav, time_limit_s=time_limit, seed=0)
+        ref_s = time.perf_counter() - t
+        one = solve(paper_scenario(seed), "reference", seed, time_limit_s=time_limit)
+        t = time.perf_counter()
+        game = solve(s, "gf-dueling", 0, uav=uav, game=GameParams())
+        game_s = time.perf_counter() - t
+        rows.append(
+            [
+                seed,
+                f"{one.energy_j:,.0f}",
+                f"{game.energy_j:,.0f}",
+                len(game.sorties),
+                f"{ref.plan.energy_j:,.0f}",
+                len(ref.plan.sorties),
+                f"{(game.energy_j / ref.plan.energy_j - 1) * 100:.2f}",
+                f"{game_s:.0f} / {ref_s:.0f}",
+            ]
+        )
+    print("\nPaper scale, default battery, two launch sites (middle, right edge); G-F Dueling vs PyVRP "
+          f"multi-depot ({time_limit:g} s):\n")  # fmt: skip
+    header = ["seed", "reference from the base alone J", "G-F Dueling J", "sorties", "PyVRP multi-depot J"]
+    print(table(header + ["sorties", "gap %", "wall s (game / PyVRP)"], rows))
+
+
 def part_radio(time_limit: float) -> None:
     uav, radio = UavParams(), RadioParams()
     rows, ledger = [], []
@@ -307,7 +345,7 @@ def part_geo() -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--part", choices=("all", "paper", "wide", "radio", "geo"), default="all")
+    ap.add_argument("--part", choices=("all", "paper", "wide", "sites", "radio", "geo"), default="all")
     ap.add_argument("--time-limit", type=float, default=10.0, help="PyVRP search time per reference (s)")
     ap.add_argument(
         "--battery-wh", type=float, default=150.0, help="battery of the wide part (Wh; default 150)"
@@ -333,6 +371,8 @@ def main() -> None:
         part_radio(args.time_limit)
     if args.part in ("all", "paper"):
         part_paper(args.time_limit)
+    if args.part in ("all", "sites"):
+        part_sites(args.time_limit)
     if args.part in ("all", "wide"):
         if not args.battery_wh > 0:
             ap.error(f"--battery-wh must be positive, got {args.battery_wh:g}")

@@ -567,7 +567,12 @@ class StackelbergGame:
         deadline = time.perf_counter() + ANTICIPATION_STEP_S
         while a["queue"]:
             order = improve_order(s.head_distances(a["queue"].pop(0)), self.order, s.has_base)
-            heads, order = self._sortie_reply(self._best_heads(order), order, cuts=False)
+            heads = self._best_heads(order)
+            if s.num_sites > 1:  # the shortest tour from the base is also polished with cuts at the end
+                length = s.tour_length(heads, order)
+                if length < a.get("tour", (np.inf,))[0]:
+                    a["tour"] = (length, heads, order)
+                heads, order = self._sortie_reply(heads, order, cuts=False)
             length = s.tour_length(heads, order)
             if self.objective.lower_bound(heads, length) < best[0]:
                 cost = self.objective.cost(heads, order, length)
@@ -579,9 +584,13 @@ class StackelbergGame:
         if a["queue"]:
             return
         self._anticipation = None
-        if s.num_sites > 1:  # the phase's answer: its sortie loops cut in two where that helps, too
-            heads, order = self._sortie_reply(best[1], best[2])
-            best = (self.objective.cost(heads, order, s.tour_length(heads, order)), heads, order)
+        if s.num_sites > 1:  # the phase's answer, and the shortest tour: sorties cut and moved, too
+            starts = [(best[1], best[2])] + ([a["tour"][1:]] if "tour" in a else [])
+            for heads, order in starts:
+                heads, order = self._sortie_reply(heads, order)
+                cost = self.objective.cost(heads, order, s.tour_length(heads, order))
+                if cost <= best[0]:  # polishing never costs more
+                    best = (cost, heads, order)
         self._consider(best[1], best[2], s.tour_length(best[1], best[2]))
         self._end_chp_phase()
 

@@ -12,9 +12,11 @@ The split only cuts the visiting order where it stands, and an order made for th
 better plan: clusters near the base at both ends of the tour and the rest best flown from a launch site, say.
 So the descent also tries to *cut a sortie's loop in two*: every stretch of the sortie becomes a sortie of
 its own and the rest another (its two pieces joined where the stretch was, or by the loop's ends), each
-priced from its own best site with the current sinks, all stretches at once with cumulative sums. The most
-promising cuts (``CUT_CANDIDATES`` per sortie, both parts within the battery) are put one after the other
-in the order and descended as above, and the first that lowers the route's cost is kept. Sorties are
+priced from its own best site with the current sinks, all stretches at once with cumulative sums (and each
+part as a cycle entered at its best edge). The most promising cuts (``CUT_CANDIDATES`` per sortie, both
+parts within the battery, up to ``CUT_SLACK`` worse than the sortie: the parts' own sinks may pay for it)
+give each part its own order and exact sinks from its best site, are put one after the other in the order
+and descended as above, and the first that lowers the route's cost is kept. Sorties are
 independent, so a sortie's stretch may also move next to another's (*joins*), where the split can fly the
 two as one: the split prices every such move, and the cheapest few below the route's cost are descended.
 """
@@ -30,6 +32,9 @@ from core.model.energy import flight_power, hover_power
 
 CUT_CANDIDATES = 3
 """Cuts of a sortie's loop descended per sortie and pass (the most promising by their estimated gain)."""
+CUT_SLACK = 0.05
+"""A cut priced with the current sinks may cost up to this share of the sortie's energy more and still be
+descended (its parts' own sinks may pay for it)."""
 
 
 def sortie_sinks(
@@ -101,9 +106,10 @@ def polish_sorties(
     if not s.has_base:
         return heads, order, objective.cost(heads, order, s.tour_length(heads, order))
     heads, order, cost = _descend(objective, heads, order, max_passes, every_site=cuts)
-    for _ in range(len(order) if cuts else 0):  # each kept cut adds a sortie
-        for candidate in _cuts(objective, heads, order) + _joins(objective, heads, order, cost):
-            h, o, c = _descend(objective, heads, candidate, max_passes)
+    for _ in range(2 * len(order) if cuts else 0):  # each kept move lowers the cost
+        joins = [(heads, o) for o in _joins(objective, heads, order, cost)]
+        for h, o in _cuts(objective, heads, order) + joins:
+            h, o, c = _descend(objective, h, o, max_passes)
             if c < cost - EPS * max(1.0, abs(cost)):
                 heads, order, cost = h, o, c
                 break
@@ -130,14 +136,17 @@ def _joins(objective, heads: np.ndarray, order: np.ndarray, cost: float) -> list
     return [new for _, new in found[:CUT_CANDIDATES]]
 
 
-def _cuts(objective, heads: np.ndarray, order: np.ndarray) -> list[np.ndarray]:
-    """Orders in which one sortie's loop is cut into two arcs, flown one after the other (module docstring),
-    the most promising first: at most ``CUT_CANDIDATES`` per sortie, each estimated to save energy."""
+def _cuts(objective, heads: np.ndarray, order: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Routes (heads, order) in which one sortie's loop is cut into two parts flown one after the other,
+    each with its own order and exact sinks from its best site (module docstring): at most
+    ``CUT_CANDIDATES`` per sortie, the most promising by their estimate with the current sinks."""
     s, uav = objective.scenario, objective.uav
     d, site_d = s.distance_matrix, s.site_distances
     j_per_m = flight_power(uav) / uav.speed_mps
     hold_j = hover_power(uav) * s.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
     climb = 2.0 * s.flight_height_m
+    mask = objective.mask if objective.restricted else None
+    node_cost = None if objective.node_cost_m is None else objective.node_cost_m[: s.num_sensors]
     out = []
     for sortie in objective.plan(heads, order).sorties:
         seg = order[sortie.start : sortie.stop]
@@ -176,12 +185,51 @@ def _cuts(objective, heads: np.ndarray, order: np.ndarray) -> list[np.ndarray]:
             gain = sortie.energy_j - (e_a + e_b)
             ok = (gain > 0) & (e_a <= uav.usable_energy_j) & (e_b <= uav.usable_energy_j)
             found += [(float(gain[c]), int(i[c]), int(j[c]), positions) for c in np.flatnonzero(ok)]
+        # Each part as a cycle, entered and left at its best edge from its best site (the descent then
+        # finds that rotation): what the two fixed-order variants miss when a part wants another way round.
+        extract = variants[0][3]
+        for c in range(len(i)):
+            a, b = int(i[c]), int(j[c])
+            parts = (nodes[a:b], nodes[extract(a, b)])
+            lengths = [_cycle_from_best_site(s, part) for part in parts]
+            energies = [j_per_m * (ln + climb) for ln in lengths]
+            energies[0] += hold_a[c]
+            energies[1] += held[m] - hold_a[c]
+            gain = sortie.energy_j - sum(energies)
+            # with the current sinks a cut may look a little worse and still pay once each part has its
+            # own sinks: the descent decides
+            if gain > -CUT_SLACK * sortie.energy_j and max(energies) <= uav.usable_energy_j:
+                found.append((float(gain), a, b, extract))
         found.sort(key=lambda f: -f[0])
         for _, a, b, positions in found[:CUT_CANDIDATES]:
+            # Each part flown as a sortie of its own: its order and exact sinks from its best site (with the
+            # sinks it had, the split would often fly the two as one again).
+            new_heads, pieces = heads.copy(), []
+            for part in (seg[a:b], seg[positions(a, b)]):
+                best = None
+                for site in range(s.num_sites):
+                    p, _ = _reorder(s, site, part, heads)
+                    sinks, value = sortie_sinks(s, site, p, mask, node_cost)
+                    if best is None or value < best[0]:
+                        best = (value, p, sinks)
+                _, part, sinks = best
+                new_heads[part] = sinks
+                pieces.append(part)
             new = order.copy()
-            new[sortie.start : sortie.stop] = seg[np.concatenate([np.arange(a, b), positions(a, b)])]
-            out.append(new)
+            new[sortie.start : sortie.stop] = np.concatenate(pieces)
+            out.append((new_heads, new))
     return out
+
+
+def _cycle_from_best_site(scenario, nodes: np.ndarray) -> float:
+    """The length of the cycle through ``nodes`` (in this order) flown from the best site, entered and left
+    at its best edge: the cycle's length plus the least detour site -> u, v -> site instead of edge u -> v."""
+    d, site_d = scenario.distance_matrix, scenario.site_distances
+    if len(nodes) == 1:
+        return float(2.0 * site_d[:, nodes[0]].min())
+    u, v = nodes, np.roll(nodes, -1)
+    cycle = float(d[u, v].sum())
+    return cycle + float((site_d[:, u] + site_d[:, v] - d[u, v][None, :]).min())
 
 
 def _descend(

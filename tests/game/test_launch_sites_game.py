@@ -291,8 +291,9 @@ def _order(s: Scenario, result: RouteResult) -> np.ndarray:
 def test_moving_and_cutting_sorties_finds_what_the_split_of_the_order_cannot():
     """The base's loop A C D E B: A and B near the base, C, D, E near the launch site. Any split of that
     order flies A and B apart (or everything from one site); the best plan flies A, B from the base and
-    C, D, E from the site, which only moving a sortie next to another (or cutting a loop) reaches. One sensor per cluster: the sinks are fixed,
-    so every order can be priced by its exact split (the brute-force optimum)."""
+    C, D, E from the site, which only moving a sortie next to another (or cutting a loop) reaches. One
+    sensor per cluster: the sinks are fixed, so every order can be priced by its exact split (the
+    brute-force optimum)."""
     positions = np.array(
         [[500.0, 300.0], [10_300.0, 400.0], [10_600.0, 0.0], [10_300.0, -400.0], [500.0, -300.0]]
     )
@@ -319,3 +320,31 @@ def test_moving_and_cutting_sorties_finds_what_the_split_of_the_order_cannot():
         (0, [0, 4]),
         (1, [1, 2, 3]),
     ]
+
+
+def test_at_paper_scale_the_polish_reaches_pyvrps_multi_depot_plan():
+    """Paper seed 0 with launch sites at the sensors nearest the middle of the area and of its right edge:
+    PyVRP flies 4 clusters from the base, 4 from the middle and 12 from the right. From PyVRP's single tour
+    the descent alone flies 16 clusters from the middle (3.9 % more); cutting that loop in two, each part
+    with its own sinks, comes within 1 %."""
+    import dataclasses
+
+    from core.game.reference import solve_reference
+    from core.model.scenario import paper_scenario
+
+    s = paper_scenario(0)
+    width, depth = s.positions.max(axis=0)
+    near = [
+        int(np.argmin(np.linalg.norm(s.positions - p, axis=1)))
+        for p in ([width / 2, depth / 2], [width, depth / 2])
+    ]
+    s = dataclasses.replace(s, launch_sites=s.positions[near])
+    uav = UavParams()
+    objective = RouteObjective(s, uav, GameParams())
+    tour = solve_reference(s, time_limit_s=1.0)
+    _, _, descended = polish_sorties(objective, tour.heads, tour.order, cuts=False)
+    h, o, cost = polish_sorties(objective, tour.heads, tour.order)
+    pyvrp = solve_sortie_reference(s, uav, time_limit_s=2.0).plan.energy_j
+    assert cost <= descended and cost <= pyvrp * 1.01
+    assert descended > pyvrp * 1.02  # the moves are what closes it
+    assert len(objective.plan(h, o).sorties) == 3
