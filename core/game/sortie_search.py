@@ -93,9 +93,10 @@ def _sortie_distances(scenario, site: int, nodes: np.ndarray) -> np.ndarray:
 def polish_sorties(
     objective, heads: np.ndarray, order: np.ndarray, max_passes: int = 20, cuts: bool = True
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """Descend on ``objective``'s cost of the route over its sorties, cutting sortie loops in two where that
-    helps (module docstring; ``cuts=False``: the descent alone, and each sortie tried from its own site and
-    the one its exact sinks prefer, not reordered from every site: the quick reply for many candidates).
+    """Descend on ``objective``'s cost of the route over its sorties, cutting sortie loops in two and moving
+    sorties next to each other where that helps (module docstring; ``cuts=False``: the descent alone, and
+    each sortie tried from its own site and the one its exact sinks prefer, not reordered from every site:
+    the quick reply for many candidates).
 
     Returns (heads, order, cost), never costlier than the route given. A scenario without a base station has
     no sorties: the route comes back as it is.
@@ -201,7 +202,13 @@ def _cuts(objective, heads: np.ndarray, order: np.ndarray) -> list[tuple[np.ndar
             if gain > -CUT_SLACK * sortie.energy_j and max(energies) <= uav.usable_energy_j:
                 found.append((float(gain), a, b, extract))
         found.sort(key=lambda f: -f[0])
-        for _, a, b, positions in found[:CUT_CANDIDATES]:
+        tried = set()
+        for _, a, b, positions in found:
+            if (a, b) in tried:  # the same parts, whichever estimate found them
+                continue
+            tried.add((a, b))
+            if len(tried) > CUT_CANDIDATES:
+                break
             # Each part flown as a sortie of its own: its order and exact sinks from its best site (with the
             # sinks it had, the split would often fly the two as one again).
             new_heads, pieces = heads.copy(), []
