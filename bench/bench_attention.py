@@ -9,7 +9,8 @@
 Report sets (never used to choose a setting): paper seeds 0-4 (the paper's generator), the shared GTSPLIB
 instances of 76-200 nodes (gap to the proven optimum), and WSN-like instances of 20-50 clusters from
 ``bench_core.wsn_instance`` (seeds 0-1, its own generator, gap to the reference). The pretraining's validation
-set (``core.agents.pretrain``, seed 20261215, K in 10-100, sinks fixed) is the one the weights were chosen on.
+set (``core.training.pretrain``, seed 20261215, K in 10-100, sinks fixed) is the one the weights were
+chosen on.
 
 The games play the paper's one-flight objective (eq 1, ``battery_sorties=False``) because the references are
 single tours: from about 16 km on a route needs more than one battery of the default UAV, and the game would
@@ -34,9 +35,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_core import INSTANCES, row, wsn_instance  # noqa: E402
 
 from core.algorithms import algorithm  # noqa: E402
-from core.game.reference import solve_reference  # noqa: E402
 from core.model.gtsplib import KNOWN_OPTIMA, read_gtsp  # noqa: E402
 from core.model.scenario import paper_scenario  # noqa: E402
+from core.routing.reference import solve_reference  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
 
 GF_ATTENTION = algorithm("gf-attention")

@@ -23,10 +23,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.game.reference import solve_reference  # noqa: E402
 from core.model.gtsplib import KNOWN_OPTIMA, read_gtsp  # noqa: E402
 from core.model.params import GameParams  # noqa: E402
 from core.model.scenario import Scenario, paper_scenario  # noqa: E402
+from core.routing.reference import solve_reference  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
 
 INSTANCES = Path(__file__).resolve().parents[2] / "shared" / "instances"

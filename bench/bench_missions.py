@@ -36,7 +36,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.game.sortie_reference import solve_sortie_reference  # noqa: E402
 from core.missions import geo  # noqa: E402
 from core.missions.exporters import sorties_from_result, write_export  # noqa: E402
 from core.missions.importers import import_sensors  # noqa: E402
@@ -46,6 +45,7 @@ from core.model.radio import RadioParams, lifetime_rounds, reach, round_energy, 
 from core.model.scenario import paper_scenario  # noqa: E402
 from core.model.sites import choose_launch_sites  # noqa: E402
 from core.model.sorties import split_route  # noqa: E402
+from core.routing.sortie_reference import solve_sortie_reference  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
 
 ORIGIN = (47.37, 8.54)  # around Zurich; any mid-latitude origin will do

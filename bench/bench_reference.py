@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from core.game.reference import solve_reference
 from core.model.gtsplib import KNOWN_OPTIMA, read_gtsp
+from core.routing.reference import solve_reference
 
 DEFAULT_INSTANCES = Path(__file__).resolve().parents[2] / "shared" / "instances"
 MIN_NODES, MAX_NODES = 76, 200

@@ -3,7 +3,7 @@
 Four deep-RL algorithms (section 5.1 of the paper): the game framework with DQN or Dueling learners
 ("gf-dqn", "gf-dueling": the CHP chooses the sinks and the NOP the order) and their baselines ("dqn",
 "dueling": the NOP alone, the sinks fixed to the central nodes); and "reference", PyVRP's near-optimal route
-for the same problem (``core.game.reference``). Beyond the paper: "gf-attention", the game with the
+for the same problem (``core.routing.reference``). Beyond the paper: "gf-attention", the game with the
 attention NOP (``core.agents.attention_nop``: a policy pretrained across WSN instances, fine-tuned in each
 NOP phase) and the same Dueling CHP, and "attention", that policy with no training at all (zero-shot).
 """

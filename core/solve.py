@@ -97,7 +97,7 @@ def solve(
 
     if spec.kind == "zero-shot":
         from core.agents.attention_nop import zero_shot
-        from core.game.objective import RouteObjective
+        from core.routing.objective import RouteObjective
 
         mask = RouteObjective(scenario, uav, game).mask
         heads, order, length, _ = zero_shot(scenario, candidates=mask)
@@ -138,19 +138,19 @@ def reference_route(
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """The classical reference's route (heads, order, tour length) for the game's objective.
 
-    PyVRP's single tour (``core.game.reference``) among the radio-range candidates, with the sensor term
+    PyVRP's single tour (``core.routing.reference``) among the radio-range candidates, with the sensor term
     (``--sensor-weight``) folded into its edges; then, for ``--objective makespan`` with M > 1 UAVs, the
-    bisection on the routes' duration limit (``core.game.makespan_reference``), otherwise, when the tour
+    bisection on the routes' duration limit (``core.routing.makespan_reference``), otherwise, when the tour
     needs more than one battery or the scenario has launch sites, PyVRP with the usable battery as every
-    route's duration limit and a depot per site (``core.game.sortie_reference``), each searching
+    route's duration limit and a depot per site (``core.routing.sortie_reference``), each searching
     ``time_limit_s``; the lower-cost route is kept (``RouteObjective``: the sorties' energy, the makespan for
     M UAVs, the sensor term). The makespan bisection plans from the base alone: with launch sites the makespan
     reference is the single tour, split by the exact DP.
     """
-    from core.game.makespan_reference import solve_makespan_reference
-    from core.game.objective import RouteObjective
-    from core.game.reference import solve_reference
-    from core.game.sortie_reference import solve_sortie_reference
+    from core.routing.makespan_reference import solve_makespan_reference
+    from core.routing.objective import RouteObjective
+    from core.routing.reference import solve_reference
+    from core.routing.sortie_reference import solve_sortie_reference
 
     objective = RouteObjective(scenario, uav, game)
     mask = objective.mask if objective.restricted else None

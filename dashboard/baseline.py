@@ -2,10 +2,10 @@
 
 This is what the paper compares against (section 5.1): the sink of each cluster is its central node and
 only the visiting order is optimised, by PyVRP finished with the 2-opt/Or-opt descent
-(``core.game.reference.reference_for_central``). It is solved once per deployment, in a background thread.
+(``core.routing.reference.reference_for_central``). It is solved once per deployment, in a background thread.
 Its *length* does not depend on the UAV or the flight height, so the dashboard recomputes its energy from
 the current parameters at every redraw. Under a radio range the "central node" of a cluster is its sink
-candidate nearest the centroid (``core.game.objective.central_candidates``, Model note 21), so both routes
+candidate nearest the centroid (``core.routing.objective.central_candidates``, Model note 21), so both routes
 compared keep to the same range; a new range is a new baseline.
 """
 
@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.game.objective import central_candidates
-from core.game.reference import solve_reference
 from core.model.radio import sink_candidates
 from core.model.scenario import Scenario
+from core.routing.objective import central_candidates
+from core.routing.reference import solve_reference
 
 
 @dataclass(frozen=True)
@@ -71,7 +71,7 @@ def central_baseline(
 def baseline_energy_j(snapshot, baseline: CentralBaseline) -> float:
     """The central-sink route's UAV energy under the snapshot's UAV, battery and fleet, over its sorties
     (``RouteObjective.uav_energy``: eq (1) while one flight fits one battery), as the game's is priced."""
-    from core.game.objective import RouteObjective
+    from core.routing.objective import RouteObjective
 
     objective = RouteObjective(snapshot.scenario, snapshot.uav, snapshot.params)
     return float(objective.uav_energy(baseline.heads, baseline.order, baseline.tour_length))

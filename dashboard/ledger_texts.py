@@ -1,14 +1,14 @@
 """Pure texts of the sensors' ledger and of the sorties (no viser): the panels show what these return.
 
 ``ledger_markdown`` puts the UAV's and the sensors' side of limbic vs central next to each other (the
-numbers are ``core.game.ledger``'s); ``sorties_markdown`` lists the best route's sorties as the result and
+numbers are ``core.routing.ledger``'s); ``sorties_markdown`` lists the best route's sorties as the result and
 the exports have them, each named by the colour the scene draws it in (``dashboard.scene.sortie_color``).
 """
 
 from __future__ import annotations
 
-from core.game.ledger import Ledger
 from core.results import RouteResult
+from core.routing.ledger import Ledger
 from dashboard.scene import sortie_color
 from dashboard.texts import format_energy
 

@@ -26,8 +26,8 @@ import viser._messages as viser_messages
 
 from core.game.compare import Breakdown, PickedRoute, cluster_breakdown, route_for_sinks
 from core.game.events import Snapshot
-from core.game.objective import RouteObjective
 from core.game.timeline import Route
+from core.routing.objective import RouteObjective
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
 from dashboard.figures import RoutePair, comparison_document, side_by_side_figure

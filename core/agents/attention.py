@@ -301,7 +301,7 @@ def policy_document(policy: AttentionPolicy, meta: dict | None = None) -> dict:
 
 def save_policy(policy: AttentionPolicy, path: str | Path, meta: dict | None = None) -> None:
     """Write a weights file atomically."""
-    from core.runs.atomic import write_bytes_atomic
+    from core.atomic import write_bytes_atomic
 
     buf = io.BytesIO()
     torch.save(policy_document(policy, meta), buf)

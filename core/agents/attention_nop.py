@@ -294,7 +294,7 @@ def zero_shot(
     """The attention NOP with no training: its greedy order and the exact best sinks for it (``best_heads``,
     among ``candidates`` when given: the radio-range mask), alternated from ``heads`` (default: the central
     sinks) to a fixed point. Returns (heads, order, tour length, rounds)."""
-    from core.game.localsearch import best_heads
+    from core.routing.localsearch import best_heads
 
     policy = policy if policy is not None else pretrained_policy()
     heads = scenario.central_nodes.copy() if heads is None else np.asarray(heads, dtype=np.int64).copy()

@@ -19,6 +19,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from core.atomic import write_text_atomic
 from core.cli.args import CliError, positive_float, positive_int
 from core.experiments import figures, tables
 from core.experiments.protocol import (
@@ -31,7 +32,6 @@ from core.experiments.protocol import (
 )
 from core.experiments.runner import SweepResult, check_ray_address, default_workers, run_sweep
 from core.model.params import GameParams
-from core.runs.atomic import write_text_atomic
 
 EXPERIMENTS = ("table2", "table3", "scaling")
 DEFAULT_SEEDS = {"table2": 5, "table3": 5, "scaling": 3}

@@ -66,7 +66,7 @@ def _pretrain(args: argparse.Namespace) -> int:
     import torch
     from tqdm import tqdm
 
-    from core.agents.pretrain import PretrainConfig, pretrain
+    from core.training.pretrain import PretrainConfig, pretrain
 
     out = Path(args.out)
     ckpt = Path(f"{out}.ckpt")

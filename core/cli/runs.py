@@ -9,10 +9,10 @@ import math
 import sys
 from datetime import datetime
 
+from core.atomic import write_text_atomic
 from core.cli.args import positive_float, positive_int
 from core.cli.solve import ProgressBar
 from core.results import RouteResult
-from core.runs.atomic import write_text_atomic
 from core.solve import torch_threads
 
 

@@ -7,11 +7,11 @@ import json
 import sys
 
 from core.algorithms import ALGORITHMS, algorithm
+from core.atomic import write_text_atomic
 from core.cli.args import battery_uav, nonnegative_float, percent, positive_float, positive_int
 from core.game.events import Snapshot
 from core.model.radio import sink_candidates
 from core.model.sorties import cluster_reach
-from core.runs.atomic import write_text_atomic
 from core.solve import load_instance, solve, torch_threads
 
 

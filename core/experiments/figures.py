@@ -21,9 +21,9 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from core.algorithms import algorithm
+from core.atomic import write_text_atomic
 from core.experiments.protocol import TableProtocol
 from core.experiments.tables import ENERGY_UNIT, ReferenceSummary, ScalingRow, nop_energies
-from core.runs.atomic import write_text_atomic
 
 MAX_POINTS = 1000
 GAME_COLOUR, BASELINE_COLOUR = "#1f77b4", "#d62728"

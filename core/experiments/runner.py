@@ -57,8 +57,8 @@ def execute_job(spec: JobSpec) -> dict[str, Any]:
         )
         return {"kind": "train", **result.to_dict()}
 
-    from core.game.reference import reference_for_central, solve_reference
     from core.results import RouteResult
+    from core.routing.reference import reference_for_central, solve_reference
 
     def part(ref) -> dict[str, Any]:
         r = RouteResult.from_route(

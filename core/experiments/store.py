@@ -11,8 +11,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from core.atomic import write_text_atomic
 from core.experiments.protocol import JOB_FORMAT_VERSION, JobSpec, code_fingerprint
-from core.runs.atomic import write_text_atomic
 
 RESULT_FORMAT = "uav-wsn-experiment-job"
 

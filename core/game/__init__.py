@@ -1,2 +1,2 @@
-"""The Stackelberg game of the two partners, its snapshots and commands, the local search and the
-reference."""
+"""The Stackelberg game of the two partners: its loop, snapshots and commands, the timeline of its history
+and the limbic-vs-central comparison."""

@@ -2,7 +2,7 @@
 
 ``route_for_sinks`` answers "what if these clusters used these sinks?": the sinks a person fixes stay, the
 others are either chosen exactly for the order or kept where they are, and the visiting order is the
-local search's (``core.game.localsearch.descend``: 2-opt/Or-opt on the order, the exact best sinks, to a
+local search's (``core.routing.localsearch.descend``: 2-opt/Or-opt on the order, the exact best sinks, to a
 fixed point), started from a route the caller gives (the game's best, say). It takes milliseconds at paper
 scale, so a dashboard can price a click at once.
 
@@ -23,10 +23,10 @@ from typing import Literal
 import numpy as np
 
 from core.game.events import route_energy
-from core.game.localsearch import best_heads, descend, double_bridge
-from core.game.objective import RouteObjective
 from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
+from core.routing.localsearch import best_heads, descend, double_bridge
+from core.routing.objective import RouteObjective
 
 Others = Literal["best", "keep"]
 

@@ -6,7 +6,7 @@ Each partner hands the other its result: the CHP its sinks, the NOP its visiting
 Nash equilibrium (neither partner's utility changed by more than ``tolerance`` over a round) or when the
 NOP's epoch budget is spent; with ``restart_at_equilibrium`` it plays on from a perturbed copy of the best
 route while budget is left. With ``local_search`` each partner's answer is finished by local search
-(``core.game.localsearch``): the learners propose, the local search polishes, the game keeps the best. The
+(``core.routing.localsearch``): the learners propose, the local search polishes, the game keeps the best. The
 baselines of section 5.1 are the same loop with the CHP switched off and the sinks fixed to the central nodes.
 
 ``step()`` runs one epoch and publishes a ``Snapshot`` to every listener; ``post()`` (thread-safe) queues a
@@ -50,11 +50,11 @@ from core.game.events import (
     StepRound,
     Stop,
 )
-from core.game.localsearch import best_heads, double_bridge, improve_order
-from core.game.objective import RouteObjective
-from core.game.sortie_search import polish_sorties
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
+from core.routing.localsearch import best_heads, double_bridge, improve_order
+from core.routing.objective import RouteObjective
+from core.routing.sortie_search import polish_sorties
 
 Listener = Callable[[Snapshot], None]
 
@@ -136,7 +136,7 @@ class StackelbergGame:
         r = self.params.rounds
         self.eps_chp = AnnealedEpsilon(self.chp_params.epsilon_start, self.chp_params.epsilon_growth, r)
         self.eps_nop = AnnealedEpsilon(self.nop_params.epsilon_start, self.nop_params.epsilon_growth, r)
-        # Battery sorties, fleet, radio range and sensor weight: what a route costs (core.game.objective).
+        # Battery sorties, fleet, radio range and sensor weight: what a route costs (core.routing.objective).
         self.objective = RouteObjective(scenario, self.uav, self.params)
         self.heads = self.objective.central.copy()
         start_route = None
@@ -652,7 +652,7 @@ class StackelbergGame:
     def _sortie_reply(
         self, heads: np.ndarray, order: np.ndarray, cuts: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
-        """With launch sites, the route polished sortie by sortie (``core.game.sortie_search``): the sinks
+        """With launch sites, the route polished sortie by sortie (``core.routing.sortie_search``): the sinks
         that make the base's tour shortest need not suit the sites that fly them. Else the route as given.
         ``cuts=False``: without cutting sortie loops in two (the look-ahead's many candidates; the phase's
         answer gets them)."""

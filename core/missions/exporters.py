@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from core.atomic import write_text_atomic
 from core.missions import geo
 from core.missions.importers import METRIC_CRS
 from core.model.energy import total_energy
@@ -50,7 +51,6 @@ from core.model.params import UavParams
 from core.model.scenario import Scenario, ScenarioError
 from core.model.sorties import sites_phrase, split_route
 from core.results import RouteResult
-from core.runs.atomic import write_text_atomic
 
 EXPORT_FORMATS = ("plan", "geojson", "csv", "waypoints")
 FORMAT_SUFFIXES = {

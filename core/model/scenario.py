@@ -297,7 +297,7 @@ class Scenario:
 
     def save(self, path: str | Path) -> None:
         """Write the scenario JSON atomically (temp file + rename)."""
-        from core.runs.atomic import write_text_atomic
+        from core.atomic import write_text_atomic
 
         write_text_atomic(path, json.dumps(self.to_dict(), indent=1))
 

@@ -1,2 +1,1 @@
-"""Persistent runs: the recorder (config, history, best route, checkpoints), checkpoint files, atomic
-writes."""
+"""Persistent runs: the recorder (config, history, best route, checkpoints) and checkpoint files."""

@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 import torch
 
+from core.atomic import write_bytes_atomic
 from core.game.game import StackelbergGame
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
-from core.runs.atomic import write_bytes_atomic
 
 CHECKPOINT_FORMAT = "uav-wsn-game-checkpoint"
 CHECKPOINT_VERSION = 3  # 3: each class's own state_dict; 2: local search and play-on state

@@ -39,12 +39,12 @@ from typing import Any
 
 import numpy as np
 
+from core.atomic import write_text_atomic
 from core.game.events import HISTORY_FIELDS, HistoryView, Snapshot, route_energy
 from core.game.game import StackelbergGame
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.results import RouteResult
-from core.runs.atomic import write_text_atomic
 from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
 
 try:

@@ -9,8 +9,8 @@ import viser
 import viser._messages as viser_messages
 
 from core.game.events import SetSensorWeight, Snapshot
-from core.game.ledger import Ledger, ledger
 from core.game.timeline import Route, Timeline
+from core.routing.ledger import Ledger, ledger
 from dashboard.baseline import CentralBaseline
 from dashboard.charts import PLOTLY_SAFE_PURGE_JS, best_energy_steps, energy_figure, utility_figure
 from dashboard.ledger_texts import ledger_markdown
@@ -68,7 +68,7 @@ class ResultsPanels:
         self._priced_key: tuple | None = None
         self._priced: dict[tuple, float] = {}
         self.book: Ledger | None = None
-        """The ledger shown (``core.game.ledger``), recomputed when the route, UAV or parameters change."""
+        """The ledger shown (``core.routing.ledger``), recomputed when the route, UAV or parameters change."""
         # The controls keep the whole right-hand column (a panel docked below them would take half its
         # height: viser splits a column 50/50, D7). The comparison and the charts float over the lower part
         # of the scene, which the camera leaves free (a 7 km x 2 km area fills only the top of a landscape

@@ -22,7 +22,7 @@ from core.agents.attention import (
     tour_from_order,
     tour_lengths,
 )
-from core.agents.pretrain import PretrainConfig, load_checkpoint, pretrain, sample_scenario
+from core.training.pretrain import PretrainConfig, load_checkpoint, pretrain, sample_scenario
 
 
 @pytest.fixture(scope="module")

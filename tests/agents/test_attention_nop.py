@@ -13,9 +13,9 @@ from core.agents.schedule import AnnealedEpsilon
 from core.cli import main
 from core.game.events import SetAgentParam, SetLearningRate
 from core.game.game import StackelbergGame
-from core.game.localsearch import best_heads
 from core.model.params import AgentParams, GameParams, ScenarioParams
 from core.model.scenario import generate_scenario
+from core.routing.localsearch import best_heads
 from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
 from core.solve import solve
 
@@ -146,7 +146,7 @@ def test_missing_or_corrupt_weights_are_one_line_cli_errors(tmp_path, monkeypatc
 @pytest.mark.slow
 def test_shipped_weights_reach_their_stated_gap(monkeypatch):
     """The weights in assets/ load and reach the validation gap their metadata states, on the shipped set."""
-    from core.agents.pretrain import ValidationSet, validation_gaps
+    from core.training.pretrain import ValidationSet, validation_gaps
 
     monkeypatch.delenv(attention_nop.WEIGHTS_ENV, raising=False)
     path = attention_nop.DEFAULT_WEIGHTS
@@ -185,8 +185,8 @@ def test_replies_are_the_fine_tuned_policys_greedy_tours(weights):
 
 
 def test_ranked_moves_are_each_choosers_best_other_candidates():
-    from core.game.objective import RouteObjective
     from core.model.params import UavParams
+    from core.routing.objective import RouteObjective
 
     s = scenario(8, seed=2)
     params = GameParams(radio_range_m=500.0)
@@ -278,7 +278,7 @@ def test_a_pause_stops_the_look_ahead_between_its_steps_and_a_checkpoint_resumes
 @pytest.mark.parametrize("k", [2, 7, 200])
 @pytest.mark.parametrize("cycle", [False, True])
 def test_replies_are_visiting_orders_for_any_k(weights, k, cycle):
-    from core.agents.pretrain import sample_scenario
+    from core.training.pretrain import sample_scenario
 
     rng = np.random.default_rng(k)
     sc, heads = sample_scenario(rng, k, cycle=cycle)
@@ -294,8 +294,8 @@ def test_replies_are_visiting_orders_for_any_k(weights, k, cycle):
 @pytest.mark.parametrize("local_search", [False, True])
 def test_gf_attention_plays_two_clusters(weights, cycle, local_search):
     """A 2-cluster cycle has one tour: the fine-tuning has nothing to learn and must not fail on it."""
-    from core.agents.pretrain import sample_scenario
     from core.algorithms import algorithm
+    from core.training.pretrain import sample_scenario
 
     sc, _ = sample_scenario(np.random.default_rng(2), 2, cycle=cycle)
     params = algorithm("gf-attention").game_params(local_search=local_search, nop_epochs=100, rounds=2)

@@ -107,7 +107,7 @@ def test_pick_and_replay_texts_name_the_energies():
 @pytest.fixture(scope="module")
 def pair():
     s = paper_scenario(0)
-    from core.game.localsearch import descend
+    from core.routing.localsearch import descend
 
     _, central_order, _ = descend(s, s.central_nodes, np.arange(s.num_clusters), fixed_heads=True)
     picked = route_for_sinks(s, UAV, {}, s.central_nodes, central_order, kicks=4)

@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 
-from core.game.ledger import ledger
 from core.model.radio import sink_candidates
+from core.routing.ledger import ledger
 from dashboard.texts import format_energy
 from tests.dashboard.test_app import typed, wait_for
 

@@ -7,9 +7,9 @@ import pytest
 
 from core.game.compare import cluster_breakdown, route_for_sinks
 from core.game.events import route_energy
-from core.game.localsearch import best_heads
 from core.model.params import UavParams
 from core.model.scenario import Scenario
+from core.routing.localsearch import best_heads
 from tests.conftest import limbic_scenario
 
 UAV = UavParams()
@@ -178,9 +178,9 @@ def test_breakdown_of_a_real_limbic_route_adds_up_and_sorts():
 
 
 def test_picks_keep_to_the_radio_range_and_are_priced_by_sorties():
-    from core.game.objective import RouteObjective
     from core.model.params import GameParams
     from core.model.radio import sink_candidates
+    from core.routing.objective import RouteObjective
 
     s = limbic_scenario(seed=2, clusters=5, per_cluster=3)
     need = sink_candidates(s, None).reach_m
@@ -212,8 +212,8 @@ def test_picks_keep_to_the_radio_range_and_are_priced_by_sorties():
 def test_with_a_sensor_weight_the_picks_route_minimises_the_games_cost():
     """W > 0: the other sinks and the order minimise tour length + the sensors' term, as the game does
     (brute force over every sink and order); with W = 0 the same picks give another route."""
-    from core.game.objective import RouteObjective
     from core.model.params import GameParams
+    from core.routing.objective import RouteObjective
 
     s = limbic_scenario(seed=2, clusters=5, per_cluster=3)
     objective = RouteObjective(s, UAV, GameParams(sensor_weight=100.0))

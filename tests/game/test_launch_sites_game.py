@@ -7,16 +7,16 @@ import json
 import numpy as np
 import pytest
 
-from core.game.localsearch import best_heads
-from core.game.makespan_reference import solve_makespan_reference
-from core.game.objective import RouteObjective
-from core.game.sortie_reference import solve_sortie_reference
-from core.game.sortie_search import polish_sorties, sortie_sinks
 from core.model.energy import flight_power, hover_power
 from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import split_route
 from core.results import RouteResult
+from core.routing.localsearch import best_heads
+from core.routing.makespan_reference import solve_makespan_reference
+from core.routing.objective import RouteObjective
+from core.routing.sortie_reference import solve_sortie_reference
+from core.routing.sortie_search import polish_sorties, sortie_sinks
 from core.solve import solve
 
 TINY = GameParams(nop_epochs=48, rounds=2, chp_max_epochs=20, chp_patience=5)
@@ -329,8 +329,8 @@ def test_at_paper_scale_the_polish_reaches_pyvrps_multi_depot_plan():
     with its own sinks, comes within 1 %."""
     import dataclasses
 
-    from core.game.reference import solve_reference
     from core.model.scenario import paper_scenario
+    from core.routing.reference import solve_reference
 
     s = paper_scenario(0)
     width, depth = s.positions.max(axis=0)

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.game.objective import RouteObjective
 from core.model.params import GameParams, UavParams
 from core.model.radio import RadioParams, lifetime_rounds, round_energy
 from core.model.scenario import Scenario
+from core.routing.objective import RouteObjective
 
 
 @dataclass(frozen=True)

@@ -5,11 +5,11 @@ on the routes' duration limit (the classic reduction of a min-max VRP to a seque
 problems):
 
 * M vehicles of one type (the UAVs) leave the base (the depot) and come back; every cluster is a required
-  group of optional clients (its sink candidates), as in ``core.game.reference``;
+  group of optional clients (its sink candidates), as in ``core.routing.reference``;
 * the duration of an edge = its flight time d / v (every edge to or from the base also carries the climb or
   the descent h, Model note 2), a client's service duration = its hover time c_i / r_trans (eq 6), in ms;
 * the objective (distance) = the same times, plus the sensor term when ``node_cost_j`` is given (each
-  node's cost in seconds at the flight power, half on each edge of the node, as ``core.game.reference``
+  node's cost in seconds at the flight power, half on each edge of the node, as ``core.routing.reference``
   folds node costs), so PyVRP minimises the total time under the limit;
 * probe 0 has no limit; every further probe sets every vehicle's ``shift_duration`` to the middle of the
   interval [lower bound, best longest route so far]: a feasible answer lowers the upper end to its own

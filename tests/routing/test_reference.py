@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import pyvrp
 
-from core.game.reference import ReferenceResult, integer_weights, reference_for_central, solve_reference
 from core.model.gtsplib import KNOWN_OPTIMA, read_gtsp
 from core.model.params import ScenarioParams
 from core.model.scenario import Scenario, generate_scenario
+from core.routing.reference import ReferenceResult, integer_weights, reference_for_central, solve_reference
 
 INSTANCES = Path(__file__).resolve().parents[3] / "shared" / "instances"
 

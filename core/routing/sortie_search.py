@@ -1,6 +1,6 @@
 """The CHP's best reply when the route is flown in sorties from several sites: sinks and order per sortie.
 
-``core.game.localsearch`` improves the route as one tour from the base. That is what the UAV flies while
+``core.routing.localsearch`` improves the route as one tour from the base. That is what the UAV flies while
 one battery carries it; with launch sites (``Scenario.sites``) every sortie takes off from and lands at its
 own site, so the sinks that make the base's tour shortest can be far from the sites that fly them.
 ``polish_sorties`` descends on the route's actual cost (``RouteObjective.cost``): for the route's exact
@@ -27,8 +27,8 @@ import itertools
 
 import numpy as np
 
-from core.game.localsearch import EPS, improve_order
 from core.model.energy import flight_power, hover_power
+from core.routing.localsearch import EPS, improve_order
 
 CUT_CANDIDATES = 3
 """Cuts of a sortie's loop descended per sortie and pass (the most promising by their estimated gain)."""

@@ -8,7 +8,7 @@ of instances of that K, and P first moves per instance; the loss is REINFORCE wi
 instance's P rollouts as the baseline.
 
 A fixed validation set (its own seed) is solved once by the reference (PyVRP through the same sinks,
-``core.game.reference.solve_reference`` with ``heads_allowed``) and cached next to the weights; every few
+``core.routing.reference.solve_reference`` with ``heads_allowed``) and cached next to the weights; every few
 minutes the policy's greedy multi-start x 8-symmetry tours are measured against it (mean gap, %).
 
 Files, for ``--out FILE``: FILE (the weights with the best validation gap so far, a ``load_policy`` file),
@@ -137,7 +137,7 @@ class ValidationSet:
     ks: np.ndarray
 
     def save(self, path: Path) -> None:
-        from core.runs.atomic import write_bytes_atomic
+        from core.atomic import write_bytes_atomic
 
         buf = io.BytesIO()
         np.savez(
@@ -168,7 +168,7 @@ def build_validation(
 ) -> ValidationSet:
     """Solve the validation instances with the reference (PyVRP through the fixed sinks, 0.03 s a cluster)."""
     from core.agents.attention import points_for
-    from core.game.reference import solve_reference
+    from core.routing.reference import solve_reference
 
     pts, ref, kk = [], [], []
     for sc, heads in validation_instances(seed, ks, per_k):
@@ -213,7 +213,7 @@ def _ckpt_document(policy, opt, rng, gen, state: TrainState, config: PretrainCon
 
 
 def save_checkpoint(path: Path, doc: dict) -> None:
-    from core.runs.atomic import write_bytes_atomic
+    from core.atomic import write_bytes_atomic
 
     buf = io.BytesIO()
     torch.save(doc, buf)

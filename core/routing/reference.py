@@ -17,7 +17,7 @@ Node costs (``node_cost``: the sensors' energy of each candidate sink as metres 
 enters and leaves every visited node once, so its weight is its length plus the sum of its sinks' costs (the
 base costs 0), exactly the cost the game minimises; PyVRP, which has no node costs, then searches that.
 
-PyVRP's best route is then finished by ``core.game.localsearch.descend`` (2-opt/Or-opt on the order and the
+PyVRP's best route is then finished by ``core.routing.localsearch.descend`` (2-opt/Or-opt on the order and the
 exact best sinks for it, alternated to a fixed point), which PyVRP's search does not always reach on its
 own (``bench/bench_reference.py`` measures both); ``pyvrp_tour_length`` keeps PyVRP's own figure.
 """
@@ -31,8 +31,8 @@ import numpy as np
 import pyvrp
 from pyvrp.stop import MaxRuntime
 
-from core.game.localsearch import descend
 from core.model.scenario import Scenario
+from core.routing.localsearch import descend
 
 MILLIMETRES_PER_METRE = 1000
 """Scale of the integer weights PyVRP sees for float ("euclidean", metre) instances."""

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from core.game.game import StackelbergGame
-from core.game.objective import RouteObjective, central_candidates
 from core.model.params import GameParams, UavParams
 from core.model.radio import RadioParams, sink_candidates, sink_costs
 from core.model.scenario import Scenario, paper_scenario
 from core.model.sorties import split_route
+from core.routing.objective import RouteObjective, central_candidates
 from tests.conftest import brute_force_optimum
 
 QUICK = GameParams(nop_epochs=480, rounds=3, chp_max_epochs=60, chp_patience=10, tolerance=0.01)
@@ -65,7 +65,7 @@ def test_default_battery_at_paper_scale_is_the_paper_objective():
     scenario = paper_scenario(0)
     objective = RouteObjective(scenario, UavParams(), GameParams())
     heads, order = scenario.central_nodes, np.arange(20)
-    from core.game.localsearch import descend
+    from core.routing.localsearch import descend
 
     heads, order, length = descend(scenario, heads, order)
     plan = split_route(scenario, heads, order, UavParams())

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from core.game.events import route_energy
-from core.game.ledger import ledger
 from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
+from core.routing.ledger import ledger
 
 E_ELEC, EPS_FS, EPS_MP, E_DA = 50e-9, 10e-12, 0.0013e-12, 5e-9
 D0 = math.sqrt(EPS_FS / EPS_MP)

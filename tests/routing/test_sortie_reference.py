@@ -5,10 +5,10 @@ import itertools
 import numpy as np
 import pytest
 
-from core.game.sortie_reference import solve_sortie_reference
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import split_route
+from core.routing.sortie_reference import solve_sortie_reference
 
 
 def _tiny(seed: int) -> Scenario:
@@ -74,9 +74,9 @@ def test_out_of_reach_and_no_base_are_refused():
 
 
 def test_single_tour_reference_keeps_to_the_radio_range_candidates():
-    from core.game.reference import solve_reference
     from core.model.radio import sink_candidates
     from core.model.scenario import paper_scenario
+    from core.routing.reference import solve_reference
 
     scenario = paper_scenario(0)
     cands = sink_candidates(scenario, 480.0)

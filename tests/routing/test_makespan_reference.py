@@ -5,11 +5,11 @@ import itertools
 import numpy as np
 import pytest
 
-from core.game.makespan_reference import solve_makespan_reference
-from core.game.objective import RouteObjective
 from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import split_route
+from core.routing.makespan_reference import solve_makespan_reference
+from core.routing.objective import RouteObjective
 from core.solve import reference_route
 
 

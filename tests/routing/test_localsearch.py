@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from core.game.game import StackelbergGame
-from core.game.localsearch import best_heads, double_bridge, improve_order, or_opt, two_opt
 from core.model.params import GameParams
 from core.model.scenario import Scenario, cycle_lengths
+from core.routing.localsearch import best_heads, double_bridge, improve_order, or_opt, two_opt
 from tests.conftest import brute_force_optimum, limbic_scenario
 
 

@@ -5,12 +5,12 @@ import itertools
 import numpy as np
 import pytest
 
-from core.game.objective import RouteObjective
-from core.game.reference import folded_weights, solve_reference
 from core.model.params import GameParams, UavParams
 from core.model.radio import sink_costs
 from core.model.scenario import Scenario
 from core.model.sorties import split_route
+from core.routing.objective import RouteObjective
+from core.routing.reference import folded_weights, solve_reference
 from core.solve import reference_route
 
 
@@ -71,7 +71,7 @@ def test_the_reference_reaches_the_brute_force_cost_with_a_sensor_weight(seed):
 
 
 def test_the_multi_sortie_reference_reaches_the_brute_force_cost_with_a_sensor_weight():
-    from core.game.sortie_reference import solve_sortie_reference
+    from core.routing.sortie_reference import solve_sortie_reference
 
     s = _tiny(1)
     big = UavParams(battery_wh=1e4)
