@@ -35,7 +35,7 @@ import bench_attention  # noqa: E402
 from bench_core import row, wsn_instance  # noqa: E402
 
 from core.algorithms import algorithm  # noqa: E402
-from core.game import game as game_module  # noqa: E402
+from core.game import lookahead as lookahead_module  # noqa: E402
 from core.model.gtsplib import read_gtsp  # noqa: E402
 from core.model.scenario import paper_scenario  # noqa: E402
 from core.solve import solve, torch_threads  # noqa: E402
@@ -79,12 +79,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--set", choices=("paper", "gtsplib-like", "wsn"), default="paper")
     ap.add_argument("--steps", type=int, default=None, help="look-ahead steps (default: gf-attention's, 4)")
-    ap.add_argument("--choices", type=int, default=game_module.REPLY_CHOICES, help="proposals per chooser")
+    ap.add_argument(
+        "--choices", type=int, default=lookahead_module.REPLY_CHOICES, help="proposals per chooser"
+    )
     ap.add_argument("--cap", type=int, default=None, help="CHP phase cap (default: gf-attention's, 100)")
     ap.add_argument("--ref-cache", type=Path, default=None, help="JSON file caching the reference lengths")
     args = ap.parse_args()
     torch_threads(1)
-    game_module.REPLY_CHOICES = args.choices
+    lookahead_module.REPLY_CHOICES = args.choices
     changes = dict(battery_sorties=False, local_search=False)
     if args.steps is not None:
         changes["reply_lookahead"] = args.steps

@@ -21,7 +21,7 @@ import queue
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import torch
@@ -50,22 +50,13 @@ from core.game.events import (
     StepRound,
     Stop,
 )
+from core.game.lookahead import Entry, ReplyLookahead, SinkLookahead, exact_sinks, repriced, sortie_reply
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
-from core.routing.localsearch import best_heads, double_bridge, improve_order
+from core.routing.localsearch import double_bridge, improve_order
 from core.routing.objective import RouteObjective
-from core.routing.sortie_search import polish_sorties
 
 Listener = Callable[[Snapshot], None]
-
-REPLY_CHOICES = 3
-"""Other sinks each chooser proposes, by its Q-values, in the learners' look-ahead (Model note 29)."""
-REPLY_PROPOSALS = 128
-"""At most this many of them per look-ahead step (those with the largest Q advantage): K <= 32 keeps all."""
-ANTICIPATION_STEP_S = 0.25
-"""The local search's look-ahead prices its candidates for about this long per call of ``step`` (at 100
-clusters all of them take about 10 s), so that a command (a Pause) is applied between two calls. The
-split does not change the result: the candidates are priced in the same order either way."""
 
 
 @dataclass(frozen=True)
@@ -206,6 +197,15 @@ class StackelbergGame:
         self._t0: float | None = None
         self._wall = 0.0
         self._rate = (time.perf_counter(), 0, 0.0)  # (time, env steps, steps/s)
+        self.lookahead: SinkLookahead | ReplyLookahead | None = None
+        """The CHP phase's look-ahead while it runs (``core.game.lookahead``); None while it does not."""
+        self._phase_best: Entry | None = None
+        """The phase's cheapest route so far (cost, heads, order); None before the phase priced one."""
+        self._window: list[float] = []
+        """The CHP phase's greedy tour lengths, for its convergence test."""
+        self._candidates: dict[str, tuple[float, np.ndarray]] = {}
+        """CHP sink sets seen in the phase (hex of the heads -> (length, heads)), for the look-ahead."""
+        self._phase_epochs = 0
         self._begin_round()
 
     # ------------------------------------------------------------------ public API
@@ -236,13 +236,13 @@ class StackelbergGame:
             return False
         if self._running and self.paused:
             # A Pause that arrived after ``run`` last read the queue: the snapshot just published says
-            # "paused", so no epoch may follow it (issue 12, D14: the page said "paused" one epoch early).
+            # "paused", so no epoch may follow it (else the page would say "paused" one epoch early).
             return True
         if self._t0 is None:
             self._t0 = time.perf_counter() - self._wall
-        if self.phase == "CHP" and self._lookahead_steps is not None:
+        if self.phase == "CHP" and isinstance(self.lookahead, ReplyLookahead):
             self._lookahead_step()  # no epoch: the learners' look-ahead, one step per call (a Pause between)
-        elif self.phase == "CHP" and self._anticipation is not None:
+        elif self.phase == "CHP" and isinstance(self.lookahead, SinkLookahead):
             self._anticipate_step()  # no epoch: the local search's look-ahead, a share per call
         elif self.phase == "CHP":
             self._chp_epoch()
@@ -386,8 +386,10 @@ class StackelbergGame:
             "window": self._window,
             "candidates": self._candidates,
             "phase_epochs": self._phase_epochs,
-            "lookahead_steps": self._lookahead_steps,
-            "anticipation": _copied(self._anticipation),
+            "lookahead_steps": self.lookahead.steps if isinstance(self.lookahead, ReplyLookahead) else None,
+            "anticipation": (
+                _copied(self.lookahead.state_dict()) if isinstance(self.lookahead, SinkLookahead) else None
+            ),
             "utilities": self._utilities,
             "wall_s": self._wall,
             "rng": self.rng.bit_generator.state,
@@ -427,8 +429,15 @@ class StackelbergGame:
         self._window = copy(state["window"])
         self._candidates = copy(state["candidates"])
         self._phase_epochs = state["phase_epochs"]
-        self._lookahead_steps = state.get("lookahead_steps")  # absent before the learners' look-ahead
-        self._anticipation = copy(state.get("anticipation"))  # absent before it was played in steps
+        steps = state.get("lookahead_steps")  # absent before the learners' look-ahead
+        anticipation = state.get("anticipation")  # absent before it was played in steps
+        self.lookahead = (
+            ReplyLookahead(steps)
+            if steps is not None
+            else SinkLookahead.from_state(copy(anticipation))
+            if anticipation is not None
+            else None
+        )
         self._utilities = copy(state["utilities"])
         self._wall = state["wall_s"]
         self.rng.bit_generator.state = state["rng"]  # the learners share this generator object
@@ -442,14 +451,10 @@ class StackelbergGame:
     # ------------------------------------------------------------------ the two phases
 
     def _begin_round(self) -> None:
-        self._lookahead_steps: int | None = None
-        """Steps of the learners' look-ahead played so far while it runs (None: it does not)."""
-        self._anticipation: dict | None = None
-        """The local search's look-ahead while it runs (None: it does not): the candidate sink sets still to
-        price, in order ("queue"), and the best (cost, heads, order) so far ("best")."""
-        self._phase_best: tuple[float, np.ndarray, np.ndarray] | None = None
-        self._window: list[float] = []
-        self._candidates: dict[str, tuple[float, np.ndarray]] = {}  # CHP sink sets seen, for the look-ahead
+        self.lookahead = None
+        self._phase_best = None
+        self._window = []
+        self._candidates = {}
         self._phase_epochs = 0
         if self.plays_chp:
             self.phase = "CHP"
@@ -509,7 +514,7 @@ class StackelbergGame:
                 self._begin_anticipation()  # the next calls of ``step`` play it
                 return
             if self.attention and self.params.reply_lookahead:
-                self._lookahead_steps = 0  # the next calls of ``step`` play it
+                self.lookahead = ReplyLookahead()  # the next calls of ``step`` play it
                 return
             self._end_chp_phase()
 
@@ -552,114 +557,40 @@ class StackelbergGame:
         """The leader's look-ahead: its best candidate sink sets, to be priced by the NOP's polished reply
         (``_anticipate_step``), the exact best sinks for the current order first."""
         s = self.scenario
-        exact, order = self._sortie_reply(self._best_heads(self.order), self.order)
+        exact, order = sortie_reply(self.objective, exact_sinks(self.objective, self.order), self.order)
         self._consider(exact, order, s.tour_length(exact, order))
         ranked = sorted(self._candidates.values(), key=lambda c: c[0])[: self.params.local_search_candidates]
         self._candidates = {}
-        self._anticipation = {"queue": [exact, *(heads for _, heads in ranked)], "best": self._phase_best}
+        self.lookahead = SinkLookahead(queue=[exact, *(heads for _, heads in ranked)], best=self._phase_best)
 
     def _anticipate_step(self) -> None:
-        """Price look-ahead candidates for about ``ANTICIPATION_STEP_S``: each by 2-opt and Or-opt on the
-        current order with its sinks, then the exact best sinks for that order. After the last, the best
+        """Price look-ahead candidates for a share of time (``SinkLookahead.price``). After the last, the best
         becomes the CHP's answer (the NOP then starts its phase from it) and the phase ends."""
-        s, a = self.scenario, self._anticipation
-        best = a["best"]
-        deadline = time.perf_counter() + ANTICIPATION_STEP_S
-        while a["queue"]:
-            order = improve_order(s.head_distances(a["queue"].pop(0)), self.order, s.has_base)
-            heads = self._best_heads(order)
-            if s.num_sites > 1:  # the shortest tour from the base is also polished with cuts at the end
-                length = s.tour_length(heads, order)
-                if length < a.get("tour", (np.inf,))[0]:
-                    a["tour"] = (length, heads, order)
-                heads, order = self._sortie_reply(heads, order, cuts=False)
-            length = s.tour_length(heads, order)
-            if self.objective.lower_bound(heads, length) < best[0]:
-                cost = self.objective.cost(heads, order, length)
-                if cost < best[0] - 1e-9 * best[0]:
-                    best = (cost, heads, order)
-            if time.perf_counter() >= deadline:
-                break
-        a["best"] = best
-        if a["queue"]:
+        if not self.lookahead.price(self.objective, self.order):
             return
-        self._anticipation = None
-        if s.num_sites > 1:  # the phase's answer, and the shortest tour: sorties cut and moved, too
-            starts = [(best[1], best[2])] + ([a["tour"][1:]] if "tour" in a else [])
-            for heads, order in starts:
-                heads, order = self._sortie_reply(heads, order)
-                cost = self.objective.cost(heads, order, s.tour_length(heads, order))
-                if cost <= best[0]:  # polishing never costs more
-                    best = (cost, heads, order)
-        self._consider(best[1], best[2], s.tour_length(best[1], best[2]))
+        best = self.lookahead.answer(self.objective)
+        self.lookahead = None
+        self._consider(best[1], best[2], self.scenario.tour_length(best[1], best[2]))
         self._end_chp_phase()
 
     def _lookahead_step(self) -> None:
         """One step of the learners' look-ahead; the CHP's phase ends after the last (or a step that found
         nothing better)."""
-        self._lookahead_steps += 1
-        if not self._anticipate_reply() or self._lookahead_steps >= self.params.reply_lookahead:
-            self._lookahead_steps = None
+        found = self.lookahead.propose(self.objective, self.chp, self.nop, self._phase_best)
+        if found is not None:
+            self._consider(*found)
+        if found is None or self.lookahead.steps >= self.params.reply_lookahead:
+            self.lookahead = None
             self._end_chp_phase()
-
-    def _anticipate_reply(self) -> bool:
-        """A step of the leader's look-ahead of the learners alone (Model note 29): sink moves priced by the
-        follower's learned reply. From the phase's answer, every chooser proposes its ``REPLY_CHOICES`` best
-        other sinks by its Q-values (one cluster moves per proposal), the attention policy orders every
-        proposal, and the cheapest reply that beats the answer becomes it (True; False: none did)."""
-        s = self.scenario
-        cost, heads, _ = self._phase_best
-        moves = self.chp.ranked_moves(heads, REPLY_CHOICES, REPLY_PROPOSALS)
-        if not moves:
-            return False
-        proposals = np.repeat(heads[None], len(moves), axis=0)
-        for b, (cluster, node) in enumerate(moves):
-            proposals[b, cluster] = node
-        best = None
-        for h, o in zip(proposals, self.nop.replies(proposals)):
-            length = s.tour_length(h, o)
-            if self.objective.lower_bound(h, length) >= cost:
-                continue
-            c = self.objective.cost(h, o, length)
-            if c < cost - 1e-9 * cost:
-                cost, best = c, (h, o, length)
-        if best is None:
-            return False
-        self._consider(*best)
-        return True
 
     def _reprice(self) -> None:
         """A new UAV or height changes every route's cost: rebuild the objective, re-price the best routes."""
         self.objective = RouteObjective(self.scenario, self.uav, self.params)
         self.best_cost = self.objective.cost(self.best_heads, self.best_order, self.best_length)
-        if getattr(self, "_phase_best", None) is not None:
-            self._phase_best = self._repriced(self._phase_best)
-        if getattr(self, "_anticipation", None) is not None:
-            self._anticipation["best"] = self._repriced(self._anticipation["best"])
-
-    def _repriced(self, entry: tuple[float, np.ndarray, np.ndarray]) -> tuple[float, np.ndarray, np.ndarray]:
-        """A (cost, heads, order) entry with its cost by the current objective."""
-        _, heads, order = entry
-        return self.objective.cost(heads, order, self.scenario.tour_length(heads, order)), heads, order
-
-    def _best_heads(self, order: np.ndarray) -> np.ndarray:
-        """The exact best sinks for ``order`` among the radio-range candidates, with the sensor term."""
-        o = self.objective
-        return best_heads(
-            self.scenario, order, candidates=o.mask if o.restricted else None, node_cost=o.node_cost_m
-        )
-
-    def _sortie_reply(
-        self, heads: np.ndarray, order: np.ndarray, cuts: bool = True
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """With launch sites, the route polished sortie by sortie (``core.routing.sortie_search``): the sinks
-        that make the base's tour shortest need not suit the sites that fly them. Else the route as given.
-        ``cuts=False``: without cutting sortie loops in two (the look-ahead's many candidates; the phase's
-        answer gets them)."""
-        if self.scenario.num_sites <= 1:
-            return heads, order
-        heads, order, _ = polish_sorties(self.objective, heads, order, cuts=cuts)
-        return heads, order
+        if self._phase_best is not None:
+            self._phase_best = repriced(self.objective, self._phase_best)
+        if isinstance(self.lookahead, SinkLookahead):
+            self.lookahead.reprice(self.objective)
 
     def _polish(self, orders: list[np.ndarray]) -> None:
         """The NOP's local search: 2-opt and Or-opt on its tours with the sinks fixed."""
@@ -772,42 +703,68 @@ class StackelbergGame:
         raise ValueError(f"partner must be 'CHP' or 'NOP', got {partner!r}")
 
     def _apply_unchecked(self, cmd: Command) -> None:
-        if isinstance(cmd, Pause):
-            self.paused = True
-        elif isinstance(cmd, Resume):
-            self.paused = False
-        elif isinstance(cmd, Stop):
-            self.done = True
-        elif isinstance(cmd, StepRound):
-            self.paused = False
-            self._pause_at_round_end = True
-        elif isinstance(cmd, SetLearningRate):
-            self._agent(cmd.partner).set_learning_rate(float(cmd.value))  # validated
-        elif isinstance(cmd, SetEpsilonGrowth):
-            self._agent(cmd.partner).set_epsilon_growth(float(cmd.value))
-        elif isinstance(cmd, SetAgentParam):
-            agent = self._agent(cmd.partner)
-            if cmd.name not in TRAINABLE_WHILE_RUNNING:
-                raise ValueError(f"cannot change {cmd.name!r} while training")
-            agent.set_param(cmd.name, float(cmd.value) if cmd.name == "gamma" else int(cmd.value))
-        elif isinstance(cmd, SetUavParams):
-            self.uav = cmd.uav
-            self.nop.set_uav(self.uav)
-            self._reprice()
-        elif isinstance(cmd, SetFlightHeight):
-            self.scenario = self.scenario.with_height(float(cmd.height_m))
-            if self.chp is not None:
-                self.chp.set_scenario(self.scenario)
-            self._reprice()
-            if self.attention:
-                self.nop.set_scenario(self.scenario)
-        elif isinstance(cmd, SetSensorWeight):
-            self.params = dataclasses.replace(self.params, sensor_weight=cmd.weight)  # validates
-            self._reprice()
-            if self.chp is not None:
-                self.chp.node_cost_m = self.objective.node_cost_m
-        else:
+        handler = self._COMMAND_HANDLERS.get(type(cmd))
+        if handler is None:
             raise ValueError(f"unknown command {cmd!r}")
+        handler(self, cmd)
+
+    def _on_pause(self, cmd: Pause) -> None:
+        self.paused = True
+
+    def _on_resume(self, cmd: Resume) -> None:
+        self.paused = False
+
+    def _on_stop(self, cmd: Stop) -> None:
+        self.done = True
+
+    def _on_step_round(self, cmd: StepRound) -> None:
+        self.paused = False
+        self._pause_at_round_end = True
+
+    def _on_learning_rate(self, cmd: SetLearningRate) -> None:
+        self._agent(cmd.partner).set_learning_rate(float(cmd.value))  # validated
+
+    def _on_epsilon_growth(self, cmd: SetEpsilonGrowth) -> None:
+        self._agent(cmd.partner).set_epsilon_growth(float(cmd.value))
+
+    def _on_agent_param(self, cmd: SetAgentParam) -> None:
+        agent = self._agent(cmd.partner)
+        if cmd.name not in TRAINABLE_WHILE_RUNNING:
+            raise ValueError(f"cannot change {cmd.name!r} while training")
+        agent.set_param(cmd.name, float(cmd.value) if cmd.name == "gamma" else int(cmd.value))
+
+    def _on_uav_params(self, cmd: SetUavParams) -> None:
+        self.uav = cmd.uav
+        self.nop.set_uav(self.uav)
+        self._reprice()
+
+    def _on_flight_height(self, cmd: SetFlightHeight) -> None:
+        self.scenario = self.scenario.with_height(float(cmd.height_m))
+        if self.chp is not None:
+            self.chp.set_scenario(self.scenario)
+        self._reprice()
+        if self.attention:
+            self.nop.set_scenario(self.scenario)
+
+    def _on_sensor_weight(self, cmd: SetSensorWeight) -> None:
+        self.params = dataclasses.replace(self.params, sensor_weight=cmd.weight)  # validates
+        self._reprice()
+        if self.chp is not None:
+            self.chp.node_cost_m = self.objective.node_cost_m
+
+    _COMMAND_HANDLERS: ClassVar[dict[type, Callable[[StackelbergGame, Any], None]]] = {
+        Pause: _on_pause,
+        Resume: _on_resume,
+        Stop: _on_stop,
+        StepRound: _on_step_round,
+        SetLearningRate: _on_learning_rate,
+        SetEpsilonGrowth: _on_epsilon_growth,
+        SetAgentParam: _on_agent_param,
+        SetUavParams: _on_uav_params,
+        SetFlightHeight: _on_flight_height,
+        SetSensorWeight: _on_sensor_weight,
+    }
+    """How the game applies each command (``StackelbergGame.post``): one handler per command type."""
 
 
 def _copied(value):

@@ -13,6 +13,7 @@ from core.agents.schedule import AnnealedEpsilon
 from core.cli import main
 from core.game.events import SetAgentParam, SetLearningRate
 from core.game.game import StackelbergGame
+from core.game.lookahead import ReplyLookahead
 from core.model.params import AgentParams, GameParams, ScenarioParams
 from core.model.scenario import generate_scenario
 from core.routing.localsearch import best_heads
@@ -216,27 +217,30 @@ def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch
     monkeypatch.delenv(attention_nop.WEIGHTS_ENV, raising=False)
     s = scenario(10, seed=3)
     seen = []
-    original = StackelbergGame._anticipate_reply
+    original = ReplyLookahead.propose
 
-    def record(game):
-        before = game._phase_best[0]
-        found = original(game)
-        seen.append((game.round, before, game._phase_best[0], found))
-        return found
+    def record(lookahead, objective, chp, nop, phase_best):
+        reply = original(lookahead, objective, chp, nop, phase_best)
+        after = phase_best[0] if reply is None else objective.cost(*reply)
+        seen.append((games[-1].round, phase_best[0], after, reply is not None))
+        return reply
 
-    monkeypatch.setattr(StackelbergGame, "_anticipate_reply", record)
+    monkeypatch.setattr(ReplyLookahead, "propose", record)
     params = tiny_params(local_search=False, reply_lookahead=4)
-    ahead = StackelbergGame(s, "gf-attention", 1, game=params).run()
+    games = [StackelbergGame(s, "gf-attention", 1, game=params)]
+    ahead = games[-1].run()
     assert {r for r, *_ in seen} == {0, 1, 2}  # every CHP phase looks ahead, up to 4 steps each
     assert all(sum(r == x for x, *_ in seen) <= 4 for r in range(3))
     assert all((after < before) == found and after <= before for _, before, after, found in seen)
     assert any(found for *_, found in seen)
     seen.clear()
-    alone = StackelbergGame(s, "gf-attention", 1, game=tiny_params(local_search=False)).run()
+    games.append(StackelbergGame(s, "gf-attention", 1, game=tiny_params(local_search=False)))
+    alone = games[-1].run()
     assert seen == []  # reply_lookahead 0: off
     assert ahead.tour_length < 0.98 * alone.tour_length
     # with local search the local search's own look-ahead plays instead
-    StackelbergGame(s, "gf-attention", 1, game=tiny_params(reply_lookahead=4)).run(max_epochs=60)
+    games.append(StackelbergGame(s, "gf-attention", 1, game=tiny_params(reply_lookahead=4)))
+    games[-1].run(max_epochs=60)
     assert seen == []
 
 
@@ -253,19 +257,24 @@ def test_a_pause_stops_the_look_ahead_between_its_steps_and_a_checkpoint_resumes
     posted = []
 
     def pause_at_look_ahead(snap):
-        if game._lookahead_steps == 0 and not posted:
+        if isinstance(game.lookahead, ReplyLookahead) and game.lookahead.steps == 0 and not posted:
             posted.append(snap.epoch)
             game.post(Pause())
 
     game.subscribe(pause_at_look_ahead)
     game.run(time_limit_s=1.0)
-    assert game.paused and game.phase == "CHP" and game._lookahead_steps == 0
+    assert (
+        game.paused
+        and game.phase == "CHP"
+        and isinstance(game.lookahead, ReplyLookahead)
+        and game.lookahead.steps == 0
+    )
     assert game.epoch == posted[0] == game.chp_epochs
     game.post(Resume())
     assert game.run().tour_length == plain.tour_length
 
     game = StackelbergGame(s, "gf-attention", 1, game=params)
-    while not (game._lookahead_steps or 0) >= 1:
+    while not (isinstance(game.lookahead, ReplyLookahead) and game.lookahead.steps >= 1):
         assert game.step()
     path = tmp_path / "ck.pt"
     save_checkpoint(path, game_state(game))

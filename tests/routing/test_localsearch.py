@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from core.game.game import StackelbergGame
+from core.game.lookahead import SinkLookahead
 from core.model.params import GameParams
 from core.model.scenario import Scenario, cycle_lengths
 from core.routing.localsearch import best_heads, double_bridge, improve_order, or_opt, two_opt
@@ -131,7 +132,7 @@ def test_paper_method_switches_both_off():
 
 def _anticipating_game(s, params):
     game = StackelbergGame(s, "gf-dueling", 0, game=params)
-    while game._anticipation is None:
+    while not isinstance(game.lookahead, SinkLookahead):
         assert game.step()
     return game
 
@@ -140,7 +141,7 @@ def test_the_look_ahead_plays_in_steps_a_pause_holds_it_and_a_checkpoint_resumes
     """The local search's look-ahead prices its candidates a share per call of ``step`` (no epoch of its
     own): a Pause posted when it starts holds the game there, a checkpoint taken between two of its steps
     continues exactly, and however the candidates are split over the calls the game is the same."""
-    from core.game import game as game_module
+    from core.game import lookahead as lookahead_module
     from core.game.events import Pause, Resume
     from core.model.params import ScenarioParams
     from core.model.scenario import generate_scenario
@@ -150,22 +151,22 @@ def test_the_look_ahead_plays_in_steps_a_pause_holds_it_and_a_checkpoint_resumes
     params = GameParams(nop_epochs=160, rounds=2, chp_max_epochs=30, chp_patience=5, tolerance=0.01)
     plain = StackelbergGame(s, "gf-dueling", 0, game=params).run()  # all candidates in one call, if quick
 
-    monkeypatch.setattr(game_module, "ANTICIPATION_STEP_S", 0.0)  # one candidate per call
+    monkeypatch.setattr(lookahead_module, "ANTICIPATION_STEP_S", 0.0)  # one candidate per call
     game = _anticipating_game(s, params)
-    queued = len(game._anticipation["queue"])
+    queued = len(game.lookahead.queue)
     assert queued > 2 and game.phase == "CHP"
     epoch = game.epoch
     game.step()
-    assert game.epoch == epoch and len(game._anticipation["queue"]) == queued - 1  # no epoch, one priced
+    assert game.epoch == epoch and len(game.lookahead.queue) == queued - 1  # no epoch, one priced
     game.post(Pause())
     game.run(time_limit_s=1.0)
-    assert game.paused and game.epoch == epoch and len(game._anticipation["queue"]) == queued - 1
+    assert game.paused and game.epoch == epoch and len(game.lookahead.queue) == queued - 1
     path = tmp_path / "ck.pt"
     save_checkpoint(path, game_state(game))
     game.post(Resume())
     a = game.run()
     b = restore_game(load_checkpoint(path))
-    assert len(b._anticipation["queue"]) == queued - 1 and b.epoch == epoch
+    assert len(b.lookahead.queue) == queued - 1 and b.epoch == epoch
     b = b.run()
     for r in (a, b):
         assert r.tour_length == plain.tour_length and r.epochs == plain.epochs
