@@ -32,14 +32,13 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import pyvrp
 from pyvrp.exceptions import PenaltyBoundWarning
-from pyvrp.stop import MaxRuntime
 
 from core.model.energy import flight_power
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import SortiePlan, split_route
+from core.routing import pyvrp_model as pm
 
 MILLISECONDS_PER_SECOND = 1000
 
@@ -116,21 +115,14 @@ def solve_makespan_reference(
         )
     if not (isinstance(uavs, int) and not isinstance(uavs, bool) and uavs >= 1):
         raise ValueError(f"uavs must be an integer >= 1, got {uavs!r}")
-    if not (isinstance(time_limit_s, (int, float)) and np.isfinite(time_limit_s) and time_limit_s > 0):
-        raise ValueError(f"time_limit_s must be a finite number > 0, got {time_limit_s!r}")
+    pm.check_time_limit(time_limit_s)
     if not (isinstance(probes, int) and probes >= 1):
         raise ValueError(f"probes must be an integer >= 1, got {probes!r}")
-    mask = np.ones(scenario.num_sensors, dtype=bool) if candidates is None else np.asarray(candidates, bool)
-    groups = [members[mask[members]] for members in scenario.members]
-    for c, g in enumerate(groups):
-        if not len(g):
-            raise ValueError(f"cluster {int(scenario.cluster_ids[c])} has no sink candidate")
+    groups = pm.candidate_groups(scenario, candidates)
     p_flight = flight_power(uav)
     cost = np.zeros(scenario.num_sensors)
     if node_cost_j is not None:
-        cost = np.asarray(node_cost_j, dtype=float)
-        if cost.shape != (scenario.num_sensors,) or not np.all(np.isfinite(cost)) or np.any(cost < 0):
-            raise ValueError(f"node_cost_j must be {scenario.num_sensors} finite costs >= 0")
+        cost = pm.check_node_costs(node_cost_j, scenario.num_sensors, "node_cost_j")
 
     hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps  # (K,) s
     location_node = np.concatenate([[scenario.base_index], *groups])
@@ -141,28 +133,17 @@ def solve_makespan_reference(
     durations = np.rint(seconds * MILLISECONDS_PER_SECOND).astype(np.int64)
     service = np.rint(hold * MILLISECONDS_PER_SECOND).astype(np.int64)
     half = np.concatenate([[0.0], cost[location_node[1:]]]) / p_flight * MILLISECONDS_PER_SECOND / 2.0
-    distances = durations + np.rint(half[:, None] + half[None, :]).astype(np.int64)
-    np.fill_diagonal(distances, 0)
+    distances = pm.fold_node_costs(durations, half)
     client_cluster = scenario.cluster[location_node[1:]]
     # No plan beats the farthest cluster's cheapest out-and-back (its hover included).
     alone = durations[0, 1:] + durations[1:, 0] + service[client_cluster]
     lower = max(float(alone[client_cluster == c].min()) for c in range(scenario.num_clusters))
     lower /= MILLISECONDS_PER_SECOND
 
-    model = pyvrp.Model()
     points = np.vstack([scenario.positions, scenario.base_station])[location_node]
-    locations = [model.add_location(x=float(x), y=float(y)) for x, y in points]
-    depot = model.add_depot(locations[0])
-    model.add_vehicle_type(num_available=uavs, start_depot=depot, end_depot=depot)
-    at = 1
-    for c, g in enumerate(groups):
-        group = model.add_client_group(required=True) if len(g) > 1 else None
-        for _ in g:
-            model.add_client(
-                locations[at], service_duration=int(service[c]), required=group is None, group=group
-            )
-            at += 1
-    base_data = model.data().replace(distance_matrices=[distances], duration_matrices=[durations])
+    base_data = pm.build_data(
+        points, [pm.VehicleType(num_available=uavs)], [len(g) for g in groups], distances, durations, service
+    )
     vehicle = base_data.vehicle_type(0)
     budget = float(time_limit_s) / probes
 
@@ -173,21 +154,13 @@ def solve_makespan_reference(
             data = base_data.replace(vehicle_types=[vehicle.replace(shift_duration=limit)])
         with warnings.catch_warnings():  # a limit below the optimum is infeasible: PyVRP warns, as it should
             warnings.simplefilter("ignore", PenaltyBoundWarning)
-            best = pyvrp.solve(
-                data, stop=MaxRuntime(budget), seed=int(seed), collect_stats=False, display=False
-            ).best
+            best = pm.search(data, budget, seed).best
         if not best.is_feasible() or not best.is_complete():
             return None
         routes = [r for r in best.routes() if len(r)]
-        stops = np.concatenate(
-            [location_node[1 + np.array([a.idx for a in r if a.is_client()], dtype=np.int64)] for r in routes]
+        heads, order = pm.sinks_and_order(
+            scenario, np.concatenate(pm.route_stops(best, location_node[1:])), "routes"
         )
-        clusters = scenario.cluster[stops]
-        if len(stops) != scenario.num_clusters or len(np.unique(clusters)) != scenario.num_clusters:
-            raise RuntimeError(f"PyVRP's routes for {scenario.name!r} do not visit every cluster once")
-        heads = np.empty(scenario.num_clusters, dtype=np.int64)
-        heads[clusters] = stops
-        order = clusters.astype(np.int64)
         plan = split_route(scenario, heads, order, uav, uavs=uavs, objective="makespan")
         longest = max(r.duration() for r in routes) / MILLISECONDS_PER_SECOND
         return heads, order, plan, longest

@@ -29,10 +29,17 @@ from dataclasses import dataclass
 
 import numpy as np
 import pyvrp
-from pyvrp.stop import MaxRuntime
 
 from core.model.scenario import Scenario
 from core.routing.localsearch import descend
+from core.routing.pyvrp_model import (
+    VehicleType,
+    build_data,
+    check_time_limit,
+    route_stops,
+    search,
+    sinks_and_order,
+)
 
 MILLIMETRES_PER_METRE = 1000
 """Scale of the integer weights PyVRP sees for float ("euclidean", metre) instances."""
@@ -126,8 +133,7 @@ def solve_reference(
         RuntimeError: PyVRP's best solution is infeasible or does not form one tour through every cluster.
     """
     start = time.perf_counter()
-    if not (isinstance(time_limit_s, (int, float)) and np.isfinite(time_limit_s) and time_limit_s > 0):
-        raise ValueError(f"time_limit_s must be a finite number > 0, got {time_limit_s!r}")
+    check_time_limit(time_limit_s)
     mask = None if candidates is None or heads_allowed is not None else np.asarray(candidates, dtype=bool)
     candidates = _candidates(scenario, heads_allowed)
     if mask is not None:
@@ -141,7 +147,6 @@ def solve_reference(
     if node_cost is not None:
         weights, scale = folded_weights(scenario, node_cost)
 
-    model = pyvrp.Model()
     # location_node[l] is the scenario row (node index, or base_index) of PyVRP location l.
     if scenario.has_base:
         depot_cluster = -1
@@ -152,29 +157,17 @@ def solve_reference(
     client_nodes = [c for k, c in enumerate(candidates) if k != depot_cluster]
     location_node = np.concatenate([depot_nodes, *client_nodes])
     points = np.vstack([scenario.positions, scenario.base_station if scenario.has_base else [0.0, 0.0]])
-    locations = [model.add_location(x=float(x), y=float(y)) for x, y in points[location_node]]
-
-    depots = [model.add_depot(locations[i]) for i in range(len(depot_nodes))]
     # A second route would save at most one whole tour; a fixed cost above that keeps the solver on one.
-    fixed_cost = int(weights.max()) * (scenario.num_clusters + 1) + 1 if len(depots) > 1 else 0
-    for depot in depots:
-        model.add_vehicle_type(num_available=1, start_depot=depot, end_depot=depot, fixed_cost=fixed_cost)
-
-    next_location = len(depot_nodes)
-    for nodes in client_nodes:
-        group = model.add_client_group(required=True) if len(nodes) > 1 else None
-        for _ in nodes:
-            model.add_client(locations[next_location], required=group is None, group=group)
-            next_location += 1
-
-    # Model.add_edge takes one Python call per pair; the data object accepts the whole matrix at once.
-    data = model.data()
+    fixed_cost = int(weights.max()) * (scenario.num_clusters + 1) + 1 if len(depot_nodes) > 1 else 0
     distances = weights[np.ix_(location_node, location_node)]
-    data = data.replace(distance_matrices=[distances], duration_matrices=[np.zeros_like(distances)])
-
-    result = pyvrp.solve(
-        data, stop=MaxRuntime(float(time_limit_s)), seed=int(seed), collect_stats=False, display=False
+    data = build_data(
+        points[location_node],
+        [VehicleType(num_available=1, fixed_cost=fixed_cost)] * len(depot_nodes),
+        [len(nodes) for nodes in client_nodes],
+        distances,
+        np.zeros_like(distances),
     )
+    result = search(data, time_limit_s, seed)
     heads, order, solver_distance = _tour(scenario, result, location_node, len(depot_nodes), depot_cluster)
     pyvrp_length = scenario.tour_length(heads, order)
     heads, order, length = descend(
@@ -238,18 +231,8 @@ def _tour(
             f"missing groups={best.num_missing_groups()}, "
             f"missing clients={best.num_missing_clients()}"
         )
-    route = routes[0]
-    # Client c sits at location num_depots + c.
-    visited = location_node[num_depots + np.array([a.idx for a in route if a.is_client()], dtype=np.int64)]
+    (visited,) = route_stops(best, location_node[num_depots:])
     if depot_cluster >= 0:
-        visited = np.concatenate([[location_node[route.start_depot()]], visited])
-    clusters = scenario.cluster[visited]
-    k = scenario.num_clusters
-    if len(visited) != k or len(np.unique(clusters)) != k:
-        raise RuntimeError(
-            f"PyVRP's tour for {scenario.name!r} visits {len(visited)} nodes in "
-            f"{len(np.unique(clusters))} of {k} clusters"
-        )
-    heads = np.empty(k, dtype=np.int64)
-    heads[clusters] = visited
-    return heads, clusters.astype(np.int64), int(route.distance())
+        visited = np.concatenate([[location_node[routes[0].start_depot()]], visited])
+    heads, order = sinks_and_order(scenario, visited, "tour")
+    return heads, order, int(routes[0].distance())

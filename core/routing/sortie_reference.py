@@ -28,13 +28,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import pyvrp
-from pyvrp.stop import MaxRuntime
 
 from core.model.energy import flight_power, hover_power
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import SortiePlan, split_route
+from core.routing import pyvrp_model as pm
 
 MILLIJOULES_PER_JOULE = 1000
 
@@ -90,13 +89,8 @@ def solve_sortie_reference(
     start = time.perf_counter()
     if not scenario.has_base:
         raise ValueError("sorties need a base station to return to; this scenario has none")
-    if not (isinstance(time_limit_s, (int, float)) and np.isfinite(time_limit_s) and time_limit_s > 0):
-        raise ValueError(f"time_limit_s must be a finite number > 0, got {time_limit_s!r}")
-    mask = np.ones(scenario.num_sensors, dtype=bool) if candidates is None else np.asarray(candidates, bool)
-    groups = [members[mask[members]] for members in scenario.members]
-    for c, g in enumerate(groups):
-        if not len(g):
-            raise ValueError(f"cluster {int(scenario.cluster_ids[c])} has no sink candidate")
+    pm.check_time_limit(time_limit_s)
+    groups = pm.candidate_groups(scenario, candidates)
 
     j_per_m = flight_power(uav) / uav.speed_mps
     hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
@@ -126,33 +120,16 @@ def solve_sortie_reference(
                 f"{where} and left on one usable battery ({uav.usable_energy_j / 3600:.1f} Wh)"
             )
 
-    model = pyvrp.Model()
-    locations = [model.add_location(x=float(x), y=float(y)) for x, y in points]
-    for site in range(sites):
-        depot = model.add_depot(locations[site])
-        model.add_vehicle_type(
-            num_available=scenario.num_clusters, start_depot=depot, end_depot=depot, shift_duration=limit
-        )
-    at = sites
-    for c, g in enumerate(groups):
-        group = model.add_client_group(required=True) if len(g) > 1 else None
-        for _ in g:
-            model.add_client(
-                locations[at], service_duration=int(service[c]), required=group is None, group=group
-            )
-            at += 1
     distances = weights
     if node_cost_j is not None:
-        cost = np.asarray(node_cost_j, dtype=float)
-        if cost.shape != (scenario.num_sensors,) or not np.all(np.isfinite(cost)) or np.any(cost < 0):
-            raise ValueError(f"node_cost_j must be {scenario.num_sensors} finite costs >= 0")
+        cost = pm.check_node_costs(node_cost_j, scenario.num_sensors, "node_cost_j")
         half = np.concatenate([np.zeros(sites), cost[clients]]) * MILLIJOULES_PER_JOULE / 2.0
-        distances = weights + np.rint(half[:, None] + half[None, :]).astype(np.int64)
-        np.fill_diagonal(distances, 0)
-    data = model.data().replace(distance_matrices=[distances], duration_matrices=[weights])
-    result = pyvrp.solve(
-        data, stop=MaxRuntime(float(time_limit_s)), seed=int(seed), collect_stats=False, display=False
+        distances = pm.fold_node_costs(weights, half)
+    vehicle = pm.VehicleType(num_available=scenario.num_clusters, shift_duration=limit)
+    data = pm.build_data(
+        points, [vehicle] * sites, [len(g) for g in groups], distances, weights, service=service.tolist()
     )
+    result = pm.search(data, time_limit_s, seed)
     best = result.best
     if not best.is_feasible() or not best.is_complete():
         raise RuntimeError(
@@ -161,14 +138,8 @@ def solve_sortie_reference(
         )
     # Client c sits at location S + c (the depots are locations 0..S-1); a visit's idx counts the clients.
     routes = [r for r in best.routes() if len(r)]
-    visited = [clients[np.array([a.idx for a in r if a.is_client()], dtype=np.int64)] for r in routes]
-    stops = np.concatenate(visited)
-    clusters = scenario.cluster[stops]
-    if len(np.unique(clusters)) != scenario.num_clusters or len(stops) != scenario.num_clusters:
-        raise RuntimeError(f"PyVRP's sorties for {scenario.name!r} do not visit every cluster once")
-    heads = np.empty(scenario.num_clusters, dtype=np.int64)
-    heads[clusters] = stops
-    order = clusters.astype(np.int64)
+    visited = pm.route_stops(best, clients)
+    heads, order = pm.sinks_and_order(scenario, np.concatenate(visited), "sorties")
     pyvrp_energy = 0.0
     at = 0
     for route, route_nodes in zip(routes, visited):
