@@ -37,8 +37,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from core.missions import geo  # noqa: E402
-from core.missions.exporters import sorties_from_result, write_export  # noqa: E402
+from core.missions.exporters import write_export  # noqa: E402
 from core.missions.importers import import_sensors  # noqa: E402
+from core.missions.routes import sorties_from_result  # noqa: E402
 from core.model.energy import flight_power, hover_power  # noqa: E402
 from core.model.params import GameParams, UavParams  # noqa: E402
 from core.model.radio import RadioParams, lifetime_rounds, reach, round_energy, sink_candidates  # noqa: E402

@@ -20,16 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from core.cli.args import CliError, battery_uav, percent, positive_float
-from core.missions.exporters import (
-    EXPORT_FORMATS,
-    battery_line,
-    format_for,
-    load_result,
-    sortie_paths,
-    sorties_from_result,
-    write_export,
-)
+from core.missions.exporters import EXPORT_FORMATS, format_for, sortie_paths, write_export
 from core.missions.importers import import_regions, import_sensors
+from core.missions.routes import battery_line, load_result, sorties_from_result
 from core.model.radio import sink_candidates
 from core.model.sites import choose_launch_sites
 from core.model.sorties import cluster_reach

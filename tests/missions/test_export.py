@@ -15,16 +15,12 @@ import numpy as np
 import pytest
 
 from core.missions import geo
-from core.missions.exporters import (
-    ExportError,
-    load_result,
-    route_from_result,
-    to_geojson,
-    to_qgc_plan,
-    to_waypoints_csv,
-    write_export,
-)
+from core.missions.exporters import write_export
+from core.missions.formats.csv import to_waypoints_csv
+from core.missions.formats.geojson import to_geojson
+from core.missions.formats.plan import to_qgc_plan
 from core.missions.importers import import_sensors
+from core.missions.routes import ExportError, load_result, route_from_result
 from core.model.energy import total_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario

@@ -15,15 +15,11 @@ import pytest
 
 from core.cli import main
 from core.missions import geo
-from core.missions.exporters import (
-    ExportError,
-    load_result,
-    sorties_from_result,
-    to_geojson,
-    to_waypoints_csv,
-    write_export,
-)
+from core.missions.exporters import write_export
+from core.missions.formats.csv import to_waypoints_csv
+from core.missions.formats.geojson import to_geojson
 from core.missions.importers import import_sensors
+from core.missions.routes import ExportError, load_result, sorties_from_result
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import split_route

@@ -18,15 +18,11 @@ import numpy as np
 import pytest
 
 from core.missions import geo
-from core.missions.exporters import (
-    ExportError,
-    render,
-    sorties_from_result,
-    to_geojson,
-    to_qgc_plan,
-    write_export,
-)
+from core.missions.exporters import render, write_export
+from core.missions.formats.geojson import to_geojson
+from core.missions.formats.plan import to_qgc_plan
 from core.missions.importers import import_sensors
+from core.missions.routes import ExportError, sorties_from_result
 from core.model.energy import flight_power, hover_power
 from core.model.params import UavParams
 from core.model.sorties import split_route

@@ -109,7 +109,7 @@ def test_recorder_writes_the_run_folder(tmp_path):
 
     best = json.loads((run / BEST).read_text())
     assert best["tour_length"] == result.tour_length and best["energy_j"] == result.energy_j
-    from core.missions.exporters import load_result
+    from core.missions.routes import load_result
 
     load_result(run / BEST)  # the exporters read it like a `solve --out` result
 

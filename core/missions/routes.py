@@ -1,0 +1,336 @@
+"""The route a result flies, checked against its scenario: ``MissionRoute`` and how a result becomes one.
+
+A *result* is the JSON document of a ``core.results.RouteResult`` (what ``python -m core solve ... --out
+result.json`` writes; ``RouteResult.from_dict`` checks its fields):
+
+    instance, algo, seed        what was solved, and how
+    heads                       K node ids (``Scenario.node_ids``), one per cluster in the scenario's order
+    cluster_ids                 the K cluster ids, in that order
+    tour                        the heads' node ids in visiting order; closed implicitly. With a base station
+                                the UAV starts and ends at the base, which is not listed
+    tour_length, flight_length_m, energy_j, wall_s, epochs, equilibrium
+    sorties                     optional: the battery-feasible flights, each {"tour": node ids, "site": 0
+                                (the base) or a launch site of the scenario, ...}; their
+                                tours concatenated are ``tour``. Without it the route is split here
+                                (``core.model.sorties.split_route``, ``uavs`` and ``objective`` of
+                                the result if given)
+    uav                         the ``UavParams`` fields
+    scenario                    the Scenario's ``to_dict()`` document (null for an explicit-distance instance)
+
+``load_result`` reads and checks it; ``route_from_result`` turns it into the whole ``MissionRoute`` and
+``sorties_from_result`` into one ``MissionRoute`` per sortie (a flight from the base and back on one
+battery); ``battery_line`` says how much battery they use and ``check_battery`` refuses a sortie over the
+usable battery (a sink the UAV cannot reach and come back from). Lengths, energy and hold times are
+recomputed from the scenario with the energy model (eqs 1-7), so they always describe the geometry the
+exports (``core.missions.formats``) write beside them.
+
+The start of the route is the base station, or the sortie's launch site (its take-off and landing point);
+a scenario without one (a GTSPLIB cycle) starts at the first sink of the tour. The hold time at sink i is
+its cluster's data-collection time c_i^data / r_trans (eq 6). ``require_origin`` and ``latlon_points``
+give the geographic frame the flight formats need.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from core.missions import geo
+from core.model.energy import total_energy
+from core.model.params import UavParams
+from core.model.scenario import Scenario, ScenarioError
+from core.model.sorties import sites_phrase, split_route
+from core.results import RouteResult
+
+
+class ExportError(ValueError):
+    """A result cannot be exported (malformed, or the format needs what the scenario lacks)."""
+
+
+@dataclass(frozen=True)
+class MissionRoute:
+    """The route the UAV flies, in visiting order.
+
+    Attributes:
+        start_xy: (2,) take-off and landing point (m): the base station, or the first sink without one.
+        has_base: whether ``start_xy`` is a base station (else the route is a cycle through the sinks).
+        clusters: (K,) cluster index of each visited sink, in visiting order.
+        nodes: (K,) node index (into ``Scenario.positions``) of each sink, in visiting order.
+        sink_xy: (K, 2) sink positions in visiting order (m).
+        hold_s: (K,) hover time at each sink: the cluster's c_i^data / r_trans (s).
+        data_volume_bits: (K,) data collected at each sink (bits).
+        height_m: h, the flight height (m).
+        tour_length_m: horizontal length of the closed route (m).
+        flight_length_m: tour length plus climb and descent 2h at the base (m).
+        energy_j: E_total of eq (1) for this route (J).
+        sortie: index of the sortie (0-based; 0 for a whole route).
+        uav: the UAV flying it (0-based).
+        battery_used: ``energy_j`` over the full battery (a fraction).
+        over_battery: the route needs more than the usable battery (``UavParams.usable_energy_j``).
+        site: where it takes off and lands (``Scenario.sites``: 0 the base station, i launch site i).
+    """
+
+    start_xy: np.ndarray
+    has_base: bool
+    clusters: np.ndarray
+    nodes: np.ndarray
+    sink_xy: np.ndarray
+    hold_s: np.ndarray
+    data_volume_bits: np.ndarray
+    height_m: float
+    tour_length_m: float
+    flight_length_m: float
+    energy_j: float
+    sortie: int = 0
+    uav: int = 0
+    battery_used: float = 0.0
+    over_battery: bool = False
+    site: int = 0
+
+
+# --------------------------------------------------------------------------------------------- loading
+
+
+def _fail(source: str, message: str) -> ExportError:
+    return ExportError(f"{source}: {message}")
+
+
+def _node_id_list(result: dict, key: str, k: int, source: str) -> list[int]:
+    value = result.get(key)
+    if (
+        not isinstance(value, list)
+        or len(value) != k
+        or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+    ):
+        raise _fail(source, f"'{key}' must be a list of K={k} integer node ids, got {json.dumps(value)[:60]}")
+    return value
+
+
+def check_result(result: Any, scenario: Scenario, source: str = "result") -> tuple[np.ndarray, np.ndarray]:
+    """(heads, order) of a result against its scenario: node indices (K,) and the visiting order (K,).
+
+    Raises ``ExportError`` naming the first inconsistency (a head outside its cluster, a tour that is not a
+    permutation of the heads, cluster ids that differ from the scenario's).
+    """
+    if not isinstance(result, dict):
+        raise _fail(source, "a result must be a JSON object")
+    k = scenario.num_clusters
+    if result.get("cluster_ids") is not None and result["cluster_ids"] != [
+        int(c) for c in scenario.cluster_ids
+    ]:
+        raise _fail(source, "'cluster_ids' differ from the clusters of its scenario")
+    index = {int(node_id): i for i, node_id in enumerate(scenario.node_ids)}
+    heads_ids = _node_id_list(result, "heads", k, source)
+    heads = np.empty(k, dtype=np.int64)
+    for c, node_id in enumerate(heads_ids):
+        if node_id not in index:
+            raise _fail(
+                source,
+                f"head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor of the scenario",
+            )
+        if scenario.cluster[index[node_id]] != c:
+            raise _fail(
+                source,
+                f"head {node_id} is not in cluster {int(scenario.cluster_ids[c])} "
+                "(heads follow the scenario's cluster order)",
+            )
+        heads[c] = index[node_id]
+    tour = _node_id_list(result, "tour", k, source)
+    position = {node_id: c for c, node_id in enumerate(heads_ids)}
+    seen: set[int] = set()
+    order = np.empty(k, dtype=np.int64)
+    for i, node_id in enumerate(tour):
+        if node_id not in position:
+            raise _fail(source, f"tour visits node {node_id}, which is not one of the heads")
+        if node_id in seen:
+            raise _fail(source, f"tour visits node {node_id} twice")
+        seen.add(node_id)
+        order[i] = position[node_id]
+    return heads, order
+
+
+def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
+    """Read and check a solver result: (the document, its Scenario, its UavParams).
+
+    Raises ``ExportError`` in one line: unreadable, not JSON, missing keys, no scenario (an explicit-distance
+    instance has no coordinates to export), bad UAV parameters, heads, tour or sorties (their tours, their
+    sites) inconsistent with the scenario.
+    """
+    p = Path(path)
+    source = str(p)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise _fail(source, f"cannot read ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise _fail(source, "not UTF-8 text") from None
+    try:
+        result = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise _fail(source, f"not valid JSON (line {e.lineno}: {e.msg})") from None
+    except RecursionError:
+        raise _fail(source, "not valid JSON (nested too deeply)") from None
+    try:
+        typed = RouteResult.from_dict(result, source)  # every field of the document, typed
+    except ValueError as e:
+        raise ExportError(str(e)) from None
+    if result["scenario"] is None:
+        raise _fail(
+            source,
+            "the result has no scenario (an explicit-distance instance): there are no coordinates to export",
+        )
+    try:
+        scenario = Scenario.from_dict(result["scenario"], source=f"{source} scenario")
+    except ScenarioError as e:
+        raise ExportError(str(e)) from None
+    heads, order = check_result(result, scenario, source)
+    if result.get("sorties") is not None:  # their tours and sites, against the scenario
+        try:
+            _sortie_bounds(result, scenario, typed.uav, heads, order)
+        except ExportError as e:
+            raise _fail(source, str(e).removeprefix("result: ")) from None
+    return result, scenario, typed.uav
+
+
+def _mission_route(
+    scenario: Scenario,
+    heads: np.ndarray,
+    order: np.ndarray,
+    uav: UavParams,
+    sortie: int = 0,
+    uav_index: int = 0,
+    site: int = 0,
+) -> MissionRoute:
+    """The route site -> heads[order] -> site (site 0 the base station; the cycle through them without a
+    base), from the model."""
+    if scenario.distance == "explicit":
+        raise ExportError("an explicit-distance instance has no coordinates to export")
+    volumes = scenario.cluster_data_volume(uav.data_volume_bits)
+    nodes = heads[order]
+    start = scenario.sites[site] if scenario.has_base else scenario.positions[nodes[0]]
+    flight = scenario.flight_length(heads, order, site)
+    energy = float(total_energy(flight, volumes[order], uav))
+    return MissionRoute(
+        start_xy=np.array(start, dtype=float),
+        has_base=scenario.has_base,
+        clusters=order.copy(),
+        nodes=nodes,
+        sink_xy=scenario.positions[nodes].copy(),
+        hold_s=volumes[order] / uav.transmission_rate_bps,
+        data_volume_bits=volumes[order].copy(),
+        height_m=float(scenario.flight_height_m),
+        tour_length_m=scenario.tour_length(heads, order, site),
+        flight_length_m=flight,
+        energy_j=energy,
+        sortie=sortie,
+        uav=uav_index,
+        site=site,
+        battery_used=energy / uav.battery_j,
+        over_battery=energy > uav.usable_energy_j,
+    )
+
+
+def route_from_result(result: dict, scenario: Scenario, uav: UavParams) -> MissionRoute:
+    """The whole route of a (checked) result as one flight; hold times, lengths and energy from the model."""
+    heads, order = check_result(result, scenario)
+    return _mission_route(scenario, heads, order, uav)
+
+
+def _sortie_bounds(
+    result: dict, scenario: Scenario, uav: UavParams, heads, order
+) -> list[tuple[int, int, int, int]]:
+    """(start, stop, uav, site) of each sortie over the visiting order: the result's own, or the optimal
+    split."""
+    if result.get("sorties") is None:
+        uavs = result.get("uavs", 1)
+        objective = result.get("objective", "energy")
+        try:
+            plan = split_route(scenario, heads, order, uav, uavs=uavs, objective=objective)
+        except ValueError as e:
+            raise ExportError(f"result: {e}") from None
+        return [(s.start, s.stop, s.uav, s.site) for s in plan.sorties]
+    sorties = result["sorties"]
+    if not isinstance(sorties, list) or not sorties:
+        raise ExportError("result: 'sorties' must be a non-empty list")
+    bounds, at = [], 0
+    for i, item in enumerate(sorties):
+        tour = item.get("tour") if isinstance(item, dict) else None
+        if not isinstance(tour, list) or not tour:
+            raise ExportError(f"result: sorties[{i}] needs a non-empty 'tour' of node ids")
+        u = item.get("uav", 0)
+        if not isinstance(u, int) or isinstance(u, bool) or u < 0:
+            raise ExportError(f"result: sorties[{i}].uav must be an integer >= 0, got {u!r}")
+        site = item.get("site", 0)
+        if not isinstance(site, int) or isinstance(site, bool) or not 0 <= site < max(1, scenario.num_sites):
+            allowed = (
+                f"0 (the base) or a launch site 1..{scenario.num_sites - 1} of its scenario"
+                if scenario.num_sites > 1
+                else "0 (the base; its scenario has no launch sites)"
+            )
+            raise ExportError(f"result: sorties[{i}].site must be {allowed}, got {site!r}")
+        bounds.append((at, at + len(tour), u, site))
+        at += len(tour)
+    if [node for item in sorties for node in item["tour"]] != result["tour"]:
+        raise ExportError("result: the sorties' tours, one after the other, must be the result's 'tour'")
+    if not scenario.has_base and len(bounds) > 1:
+        raise ExportError("result: a scenario without a base station cannot be flown in several sorties")
+    return bounds
+
+
+def sorties_from_result(result: dict, scenario: Scenario, uav: UavParams) -> list[MissionRoute]:
+    """One ``MissionRoute`` per sortie of a (checked) result, each from its site (the base, or a launch site)
+    and back to it."""
+    heads, order = check_result(result, scenario)
+    bounds = _sortie_bounds(result, scenario, uav, heads, order)
+    return [
+        _mission_route(scenario, heads, order[i:j], uav, n, u, site)
+        for n, (i, j, u, site) in enumerate(bounds)
+    ]
+
+
+def battery_line(routes: list[MissionRoute], uav: UavParams) -> str:
+    """How much battery the flights use, in words: "1 sortie, 74 % of a 130 Wh battery (limit 80 %)"."""
+    used = ", ".join(f"{100 * r.battery_used:.0f}" for r in routes)
+    noun = "sortie" if len(routes) == 1 else "sorties"
+    fleet = len({r.uav for r in routes})
+    flown = f" by {fleet} UAVs" if fleet > 1 else ""
+    flown += sites_phrase(r.site for r in routes)
+    return (
+        f"{len(routes)} {noun}{flown}, {used} % of a {uav.battery_wh:g} Wh battery "
+        f"(limit {100 - uav.reserve_percent:g} %)"
+    )
+
+
+def check_battery(routes: list[MissionRoute], uav: UavParams) -> None:
+    """``ExportError`` naming the first sortie that needs more than the usable battery."""
+    for r in routes:
+        if r.over_battery:
+            raise ExportError(
+                f"sortie {r.sortie + 1} needs {r.energy_j / 3600:.1f} Wh, more than the usable "
+                f"{uav.usable_energy_j / 3600:.1f} Wh ({uav.battery_wh:g} Wh less {uav.reserve_percent:g} % "
+                "reserve): a sink is out of reach and back on one battery (give --allow-over-battery to "
+                "write it anyway)"
+            )
+
+
+# --------------------------------------------------------------------------------------------- lat/lon
+
+
+def require_origin(scenario: Scenario) -> tuple[float, float]:
+    """The scenario's origin (lat, lon) for a flight format; ``ExportError`` for a metric-only scenario."""
+    if scenario.origin_latlon is None:
+        raise ExportError(
+            "a .plan needs a geo-referenced scenario (origin lat/lon); this one is metric-only "
+            "- export csv or geojson instead"
+        )
+    return geo.check_origin(scenario.origin_latlon)
+
+
+def latlon_points(xy: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
+    """(M, 2) lat, lon (degrees) of (M, 2) local points."""
+    lat, lon = geo.to_latlon(xy[:, 0], xy[:, 1], origin)
+    return np.column_stack([lat, lon])
