@@ -3,8 +3,9 @@
 One route (a sink per cluster, visited in an order) with what found it. ``to_dict()`` is the document the
 CLI writes (``solve --out``), a recorded run keeps as ``best.json``, the experiments store and the exporters
 read; ``from_dict`` reads one back and names the first missing or ill-typed field in a one-line
-``ValueError``. Build one from a route (``from_route``), a game (``from_game``) or a snapshot of one
-(``from_snapshot``, what the dashboard exports).
+``ValueError``; ``check_against`` checks its route and sorties against a scenario (``check_route`` and
+``check_sorties`` check a document's, as the exporters read it). Build one from a route (``from_route``), a
+game (``from_game``) or a snapshot of one (``from_snapshot``, what the dashboard exports).
 
 The document, in key order::
 
@@ -344,7 +345,7 @@ class RouteResult:
         """Read a result document. Raises ``ValueError`` in one line naming the first missing or bad field.
 
         ``order`` may be missing (older documents): it is then read from ``tour`` and ``heads``. Whether the
-        route fits its scenario is the reader's check (``core.missions.exporters.check_result``).
+        route fits its scenario is ``check_against``.
         """
         if not isinstance(doc, dict):
             raise ValueError(f"{source}: a result must be a JSON object")
@@ -410,6 +411,115 @@ class RouteResult:
             sensor_energy_j=sensor_energy_j,
             cost_j=cost_j,
         )
+
+    def check_against(self, scenario: Scenario, source: str = "result") -> tuple[np.ndarray, np.ndarray]:
+        """(heads, order) of this result's route in ``scenario``: node indices (K,), visiting order (K,).
+
+        Checks the route (``check_route``) and its sorties, if any (``check_sorties``); raises ``ValueError``
+        in one line, prefixed with ``source``, naming the first inconsistency.
+        """
+        doc = self.to_dict()
+        heads, order = check_route(doc, scenario, source)
+        check_sorties(doc, scenario, source)
+        return heads, order
+
+
+# ------------------------------------------------------------------------------------ against a scenario
+
+
+def check_route(doc: Any, scenario: Scenario, source: str = "result") -> tuple[np.ndarray, np.ndarray]:
+    """(heads, order) of a result document in its scenario: node indices (K,) and the visiting order (K,).
+
+    Raises ``ValueError`` in one line, prefixed with ``source``, naming the first inconsistency (a head
+    outside its cluster, a tour that is not a permutation of the heads, cluster ids that differ from the
+    scenario's). Only ``heads``, ``tour`` and ``cluster_ids`` are read.
+    """
+    if not isinstance(doc, dict):
+        raise ValueError(f"{source}: a result must be a JSON object")
+    k = scenario.num_clusters
+    if doc.get("cluster_ids") is not None and doc["cluster_ids"] != [int(c) for c in scenario.cluster_ids]:
+        raise ValueError(f"{source}: 'cluster_ids' differ from the clusters of its scenario")
+    index = {int(node_id): i for i, node_id in enumerate(scenario.node_ids)}
+    heads_ids = _node_id_list(doc, "heads", k, source)
+    heads = np.empty(k, dtype=np.int64)
+    for c, node_id in enumerate(heads_ids):
+        if node_id not in index:
+            raise ValueError(
+                f"{source}: head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor of the "
+                "scenario"
+            )
+        if scenario.cluster[index[node_id]] != c:
+            raise ValueError(
+                f"{source}: head {node_id} is not in cluster {int(scenario.cluster_ids[c])} "
+                "(heads follow the scenario's cluster order)"
+            )
+        heads[c] = index[node_id]
+    tour = _node_id_list(doc, "tour", k, source)
+    position = {node_id: c for c, node_id in enumerate(heads_ids)}
+    seen: set[int] = set()
+    order = np.empty(k, dtype=np.int64)
+    for i, node_id in enumerate(tour):
+        if node_id not in position:
+            raise ValueError(f"{source}: tour visits node {node_id}, which is not one of the heads")
+        if node_id in seen:
+            raise ValueError(f"{source}: tour visits node {node_id} twice")
+        seen.add(node_id)
+        order[i] = position[node_id]
+    return heads, order
+
+
+def check_sorties(
+    doc: dict, scenario: Scenario, source: str = "result"
+) -> list[tuple[int, int, int, int]] | None:
+    """(start, stop, uav, site) over the visiting order of each of a result document's own sorties (None
+    when it has none), checked against its ``tour`` and its scenario's sites.
+
+    Raises ``ValueError`` in one line, prefixed with ``source``, naming the first problem: a sortie without
+    a tour, a UAV below 0, a site the scenario lacks, tours that are not the result's ``tour`` one after the
+    other, several sorties without a base station. Only ``sorties`` (their ``tour``, ``uav``, ``site``) and
+    ``tour`` are read.
+    """
+    if doc.get("sorties") is None:
+        return None
+    sorties = doc["sorties"]
+    if not isinstance(sorties, list) or not sorties:
+        raise ValueError(f"{source}: 'sorties' must be a non-empty list")
+    bounds, at = [], 0
+    for i, item in enumerate(sorties):
+        tour = item.get("tour") if isinstance(item, dict) else None
+        if not isinstance(tour, list) or not tour:
+            raise ValueError(f"{source}: sorties[{i}] needs a non-empty 'tour' of node ids")
+        u = item.get("uav", 0)
+        if not isinstance(u, int) or isinstance(u, bool) or u < 0:
+            raise ValueError(f"{source}: sorties[{i}].uav must be an integer >= 0, got {u!r}")
+        site = item.get("site", 0)
+        if not isinstance(site, int) or isinstance(site, bool) or not 0 <= site < max(1, scenario.num_sites):
+            allowed = (
+                f"0 (the base) or a launch site 1..{scenario.num_sites - 1} of its scenario"
+                if scenario.num_sites > 1
+                else "0 (the base; its scenario has no launch sites)"
+            )
+            raise ValueError(f"{source}: sorties[{i}].site must be {allowed}, got {site!r}")
+        bounds.append((at, at + len(tour), u, site))
+        at += len(tour)
+    if [node for item in sorties for node in item["tour"]] != doc["tour"]:
+        raise ValueError(f"{source}: the sorties' tours, one after the other, must be the result's 'tour'")
+    if not scenario.has_base and len(bounds) > 1:
+        raise ValueError(f"{source}: a scenario without a base station cannot be flown in several sorties")
+    return bounds
+
+
+def _node_id_list(doc: dict, key: str, k: int, source: str) -> list[int]:
+    value = doc.get(key)
+    if (
+        not isinstance(value, list)
+        or len(value) != k
+        or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+    ):
+        raise ValueError(
+            f"{source}: '{key}' must be a list of K={k} integer node ids, got {json.dumps(value)[:60]}"
+        )
+    return value
 
 
 def _sensor_fields(

@@ -17,8 +17,9 @@ result.json`` writes; ``RouteResult.from_dict`` checks its fields):
     uav                         the ``UavParams`` fields
     scenario                    the Scenario's ``to_dict()`` document (null for an explicit-distance instance)
 
-``load_result`` reads and checks it; ``route_from_result`` turns it into the whole ``MissionRoute`` and
-``sorties_from_result`` into one ``MissionRoute`` per sortie (a flight from the base and back on one
+``load_result`` reads and checks it (``RouteResult.from_dict``, then ``RouteResult.check_against``: the
+route and its sorties against the scenario); ``route_from_result`` turns it into the whole ``MissionRoute``
+and ``sorties_from_result`` into one ``MissionRoute`` per sortie (a flight from the base and back on one
 battery); ``battery_line`` says how much battery they use and ``check_battery`` refuses a sortie over the
 usable battery (a sink the UAV cannot reach and come back from). Lengths, energy and hold times are
 recomputed from the scenario with the energy model (eqs 1-7), so they always describe the geometry the
@@ -44,7 +45,7 @@ from core.model.energy import total_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario, ScenarioError
 from core.model.sorties import sites_phrase, split_route
-from core.results import RouteResult
+from core.results import RouteResult, check_route, check_sorties
 
 
 class ExportError(ValueError):
@@ -99,58 +100,16 @@ def _fail(source: str, message: str) -> ExportError:
     return ExportError(f"{source}: {message}")
 
 
-def _node_id_list(result: dict, key: str, k: int, source: str) -> list[int]:
-    value = result.get(key)
-    if (
-        not isinstance(value, list)
-        or len(value) != k
-        or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)
-    ):
-        raise _fail(source, f"'{key}' must be a list of K={k} integer node ids, got {json.dumps(value)[:60]}")
-    return value
-
-
 def check_result(result: Any, scenario: Scenario, source: str = "result") -> tuple[np.ndarray, np.ndarray]:
     """(heads, order) of a result against its scenario: node indices (K,) and the visiting order (K,).
 
     Raises ``ExportError`` naming the first inconsistency (a head outside its cluster, a tour that is not a
-    permutation of the heads, cluster ids that differ from the scenario's).
+    permutation of the heads, cluster ids that differ from the scenario's): ``core.results.check_route``.
     """
-    if not isinstance(result, dict):
-        raise _fail(source, "a result must be a JSON object")
-    k = scenario.num_clusters
-    if result.get("cluster_ids") is not None and result["cluster_ids"] != [
-        int(c) for c in scenario.cluster_ids
-    ]:
-        raise _fail(source, "'cluster_ids' differ from the clusters of its scenario")
-    index = {int(node_id): i for i, node_id in enumerate(scenario.node_ids)}
-    heads_ids = _node_id_list(result, "heads", k, source)
-    heads = np.empty(k, dtype=np.int64)
-    for c, node_id in enumerate(heads_ids):
-        if node_id not in index:
-            raise _fail(
-                source,
-                f"head {node_id} of cluster {int(scenario.cluster_ids[c])} is not a sensor of the scenario",
-            )
-        if scenario.cluster[index[node_id]] != c:
-            raise _fail(
-                source,
-                f"head {node_id} is not in cluster {int(scenario.cluster_ids[c])} "
-                "(heads follow the scenario's cluster order)",
-            )
-        heads[c] = index[node_id]
-    tour = _node_id_list(result, "tour", k, source)
-    position = {node_id: c for c, node_id in enumerate(heads_ids)}
-    seen: set[int] = set()
-    order = np.empty(k, dtype=np.int64)
-    for i, node_id in enumerate(tour):
-        if node_id not in position:
-            raise _fail(source, f"tour visits node {node_id}, which is not one of the heads")
-        if node_id in seen:
-            raise _fail(source, f"tour visits node {node_id} twice")
-        seen.add(node_id)
-        order[i] = position[node_id]
-    return heads, order
+    try:
+        return check_route(result, scenario, source)
+    except ValueError as e:
+        raise ExportError(str(e)) from None
 
 
 def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
@@ -187,12 +146,10 @@ def load_result(path: str | Path) -> tuple[dict, Scenario, UavParams]:
         scenario = Scenario.from_dict(result["scenario"], source=f"{source} scenario")
     except ScenarioError as e:
         raise ExportError(str(e)) from None
-    heads, order = check_result(result, scenario, source)
-    if result.get("sorties") is not None:  # their tours and sites, against the scenario
-        try:
-            _sortie_bounds(result, scenario, typed.uav, heads, order)
-        except ExportError as e:
-            raise _fail(source, str(e).removeprefix("result: ")) from None
+    try:
+        typed.check_against(scenario, source)  # the route, and its sorties' tours and sites
+    except ValueError as e:
+        raise ExportError(str(e)) from None
     return result, scenario, typed.uav
 
 
@@ -243,42 +200,21 @@ def route_from_result(result: dict, scenario: Scenario, uav: UavParams) -> Missi
 def _sortie_bounds(
     result: dict, scenario: Scenario, uav: UavParams, heads, order
 ) -> list[tuple[int, int, int, int]]:
-    """(start, stop, uav, site) of each sortie over the visiting order: the result's own, or the optimal
-    split."""
-    if result.get("sorties") is None:
-        uavs = result.get("uavs", 1)
-        objective = result.get("objective", "energy")
-        try:
-            plan = split_route(scenario, heads, order, uav, uavs=uavs, objective=objective)
-        except ValueError as e:
-            raise ExportError(f"result: {e}") from None
-        return [(s.start, s.stop, s.uav, s.site) for s in plan.sorties]
-    sorties = result["sorties"]
-    if not isinstance(sorties, list) or not sorties:
-        raise ExportError("result: 'sorties' must be a non-empty list")
-    bounds, at = [], 0
-    for i, item in enumerate(sorties):
-        tour = item.get("tour") if isinstance(item, dict) else None
-        if not isinstance(tour, list) or not tour:
-            raise ExportError(f"result: sorties[{i}] needs a non-empty 'tour' of node ids")
-        u = item.get("uav", 0)
-        if not isinstance(u, int) or isinstance(u, bool) or u < 0:
-            raise ExportError(f"result: sorties[{i}].uav must be an integer >= 0, got {u!r}")
-        site = item.get("site", 0)
-        if not isinstance(site, int) or isinstance(site, bool) or not 0 <= site < max(1, scenario.num_sites):
-            allowed = (
-                f"0 (the base) or a launch site 1..{scenario.num_sites - 1} of its scenario"
-                if scenario.num_sites > 1
-                else "0 (the base; its scenario has no launch sites)"
-            )
-            raise ExportError(f"result: sorties[{i}].site must be {allowed}, got {site!r}")
-        bounds.append((at, at + len(tour), u, site))
-        at += len(tour)
-    if [node for item in sorties for node in item["tour"]] != result["tour"]:
-        raise ExportError("result: the sorties' tours, one after the other, must be the result's 'tour'")
-    if not scenario.has_base and len(bounds) > 1:
-        raise ExportError("result: a scenario without a base station cannot be flown in several sorties")
-    return bounds
+    """(start, stop, uav, site) of each sortie over the visiting order: the result's own
+    (``core.results.check_sorties``), or the optimal split."""
+    try:
+        bounds = check_sorties(result, scenario)
+    except ValueError as e:
+        raise ExportError(str(e)) from None
+    if bounds is not None:
+        return bounds
+    uavs = result.get("uavs", 1)
+    objective = result.get("objective", "energy")
+    try:
+        plan = split_route(scenario, heads, order, uav, uavs=uavs, objective=objective)
+    except ValueError as e:
+        raise ExportError(f"result: {e}") from None
+    return [(s.start, s.stop, s.uav, s.site) for s in plan.sorties]
 
 
 def sorties_from_result(result: dict, scenario: Scenario, uav: UavParams) -> list[MissionRoute]:
