@@ -1,4 +1,5 @@
-"""The headless command line: ``python -m core {solve,resume,runs,experiment,import,export} ...``.
+"""The headless command line: ``python -m core {solve,resume,runs,experiment,import,export,pretrain} ...``
+(installed as ``uav-wsn``).
 
 Each sub-command lives in its own module that exposes ``register(subparsers)``; the handler it sets
 (``set_defaults(handler=fn)``) returns the exit code. Errors a user can cause raise ``CliError``
@@ -11,7 +12,7 @@ import argparse
 import importlib
 import sys
 
-from core.cli.args import CliError
+from core.cli.args import CliError, OneLineParser
 
 SUBCOMMAND_MODULES = (
     "core.cli.solve",
@@ -22,14 +23,9 @@ SUBCOMMAND_MODULES = (
 )
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit code 2, like every other input error
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="python -m core", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = OneLineParser(prog="python -m core", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     for name in SUBCOMMAND_MODULES:
         importlib.import_module(name).register(sub)
     return parser

@@ -3,8 +3,18 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 
+from core.algorithms import algorithm
 from core.model.params import UavParams
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line on stderr with exit code 2, like every other input error
+    (argparse's own prints the whole usage first)."""
+
+    def error(self, message: str) -> None:
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def positive_int(text: str) -> int:
@@ -56,6 +66,49 @@ def battery_uav(args: argparse.Namespace) -> UavParams:
     if args.reserve is not None:
         changes["reserve_percent"] = args.reserve
     return UavParams(**changes)
+
+
+def add_game_options(
+    parser: argparse.ArgumentParser,
+    algos: Sequence[str],
+    *,
+    default_algo: str | None = None,
+    algo_help: str | None = None,
+    seed_help: str = "seed of the game (networks, exploration)",
+    epochs: int | None = None,
+    rounds: int | None = None,
+) -> None:
+    """``--algo``, ``--seed``, ``--epochs`` and ``--rounds``, as ``solve`` and the dashboard both take them.
+
+    Args:
+        algos: the ``--algo`` choices.
+        default_algo: None: ``--algo`` is required.
+        algo_help: the ``--algo`` help (default: every choice with its label).
+        seed_help: what the seed seeds, for the help.
+        epochs, rounds: defaults of ``--epochs`` / ``--rounds`` (None: the algorithm's own, Table 1).
+    """
+    parser.add_argument(
+        "--algo",
+        required=default_algo is None,
+        default=default_algo,
+        choices=tuple(algos),
+        help=algo_help or "; ".join(f"{a}: {algorithm(a).label}" for a in algos),
+    )
+    parser.add_argument("--seed", type=int, default=0, help=f"{seed_help} (default: %(default)s)")
+    parser.add_argument(
+        "--epochs",
+        type=positive_int,
+        default=epochs,
+        help="the NOP's epoch budget over the whole game "
+        + ("(default 4000, Table 1)" if epochs is None else "(default: %(default)s, Table 1)"),
+    )
+    parser.add_argument(
+        "--rounds",
+        type=positive_int,
+        default=rounds,
+        help="game rounds, each a CHP phase and a NOP phase "
+        + ("(default 5)" if rounds is None else "(default: %(default)s)"),
+    )
 
 
 class CliError(Exception):

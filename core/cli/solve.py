@@ -8,7 +8,14 @@ import sys
 
 from core.algorithms import ALGORITHMS, algorithm
 from core.atomic import write_text_atomic
-from core.cli.args import battery_uav, nonnegative_float, percent, positive_float, positive_int
+from core.cli.args import (
+    add_game_options,
+    battery_uav,
+    nonnegative_float,
+    percent,
+    positive_float,
+    positive_int,
+)
 from core.game.events import Snapshot
 from core.model.radio import sink_candidates
 from core.model.sorties import cluster_reach
@@ -46,19 +53,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         "instance",
         help="'paper' (the generated paper scenario for --seed), a scenario .json, or a GTSPLIB .gtsp file",
     )
-    p.add_argument(
-        "--algo",
-        required=True,
-        choices=tuple(ALGORITHMS),
-        help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
+    add_game_options(
+        p,
+        tuple(ALGORITHMS),
+        algo_help="gf-dqn / gf-dueling: the CHP/NOP game; dqn / dueling: the NOP on the central nodes "
         "(the paper's baselines); gf-attention: the game with the pretrained attention NOP fine-tuned per "
         "phase; attention: that policy with no training (zero-shot); reference: PyVRP near-optimal route",
+        seed_help="random seed of the game and of the generated 'paper' scenario",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument(
-        "--epochs", type=positive_int, default=None, help="NOP epoch budget (default 4000, Table 1)"
-    )
-    p.add_argument("--rounds", type=positive_int, default=None, help="game rounds (default 5)")
     p.add_argument(
         "--time-limit",
         type=positive_float,

@@ -49,7 +49,7 @@ def test_help_documents_every_option():
     "args, message",
     [
         (("--scenario", "/no/such/file.json"), "no such file"),
-        (("--epochs", "0"), "nop_epochs must be an integer >= 1"),
+        (("--epochs", "0"), "argument --epochs: must be >= 1, got 0"),
         (("--algo", "dqn"), "invalid choice"),
         (("--resume", "/no/such/run"), "no such run folder"),
         (("--training-nice", "20"), "--training-nice must be between 0 and 19, got 20"),
@@ -59,6 +59,7 @@ def test_bad_options_fail_in_one_line(args, message):
     proc = run(*args)
     assert proc.returncode == 2
     assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
 
 
 def start(*args: str):
