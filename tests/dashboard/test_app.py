@@ -120,11 +120,13 @@ def test_a_new_tab_sends_its_visibility_again_while_its_page_loads(app, monkeypa
     import viser
     from websockets.sync.client import connect
 
-    from dashboard import tab_view
+    from dashboard.tab_view import node_visibility
 
     sent: list[float] = []
     monkeypatch.setattr(
-        tab_view, "_send", lambda client, m: sent.append(time.monotonic()) if m.name == "/uav/model" else None
+        node_visibility,
+        "_send",
+        lambda client, m: sent.append(time.monotonic()) if m.name == "/uav/model" else None,
     )
     camera = {
         "type": "ViewerCameraMessage",

@@ -125,7 +125,7 @@ def test_replay_in_one_tab_while_training_goes_on(app, pages):
     epoch = app.latest.epoch
     time.sleep(2.0)
     assert app.latest.epoch > epoch, "training goes on while a tab replays"
-    replayed = tab_of(app, 0).replay_epoch
+    replayed = tab_of(app, 0).replay.epoch
     assert replayed == 20
     a.get_by_role("button", name="Live").click()
     wait_visible(a, "/uav/route", True)
@@ -138,11 +138,11 @@ def test_a_sink_picked_by_hand_is_priced_at_once_next_to_the_games(app, pages):
     a.get_by_text("Pick sinks by clicking sensors").first.click()
     tab = tab_of(app, 0)
     deadline = time.monotonic() + 10
-    while not tab.w_pick.value and time.monotonic() < deadline:
+    while not tab.pick.enabled.value and time.monotonic() < deadline:
         time.sleep(0.1)
     # A real click in the canvas reaches the tab's click handler (it may or may not hit a sensor) ...
     calls = []
-    original = tab._on_scene_click
+    original = tab.pick.on_scene_click
     tab.client.scene.remove_click_callback(original)
     tab.client.scene.on_click()(lambda event: (calls.append(event), original(event)))
     deadline = time.monotonic() + 30
@@ -150,30 +150,32 @@ def test_a_sink_picked_by_hand_is_priced_at_once_next_to_the_games(app, pages):
         a.mouse.click(400, 250)
         time.sleep(1.0)
     assert calls, "the click did not reach the server"
-    tab._set_picks({})
+    tab.pick.set_picks({})
     # ... and a click straight above a sensor makes it its cluster's sink.
     s, frame = app.latest.scenario, app.scene.frame
     cluster = 9
     node = int(next(n for n in s.members[cluster] if n != s.central_nodes[cluster]))
     x, y = frame.xy(sb.layout_positions(s))[node]
     original(SimpleNamespace(ray_origin=(x, y, 5.0), ray_direction=(0.0, 0.0, -1.0)))
-    assert tab.picks == {cluster: node}
+    assert tab.pick.picks == {cluster: node}
     a.get_by_text("Your route (best order)").first.wait_for()
     a.get_by_text(re.compile(r"difference [+-][0-9.,]+ kJ")).first.wait_for()
     wait_visible(a, "/tab/pick/route", True)
     assert visible(b, "/tab/pick/route") is False
-    assert tab.picked.heads[cluster] == node
-    assert tab.picked.tour_length == pytest.approx(s.tour_length(tab.picked.heads, tab.picked.order))
+    assert tab.pick.picked.heads[cluster] == node
+    assert tab.pick.picked.tour_length == pytest.approx(
+        s.tour_length(tab.pick.picked.heads, tab.pick.picked.order)
+    )
     # clicking the same sensor again releases it
     original(SimpleNamespace(ray_origin=(x, y, 5.0), ray_direction=(0.0, 0.0, -1.0)))
-    assert tab.picks == {} and tab.picked is None
+    assert tab.pick.picks == {} and tab.pick.picked is None
     wait_visible(a, "/tab/pick/route", False)
 
 
 def test_per_cluster_table_sorts_per_tab_and_figures_download(app, pages, tmp_path):
     a, b = pages
     deadline = time.monotonic() + 30
-    while app.tabs.breakdown is None and time.monotonic() < deadline:
+    while app.tabs.side_by_side.breakdown is None and time.monotonic() < deadline:
         time.sleep(0.2)
     a.get_by_role("tab", name="Per cluster").click()
     b.get_by_role("tab", name="Per cluster").click()
@@ -182,7 +184,8 @@ def test_per_cluster_table_sorts_per_tab_and_figures_download(app, pages, tmp_pa
     first = f"C{int(app.latest.scenario.cluster_ids[0])}"
     deadline = time.monotonic() + 10
     while (
-        tab_of(app, 0).w_table.content.split("| C")[1:2] != [f"{first[1:]} "] and time.monotonic() < deadline
+        tab_of(app, 0).per_cluster.table.content.split("| C")[1:2] != [f"{first[1:]} "]
+        and time.monotonic() < deadline
     ):
         time.sleep(0.2)
     assert tab_of(app, 0).options.sort == "cluster" and tab_of(app, 1).options.sort == "energy saved"

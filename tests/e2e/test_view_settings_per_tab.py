@@ -109,15 +109,15 @@ def test_route_animation_and_heights_are_per_tab(app, browser):
         assert tabs[1].options == type(tabs[1].options)()
         assert app.view.vertical_exaggeration == 3.0 and app.view.animation_speed == 100.0
         # the presenter's own UAV flies along the best route (its own model, at its own speed)
-        first = np.array(tabs[0].own.uav.position, copy=True)
+        first = np.array(tabs[0].own_live.scene_view.uav.position, copy=True)
         time.sleep(1.0)
-        assert not np.allclose(tabs[0].own.uav.position, first)
+        assert not np.allclose(tabs[0].own_live.scene_view.uav.position, first)
         # Training starts: the presenter's own layer follows the best route as the shared layer does
         initial = app.scene.route_segments[0][:, :, :2].copy()
 
         def follows() -> bool:
             shared_xy = app.scene.route_segments[0][:, :, :2]
-            own_xy = tabs[0].own.route_segments[0][:, :, :2]
+            own_xy = tabs[0].own_live.scene_view.route_segments[0][:, :, :2]
             return (
                 (shared_xy.shape != initial.shape or not np.allclose(shared_xy, initial))
                 and own_xy.shape == shared_xy.shape

@@ -1,0 +1,104 @@
+"""``TabViews``: one ``TabView`` per connected browser tab, plus what they share (the Side by side tab)."""
+
+from __future__ import annotations
+
+import sys
+import threading
+
+import viser
+
+from core.game.events import Snapshot
+from dashboard.baseline import CentralBaseline
+from dashboard.tab_texts import TabOptions, layer_visibility
+from dashboard.tab_view.side_by_side import SideBySide
+from dashboard.tab_view.tab import SharedTabs, TabView
+
+
+class TabViews:
+    """One ``TabView`` per connected browser tab, plus what they share (breakdown, side-by-side figure).
+
+    Args:
+        server: the viser server.
+        app: the dashboard (``latest``, ``trainer.timeline``, ``scene``: the shared ``SceneView``).
+        view_tab: the panel's View tab (each tab's own toggles go in it).
+        comparison_tab: the "Limbic vs central" tab (each tab's scene choice and downloads go in it).
+        results_panel: the panel holding the comparison; Replay, Pick a sink, Per cluster and Side by side
+            are added to it.
+    """
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        app,
+        view_tab: viser.GuiTabHandle,
+        comparison_tab: viser.GuiTabHandle,
+        results_panel: viser.PanelHandle,
+    ) -> None:
+        self.server, self.app = server, app
+        replay_tab = results_panel.add_tab("Replay", viser.Icon.PLAYER_TRACK_PREV)
+        pick_tab = results_panel.add_tab("Pick a sink", viser.Icon.HAND_CLICK)
+        clusters_tab = results_panel.add_tab("Per cluster", viser.Icon.TABLE)
+        self.shared_tabs = SharedTabs(view_tab, comparison_tab, replay_tab, pick_tab, clusters_tab)
+        with results_panel.add_tab("Side by side", viser.Icon.COLUMNS):
+            self.side_by_side = SideBySide(server.gui)
+        self._lock = threading.Lock()
+        self._tabs: dict[int, TabView] = {}
+        server.on_client_connect(self._connect)
+        server.on_client_disconnect(self._disconnect)
+
+    @property
+    def tabs(self) -> list[TabView]:
+        with self._lock:
+            return list(self._tabs.values())
+
+    def default_options(self) -> TabOptions:
+        """A new tab's view settings (and what "Restore view defaults" goes back to): ``TabOptions``' with
+        the UAV model shown and flying or not as the dashboard was started (``DashboardConfig.show_uav``,
+        ``fly_uav``)."""
+        return TabOptions(show_uav=self.app.config.show_uav, fly_uav=self.app.config.fly_uav)
+
+    def shared_uav_shown(self) -> bool:
+        """Whether any connected tab shows the shared UAV model flying (live, not replaying, not its own copy;
+        the others show the parked model, or none).
+
+        The drawing loop moves the shared model only then: each pose update makes every open browser
+        redraw its scene, which costs a browser without a GPU about a core."""
+        connected = self.server.get_clients()
+        return any(
+            view.client.client_id in connected
+            and layer_visibility(view.options, not view.replay.live, 0)["/uav/model"]
+            for view in self.tabs
+        )
+
+    def tab(self, client_id: int) -> TabView | None:
+        with self._lock:
+            return self._tabs.get(client_id)
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        try:
+            view = TabView(client, self.app, self.shared_tabs, self.default_options, self.side_by_side)
+        except Exception as e:  # a tab that closes while it is being built
+            print(f"dashboard: building a tab's own view failed: {e}", file=sys.stderr)
+            return
+        with self._lock:
+            self._tabs[client.client_id] = view
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            self._tabs.pop(client.client_id, None)
+
+    # ------------------------------------------------------------------ drawing loop
+
+    def refresh(self, snap: Snapshot | None, baseline: CentralBaseline | None, dt: float, now: float) -> None:
+        """Update the shared breakdown and figure when the routes change, then every tab's own view."""
+        if snap is None:
+            return
+        self.side_by_side.refresh(snap, baseline)
+        connected = self.server.get_clients()
+        for view in self.tabs:
+            if view.client.client_id not in connected:
+                continue  # closing: its handles are being removed
+            try:
+                view.refresh(snap, baseline, dt, now)
+            except Exception as e:  # one tab's trouble must not stop the others
+                print(f"dashboard: tab {view.client.client_id}: {type(e).__name__}: {e}", file=sys.stderr)

@@ -1,0 +1,120 @@
+"""``TabView``: one browser tab's own view, one object per sub-tab, and the drawing loop's step for it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import viser
+
+from core.game.events import Snapshot
+from dashboard.baseline import CentralBaseline
+from dashboard.tab_texts import TabOptions, layer_visibility
+from dashboard.tab_view.downloads import Downloads
+from dashboard.tab_view.node_visibility import SharedNodeVisibility
+from dashboard.tab_view.own_live_layer import OwnLiveLayer
+from dashboard.tab_view.per_cluster import PerCluster
+from dashboard.tab_view.pick_a_sink import PickASink
+from dashboard.tab_view.replay import Replay
+from dashboard.tab_view.scene_choice import SceneChoice
+from dashboard.tab_view.side_by_side import SideBySide
+from dashboard.tab_view.view_settings import ViewSettings
+
+TEXT_HZ = 3.0
+"""Most refreshes of the tab's texts (replay, picked route, per-cluster table) per second."""
+
+
+@dataclass(frozen=True)
+class SharedTabs:
+    """The shared tabs (``server.gui``) that every browser tab puts its own widgets in."""
+
+    view: viser.GuiTabHandle
+    """The panel's View tab: the tab's view settings, first."""
+    comparison: viser.GuiTabHandle
+    """"Limbic vs central": the scene choice and the downloads, first."""
+    replay: viser.GuiTabHandle
+    pick: viser.GuiTabHandle
+    """Pick a sink."""
+    clusters: viser.GuiTabHandle
+    """Per cluster."""
+
+
+class TabView:
+    """One browser tab's own widgets, overlay nodes and state (see the package doc).
+
+    Args:
+        client: the browser tab.
+        app: the dashboard (``latest``, ``scene``: the shared ``SceneView``, ``trainer.timeline``,
+            ``baseline``, ``server``).
+        tabs: where the tab's widgets go.
+        defaults: a new tab's view settings (and what "Restore view defaults" goes back to).
+        shared: the shared comparison (breakdown and route pair).
+    """
+
+    def __init__(
+        self,
+        client: viser.ClientHandle,
+        app,
+        tabs: SharedTabs,
+        defaults: Callable[[], TabOptions],
+        shared: SideBySide,
+    ) -> None:
+        self.client, self.app, self.shared = client, app, shared
+        self._frame = None
+        self._timeline = None
+        self._text_at = 0.0
+        gui = client.gui
+        with tabs.view:  # first in the tab (the shared settings follow)
+            self.settings = ViewSettings(gui, defaults)
+        with tabs.comparison:
+            self.scene_choice = SceneChoice(gui, self.settings)
+            self.downloads = Downloads(gui, client, shared)
+        with tabs.replay:
+            self.replay = Replay(gui, client.scene, app)
+        with tabs.pick:
+            self.pick = PickASink(gui, client, app, on_change=self._texts_due)
+        with tabs.clusters:
+            self.per_cluster = PerCluster(gui, self.settings)
+        self.own_live = OwnLiveLayer(self.app.server, client.scene)
+        self.visibility = SharedNodeVisibility(client)
+
+    @property
+    def options(self) -> TabOptions:
+        """This tab's view settings."""
+        return self.settings.options
+
+    def _texts_due(self) -> None:
+        self._text_at = 0.0
+
+    # ------------------------------------------------------------------ drawing loop
+
+    def refresh(self, snap: Snapshot, baseline: CentralBaseline | None, dt: float, now: float) -> None:
+        frame = self.app.scene.frame
+        if frame is None:
+            return
+        timeline = self.app.trainer.timeline
+        if timeline is not self._timeline:  # a new game: back to live, picks released
+            self._timeline = timeline
+            self.replay.restart()
+            self.pick.release_all()
+        if frame is not self._frame:  # a new tab, or the shared scene was rebuilt
+            self._frame = frame
+            self.visibility.send_again_from(now)
+            self.replay.overlay.new_frame(frame)
+            self.pick.overlay.new_frame(frame)
+        else:
+            self.visibility.send_again_if_due(now)
+        last = timeline.last_epoch
+        self.replay.advance(dt, last)
+        options, replaying = self.settings.options, not self.replay.live
+        self.visibility.apply(layer_visibility(options, replaying, snap.scenario.num_clusters))
+        frame = self.own_live.draw(snap, baseline, dt, frame, options, replaying)  # at this tab's heights
+        point = self.replay.point(timeline)
+        self.replay.draw(snap, frame, point)
+        self.pick.draw(snap, frame)
+        self.own_live.draw_current(snap, frame, options, live=self.replay.live)
+        if now - self._text_at >= 1.0 / TEXT_HZ:
+            self._text_at = now
+            self.replay.refresh_texts(snap, timeline, point, last)
+            self.pick.refresh_text(snap, self.shared.breakdown)
+            self.per_cluster.refresh(snap, self.shared.breakdown)
