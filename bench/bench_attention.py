@@ -1,4 +1,4 @@
-"""The attention NOP against the issue's targets: zero-shot, the learners alone, the default game, scale.
+"""The attention NOP against its targets: zero-shot, the learners alone, the default game, scale.
 
     python bench/bench_attention.py --part zero-shot   # --algo attention on the report sets (fast)
     python bench/bench_attention.py --part learners    # gf-attention --no-local-search, every report set

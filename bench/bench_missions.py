@@ -8,7 +8,7 @@ Prints Markdown tables (the README's "Missions and batteries" section):
 * paper: paper scale, default battery, 1 UAV: sorties and share of the battery for the reference's route
   (seeds 0-4) and the game's (seed 0).
 * wide: 36 air-quality-like stations spread uniformly (generated as lat/lon, imported with k-means into 6
-  clusters, base at the centroid) with a 150 Wh battery: over 80 km x 70 km (the issue's deployment), and the
+  clusters, base at the centroid) with a 150 Wh battery: over 80 km x 70 km (the wide deployment), and the
   same shape at 16 km x 14 km; the game's sorties against PyVRP's multi-sortie reference (same limit).
   With --launch-sites, a deployment the base cannot serve gets the fewest launch sites that reach every
   cluster (``core.model.sites.choose_launch_sites``, what ``import --launch-sites auto`` does), and both

@@ -69,7 +69,7 @@ viser's chart component calls ``Plotly.react`` without waiting for it and ``Plot
 While a page loads, its dock layout remounts a floating chart panel (an unplaced panel is placed again when
 the next panel or tab arrives), often within the 0.1-1 s that plotly's first draw takes in a
 software-rendered browser; the purge deletes ``gd._fullLayout`` and the draw's last step then reads it:
-``Cannot read properties of undefined (reading '_redrawFromAutoMarginCount')`` (issue 12, D10). Deferring
+``Cannot read properties of undefined (reading '_redrawFromAutoMarginCount')``. Deferring
 the purge of a detached chart until its draw settles removes the error and changes nothing else."""
 
 
@@ -104,7 +104,7 @@ def _finite_list(values: np.ndarray, digits: int = 6) -> list[float | None]:
 
 
 def _layout(title: str, y_title: str, game: int, **extra: Any) -> dict[str, Any]:
-    """The layout; ``game`` is the axes' ``uirevision``: a new game drops the old axes (issue 12, D9).
+    """The layout; ``game`` is the axes' ``uirevision``: a new game drops the old axes.
 
     viser sets ``layout.uirevision`` to one constant, so a page keeps its zoom and axes across every update,
     games included; an axis' own ``uirevision`` overrides it, and a new value makes plotly forget the
@@ -127,7 +127,7 @@ def _layout(title: str, y_title: str, game: int, **extra: Any) -> dict[str, Any]
 
 def _empty_axes(layout: dict[str, Any], y_range: tuple[float, float]) -> None:
     """Fixed axes for a figure with no data yet (a new game): with nothing to autorange, plotly would keep
-    the previous game's ranges on an open page (D9)."""
+    the previous game's ranges on an open page."""
     layout["xaxis"]["range"] = [0, 1]
     layout["yaxis"]["range"] = list(y_range)
 

@@ -74,7 +74,7 @@ def pending_settled(pending: str | None, state: str) -> bool:
     return True
 
 
-_STATE_TEXT = {  # symbols DejaVu Sans has: Debian's Chromium has no emoji font (issue 12, D11)
+_STATE_TEXT = {  # symbols DejaVu Sans has: Debian's Chromium has no emoji font
     "error": "✖ **stopped by an error**",
     "finished": "✔ **finished**",
     "paused": "❚❚ **paused**",

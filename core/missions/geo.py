@@ -15,7 +15,7 @@ distance s from the origin sits u ~ -s^2 / (2 R) below the plane (R ~ 6371 km): 
 5 km, 7.9 m at 10 km. Horizontally the projection shrinks radial distances only: a point at s appears at
 R sin(s / R) ~ s - s^3 / (6 R^2) (0.5 mm at 5 km, 4 mm at 10 km), and a distance between two points at most
 s from the origin changes by a relative error of order s^2 / (2 R^2). Measured against Vincenty's geodesic
-on WGS84 (tests/test_geo.py) at latitudes -33..70 degrees:
+on WGS84 (tests/missions/test_geo.py) at latitudes -33..70 degrees:
 
     area around the origin    dropped u     distance error
     10 km x 10 km             <= 3.9 m      <= 4e-7 relative, <= 1.7 mm

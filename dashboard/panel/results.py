@@ -24,7 +24,7 @@ CHART_WIDTH = 470
 RESULTS_WIDTH = 500
 PANEL_HEIGHT = 360
 """The charts and the comparison side by side fit the scene's part of a 1440 px wide page (1440 - 430 px of
-controls; D7), under a 7 km x 2 km area."""
+controls), under a 7 km x 2 km area."""
 
 
 class ResultsPanels:
@@ -70,7 +70,7 @@ class ResultsPanels:
         self.book: Ledger | None = None
         """The ledger shown (``core.routing.ledger``), recomputed when the route, UAV or parameters change."""
         # The controls keep the whole right-hand column (a panel docked below them would take half its
-        # height: viser splits a column 50/50, D7). The comparison and the charts float over the lower part
+        # height: viser splits a column 50/50). The comparison and the charts float over the lower part
         # of the scene, which the camera leaves free (a 7 km x 2 km area fills only the top of a landscape
         # view): the charts on the left, the comparison on the right, side by side in a 1440 px page.
         self.results_panel.float(x=-12, y=-12, width=RESULTS_WIDTH, height=PANEL_HEIGHT)

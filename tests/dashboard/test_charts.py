@@ -75,7 +75,7 @@ def test_charts_offer_no_upload_to_chart_studio():
 
 def test_each_game_has_its_own_axes_revision():
     """viser pins layout.uirevision; the axes' own revision changes with the game, so a page forgets the
-    old game's zoom and ranges (D9), and keeps them between two updates of one game."""
+    old game's zoom and ranges, and keeps them between two updates of one game."""
     for figure in (energy_figure, utility_figure):
         one = json.loads(figure(None, game=1).to_json())["layout"]
         again = json.loads(figure(None, game=1).to_json())["layout"]

@@ -258,7 +258,7 @@ def _label_boxes(places, scenario, frame, camera, look_at):
 
 @pytest.mark.parametrize("clusters", [20, 100])
 def test_cluster_labels_never_overlap_from_the_opening_camera(paper, clusters):
-    """D7: at paper scale the labels near the base collided; at 100 clusters they were unreadable."""
+    """At paper scale the labels near the base collided; at 100 clusters they were unreadable."""
     from types import SimpleNamespace
 
     from dashboard.scene_view import SceneView

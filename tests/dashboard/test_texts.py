@@ -100,7 +100,7 @@ def test_the_texts_need_no_viser():
 
 
 def test_status_symbols_render_without_an_emoji_font(game):
-    """D11: Debian's Chromium has no emoji font; every symbol is one DejaVu Sans draws (text style)."""
+    """Debian's Chromium has no emoji font; every symbol is one DejaVu Sans draws (text style)."""
     snap = game.snapshot()
     texts = [
         status_markdown(snap),
@@ -118,7 +118,7 @@ def test_status_symbols_render_without_an_emoji_font(game):
 
 
 def test_a_pause_or_resume_click_shows_at_once_until_the_game_answers(game):
-    """Issue 12 item 4: the status acknowledges Pause / Resume at once (the game applies them between
+    """The status acknowledges Pause / Resume at once (the game applies them between
     epochs); once the game's snapshot shows the new state, the pending click no longer matters."""
     training = dataclasses.replace(game.snapshot(), paused=False, done=False)
     paused = dataclasses.replace(training, paused=True)

@@ -1,4 +1,4 @@
-"""A new area re-aims every open page's camera (issue 12, D6): after a person orbited the view, a new
+"""A new area re-aims every open page's camera: after a person orbited the view, a new
 3 km x 3 km scenario lands framed and upright in both pages, without a reload. A page's own view settings
 hold on the rebuilt scene's new nodes (its visibility is sent to it alone, the new nodes to every page)."""
 

@@ -1,4 +1,4 @@
-"""A new game starts the open pages' charts afresh (issue 12, D9): a person zooms the energy chart, Reset
+"""A new game starts the open pages' charts afresh: a person zooms the energy chart, Reset
 starts a new game, and the page's chart autoranges the new game's epochs (x data and axis range)."""
 
 from __future__ import annotations

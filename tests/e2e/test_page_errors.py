@@ -1,4 +1,4 @@
-"""Page loads raise no JavaScript errors (issue 12, D10): each load in a fresh browser context, while the
+"""Page loads raise no JavaScript errors: each load in a fresh browser context, while the
 game trains and the charts are re-sent, collecting ``pageerror`` while both charts (two tabs of one panel)
 are drawn in turn."""
 
@@ -15,7 +15,7 @@ from dashboard.app import DashboardApp, DashboardConfig
 pytestmark = pytest.mark.browser
 
 LOADS = int(os.environ.get("DASHBOARD_PAGE_LOADS", "3"))
-"""Without the fix, 5 of ~14 loads threw in the issue's trial, 6 of 8 in this test's setting: 3 clean loads
+"""Without the fix, 5 of ~14 loads threw in a first trial, 6 of 8 in this test's setting: 3 clean loads
 would happen by chance with the bug about once in 64 runs (0.25^3; each load also asserts that the fix is
 installed); set DASHBOARD_PAGE_LOADS for more (each load costs ~17 s on this 2-core machine)."""
 

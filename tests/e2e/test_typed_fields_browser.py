@@ -1,4 +1,4 @@
-"""Typed fields in a real browser, as a person types: key by key, then Enter or Tab (issue 12, D1-D5, D13).
+"""Typed fields in a real browser, as a person types: key by key, then Enter or Tab.
 
 Each case asserts the value in force on the server (the settings Reset keeps and the running game's
 parameters) and what the page shows. Keys are typed with ``PERSON_DELAY_MS`` between them (a fast typist);

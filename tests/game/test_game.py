@@ -154,7 +154,7 @@ def test_pause_resume_stop_from_another_thread(tiny_scenario):
 
 
 def test_a_published_pause_is_the_last_epoch(tiny_scenario):
-    """Once a snapshot says "paused", no epoch runs until Resume (issue 12, D14: the status said "paused"
+    """Once a snapshot says "paused", no epoch runs until Resume (else the status said "paused"
     for one more epoch, with a count one epoch short). The click lands just after ``run`` read the queue."""
     g = StackelbergGame(tiny_scenario, "gf-dueling", seed=0, game=GameParams(nop_epochs=100_000, rounds=1))
     snaps = []
