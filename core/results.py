@@ -50,7 +50,7 @@ from core.algorithms import algorithm
 from core.game.events import Snapshot, route_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario
-from core.model.sorties import OBJECTIVES, sites_phrase, split_route
+from core.model.sorties import OBJECTIVES, SortieCost, sites_phrase, split_route
 
 
 @dataclass(frozen=True)
@@ -86,18 +86,17 @@ _TRAINING_TYPES = {
 }
 
 
-@dataclass(frozen=True)
-class SortieRecord:
-    """One sortie of a result: the sinks it visits (node ids, in order) and what it costs."""
+@dataclass(frozen=True, kw_only=True)
+class SortieRecord(SortieCost):
+    """One sortie of a result: the sinks it visits (node ids, in order) and its ``SortieCost`` fields."""
 
     tour: tuple[int, ...]
-    uav: int
-    length_m: float
-    energy_j: float
-    time_s: float
-    battery_used: float
-    site: int = 0
-    """Where it takes off and lands: 0 the base station, i >= 1 the scenario's launch site i."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Its entry in the result document: ``tour``, then the ``SortieCost`` fields in their order."""
+        return {"tour": list(self.tour)} | {
+            f.name: getattr(self, f.name) for f in dataclasses.fields(SortieCost)
+        }
 
 
 @dataclass(frozen=True)
@@ -306,7 +305,7 @@ class RouteResult:
         )
         if self.sorties is not None:
             doc.update(
-                sorties=[dataclasses.asdict(x) | {"tour": list(x.tour)} for x in self.sorties],
+                sorties=[x.to_dict() for x in self.sorties],
                 feasible=self.feasible,
                 uavs=self.uavs,
                 objective=self.objective,

@@ -40,11 +40,11 @@ OBJECTIVES = ("energy", "makespan")
 
 
 @dataclass(frozen=True)
-class Sortie:
-    """One flight from the base and back: the stops ``order[start:stop]`` of the visiting order.
+class SortieCost:
+    """Who flies a sortie, from where, and what it costs: the fields a plan's ``Sortie`` and a result's
+    ``core.results.SortieRecord`` share.
 
     Attributes:
-        start, stop: the half-open range of visit positions it serves.
         uav: which UAV flies it (0-based).
         length_m: flown length, climb and descent included (m).
         energy_j: its energy, eq (1) (J).
@@ -53,14 +53,25 @@ class Sortie:
         site: where it takes off and lands: 0 the base station, i >= 1 launch site i (``Scenario.sites``).
     """
 
-    start: int
-    stop: int
     uav: int
     length_m: float
     energy_j: float
     time_s: float
     battery_used: float
     site: int = 0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Sortie(SortieCost):
+    """One flight from the base and back: the stops ``order[start:stop]`` of the visiting order, and its
+    ``SortieCost`` fields.
+
+    Attributes:
+        start, stop: the half-open range of visit positions it serves.
+    """
+
+    start: int
+    stop: int
 
 
 @dataclass(frozen=True)
@@ -134,7 +145,14 @@ class _Costs:
     def sortie(self, i: int, j: int, uav: int) -> Sortie:
         e = float(self.energy(i, j))
         return Sortie(
-            i, j, uav, float(self.length(i, j)), e, float(self.time(i, j)), e / self.battery, self.site(i, j)
+            start=i,
+            stop=j,
+            uav=uav,
+            length_m=float(self.length(i, j)),
+            energy_j=e,
+            time_s=float(self.time(i, j)),
+            battery_used=e / self.battery,
+            site=self.site(i, j),
         )
 
 
@@ -313,7 +331,15 @@ def split_route(
         length = scenario.tour_length(heads, order)
         e = flight_power(uav) / uav.speed_mps * length + hover_power(uav) * float(hold.sum())
         t = length / uav.speed_mps + float(hold.sum())
-        sortie = Sortie(0, len(order), 0, length, e, t, e / uav.battery_j)
+        sortie = Sortie(
+            start=0,
+            stop=len(order),
+            uav=0,
+            length_m=length,
+            energy_j=e,
+            time_s=t,
+            battery_used=e / uav.battery_j,
+        )
         return SortiePlan((sortie,), e, t, e <= uav.usable_energy_j, uav.usable_energy_j, uavs, objective)
     return split_order(
         scenario.site_distances[:, stops],
