@@ -34,7 +34,7 @@ from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.radio import sink_candidates
 from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
 from core.results import RouteResult
-from core.runs.recorder import RunInfo, list_runs, resumable_run
+from core.runs.catalogue import RunInfo, list_runs, resumable_run
 from core.solve import load_instance
 from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker, baseline_energy_j

@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
             token = check_token(token)
         resume = None
         if args.resume:
-            from core.runs.recorder import resumable_run
+            from core.runs.catalogue import resumable_run
 
             resume = resumable_run(args.resume, label=f"--resume {args.resume}").path  # RunError in one line
         scenario = None

@@ -12,7 +12,7 @@ import numpy as np
 from core.algorithms import ALGORITHM_LABELS
 from core.game.events import Snapshot
 from core.model.energy import energy_conserving_percent
-from core.runs.recorder import RunInfo
+from core.runs.catalogue import RunInfo
 from dashboard.baseline import CentralBaseline, baseline_energy_j
 from dashboard.scene import sink_offsets_m
 

@@ -28,7 +28,8 @@ from core.game.game import StackelbergGame
 from core.game.timeline import Timeline
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
-from core.runs.recorder import RunRecorder, resume_run
+from core.runs.recorder import RunRecorder
+from core.runs.resume import resume_run
 
 
 @dataclass(frozen=True)

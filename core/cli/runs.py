@@ -55,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _resume(args: argparse.Namespace) -> int:
-    from core.runs.recorder import resume_run  # the game (and torch) only when a run resumes
+    from core.runs.resume import resume_run  # the game (and torch) only when a run resumes
 
     torch_threads(args.threads)
     game, recorder = resume_run(args.run_dir, checkpoint_every=args.checkpoint_every)
@@ -84,7 +84,7 @@ def _resume(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from core.runs.recorder import list_runs
+    from core.runs.catalogue import list_runs
 
     runs = list_runs(args.root, limit=args.limit)
     if args.json:

@@ -13,13 +13,15 @@ A run folder, ``<root>/<YYYYmmdd-HHMMSS>-<algo>-seed<N>/``::
     .lock           held (``flock``) by the process recording the run; the OS drops it when that
                     process dies, even by SIGKILL
 
-``RunRecorder`` is a game listener that writes the folder from the training thread; ``resume_run`` rebuilds
-the game from the last checkpoint, repairs the history (a torn last line, rows after the checkpoint) and
-records on into the same folder; ``list_runs`` lists recent runs for the dashboard.
+``RunRecorder`` is a game listener that writes the folder from the training thread (its disk work done by a
+writer thread, the folder held by its lock). ``core.runs.resume`` reads a run back and resumes it from the
+last checkpoint (``resume_run``); ``core.runs.catalogue`` lists recent runs for the dashboard
+(``list_runs``).
 
 Status: ``running``, then ``finished`` (the game ended: Nash equilibrium or epoch budget), ``stopped``
 (Stop, a time limit or Ctrl-C: resumable) or ``failed`` (an exception; resumable from the last
-checkpoint). ``list_runs`` reports a ``running`` run whose recorder has died as ``interrupted``.
+checkpoint). ``core.runs.catalogue.list_runs`` reports a ``running`` run whose recorder has died as
+``interrupted``.
 """
 
 from __future__ import annotations
@@ -32,7 +34,6 @@ import socket
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -45,7 +46,7 @@ from core.game.game import StackelbergGame
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.results import RouteResult
-from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
+from core.runs.checkpoint import game_state, save_checkpoint
 
 try:
     import fcntl
@@ -388,200 +389,6 @@ class _BackgroundWriter:
                     self._cond.notify_all()
 
 
-# ---------------------------------------------------------------------------------------------- resuming
-
-
-def resume_run(
-    run_dir: str | Path, *, checkpoint_every: int | None = None, **options: Any
-) -> tuple[StackelbergGame, RunRecorder]:
-    """Rebuild a run's game from its last checkpoint and go on recording into the same folder.
-
-    The history file is repaired first: a torn last line and every row after the checkpoint's epoch are cut
-    (rows missing up to it are rewritten from the checkpoint), so the resumed rows continue it with no gap
-    and no duplicate. A ``stopped`` or ``failed`` game trains on; a ``finished`` one is returned done. The
-    recorder is already subscribed to the game: call ``game.run()``. Raises ``RunError`` if the folder is
-    not a run or another process is still recording it.
-    """
-    path = Path(run_dir)
-    config = read_config(path)
-    lock = _acquire_lock(path)
-    try:
-        if not (path / CHECKPOINT).exists():
-            raise RunError(f"{path}: no {CHECKPOINT} to resume from")
-        for stale in path.glob(".*.tmp"):  # a write the kill interrupted (we hold the lock: nobody writes)
-            stale.unlink(missing_ok=True)
-        game = restore_game(load_checkpoint(path / CHECKPOINT))
-        done = finished(game)
-        game.done = done  # a stopped game (Stop, time limit) trains on
-        kept = repair_history(path / HISTORY, game.epoch)
-        every = int(checkpoint_every or config.get("checkpoint_every") or DEFAULT_CHECKPOINT_EVERY)
-        config["checkpoint_every"] = every
-        config["resumed"] = [*config.get("resumed", []), {"at": _now_iso(), "epoch": game.epoch}]
-        config.update(
-            status="finished" if done else "running", error=None, host=socket.gethostname(), pid=os.getpid()
-        )
-        recorder = RunRecorder(
-            path,
-            game,
-            config,
-            rows=kept,
-            checkpoint_epoch=game.epoch,
-            lock=lock,
-            checkpoint_every=every,
-            **options,
-        )
-    except BaseException:
-        _release_lock(lock)
-        raise
-    recorder.catch_up()
-    if done:
-        recorder.close("finished", checkpoint=False)
-    else:
-        game.subscribe(recorder)
-    return game, recorder
-
-
-def repair_history(path: str | Path, upto_epoch: int | None = None) -> int:
-    """Cut ``history.jsonl`` after its last good row (with ``epoch <= upto_epoch``); return the rows kept.
-
-    A good row is a complete line (ending in a newline) holding a JSON object whose epoch follows the
-    previous row's. Everything from the first bad line on (a torn write, garbage after a power cut) goes.
-    """
-    p = Path(path)
-    if not p.exists():
-        p.touch()
-        return 0
-    data = p.read_bytes()
-    rows, end = _good_rows(data, upto_epoch)
-    if end < len(data):
-        with open(p, "r+b") as f:
-            f.truncate(end)
-            f.flush()
-            os.fsync(f.fileno())
-    return len(rows)
-
-
-def read_history(run_dir: str | Path) -> dict[str, np.ndarray]:
-    """The run's history as (epochs,) float columns (``ROW_FIELDS``; null -> nan), ignoring a torn end."""
-    p = Path(run_dir) / HISTORY
-    rows, _ = _good_rows(p.read_bytes() if p.exists() else b"", None)
-    return {
-        name: np.array([np.nan if r.get(name) is None else r[name] for r in rows], dtype=float)
-        for name in ROW_FIELDS
-    }
-
-
-def read_config(run_dir: str | Path) -> dict[str, Any]:
-    """The run's config.json; raises ``RunError`` if the folder is not a run."""
-    path = Path(run_dir)
-    if not path.is_dir():
-        raise RunError(f"{path}: no such run folder")
-    try:
-        config = json.loads((path / CONFIG).read_text())
-    except FileNotFoundError:
-        raise RunError(f"{path}: not a run folder (no {CONFIG})") from None
-    except (OSError, ValueError) as e:
-        raise RunError(f"{path / CONFIG}: unreadable ({e})") from None
-    if not isinstance(config, dict) or config.get("format") != RUN_FORMAT:
-        raise RunError(f"{path / CONFIG}: not a run config")
-    return config
-
-
-# ---------------------------------------------------------------------------------------------- listing
-
-
-@dataclass(frozen=True)
-class RunInfo:
-    """One run folder as the dashboard lists it."""
-
-    path: Path
-    name: str
-    """The folder's name (unique under its root; a copied or renamed folder lists under its own name)."""
-    instance: str
-    algo: str
-    seed: int
-    status: str
-    """``running``, ``finished``, ``stopped``, ``failed``, or ``interrupted`` (running, recorder gone)."""
-    epochs: int
-    """Epochs in the history file."""
-    checkpoint_epoch: int | None
-    """Epoch a resume starts from (None: no checkpoint)."""
-    best_energy_j: float
-    """Energy of the best route so far (J; nan before the first row)."""
-    best_tour_length: float
-    created: str
-    """ISO 8601 time the run began."""
-    modified: float
-    """Seconds since the epoch of the last write to the folder."""
-
-    @property
-    def resumable(self) -> bool:
-        """A resume would train on: a checkpoint exists and the run neither finished nor is still running."""
-        return self.checkpoint_epoch is not None and self.status in ("stopped", "failed", "interrupted")
-
-
-def resumable_run(run_dir: str | Path, label: str | None = None) -> RunInfo:
-    """``run_info`` of a run a resume would train on; else ``RunError`` naming it (``label``, default its
-    name) and why not."""
-    info = run_info(run_dir)
-    if not info.resumable:
-        why = "it has no checkpoint" if info.checkpoint_epoch is None else f"it is {info.status}"
-        raise RunError(f"{label or info.name}: cannot resume, {why}")
-    return info
-
-
-def list_runs(root: str | Path, limit: int | None = 10) -> list[RunInfo]:
-    """The ``limit`` most recently modified runs under ``root``, newest first (unreadable folders skipped)."""
-    base = Path(root)
-    if not base.is_dir():
-        return []
-    folders = [(m, d) for d in base.iterdir() if d.is_dir() and (m := _modified(d)) is not None]
-    folders.sort(key=lambda md: md[0], reverse=True)  # stat only; read configs of the newest alone
-    infos = []
-    for _, d in folders:
-        if limit is not None and len(infos) >= limit:
-            break
-        try:
-            infos.append(run_info(d))
-        except (RunError, OSError, ValueError, KeyError, TypeError):
-            continue
-    return infos
-
-
-def run_info(run_dir: str | Path) -> RunInfo:
-    """What ``list_runs`` shows of one run folder (reads config.json, best.json and the history's end)."""
-    path = Path(run_dir)
-    config = read_config(path)
-    status = config.get("status", "running")
-    if status == "running" and not _is_locked(path):
-        status = "interrupted"
-    last = _last_row(path / HISTORY)
-    best_length = (
-        float("nan")
-        if last is None or last.get("best_tour_length") is None
-        else float(last["best_tour_length"])
-    )
-    best_energy = (
-        float("nan") if last is None or last.get("best_energy_j") is None else float(last["best_energy_j"])
-    )
-    ckpt = config.get("checkpoint_epoch") if (path / CHECKPOINT).exists() else None
-    modified = _modified(path) or 0.0
-    return RunInfo(
-        path=path,
-        name=path.name,
-        instance=str(config.get("instance", "")),
-        algo=str(config.get("algo", "")),
-        seed=int(config.get("seed", 0)),
-        status=status,
-        epochs=0 if last is None else int(last["epoch"]),
-        checkpoint_epoch=ckpt,
-        best_energy_j=best_energy,
-        best_tour_length=best_length,
-        created=str(config.get("created", "")),
-        modified=modified,
-    )
-
-
 # ---------------------------------------------------------------------------------------------- helpers
 
 
@@ -599,65 +406,6 @@ def _format_rows(cols: dict[str, np.ndarray]) -> str:
         else:
             texts.append([repr(float(v)) if math.isfinite(v) else "null" for v in values])
     return "".join(_ROW_TEMPLATE % row for row in zip(*texts))
-
-
-def _good_rows(data: bytes, upto_epoch: int | None) -> tuple[list[dict], int]:
-    """Parse complete, consecutive rows from the start of ``data``; return them and the byte offset after."""
-    rows: list[dict] = []
-    end = 0
-    while True:
-        nl = data.find(b"\n", end)
-        if nl < 0:
-            break  # no newline: a torn last line (or nothing)
-        try:
-            row = json.loads(data[end:nl])
-        except ValueError:
-            break
-        if not isinstance(row, dict) or row.get("epoch") != len(rows) + 1:
-            break
-        if upto_epoch is not None and row["epoch"] > upto_epoch:
-            break
-        rows.append(row)
-        end = nl + 1
-    return rows, end
-
-
-def _last_row(path: Path) -> dict | None:
-    """The last complete row of a history file, read from its end."""
-    if not path.exists():
-        return None
-    with open(path, "rb") as f:
-        size = f.seek(0, os.SEEK_END)
-        block = 4096
-        while True:
-            start = max(0, size - block)
-            f.seek(start)
-            data = f.read(size - start)
-            lines = data.split(b"\n")[:-1]  # drop what follows the last newline (torn or empty)
-            if start > 0:
-                lines = lines[1:]  # the first may be cut
-            for line in reversed(lines):
-                try:
-                    row = json.loads(line)
-                except ValueError:
-                    continue
-                if isinstance(row, dict) and isinstance(row.get("epoch"), int):
-                    return row
-            if start == 0:
-                return None
-            block *= 4
-
-
-def _modified(run_dir: Path) -> float | None:
-    """Newest modification time of a run's files (None: no config.json, not a run)."""
-    times = []
-    for name in (CONFIG, HISTORY, CHECKPOINT):
-        try:
-            times.append((run_dir / name).stat().st_mtime)
-        except OSError:
-            if name == CONFIG:
-                return None
-    return max(times)
 
 
 def _stamp() -> str:

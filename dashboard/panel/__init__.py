@@ -13,7 +13,7 @@ from __future__ import annotations
 import viser
 
 from core.game.events import Snapshot
-from core.runs.recorder import RunInfo
+from core.runs.catalogue import RunInfo
 from dashboard.baseline import CentralBaseline
 from dashboard.panel.controller import Controller, PanelConfig
 from dashboard.panel.fields import ONE_LINE_CSS

@@ -12,7 +12,7 @@ from typing import Protocol
 from core.game.events import Command
 from core.model.params import ScenarioParams
 from core.model.scenario import Scenario
-from core.runs.recorder import RunInfo
+from core.runs.catalogue import RunInfo
 from dashboard.scene_view import ViewOptions
 from dashboard.training import GameSettings
 

@@ -6,7 +6,7 @@ import threading
 
 import viser
 
-from core.runs.recorder import RunInfo
+from core.runs.catalogue import RunInfo
 from dashboard.panel.controller import Controller, PanelConfig
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import NO_RUNS, NO_SELECTION, runs_markdown

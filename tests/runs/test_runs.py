@@ -20,21 +20,10 @@ from core.game.game import StackelbergGame
 from core.model.params import GameParams, ScenarioParams
 from core.model.scenario import Scenario, generate_scenario
 from core.results import RouteResult
+from core.runs.catalogue import list_runs, run_info
 from core.runs.checkpoint import load_checkpoint, restore_game
-from core.runs.recorder import (
-    BEST,
-    CHECKPOINT,
-    CONFIG,
-    HISTORY,
-    RunError,
-    RunRecorder,
-    list_runs,
-    read_config,
-    read_history,
-    repair_history,
-    resume_run,
-    run_info,
-)
+from core.runs.recorder import BEST, CHECKPOINT, CONFIG, HISTORY, RunError, RunRecorder
+from core.runs.resume import read_config, read_history, repair_history, resume_run
 
 REPO = Path(__file__).resolve().parents[2]
 
