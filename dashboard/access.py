@@ -29,15 +29,24 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import viser
-import viser._messages as viser_messages
+
+from dashboard import viser_internals as internals
+from dashboard.viser_internals import (
+    CommandTriggerMessage,
+    FileTransferPart,
+    FileTransferStartUpload,
+    GuiButtonHoldMessage,
+    GuiFormSubmitMessage,
+    GuiUpdateMessage,
+)
 
 GATED_MESSAGES = (
-    viser_messages.GuiUpdateMessage,
-    viser_messages.GuiButtonHoldMessage,
-    viser_messages.GuiFormSubmitMessage,
-    viser_messages.FileTransferStartUpload,
-    viser_messages.FileTransferPart,
-    viser_messages.CommandTriggerMessage,
+    GuiUpdateMessage,
+    GuiButtonHoldMessage,
+    GuiFormSubmitMessage,
+    FileTransferStartUpload,
+    FileTransferPart,
+    CommandTriggerMessage,
 )
 """Browser -> server messages that act on the shared GUI (the server-level handlers of these are gated)."""
 
@@ -127,14 +136,14 @@ class ControlGuard:
         """Gate the shared GUI's message handlers and add a Presenter folder to every page that connects."""
         if self.token is None:
             return
-        websock = self.server._websock_server  # noqa: SLF001  (viser exposes no hook for incoming messages)
-        handlers = websock._incoming_handlers  # noqa: SLF001
         for message_cls in GATED_MESSAGES:
-            handlers[message_cls] = [self._gate(message_cls, cb) for cb in handlers.get(message_cls, [])]
+            internals.wrap_message_handlers(self.server, message_cls, self._gate)
         self.server.on_client_connect(self._add_presenter_folder)
         self.server.on_client_disconnect(self._forget)
 
-    def _gate(self, message_cls: type, callback: Callable) -> Callable:
+    def _gate(self, callback: internals.MessageHandler) -> internals.MessageHandler:
+        """``callback`` behind the gate: it runs for a page that may control the run and for a message about
+        a page's own widgets; any other message is refused."""
         guard = self
         if inspect.iscoroutinefunction(callback):
 
@@ -156,27 +165,26 @@ class ControlGuard:
 
     def _targets_shared(self, message: object) -> bool:
         """Whether ``message`` acts on the shared GUI (``server.gui``), not on a page's own widgets."""
-        gui = self.server.gui
-        if isinstance(message, viser_messages.FileTransferPart):
+        if isinstance(message, FileTransferPart):
             return False  # parts of an upload whose start was refused are ignored by viser anyway
-        if isinstance(message, viser_messages.GuiFormSubmitMessage):
-            return message.uuid in gui._container_handle_from_uuid  # noqa: SLF001
-        if isinstance(message, viser_messages.CommandTriggerMessage):
-            return message.uuid in gui._command_handle_from_uuid  # noqa: SLF001
+        if isinstance(message, GuiFormSubmitMessage):
+            return internals.is_shared_container(self.server, message.uuid)
+        if isinstance(message, CommandTriggerMessage):
+            return internals.is_shared_command(self.server, message.uuid)
         return self._handle_of(message) is not None
 
     def _refuse_message(self, client_id: int, message: object) -> None:
         handle = self._handle_of(message)
         label = getattr(handle, "label", None) or type(message).__name__
-        if isinstance(message, viser_messages.FileTransferStartUpload):
+        if isinstance(message, FileTransferStartUpload):
             what = f"an upload of {message.filename!r} ({label})"
-        elif isinstance(message, viser_messages.GuiUpdateMessage) and "value" in message.updates:
+        elif isinstance(message, GuiUpdateMessage) and "value" in message.updates:
             value = message.updates["value"]
-            what = f"{label!r}" if _is_button(handle) else f"{label!r} = {value!r}"
+            what = f"{label!r}" if internals.is_button(handle) else f"{label!r} = {value!r}"
         else:
             what = f"{label!r}"
         self._refuse(client_id, what)
-        if isinstance(message, viser_messages.GuiUpdateMessage) and handle is not None:
+        if isinstance(message, GuiUpdateMessage) and handle is not None:
             self._restore(client_id, message, handle)
 
     def _refuse(self, client_id: int, what: str) -> None:
@@ -202,20 +210,17 @@ class ControlGuard:
         uuid = getattr(message, "uuid", None) or getattr(message, "source_component_uuid", None)
         if uuid is None:
             return None
-        return self.server.gui._gui_input_handle_from_uuid.get(uuid)  # noqa: SLF001
+        return internals.gui_handle_for(self.server, uuid)
 
-    def _restore(self, client_id: int, message: viser_messages.GuiUpdateMessage, handle) -> None:
+    def _restore(self, client_id: int, message: GuiUpdateMessage, handle) -> None:
         """Tell the refused page the values in force, so its widget shows them again."""
-        if _is_button(handle):
+        if internals.is_button(handle):
             return
-        impl = handle._impl  # noqa: SLF001
-        current = {k: getattr(impl, k) for k in message.updates if hasattr(impl, k)}
+        current = internals.values_in_force(handle, message.updates)
         client = self.server.get_clients().get(client_id)
         if client is None or not current:
             return
-        with contextlib.suppress(Exception):  # the page may have just closed
-            connection = client._websock_connection  # noqa: SLF001  (to that one page only)
-            connection.queue_message(viser_messages.GuiUpdateMessage(message.uuid, current))
+        internals.send_gui_values(client, message.uuid, current)  # to that one page only
 
     # ------------------------------------------------------------------ the Presenter folder
 
@@ -252,10 +257,6 @@ class ControlGuard:
             self._controllers.discard(client.client_id)
             self._notified.pop(client.client_id, None)
             self._status.pop(client.client_id, None)
-
-
-def _is_button(handle: object) -> bool:
-    return bool(getattr(getattr(handle, "_impl", None), "is_button", False))
 
 
 def _status_text(controls: bool, tried: bool = False) -> str:

@@ -6,7 +6,6 @@ import dataclasses
 
 import numpy as np
 import viser
-import viser._messages as viser_messages
 
 from core.game.events import SetSensorWeight, Snapshot
 from core.game.timeline import Route, Timeline
@@ -19,6 +18,7 @@ from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.view_tab import ViewTab
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import comparison_markdown
+from dashboard.viser_internals import run_javascript
 
 CHART_WIDTH = 470
 RESULTS_WIDTH = 500
@@ -75,9 +75,7 @@ class ResultsPanels:
         # view): the charts on the left, the comparison on the right, side by side in a 1440 px page.
         self.results_panel.float(x=-12, y=-12, width=RESULTS_WIDTH, height=PANEL_HEIGHT)
         # Before the first chart (which sends plotly.js; both are replayed to every new page, in order).
-        gui._websock_interface.queue_message(  # noqa: SLF001 (viser has no public "run this script")
-            viser_messages.RunJavascriptMessage(source=PLOTLY_SAFE_PURGE_JS)
-        )
+        run_javascript(gui, PLOTLY_SAFE_PURGE_JS)
         self.charts_panel: viser.PanelHandle = gui.add_panel()
         with self.charts_panel.add_tab("Energy per epoch", viser.Icon.CHART_LINE):
             self.energy_chart: viser.GuiPlotlyHandle = gui.add_plotly(energy_figure(None), aspect=0.5)

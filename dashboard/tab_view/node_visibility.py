@@ -8,21 +8,14 @@ tab sends its visibility again a few times (``RESEND_AFTER_S``), and then now an
 
 from __future__ import annotations
 
-import contextlib
-
 import viser
-import viser._messages as viser_messages
+
+from dashboard import viser_internals
 
 RESEND_AFTER_S = (1.0, 2.0, 4.0, 7.0, 11.0, 16.0, 22.0, 30.0)
 """When the tab sends its visibility again after the shared nodes were (re)built, in seconds."""
 RESEND_EVERY_S = 30.0
 """How often it sends it again after that."""
-
-
-def _send(client: viser.ClientHandle, message: object) -> None:
-    """A message to this one tab (viser's handles only broadcast)."""
-    with contextlib.suppress(Exception):  # a tab that just closed
-        client._websock_connection.queue_message(message)  # noqa: SLF001
 
 
 class SharedNodeVisibility:
@@ -53,4 +46,4 @@ class SharedNodeVisibility:
         for name, visible in want.items():
             if self._sent.get(name) != visible:
                 self._sent[name] = visible
-                _send(self.client, viser_messages.SetSceneNodeVisibilityMessage(name, visible))
+                viser_internals.send_node_visibility(self.client, name, visible)

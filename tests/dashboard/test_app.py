@@ -120,13 +120,13 @@ def test_a_new_tab_sends_its_visibility_again_while_its_page_loads(app, monkeypa
     import viser
     from websockets.sync.client import connect
 
-    from dashboard.tab_view import node_visibility
+    from dashboard import viser_internals
 
     sent: list[float] = []
     monkeypatch.setattr(
-        node_visibility,
-        "_send",
-        lambda client, m: sent.append(time.monotonic()) if m.name == "/uav/model" else None,
+        viser_internals,
+        "send_node_visibility",
+        lambda client, name, visible: sent.append(time.monotonic()) if name == "/uav/model" else None,
     )
     camera = {
         "type": "ViewerCameraMessage",
