@@ -53,7 +53,7 @@ DOCUMENT_KEYS = [
 
 @pytest.fixture(scope="module")
 def game(request):
-    from tests.conftest import limbic_scenario
+    from tests.helpers import limbic_scenario
 
     g = StackelbergGame(limbic_scenario(seed=1), "gf-dueling", seed=3, game=TINY)
     g.run()

@@ -105,7 +105,7 @@ def test_playing_a_game_does_not_import_torch_dynamo():
         "import sys\n"
         "from core.solve import solve\n"
         "from core.model.params import GameParams\n"
-        "from tests.conftest import limbic_scenario\n"
+        "from tests.helpers import limbic_scenario\n"
         "for algo in ('gf-dueling', 'gf-attention'):\n"
         "    game = GameParams(nop_epochs=8, rounds=1, chp_max_epochs=5)\n"
         "    solve(limbic_scenario(seed=1), algo, 0, game=game)\n"

@@ -14,7 +14,6 @@ from core.model.scenario import paper_scenario
 from dashboard.figures import RoutePair, comparison_document, side_by_side_figure
 from dashboard.tab_texts import (
     LIVE_LAYERS,
-    TabOptions,
     breakdown_markdown,
     layer_visibility,
     nearest_sensor,
@@ -22,27 +21,28 @@ from dashboard.tab_texts import (
     replay_markdown,
     toggle_pick,
 )
-from tests.conftest import limbic_scenario
+from dashboard.view_options import ViewOptions
+from tests.helpers import limbic_scenario
 
 UAV = UavParams()
 
 
 def test_layer_visibility_follows_the_tab_and_hides_the_live_route_while_replaying():
-    v = layer_visibility(TabOptions(), replaying=False, num_clusters=3)
+    v = layer_visibility(ViewOptions(), replaying=False, num_clusters=3)
     assert all(v[n] for n in LIVE_LAYERS) and not v["/baseline/route"]
     assert v["/wsn/labels/c2"] and v["/wsn/hulls"]
-    central_only = layer_visibility(TabOptions(show_game_route=False, show_central_route=True), False, 3)
+    central_only = layer_visibility(ViewOptions(show_game_route=False, show_central_route=True), False, 3)
     assert not any(central_only[n] for n in LIVE_LAYERS)  # the game's sinks go too, not only its route
     assert central_only["/baseline/route"]
-    replay = layer_visibility(TabOptions(), replaying=True, num_clusters=3)
+    replay = layer_visibility(ViewOptions(), replaying=True, num_clusters=3)
     assert not any(replay[n] for n in LIVE_LAYERS)
-    quiet = layer_visibility(TabOptions(show_labels=False, show_hulls=False, show_uav=False), False, 2)
+    quiet = layer_visibility(ViewOptions(show_labels=False, show_hulls=False, show_uav=False), False, 2)
     assert not quiet["/wsn/labels/c0"] and not quiet["/wsn/hulls"] and not quiet["/uav/model"]
     assert quiet["/uav/route"] and not quiet["/uav/parked"]
     assert not v["/uav/model"]  # by default the model waits at the route's start: nothing flies
-    flying = layer_visibility(TabOptions(fly_uav=True), False, 2)
+    flying = layer_visibility(ViewOptions(fly_uav=True), False, 2)
     assert flying["/uav/model"] and not flying["/uav/parked"]
-    assert not layer_visibility(TabOptions(fly_uav=True), True, 2)["/uav/model"]  # replaying: no live model
+    assert not layer_visibility(ViewOptions(fly_uav=True), True, 2)["/uav/model"]  # replaying: no live model
 
 
 def test_a_click_ray_picks_the_sensor_under_it():
@@ -142,10 +142,10 @@ def test_the_exported_figure_keeps_legend_axis_labels_and_table(pair):
 
 
 def test_a_tab_with_its_own_heights_or_animation_hides_the_shared_live_layer():
-    assert not TabOptions().own_live_layer and not TabOptions(show_current=True).own_live_layer
-    for options in (TabOptions(vertical_exaggeration=6.0), TabOptions(animation_speed=500.0)):
+    assert not ViewOptions().own_live_layer and not ViewOptions(route="best + current").own_live_layer
+    for options in (ViewOptions(vertical_exaggeration=6.0), ViewOptions(animation_speed=500.0)):
         assert options.own_live_layer
         v = layer_visibility(options, replaying=False, num_clusters=2)
         assert not any(v[n] for n in (*LIVE_LAYERS, "/ground/scale_bar/label"))
         assert v["/wsn/hulls"] and v["/wsn/labels/c1"]  # the ground layer stays shared
-    assert layer_visibility(TabOptions(), False, 2)["/ground/scale_bar/label"]
+    assert layer_visibility(ViewOptions(), False, 2)["/ground/scale_bar/label"]

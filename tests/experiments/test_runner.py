@@ -32,16 +32,7 @@ from core.experiments.protocol import (
 from core.experiments.runner import execute_job, run_sweep
 from core.experiments.store import ResultStore
 from core.model.params import GameParams, ScenarioParams
-
-TINY_SCENARIO = ScenarioParams(num_sensors=30, num_clusters=6)
-TINY_GAME = GameParams(nop_epochs=32, rounds=2, chp_max_epochs=10, chp_patience=5, nop_parallel_tours=8)
-TINY = TableProtocol("tiny", "tiny protocol", "gf-dueling", "dueling", (0.01,))
-REPO = Path(__file__).resolve().parents[2]
-
-
-def tiny_jobs(seeds: int = 2, ref_time_limit_s: float = 0.2) -> list[JobSpec]:
-    return table_jobs(TINY, seeds, scenario=TINY_SCENARIO, game=TINY_GAME, ref_time_limit_s=ref_time_limit_s)
-
+from tests.helpers import REPO, TINY, TINY_GAME, TINY_SCENARIO, tiny_jobs
 
 # ---------------------------------------------------------------------------------------------- keys
 
@@ -241,7 +232,7 @@ def test_a_killed_sweep_loses_no_finished_job(tmp_path):
         sys.path.insert(0, {str(tmp_path)!r})
         sys.path.insert(0, {str(REPO)!r})
         import slowjobs
-        from tests.experiments.test_runner import tiny_jobs
+        from tests.helpers import tiny_jobs
         from core.experiments.runner import run_sweep
         if __name__ == "__main__":
             run_sweep(tiny_jobs(3), {str(tmp_path / "out")!r}, execute=slowjobs.execute, workers=2)

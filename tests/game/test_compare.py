@@ -10,7 +10,7 @@ from core.game.events import route_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.routing.localsearch import best_heads
-from tests.conftest import limbic_scenario
+from tests.helpers import limbic_scenario
 
 UAV = UavParams()
 

@@ -20,7 +20,7 @@ from core.game.events import (
 )
 from core.game.game import StackelbergGame
 from core.model.params import GameParams, UavParams
-from tests.conftest import brute_force_optimum, limbic_scenario
+from tests.helpers import brute_force_optimum, limbic_scenario
 
 # The learning tests play the paper's method alone (no local search, stop at the first equilibrium), so they
 # test the learners; tests/game/test_localsearch.py covers the default game with local search.

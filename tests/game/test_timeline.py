@@ -7,7 +7,7 @@ from core.game.events import Snapshot
 from core.game.game import StackelbergGame
 from core.game.timeline import Timeline
 from core.model.params import GameParams
-from tests.conftest import limbic_scenario
+from tests.helpers import limbic_scenario
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
 import json
 import os
@@ -21,57 +20,11 @@ from core.missions.formats.geojson import to_geojson
 from core.missions.formats.plan import to_qgc_plan
 from core.missions.importers import import_sensors
 from core.missions.routes import ExportError, load_result, route_from_result
-from core.model.energy import total_energy
-from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.results import RouteResult
+from tests.helpers import EXPORT_UAV, REPO, latlon_csv, make_result, save_result
 
-REPO = Path(__file__).resolve().parents[2]
-UAV = UavParams(transmission_rate_bps=2.0e5, speed_mps=12.0)
-
-
-def latlon_csv(tmp_path: Path, n: int = 40, seed: int = 0) -> Path:
-    """A geographic sensor file near Munich with ids 1000.. and per-sensor data volumes."""
-    rng = np.random.default_rng(seed)
-    lat = 48.137 + rng.uniform(-0.02, 0.02, n)
-    lon = 11.575 + rng.uniform(-0.03, 0.03, n)
-    vol = rng.integers(1, 5, n) * 1.0e6
-    p = tmp_path / "sensors.csv"
-    p.write_text(
-        "id,lat,lon,data_volume_bits\n"
-        + "".join(
-            f"{1000 + i},{float(a)!r},{float(b)!r},{float(v)!r}\n"
-            for i, (a, b, v) in enumerate(zip(lat, lon, vol))
-        )
-    )
-    return p
-
-
-def make_result(scenario: Scenario, order=None, uav: UavParams = UAV) -> dict:
-    """What the solver writes, built by hand: central nodes as heads, clusters visited in ``order``."""
-    k = scenario.num_clusters
-    heads = scenario.central_nodes
-    order = np.arange(k) if order is None else np.asarray(order)
-    return {
-        "instance": scenario.name,
-        "algo": "hand",
-        "seed": 0,
-        "heads": [int(scenario.node_ids[h]) for h in heads],
-        "cluster_ids": [int(c) for c in scenario.cluster_ids],
-        "tour": [int(scenario.node_ids[heads[c]]) for c in order],
-        "tour_length": scenario.tour_length(heads, order),
-        "flight_length_m": scenario.flight_length(heads, order),
-        "energy_j": float(
-            total_energy(
-                scenario.flight_length(heads, order), scenario.cluster_data_volume(uav.data_volume_bits), uav
-            )
-        ),
-        "wall_s": 0.0,
-        "epochs": 0,
-        "equilibrium": False,
-        "uav": dataclasses.asdict(uav),
-        "scenario": scenario.to_dict(),
-    }
+UAV = EXPORT_UAV
 
 
 @pytest.fixture
@@ -85,12 +38,6 @@ def metric_scenario(tmp_path) -> Scenario:
     rng = np.random.default_rng(2)
     p.write_text("x,y\n" + "".join(f"{x},{y}\n" for x, y in rng.uniform(0, 3000, (30, 2))))
     return import_sensors(p, num_clusters=4, base_station=(0.0, 1500.0))
-
-
-def save_result(tmp_path: Path, result: dict, name: str = "result.json") -> Path:
-    p = tmp_path / name
-    p.write_text(json.dumps(result))
-    return p
 
 
 # --------------------------------------------------------------------------------------------- .plan

@@ -24,12 +24,7 @@ from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import split_route
 from core.results import RouteResult
-from tests.missions.test_export import make_result, save_result
-from tests.missions.test_sorties_export import (  # noqa: F401 (mavsdk_mission: a fixture)
-    _plan_energy,
-    check_mavsdk_items,
-    mavsdk_mission,
-)
+from tests.helpers import check_mavsdk_items, make_result, plan_energy, save_result
 
 ORIGIN = (47.37, 8.54)
 UAV = UavParams(battery_wh=60.0)  # 172.8 kJ usable: about 9 km of flight
@@ -122,7 +117,7 @@ def test_every_plan_takes_off_from_its_sorties_site(sited, result, tmp_path):
             a, b = _latlon(sited, sited.positions[index[node]])
             assert abs(it["params"][4] - a) <= 1e-7 and abs(it["params"][5] - b) <= 1e-7
         # the energy recomputed from the file's own coordinates and hold times is the sortie's
-        energy = _plan_energy(plan, sited.origin_latlon, UAV)
+        energy = plan_energy(plan, sited.origin_latlon, UAV)
         assert energy == pytest.approx(sortie["energy_j"], rel=1e-6)
         assert energy <= UAV.usable_energy_j
     # the second plan's home is launch site 1, about 14 km east of the base
@@ -144,7 +139,7 @@ def test_a_result_without_sorties_is_split_over_the_sites(sited, tmp_path):
         assert r.start_xy.tolist() == sited.sites[x.site].tolist()
         assert r.energy_j == pytest.approx(x.energy_j) and r.flight_length_m == pytest.approx(x.length_m)
     written = write_export(tmp_path / "m.plan", "plan", doc, sited, UAV)
-    energies = [_plan_energy(json.loads(p.read_text()), sited.origin_latlon, UAV) for p in written]
+    energies = [plan_energy(json.loads(p.read_text()), sited.origin_latlon, UAV) for p in written]
     assert energies == pytest.approx([x.energy_j for x in plan.sorties], rel=1e-6)
 
 

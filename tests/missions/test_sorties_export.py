@@ -7,12 +7,8 @@ pymavlink heartbeat sent to MAVSDK over the loopback stands in for the vehicle.
 from __future__ import annotations
 
 import json
-import socket
 import subprocess
 import sys
-import threading
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,12 +19,10 @@ from core.missions.formats.geojson import to_geojson
 from core.missions.formats.plan import to_qgc_plan
 from core.missions.importers import import_sensors
 from core.missions.routes import ExportError, sorties_from_result
-from core.model.energy import flight_power, hover_power
 from core.model.params import UavParams
 from core.model.sorties import split_route
-from tests.missions.test_export import latlon_csv, make_result, save_result
+from tests.helpers import REPO, check_mavsdk_items, latlon_csv, make_result, plan_energy, save_result
 
-REPO = Path(__file__).resolve().parents[2]
 BASE = UavParams(transmission_rate_bps=2.0e5, speed_mps=12.0)
 
 
@@ -64,18 +58,6 @@ def test_sorties_partition_the_route_and_fit_the_battery(wide):
         sorties_from_result(dict(result, sorties=[{"tour": result["tour"][::-1]}]), scenario, uav)
 
 
-def _plan_energy(plan: dict, origin, uav: UavParams) -> float:
-    """The energy of a .plan recomputed from its own coordinates and hold times (independent of the route)."""
-    items = plan["mission"]["items"]
-    home = plan["mission"]["plannedHomePosition"]
-    pts = [(home[0], home[1])] + [(it["params"][4], it["params"][5]) for it in items if it["command"] == 16]
-    pts.append((home[0], home[1]))
-    x, y = geo.to_local(np.array([p[0] for p in pts]), np.array([p[1] for p in pts]), origin)
-    length = float(np.hypot(np.diff(x), np.diff(y)).sum()) + 2 * items[0]["params"][6]
-    hold = sum(it["params"][0] for it in items if it["command"] == 16)
-    return flight_power(uav) / uav.speed_mps * length + hover_power(uav) * hold
-
-
 def test_one_plan_per_sortie_and_none_exceeds_the_battery(wide, tmp_path):
     scenario, uav = wide
     result = make_result(scenario, uav=uav)
@@ -87,7 +69,7 @@ def test_one_plan_per_sortie_and_none_exceeds_the_battery(wide, tmp_path):
         plan = json.loads(p.read_text())
         items = plan["mission"]["items"]
         assert [it["command"] for it in items] == [22] + [16] * len(route.nodes) + [20]
-        energy = _plan_energy(plan, scenario.origin_latlon, uav)
+        energy = plan_energy(plan, scenario.origin_latlon, uav)
         assert energy == pytest.approx(route.energy_j, rel=1e-6)
         assert energy <= uav.usable_energy_j
     # A single-sortie route keeps the plain name.
@@ -149,42 +131,6 @@ def test_cli_export_says_how_much_battery_each_sortie_uses(wide, tmp_path):
 # --------------------------------------------------------------------------------------------- consumers
 
 
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def mavsdk_mission():
-    """MAVSDK's MissionRaw plugin, talking to a pymavlink heartbeat that poses as a PX4 quadrotor."""
-    mavsdk = pytest.importorskip("mavsdk")
-    from mavsdk.plugins.mission_raw import MissionRaw
-    from pymavlink import mavutil
-
-    port = _free_udp_port()
-    sdk = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION))
-    assert sdk.add_any_connection(f"udpin://127.0.0.1:{port}") == mavsdk.ConnectionResult.SUCCESS
-    stop = threading.Event()
-
-    def heartbeat():
-        conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=1, source_component=1)
-        while not stop.is_set():
-            conn.mav.heartbeat_send(
-                mavutil.mavlink.MAV_TYPE_QUADROTOR, mavutil.mavlink.MAV_AUTOPILOT_PX4, 0, 0, 0
-            )
-            time.sleep(0.1)
-        conn.close()
-
-    thread = threading.Thread(target=heartbeat, daemon=True)
-    thread.start()
-    system = sdk.first_autopilot(10.0)
-    assert system is not None, "MAVSDK saw no vehicle on the loopback"
-    yield MissionRaw(system)
-    stop.set()
-    thread.join(2)
-
-
 def test_every_plan_loads_in_mavsdk_with_matching_items(wide, tmp_path, mavsdk_mission):
     scenario, uav = wide
     result = make_result(scenario, uav=uav)
@@ -195,25 +141,6 @@ def test_every_plan_loads_in_mavsdk_with_matching_items(wide, tmp_path, mavsdk_m
         check_mavsdk_items(
             mavsdk_mission.import_qgroundcontrol_mission(str(p)).mission_items, route, scenario
         )
-
-
-def check_mavsdk_items(items, route, scenario) -> None:
-    """The items MAVSDK's importer returned for one sortie's .plan match the route: count, order, commands,
-    frame, the take-off at the route's start, the sinks' coordinates (to 1e-7 degree), altitude and holds."""
-    assert len(items) == len(route.nodes) + 2
-    assert [it.seq for it in items] == list(range(len(items)))
-    assert [it.command for it in items] == [22] + [16] * len(route.nodes) + [20]
-    assert all(it.frame == 3 and it.autocontinue == 1 for it in items)
-    lat, lon = geo.to_latlon(route.sink_xy[:, 0], route.sink_xy[:, 1], scenario.origin_latlon)
-    home_lat, home_lon = geo.to_latlon(route.start_xy[0], route.start_xy[1], scenario.origin_latlon)
-    # MAVSDK stores degrees x 1e7 as integers: 1e-7 degree resolution.
-    assert abs(items[0].x * 1e-7 - float(home_lat)) <= 1e-7
-    assert abs(items[0].y * 1e-7 - float(home_lon)) <= 1e-7
-    for it, a, b, hold in zip(items[1:-1], lat, lon, route.hold_s):
-        assert abs(it.x * 1e-7 - a) <= 1e-7 and abs(it.y * 1e-7 - b) <= 1e-7
-        assert it.z == pytest.approx(scenario.flight_height_m)
-        assert it.param1 == pytest.approx(hold, rel=1e-6)
-    assert items[0].z == pytest.approx(scenario.flight_height_m)
 
 
 def test_single_sortie_plan_loads_in_mavsdk(tmp_path, mavsdk_mission):

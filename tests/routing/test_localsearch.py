@@ -11,7 +11,7 @@ from core.game.lookahead import SinkLookahead
 from core.model.params import GameParams
 from core.model.scenario import Scenario, cycle_lengths
 from core.routing.localsearch import best_heads, double_bridge, improve_order, or_opt, two_opt
-from tests.conftest import brute_force_optimum, limbic_scenario
+from tests.helpers import brute_force_optimum, limbic_scenario
 
 
 def _random_matrix(n: int, seed: int) -> np.ndarray:

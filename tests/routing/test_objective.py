@@ -11,7 +11,7 @@ from core.model.radio import RadioParams, sink_candidates, sink_costs
 from core.model.scenario import Scenario, paper_scenario
 from core.model.sorties import split_route
 from core.routing.objective import RouteObjective, central_candidates
-from tests.conftest import brute_force_optimum
+from tests.helpers import brute_force_optimum
 
 QUICK = GameParams(nop_epochs=480, rounds=3, chp_max_epochs=60, chp_patience=10, tolerance=0.01)
 
