@@ -3,7 +3,7 @@
     python bench/bench_missions.py [--part all|paper|wide|sites|radio|geo] [--time-limit S]
                                    [--battery-wh WH] [--areas WxD ...] [--launch-sites]
 
-Prints Markdown tables (the README's "Missions and batteries" section):
+Prints Markdown tables (bench/README.md, "Missions and batteries"):
 
 * paper: paper scale, default battery, 1 UAV: sorties and share of the battery for the reference's route
   (seeds 0-4) and the game's (seed 0).

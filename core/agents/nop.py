@@ -5,7 +5,7 @@ Gymnasium's vector envs and rl4co batch theirs). State: the paper's one-hot of t
 plus the set of clusters already visited (the one-hot alone is not Markov for a tour). Action: the next
 cluster; visited clusters are masked out of the argmax and of the TD target. Reward: eq (12),
 ``P_flight / d`` (option ``"paper"``), or ``-d / d_mean`` (option ``"negative_distance"``, the default; see
-the README's Model notes). The last move also flies back to the start, and its reward includes that leg.
+docs/model-notes.md). The last move also flies back to the start, and its reward includes that leg.
 """
 
 from __future__ import annotations

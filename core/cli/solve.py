@@ -117,8 +117,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=positive_float,
         default=None,
         metavar="WH",
-        help="energy of one UAV battery in Wh (default 129.96: DJI TB48D; see README Model notes); a route "
-        "that needs more flies as several sorties from the base",
+        help="energy of one UAV battery in Wh (default 129.96: DJI TB48D; docs/model-notes.md, note 18); a "
+        "route that needs more flies as several sorties, each from the base or a launch site and back",
     )
     b.add_argument(
         "--reserve",

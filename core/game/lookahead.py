@@ -4,7 +4,7 @@ Two searches, one per kind of game, each played a share per call of ``Stackelber
 its own), so that a command such as Pause is applied between two calls and a checkpoint taken between them
 continues exactly:
 
-- ``SinkLookahead`` (with local search, Model note 17): each candidate sink set the CHP's phase met is
+- ``SinkLookahead`` (with local search, Model note 15): each candidate sink set the CHP's phase met is
   priced by the NOP's polished reply (2-opt and Or-opt on the current order, then the exact best sinks for
   that order); with launch sites each is also polished sortie by sortie.
 - ``ReplyLookahead`` (the learners alone with the attention NOP, Model note 29): sink moves proposed by the

@@ -19,7 +19,7 @@ result.json`` writes; ``RouteResult.from_dict`` checks its fields):
 
 ``load_result`` reads and checks it (``RouteResult.from_dict``, then ``RouteResult.check_against``: the
 route and its sorties against the scenario); ``route_from_result`` turns it into the whole ``MissionRoute``
-and ``sorties_from_result`` into one ``MissionRoute`` per sortie (a flight from the base and back on one
+and ``sorties_from_result`` into one ``MissionRoute`` per sortie (a flight from its site and back on one
 battery); ``battery_line`` says how much battery they use and ``check_battery`` refuses a sortie over the
 usable battery (a sink the UAV cannot reach and come back from). Lengths, energy and hold times are
 recomputed from the scenario with the energy model (eqs 1-7), so they always describe the geometry the

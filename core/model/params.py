@@ -47,7 +47,7 @@ def _positive_int(name: str, value: int, minimum: int = 1) -> None:
 class UavParams:
     """Physical parameters of the UAV, eqs (4)-(7) of the paper.
 
-    Defaults describe a small 2 kg quadrotor carrying a radio (see the README's "Model notes").
+    Defaults describe a small 2 kg quadrotor carrying a radio (see docs/model-notes.md, note 3).
     """
 
     mass_kg: float = 2.0
@@ -74,7 +74,7 @@ class UavParams:
     """c_data: data volume collected at each cluster's sink (bits), used where a scenario gives none."""
     battery_wh: float = 129.96
     """Energy of one full battery (Wh): a 6S 5700 mAh pack at 22.8 V (DJI TB48D, the Matrice 100's, whose
-    take-off mass with it is 2.43 kg); see the README's Model notes."""
+    take-off mass with it is 2.43 kg); see docs/model-notes.md."""
     reserve_percent: float = 20.0
     """Share of the battery kept in reserve and never planned for (%, in [0, 100))."""
 

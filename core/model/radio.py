@@ -51,7 +51,7 @@ class RadioParams:
     aggregation_j_per_bit: float = 5e-9
     """E_DA: data aggregation at the sink (J/bit/signal)."""
     sensor_battery_j: float = 27_000.0
-    """Energy of a sensor's battery (J): two AA alkaline cells, 2 x 1.5 V x 2.5 Ah (README Model notes)."""
+    """Energy of a sensor's battery (J): two AA alkaline cells, 2 x 1.5 V x 2.5 Ah (docs/model-notes.md)."""
 
     def __post_init__(self) -> None:
         for name in ("electronics_j_per_bit", "free_space_j_per_bit_m2", "multipath_j_per_bit_m4"):

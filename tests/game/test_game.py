@@ -43,7 +43,7 @@ def test_gf_dueling_finds_the_brute_force_optimum():
 @pytest.mark.parametrize("scenario_seed", [0, 1, 4])
 def test_gf_dueling_is_near_optimal_on_other_tiny_instances(scenario_seed):
     """Within 1.5 % of the optimum. (On scenario seeds 0-7 the gaps are 0.9, 0.2, 0.5, 5.9, 0.7, 3.6, 0.8
-    and 0.0 %: the game can stop at a local Nash equilibrium; see the README's Benchmarks.)"""
+    and 0.0 %: the game can stop at a local Nash equilibrium; see bench/README.md.)"""
     s = limbic_scenario(seed=scenario_seed)
     opt, _, _ = brute_force_optimum(s)
     result = StackelbergGame(s, "gf-dueling", seed=0, game=SMALL).run()
