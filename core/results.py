@@ -17,8 +17,9 @@ The document, in key order::
                                 station the UAV starts and ends at the base, which is not listed)
     tour_length                 horizontal, in the instance's distance convention
     flight_length_m, energy_j       energy_j: the UAV's energy over all sorties (eq 1 per sortie)
-    sorties                     the battery-feasible flights from their site (the base or a launch site) and back, in flying order (one
-                                entry for a route one battery flies): each {tour (node ids), uav (0-based),
+    sorties                     the battery-feasible flights, each from its site (the base or a launch
+                                site) and back, in flying order (one entry for a route one battery
+                                flies): each {tour (node ids), uav (0-based),
                                 length_m, energy_j, time_s, battery_used (fraction of the full battery),
                                 site (where it takes off and lands: 0 the base station, i launch site i of
                                 the scenario's ``launch_sites``)}; their tours one after the other are

@@ -133,8 +133,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "export",
         help="write a solved route as QGroundControl .plan files, GeoJSON, CSV or QGC WPL .waypoints",
         description="Export a result written by `python -m core solve --out result.json`. A route that one "
-        "battery cannot fly is split into sorties, each from its site and back (the result's own, or the optimal "
-        "split of its tour); .plan and .waypoints then write one file per sortie: mission-1.plan, "
+        "battery cannot fly is split into sorties, each from its site and back (the result's own, or the "
+        "optimal split of its tour); .plan and .waypoints then write one file per sortie: mission-1.plan, "
         "mission-2.plan, ... for --out mission.plan.",
     )
     e.add_argument("result", type=Path, help="solver result JSON")
