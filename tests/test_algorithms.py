@@ -116,6 +116,7 @@ def test_unknown_names_are_refused_in_one_line(tiny_scenario):
         algorithm("ppo")
 
 
+@pytest.mark.slow
 def test_cli_and_dashboard_offer_the_registry():
     help_text = subprocess.run(
         [sys.executable, "-m", "core", "solve", "--help"],

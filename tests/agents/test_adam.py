@@ -30,6 +30,7 @@ def _grads(params, step: int, scale: float) -> None:
 
 
 @pytest.mark.parametrize("lr, betas, scale", [(1e-3, (0.9, 0.999), 1e-3), (3e-3, (0.8, 0.99), 1.0)])
+@pytest.mark.slow
 def test_steps_are_bitwise_torch_adam(lr, betas, scale):
     ours, theirs = _params(0), _params(0)
     opt = Adam(ours, lr=lr, betas=betas)
@@ -99,6 +100,7 @@ def test_a_parameter_without_gradient_is_left_alone_and_bad_state_is_refused():
         Adam([a], lr=1e-3).load_state_dict(opt.state_dict())
 
 
+@pytest.mark.slow
 def test_playing_a_game_does_not_import_torch_dynamo():
     """torch.optim imports torch._dynamo on its first optimiser (about 2 s of every solve)."""
     code = (

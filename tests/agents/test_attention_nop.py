@@ -244,6 +244,7 @@ def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch
     assert seen == []
 
 
+@pytest.mark.slow
 def test_a_pause_stops_the_look_ahead_between_its_steps_and_a_checkpoint_resumes_it(tmp_path):
     """Each look-ahead step is a call of ``step`` with no epoch of its own: a Pause posted when the look-ahead
     starts holds it at step 0, and a game saved between two of its steps continues exactly."""

@@ -106,6 +106,7 @@ def test_all_action_rewards_agree_with_marginal_rewards(tiny_scenario):
         assert np.allclose(r_all[0, :, j], chp.marginal_rewards(state, action)[0])
 
 
+@pytest.mark.slow
 def test_all_action_chp_reaches_the_exact_best_heads_for_an_order():
     """For a fixed order the best heads are a layered shortest path; the CHP must find that value."""
     from core.model.params import ScenarioParams

@@ -17,6 +17,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "core", *args], capture_output=True, text=True, cwd=REPO)
 
 
+@pytest.mark.slow
 def test_paper_scale_with_default_battery_says_one_sortie_and_the_share_used(tmp_path):
     out = tmp_path / "r.json"
     proc = run("solve", "paper", "--algo", "reference", "--time-limit", "1", "--out", str(out))
@@ -28,6 +29,7 @@ def test_paper_scale_with_default_battery_says_one_sortie_and_the_share_used(tmp
     assert f"1 sortie, {share} % of a 129.96 Wh battery (limit 80 %)" in proc.stdout
 
 
+@pytest.mark.slow
 def test_small_battery_and_fleet_give_sorties_that_each_fit(tmp_path):
     out = tmp_path / "r.json"
     args = "solve paper --algo reference --time-limit 1 --battery-wh 100 --reserve 10 --uavs 3"
@@ -50,6 +52,7 @@ def test_small_battery_and_fleet_give_sorties_that_each_fit(tmp_path):
         (["--radio-range", "100"], "no node reaches all members of cluster"),
     ],
 )
+@pytest.mark.slow
 def test_bad_values_end_in_one_line(args, message):
     proc = run("solve", "paper", "--algo", "reference", "--time-limit", "0.5", *args)
     assert proc.returncode == 2
@@ -84,6 +87,7 @@ def _spread_paper(tmp_path, scale: float = 4.0) -> tuple[Path, object]:
     return path, s
 
 
+@pytest.mark.slow
 def test_solve_names_the_clusters_out_of_reach_and_the_battery_that_reaches_them(tmp_path):
     from core.model.params import UavParams
     from core.model.sorties import cluster_reach
@@ -99,6 +103,7 @@ def test_solve_names_the_clusters_out_of_reach_and_the_battery_that_reaches_them
     assert fits.returncode == 0 and not fits.stderr and "OVER" not in fits.stdout
 
 
+@pytest.mark.slow
 def test_import_with_a_battery_reports_whether_one_base_reaches_every_cluster(tmp_path):
     _, s = _spread_paper(tmp_path)
     csv = tmp_path / "s.csv"

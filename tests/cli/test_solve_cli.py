@@ -17,6 +17,7 @@ def _cli(*args, cwd=None):
     )
 
 
+@pytest.mark.slow
 def test_solve_paper_end_to_end(tmp_path):
     out = tmp_path / "result.json"
     p = _cli(
@@ -58,6 +59,7 @@ def test_solve_paper_end_to_end(tmp_path):
     assert doc["energy_j"] > 0 and doc["epochs"] >= 32
 
 
+@pytest.mark.slow
 def test_gtsplib_ids_are_one_based(instances_dir, tmp_path):
     out = tmp_path / "r.json"
     p = _cli(

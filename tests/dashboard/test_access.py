@@ -139,6 +139,7 @@ def _start_dashboard(*args: str):
     "args, token",
     [(("--host", "0.0.0.0"), None), (("--control-token", "presenter-42"), "presenter-42")],
 )
+@pytest.mark.slow
 def test_run_dashboard_prints_the_control_token(args, token):
     proc, out = _start_dashboard("--port", "0", *args)
     try:

@@ -55,6 +55,7 @@ def test_help_documents_every_option():
         (("--training-nice", "20"), "--training-nice must be between 0 and 19, got 20"),
     ],
 )
+@pytest.mark.slow
 def test_bad_options_fail_in_one_line(args, message):
     proc = run(*args)
     assert proc.returncode == 2
@@ -80,6 +81,7 @@ def start(*args: str):
     return proc, url
 
 
+@pytest.mark.slow
 def test_prints_the_real_url_even_when_the_port_is_taken():
     import socket
 
@@ -98,6 +100,7 @@ def test_prints_the_real_url_even_when_the_port_is_taken():
             proc.wait(20)
 
 
+@pytest.mark.slow
 def test_exposing_the_dashboard_prints_a_warning():
     proc, url = start("--host", "0.0.0.0", "--port", "0")
     try:

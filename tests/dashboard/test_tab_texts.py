@@ -129,6 +129,7 @@ def test_side_by_side_views_are_tied_and_carry_a_legend(pair):
     assert side_by_side_figure(None).figure["data"] == []
 
 
+@pytest.mark.slow
 def test_the_exported_figure_keeps_legend_axis_labels_and_table(pair):
     p, b = pair
     svg = comparison_document(p, b, "svg").decode("utf-8")

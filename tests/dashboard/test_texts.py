@@ -90,6 +90,7 @@ def test_learning_rates_of_the_paper_are_written_exactly():
     ]
 
 
+@pytest.mark.slow
 def test_the_texts_need_no_viser():
     """The panel's texts are pure: importing them loads no GUI library."""
     import subprocess

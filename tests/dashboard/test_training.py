@@ -63,6 +63,7 @@ def test_pause_stops_the_epoch_counter_and_resume_continues(trainer):
     wait_for(lambda: trainer.latest.epoch > stopped)
 
 
+@pytest.mark.slow
 def test_commands_apply_while_paused_and_after_the_game_ended(trainer):
     trainer.post(SetLearningRate("NOP", 0.0004))
     wait_for(lambda: trainer.latest.learning_rate_nop == 0.0004)

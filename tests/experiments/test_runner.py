@@ -180,6 +180,7 @@ def executions(folder: Path) -> list[str]:
     return sorted(p.name.rsplit(".", 1)[0] for p in folder.iterdir())
 
 
+@pytest.mark.slow
 def test_an_interrupted_pool_sweep_resumes_with_exactly_the_missing_jobs(tmp_path, monkeypatch):
     jobs = [fake_job(i) for i in range(8)]
     markers = tmp_path / "markers"
@@ -288,6 +289,7 @@ def pool_results(tmp_path_factory) -> dict[str, dict]:
     return run_sweep(jobs, tmp_path_factory.mktemp("pool"), workers=2, progress=False).results
 
 
+@pytest.mark.slow
 def test_sequential_and_pool_give_identical_results(pool_results, tmp_path):
     sweep = run_sweep(tiny_jobs(), tmp_path, workers=1, progress=False)
     assert not sweep.failed and set(sweep.results) == set(pool_results)
@@ -296,6 +298,7 @@ def test_sequential_and_pool_give_identical_results(pool_results, tmp_path):
     assert comparable(execute_job(tiny_jobs()[1])) == comparable(pool_results[tiny_jobs()[1].key])
 
 
+@pytest.mark.slow
 def test_ray_and_local_runners_give_identical_results(pool_results, tmp_path):
     ray = pytest.importorskip("ray")
     ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR", log_to_driver=False)
@@ -373,6 +376,7 @@ def test_an_unreachable_ray_address_is_one_line_with_exit_code_2(capsys, tmp_pat
     )
 
 
+@pytest.mark.slow
 def test_cli_scaling_writes_the_outputs_and_reuses_them(tmp_path):
     out = tmp_path / "scaling"
     cmd = [

@@ -32,6 +32,7 @@ def _central_optimum(s):
     return min(s.tour_length(heads, np.array(p)) for p in itertools.permutations(range(s.num_clusters)))
 
 
+@pytest.mark.slow
 def test_gf_dueling_finds_the_brute_force_optimum():
     s = limbic_scenario(seed=7)
     opt, _, _ = brute_force_optimum(s)
@@ -41,6 +42,7 @@ def test_gf_dueling_finds_the_brute_force_optimum():
 
 
 @pytest.mark.parametrize("scenario_seed", [0, 1, 4])
+@pytest.mark.slow
 def test_gf_dueling_is_near_optimal_on_other_tiny_instances(scenario_seed):
     """Within 1.5 % of the optimum. (On scenario seeds 0-7 the gaps are 0.9, 0.2, 0.5, 5.9, 0.7, 3.6, 0.8
     and 0.0 %: the game can stop at a local Nash equilibrium; see bench/README.md.)"""
@@ -51,6 +53,7 @@ def test_gf_dueling_is_near_optimal_on_other_tiny_instances(scenario_seed):
 
 
 @pytest.mark.parametrize("scenario_seed", [0, 2])
+@pytest.mark.slow
 def test_game_beats_central_sinks_even_with_their_optimal_order(scenario_seed):
     """Where limbic sinks matter, the game's route is shorter than ANY tour through the central nodes."""
     s = limbic_scenario(seed=scenario_seed)

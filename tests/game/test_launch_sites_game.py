@@ -322,6 +322,7 @@ def test_moving_and_cutting_sorties_finds_what_the_split_of_the_order_cannot():
     ]
 
 
+@pytest.mark.slow
 def test_at_paper_scale_the_polish_reaches_pyvrps_multi_depot_plan():
     """Paper seed 0 with launch sites at the sensors nearest the middle of the area and of its right edge:
     PyVRP flies 4 clusters from the base, 4 from the middle and 12 from the right. From PyVRP's single tour

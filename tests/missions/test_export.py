@@ -326,6 +326,7 @@ def run_cli(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_cli_import_then_export(tmp_path):
     src = latlon_csv(tmp_path)
     out = tmp_path / "scenario.json"
@@ -395,6 +396,7 @@ def test_cli_import_bad_file_exits_2_with_one_line(tmp_path, args, content, mess
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cli_export_metric_plan_exits_2(metric_scenario, tmp_path):
     result = save_result(tmp_path, make_result(metric_scenario))
     done = run_cli("export", str(result), "--format", "plan", "--out", str(tmp_path / "m.plan"))

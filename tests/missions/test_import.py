@@ -534,5 +534,6 @@ def test_csv_like_text_gives_a_scenario_or_a_sensor_import_error(text, k, balanc
 
 @ANY_INPUT
 @given(geojson_like(), st.sampled_from([None, 2]))
+@pytest.mark.slow
 def test_geojson_like_text_gives_a_scenario_or_a_sensor_import_error(text, k):
     _import_or_refuse(text.encode("utf-8"), ".geojson", num_clusters=k)

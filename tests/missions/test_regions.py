@@ -78,6 +78,7 @@ def test_narrow_deployment_gives_one_scenario(tmp_path):
     assert np.allclose(scenario.positions, plain.positions) and scenario.num_clusters == 4
 
 
+@pytest.mark.slow
 def test_cli_import_split_regions_writes_one_file_per_region(tmp_path):
     p = _wide_csv(tmp_path)
     out = tmp_path / "scenario.json"

@@ -96,6 +96,7 @@ def test_geojson_holds_every_sortie(wide):
     )
 
 
+@pytest.mark.slow
 def test_over_battery_is_refused_unless_allowed(wide, tmp_path):
     scenario, uav = wide
     tiny = UavParams(**{**uav.__dict__, "battery_wh": 1.0})

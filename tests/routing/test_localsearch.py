@@ -94,6 +94,7 @@ def test_double_bridge_is_a_permutation_that_keeps_the_root():
 SMALL = GameParams(nop_epochs=400, rounds=4, chp_max_epochs=100, chp_patience=20)
 
 
+@pytest.mark.slow
 def test_game_with_local_search_finds_the_brute_force_optimum():
     """Exact on 7 of the 8 tiny instances and within 0.5 % on the other (measured: seed 6 at 0.11 %). The
     paper's learners alone miss by up to 5.9 % on the same instances (tests/game/test_game.py)."""
@@ -108,6 +109,7 @@ def test_game_with_local_search_finds_the_brute_force_optimum():
     assert exact >= 7
 
 
+@pytest.mark.slow
 def test_restart_at_equilibrium_plays_on_and_the_switch_stops_at_the_first(tiny_scenario):
     on = StackelbergGame(tiny_scenario, "gf-dueling", seed=0, game=SMALL).run()
     off = StackelbergGame(
@@ -137,6 +139,7 @@ def _anticipating_game(s, params):
     return game
 
 
+@pytest.mark.slow
 def test_the_look_ahead_plays_in_steps_a_pause_holds_it_and_a_checkpoint_resumes_it(tmp_path, monkeypatch):
     """The local search's look-ahead prices its candidates a share per call of ``step`` (no epoch of its
     own): a Pause posted when it starts holds the game there, a checkpoint taken between two of its steps

@@ -41,6 +41,7 @@ def _brute_force(scenario: Scenario, uav: UavParams, uavs: int) -> float:
 
 
 @pytest.mark.parametrize(("seed", "uavs"), [(0, 2), (1, 3), (2, 2)])
+@pytest.mark.slow
 def test_reaches_the_brute_force_makespan(seed, uavs):
     scenario = _tiny(seed)
     uav = UavParams(battery_wh=1e4)  # the battery never binds: the bisection alone decides
@@ -62,6 +63,7 @@ def test_beats_the_energy_tour_re_split_where_that_is_unbalanced():
 
 
 @pytest.mark.parametrize("seed", [2, 3])
+@pytest.mark.slow
 def test_with_battery_sorties_stays_feasible_and_near_brute_force(seed):
     scenario = _tiny(seed)
     big = UavParams(battery_wh=1e4)
@@ -75,6 +77,7 @@ def test_with_battery_sorties_stays_feasible_and_near_brute_force(seed):
     assert optimum - 1e-6 <= ref.plan.makespan_s <= optimum * 1.01
 
 
+@pytest.mark.slow
 def test_the_cli_reference_uses_it_for_the_makespan_objective():
     scenario = _tiny(2)
     uav = UavParams(battery_wh=1e4)

@@ -43,6 +43,7 @@ def _sortie_optimum(scenario, uav):
     return best
 
 
+@pytest.mark.slow
 def test_game_plays_on_the_split_routes_energy():
     scenario = _small()
     big = UavParams(battery_wh=1e4)
@@ -74,6 +75,7 @@ def test_default_battery_at_paper_scale_is_the_paper_objective():
     assert 0.5 < plan.sorties[0].battery_used < 0.8
 
 
+@pytest.mark.slow
 def test_radio_range_keeps_every_chosen_sink_in_reach_of_its_members():
     scenario = paper_scenario(0)
     params = GameParams(
@@ -101,6 +103,7 @@ def test_uncovered_cluster_is_refused_in_one_line():
         StackelbergGame(paper_scenario(0), "gf-dueling", game=GameParams(radio_range_m=100.0))
 
 
+@pytest.mark.slow
 def test_sensor_weight_trades_uav_energy_for_sensor_energy():
     scenario = paper_scenario(2)
     costs = sink_costs(scenario, UavParams(), RadioParams())

@@ -75,6 +75,7 @@ def assert_valid_tour(s: Scenario, r: ReferenceResult) -> None:
 # ----------------------------------------------------------------- GTSPLIB (no depot)
 
 
+@pytest.mark.slow
 def test_finds_the_11eil51_optimum(instances: Path) -> None:
     s = read_gtsp(instances / "11eil51.gtsp")
     r = solve_reference(s, time_limit_s=3.0, seed=0)
@@ -83,6 +84,7 @@ def test_finds_the_11eil51_optimum(instances: Path) -> None:
     assert r.tour_length == KNOWN_OPTIMA["11eil51"] == r.solver_distance
 
 
+@pytest.mark.slow
 def test_smallest_cluster_with_several_nodes_becomes_the_depot_set(instances: Path) -> None:
     # Every set of 20rat99 has at least two nodes, so the route must choose among several depots.
     s = read_gtsp(instances / "20rat99.gtsp")

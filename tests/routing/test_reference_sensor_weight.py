@@ -70,6 +70,7 @@ def test_the_reference_reaches_the_brute_force_cost_with_a_sensor_weight(seed):
     assert objective.cost(uav_only.heads, uav_only.order, uav_only.tour_length) > optimum * (1 + 1e-6)
 
 
+@pytest.mark.slow
 def test_the_multi_sortie_reference_reaches_the_brute_force_cost_with_a_sensor_weight():
     from core.routing.sortie_reference import solve_sortie_reference
 

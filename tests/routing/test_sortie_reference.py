@@ -73,6 +73,7 @@ def test_out_of_reach_and_no_base_are_refused():
         solve_sortie_reference(scenario, UavParams(), candidates=np.zeros(8, bool), time_limit_s=0.5)
 
 
+@pytest.mark.slow
 def test_single_tour_reference_keeps_to_the_radio_range_candidates():
     from core.model.radio import sink_candidates
     from core.model.scenario import paper_scenario

@@ -124,6 +124,7 @@ def run_until(game: StackelbergGame, moment: str) -> None:
         ("dueling", "baseline NOP phase"),
     ],
 )
+@pytest.mark.slow
 def test_restored_game_continues_exactly(tmp_path, algo, moment):
     game = tiny_game(algo)
     run_until(game, moment)
@@ -160,6 +161,7 @@ def test_restored_game_keeps_changed_settings(tmp_path):
     np.testing.assert_array_equal(rows(game), rows(restored))
 
 
+@pytest.mark.slow
 def test_finished_game_round_trips(tmp_path):
     game = tiny_game("dqn")
     result = game.run()

@@ -72,6 +72,7 @@ def history_lines(run_dir: Path) -> list[dict]:
 # ---------------------------------------------------------------------------------------------- the folder
 
 
+@pytest.mark.slow
 def test_recorder_writes_the_run_folder(tmp_path):
     game = tiny_game()
     with RunRecorder.create(tmp_path / "runs", game, instance="tiny", checkpoint_every=50) as recorder:
@@ -184,6 +185,7 @@ def test_repair_drops_rows_after_the_checkpoint_and_garbage(tmp_path):
 # ---------------------------------------------------------------------------------------------- resume
 
 
+@pytest.mark.slow
 def test_resumed_run_equals_an_uninterrupted_one(tmp_path):
     """Kill after a checkpoint (rows beyond it and a torn line on disk), resume: the history is continuous
     and row for row the one an uninterrupted game writes."""
@@ -219,6 +221,7 @@ def test_resumed_run_equals_an_uninterrupted_one(tmp_path):
     assert json.loads((run / BEST).read_text())["tour_length"] == reference.best_length
 
 
+@pytest.mark.slow
 def test_a_stopped_run_trains_on_and_a_finished_one_stays_done(tmp_path):
     game = tiny_game("dueling")
     recorder = RunRecorder.create(tmp_path, game, checkpoint_every=10_000)
@@ -267,6 +270,7 @@ def test_a_run_being_recorded_cannot_be_resumed(tmp_path):
 # ---------------------------------------------------------------------------------------------- listing
 
 
+@pytest.mark.slow
 def test_list_runs_newest_first_with_status(tmp_path):
     done = tiny_game("dqn", seed=1)
     with RunRecorder.create(tmp_path, done, name="a-finished"):
