@@ -39,10 +39,11 @@ from core.solve import load_instance
 from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker, baseline_energy_j
 from dashboard.panel import ControlPanel, PanelConfig
-from dashboard.scene_view import SceneView, ViewOptions
+from dashboard.scene_view import SceneView
 from dashboard.tab_view import TabViews
 from dashboard.texts import pending_settled, training_state
 from dashboard.training import GameSettings, TrainingThread
+from dashboard.view_options import ViewOptions
 
 LOCALHOST = "127.0.0.1"
 

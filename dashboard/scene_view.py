@@ -13,7 +13,6 @@ Only the drawing loop calls ``SceneView`` (inside ``server.atomic()``); nothing 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +23,7 @@ from core.model.scenario import Scenario
 from core.model.sorties import split_route
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
+from dashboard.view_options import ViewOptions
 
 UAV_GLB = Path(__file__).resolve().parent.parent / "assets" / "uav.glb"
 ROUTE_COLOR = (20, 90, 210)
@@ -41,27 +41,6 @@ PARKED_NAME = "/uav/parked"
 """The UAV model that waits at the route's start (shown instead of the flying one unless a tab flies it)."""
 UAV_SIZE_SCENE_FRACTION = 0.055
 """The UAV model is drawn this fraction of the ground's width across (not to scale, or it would vanish)."""
-
-
-@dataclass(frozen=True)
-class ViewOptions:
-    """What the View tab controls (replaced as a whole by GUI callbacks; read by the drawing loop)."""
-
-    show_game_route: bool = True
-    show_central_route: bool = False
-    show_hulls: bool = True
-    show_labels: bool = True
-    show_uav: bool = True
-    fly_uav: bool = False
-    """The UAV model flies along the route (True) or waits at its start (False: nothing moves between route
-    changes, so a browser without a GPU draws no frames in between)."""
-    route: str = "best"
-    """"best" (the best route found so far: the one the comparison, the ledger and the exports use) or
-    "current" (the partners' greedy route now)."""
-    animation_speed: float = 100.0
-    """The UAV model flies this many times faster than the real cruise speed v_UAV."""
-    vertical_exaggeration: float = 3.0
-    """Heights are drawn this many times taller than the plan's scale."""
 
 
 def _empty_segments() -> np.ndarray:
@@ -489,9 +468,9 @@ class SceneView:
             rebuilt = True
         frame = self.frame
         heads, order = (
-            (snapshot.best_heads, snapshot.best_order)
-            if options.route == "best"
-            else (snapshot.heads, snapshot.order)
+            (snapshot.heads, snapshot.order)
+            if options.route == "current"
+            else (snapshot.best_heads, snapshot.best_order)  # "best", or a tab's "best + current"
         )
         fleet = (snapshot.uav, snapshot.params.uavs, snapshot.params.objective)
         key = (heads.tobytes(), order.tobytes(), scenario.flight_height_m, options.route, fleet)

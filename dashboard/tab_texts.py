@@ -5,14 +5,13 @@ Nothing here imports viser, so each can be tested without a server.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from core.game.compare import Breakdown, PickedRoute
 from core.game.timeline import TimelinePoint
 from core.model.scenario import Scenario
 from dashboard.texts import format_energy, format_length
+from dashboard.view_options import ViewOptions
 
 SORTS = {
     "energy saved": ("energy_saved_j", True),
@@ -29,44 +28,15 @@ LIVE_LAYERS = ("/uav/route", "/uav/drops", "/uav/parked", "/wsn/sinks", "/wsn/si
 """The shared scene's nodes that draw the live game route by default (hidden in a tab that replays); a tab
 that flies the UAV shows the flying model, "/uav/model", instead of the parked one."""
 
-ROUTE_CHOICES = {"best route so far": False, "best + current route": True}
-"""The View tab's "Route drawn (this tab)": whether the partners' current route is drawn too (thin)."""
+ROUTE_CHOICES = {"best route so far": "best", "best + current route": "best + current"}
+"""The View tab's "Route drawn (this tab)": the ``ViewOptions.route`` of each choice (the second draws the
+partners' current route too, thin)."""
 
 OWN_LIVE_PREFIX = "/tab/live"
 """A tab's own copy of the live layer (``SceneView(live_only=True)``): the shared names under this one."""
 
 
-@dataclass(frozen=True)
-class TabOptions:
-    """One browser tab's own view settings (no other tab sees them)."""
-
-    show_game_route: bool = True
-    show_central_route: bool = False
-    show_hulls: bool = True
-    show_labels: bool = True
-    show_uav: bool = True
-    fly_uav: bool = False
-    """The UAV model flies along the route; False: it waits at the route's start, so nothing in the scene
-    moves between route changes and a browser without a GPU draws no frames in between."""
-    sort: str = "energy saved"
-    show_current: bool = False
-    """Draw the partners' current route too (thin), over the best route so far that every tab draws."""
-    animation_speed: float = 100.0
-    """The UAV model flies this many times faster than the real cruise speed (the shared default: 100)."""
-    vertical_exaggeration: float = 3.0
-    """Heights drawn this many times taller (the shared default: 3)."""
-
-    @property
-    def own_live_layer(self) -> bool:
-        """True when this tab's heights or animation differ from the shared scene's: it draws its own copy
-        of the live layer and hides the shared one (``dashboard.tab_view``)."""
-        d = TabOptions()
-        return (
-            self.animation_speed != d.animation_speed or self.vertical_exaggeration != d.vertical_exaggeration
-        )
-
-
-def live_visibility(options: TabOptions, replaying: bool) -> dict[str, bool]:
+def live_visibility(options: ViewOptions, replaying: bool) -> dict[str, bool]:
     """Visibility of the live layer's nodes (shared or the tab's own copy, by their shared names)."""
     live = options.show_game_route and not replaying
     return {
@@ -81,11 +51,11 @@ def live_visibility(options: TabOptions, replaying: bool) -> dict[str, bool]:
     }
 
 
-def layer_visibility(options: TabOptions, replaying: bool, num_clusters: int) -> dict[str, bool]:
+def layer_visibility(options: ViewOptions, replaying: bool, num_clusters: int) -> dict[str, bool]:
     """Visibility of each shared scene node in a tab with ``options`` (replaying: the live route is hidden).
 
     "Central" alone hides the game's sinks and drop lines too, so only the central-sink route is on screen.
-    A tab that draws its own live layer (``TabOptions.own_live_layer``) hides the shared one.
+    A tab that draws its own live layer (``ViewOptions.own_live_layer``) hides the shared one.
     """
     own = options.own_live_layer
     out = {name: shown and not own for name, shown in live_visibility(options, replaying).items()}

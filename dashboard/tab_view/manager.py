@@ -9,9 +9,10 @@ import viser
 
 from core.game.events import Snapshot
 from dashboard.baseline import CentralBaseline
-from dashboard.tab_texts import TabOptions, layer_visibility
+from dashboard.tab_texts import layer_visibility
 from dashboard.tab_view.side_by_side import SideBySide
 from dashboard.tab_view.tab import SharedTabs, TabView
+from dashboard.view_options import ViewOptions
 
 
 class TabViews:
@@ -51,11 +52,11 @@ class TabViews:
         with self._lock:
             return list(self._tabs.values())
 
-    def default_options(self) -> TabOptions:
-        """A new tab's view settings (and what "Restore view defaults" goes back to): ``TabOptions``' with
+    def default_options(self) -> ViewOptions:
+        """A new tab's view settings (and what "Restore view defaults" goes back to): ``ViewOptions``' with
         the UAV model shown and flying or not as the dashboard was started (``DashboardConfig.show_uav``,
         ``fly_uav``)."""
-        return TabOptions(show_uav=self.app.config.show_uav, fly_uav=self.app.config.fly_uav)
+        return ViewOptions(show_uav=self.app.config.show_uav, fly_uav=self.app.config.fly_uav)
 
     def shared_uav_shown(self) -> bool:
         """Whether any connected tab shows the shared UAV model flying (live, not replaying, not its own copy;

@@ -9,15 +9,18 @@ shared live layer (``dashboard.tab_texts.layer_visibility``).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import viser
 
 from core.game.events import Snapshot
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
-from dashboard.scene_view import SceneView, ViewOptions
-from dashboard.tab_texts import OWN_LIVE_PREFIX, TabOptions, live_visibility
+from dashboard.scene_view import SceneView
+from dashboard.tab_texts import OWN_LIVE_PREFIX, live_visibility
 from dashboard.tab_view.overlays import add_route_line, set_visible
+from dashboard.view_options import ViewOptions
 
 CURRENT_COLOR = (140, 180, 240)
 
@@ -43,7 +46,7 @@ class OwnLiveLayer:
         baseline: CentralBaseline | None,
         dt: float,
         frame: sb.SceneFrame,
-        options: TabOptions,
+        options: ViewOptions,
         replaying: bool,
     ) -> sb.SceneFrame:
         """This tab's own live layer when its heights or animation leave the shared defaults; returns the
@@ -56,14 +59,12 @@ class OwnLiveLayer:
         if self.scene_view is None:
             self.scene_view = SceneView(self.server, scene=self.scene, prefix=OWN_LIVE_PREFIX, live_only=True)
         want = live_visibility(options, replaying)
-        view = ViewOptions(
+        # The copy draws the best route (the current one is this tab's thin overlay: ``draw_current``).
+        view = dataclasses.replace(
+            options,
             show_game_route=want["/uav/route"],
             show_central_route=want["/baseline/route"],
-            show_uav=options.show_uav,
-            fly_uav=options.fly_uav,
             route="best",
-            animation_speed=options.animation_speed,
-            vertical_exaggeration=options.vertical_exaggeration,
         )
         own = self.scene_view
         own.update(snap, baseline, view)
@@ -90,9 +91,9 @@ class OwnLiveLayer:
             own.scale_label,
         ]
 
-    def draw_current(self, snap: Snapshot, frame: sb.SceneFrame, options: TabOptions, live: bool) -> None:
+    def draw_current(self, snap: Snapshot, frame: sb.SceneFrame, options: ViewOptions, live: bool) -> None:
         """The partners' current route, thin, when the tab asks for it (over the best route so far)."""
-        shown = options.show_current and live and options.show_game_route
+        shown = options.draws_current and live and options.show_game_route
         key = (
             None
             if not shown

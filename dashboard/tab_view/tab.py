@@ -9,7 +9,7 @@ import viser
 
 from core.game.events import Snapshot
 from dashboard.baseline import CentralBaseline
-from dashboard.tab_texts import TabOptions, layer_visibility
+from dashboard.tab_texts import layer_visibility
 from dashboard.tab_view.downloads import Downloads
 from dashboard.tab_view.node_visibility import SharedNodeVisibility
 from dashboard.tab_view.own_live_layer import OwnLiveLayer
@@ -19,6 +19,7 @@ from dashboard.tab_view.replay import Replay
 from dashboard.tab_view.scene_choice import SceneChoice
 from dashboard.tab_view.side_by_side import SideBySide
 from dashboard.tab_view.view_settings import ViewSettings
+from dashboard.view_options import ViewOptions
 
 TEXT_HZ = 3.0
 """Most refreshes of the tab's texts (replay, picked route, per-cluster table) per second."""
@@ -56,7 +57,7 @@ class TabView:
         client: viser.ClientHandle,
         app,
         tabs: SharedTabs,
-        defaults: Callable[[], TabOptions],
+        defaults: Callable[[], ViewOptions],
         shared: SideBySide,
     ) -> None:
         self.client, self.app, self.shared = client, app, shared
@@ -79,7 +80,7 @@ class TabView:
         self.visibility = SharedNodeVisibility(client)
 
     @property
-    def options(self) -> TabOptions:
+    def options(self) -> ViewOptions:
         """This tab's view settings."""
         return self.settings.options
 

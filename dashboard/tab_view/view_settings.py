@@ -13,7 +13,8 @@ from collections.abc import Callable
 
 import viser
 
-from dashboard.tab_texts import ROUTE_CHOICES, TabOptions
+from dashboard.tab_texts import ROUTE_CHOICES
+from dashboard.view_options import ViewOptions
 
 
 class ViewSettings:
@@ -24,7 +25,7 @@ class ViewSettings:
         defaults: a new tab's settings, and what "Restore view defaults" goes back to.
     """
 
-    def __init__(self, gui: viser.GuiApi, defaults: Callable[[], TabOptions]) -> None:
+    def __init__(self, gui: viser.GuiApi, defaults: Callable[[], ViewOptions]) -> None:
         self._defaults = defaults
         self.options = defaults()
         """Replaced as a whole by the callbacks (viser's thread pool); read by the drawing loop."""
@@ -51,9 +52,7 @@ class ViewSettings:
         self.route_drawn: viser.GuiDropdownHandle[str] = gui.add_dropdown(
             "Route drawn (this tab)", tuple(ROUTE_CHOICES), initial_value="best route so far", order=-54.8
         )
-        self.route_drawn.on_update(
-            lambda e: self.set_option(e, show_current=ROUTE_CHOICES[str(e.target.value)])
-        )
+        self.route_drawn.on_update(lambda e: self.set_option(e, route=ROUTE_CHOICES[str(e.target.value)]))
         self.animation = self._add_slider(
             gui, "UAV animation (× real speed)", "animation_speed", 1000.0, 1.0, -54.6
         )

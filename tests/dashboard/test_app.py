@@ -158,7 +158,7 @@ def test_the_uav_model_waits_at_the_route_start_and_flies_only_when_asked(app):
     """By default the model waits above the base at flight height, facing its first leg, and the drawing loop
     does not move it (each move makes every page redraw); a view that flies it moves it along the route."""
     from dashboard import scene as sb
-    from dashboard.scene_view import ViewOptions
+    from dashboard.view_options import ViewOptions
 
     s = app.scene
     wait_for(lambda: app.frames > 3)
