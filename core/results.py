@@ -145,7 +145,7 @@ class RouteResult:
         """The sensors' side in words ("" when unknown): their energy per round, and the cost with W > 0."""
         if self.sensor_energy_j is None:
             return ""
-        text = f"sensors {self.sensor_energy_j:,.0f} J per round"
+        text = f"sensors {self.sensor_energy_j:,.0f} J per collection round"
         if self.sensor_weight > 0 and self.cost_j is not None:
             text += f", cost {self.cost_j:,.0f} J (UAV + {self.sensor_weight:g} x sensors)"
         return text

@@ -210,7 +210,7 @@ def energy_figure(
                 "yref": "y",
                 "y": level,
                 "yanchor": "top",
-                "text": f"central sinks (baseline) {level:,.1f} kJ",
+                "text": f"central sinks {level:,.1f} kJ",
                 "showarrow": False,
                 "font": {"size": 10, "color": "#555555"},
                 "bgcolor": "rgba(255,255,255,0.8)",

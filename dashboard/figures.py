@@ -105,7 +105,7 @@ def side_by_side_figure(pair: RoutePair | None) -> FigureJson:
     for i, (axis, heads, order, color, label, energy) in enumerate(
         (
             ("", central, pair.central_order, CENTRAL_ROUTE_COLOR, "Central sinks", pair.central_energy_j),
-            ("2", pair.heads, pair.order, GAME_ROUTE_COLOR, "Game's sinks (limbic)", pair.game_energy_j),
+            ("2", pair.heads, pair.order, GAME_ROUTE_COLOR, "Game's sinks", pair.game_energy_j),
         )
     ):
         xa, ya = f"x{axis}", f"y{axis}"
@@ -239,7 +239,7 @@ def comparison_document(
 
     panels = (
         ("Central sinks", central, pair.central_order, CENTRAL_ROUTE_COLOR, pair.central_energy_j),
-        ("Game's sinks (limbic)", np.asarray(pair.heads), pair.order, GAME_ROUTE_COLOR, pair.game_energy_j),
+        ("Game's sinks", np.asarray(pair.heads), pair.order, GAME_ROUTE_COLOR, pair.game_energy_j),
     )
     axes = []
     for i, (label, heads, order, color, energy) in enumerate(panels):
@@ -297,7 +297,7 @@ def comparison_document(
     )
     saving = pair.central_energy_j - pair.game_energy_j
     fig.suptitle(
-        f"{s.name}: the game's limbic sinks save {format_energy(saving)} "
+        f"{s.name}: the game's sinks save {format_energy(saving)} "
         f"({saving / pair.central_energy_j * 100:.1f} %) over the central sinks (same UAV, same height)",
         fontsize=12,
         y=1 - 0.25 / height,

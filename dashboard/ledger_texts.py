@@ -30,14 +30,15 @@ def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
         [
             f"**Both ledgers** (radio range {rng}, sensor weight W = {book.sensor_weight:g})",
             "",
-            "| | Central | Game (limbic) | Game − central |",
+            "| | Central | Game's sinks | Game − central |",
             "|:--|--:|--:|--:|",
             f"| UAV energy | {format_energy(c.uav_j)} | {format_energy(g.uav_j)} | "
             f"**{_signed_energy(-saved)}** |",
             f"| Sorties | {c.sorties} | {g.sorties} | |",
-            f"| Sensors per round | {format_energy(c.sensor_j)} | {format_energy(g.sensor_j)} | "
+            f"| Sensors per collection round | {format_energy(c.sensor_j)} | {format_energy(g.sensor_j)} | "
             f"**{_signed_energy(added)}** |",
-            f"| Lifetime (rounds) | {c.lifetime_rounds:,} | {g.lifetime_rounds:,} | **{life:+,}** |",
+            f"| Lifetime (collection rounds) | {c.lifetime_rounds:,} | {g.lifetime_rounds:,} | "
+            f"**{life:+,}** |",
             f"| Farthest member (m) | {c.reach_m:,.0f} | {g.reach_m:,.0f} | |",
             "",
             (
@@ -46,9 +47,10 @@ def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
                 else f"The game's sinks cost the UAV {format_energy(-saved)} more "
                 f"({-book.uav_saved_percent:.1f} %)"
             )
-            + f" and {'cost' if added >= 0 else 'save'} the sensors {format_energy(abs(added))} per round "
+            + f" and {'cost' if added >= 0 else 'save'} the sensors {format_energy(abs(added))} "
+            "per collection round "
             f"({abs(book.sensor_added_percent):.0f} %); the network lives "
-            + (f"{abs(life):,} rounds {'longer' if life > 0 else 'less'}" if life else "as long")
+            + (f"{abs(life):,} collection rounds {'longer' if life > 0 else 'less'}" if life else "as long")
             + " (until the first sensor's 27 kJ are spent).",
         ]
     )

@@ -152,14 +152,14 @@ def comparison_markdown(
     unit = "m" if metric else "units"
     rows = []
     for k in range(s.scenario.num_clusters):
-        where = f"moved {offsets[k]:,.0f} {unit} off centre" if moved[k] else "at the central node"
+        where = f"moved {offsets[k]:,.0f} {unit} off its central node" if moved[k] else "at its central node"
         rows.append(
             f"| C{int(s.scenario.cluster_ids[k])} | {int(s.scenario.node_ids[s.best_heads[k]])} | {where} |"
         )
     method = f" ({baseline.method})" if baseline is not None else ""
     return "\n".join(
         [
-            "| | Central sinks (baseline) | Game's sinks (limbic) |",
+            "| | Central sinks | Game's sinks |",
             "|:--|--:|--:|",
             f"| Energy E_total | {central} | **{format_energy(game_j)}** |",
             f"| Tour length | {central_len} | {format_length(s.best_tour_length, metric)} |",
@@ -170,7 +170,7 @@ def comparison_markdown(
             "height. The game's side is its **best route so far**: the blue route every tab's scene draws "
             "(a tab may add the partners' current route, thin, in its View tab).",
             "",
-            f"**{int(moved.sum())} of {len(moved)}** clusters moved their sink off the centre:",
+            f"**{int(moved.sum())} of {len(moved)}** clusters moved their sink off the central node:",
             "",
             "| Cluster | Sink node | Where |",
             "|:--|:-:|:--|",
@@ -195,9 +195,9 @@ LEGEND = (
     '<span style="color:#1f5ad2">━━</span> the game\'s best route so far at height h (the one compared), '
     "with drop lines to its sinks<br/>\n"
     '<span style="color:#8cb4f0">━</span> the partners\' current route (if the tab draws it)<br/>\n'
-    '<span style="color:#7d7d7d">━━</span> central-sink route (baseline)<br/>\n'
-    '<span style="color:#e1143c">◆</span> sink moved off the centre (red line: how far) · '
-    '<span style="color:#282828">◆</span> sink at the centre<br/>\n'
+    '<span style="color:#7d7d7d">━━</span> central-sink route<br/>\n'
+    '<span style="color:#e1143c">◆</span> sink moved off its central node (red line: how far) · '
+    '<span style="color:#282828">◆</span> sink at its central node<br/>\n'
     '<span style="color:#6e6e6e">◯</span> the cluster\'s central node · '
     "● sensors, coloured by cluster, with their outline<br/>\n"
     "■ base station, the quadrotor waiting above it (the View tab can fly it) · {grid} · "

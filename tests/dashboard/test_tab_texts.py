@@ -122,7 +122,7 @@ def test_side_by_side_views_are_tied_and_carry_a_legend(pair):
     assert lay["xaxis2"]["matches"] == "x" and lay["yaxis2"]["matches"] == "y"
     assert lay["xaxis2"]["title"]["text"] == "x (km)" and lay["yaxis"]["title"]["text"] == "y (km)"
     names = {t["name"] for t in fig["data"] if t.get("showlegend", True)}
-    assert {"sensor", "base station", "Central sinks route", "Game's sinks (limbic) route"} <= names
+    assert {"sensor", "base station", "Central sinks route", "Game's sinks route"} <= names
     assert {t["xaxis"] for t in fig["data"]} == {"x", "x2"}
     texts = " ".join(a["text"] for a in lay["annotations"])
     assert "Central sinks" in texts and "Game's sinks" in texts and "kJ" in texts

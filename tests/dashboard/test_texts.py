@@ -68,7 +68,7 @@ def test_comparison_reports_both_energies_the_saving_and_every_cluster(game):
     assert len(rows) == 8
     for (cid, node, where), head, central in zip(rows, snap.best_heads, snap.scenario.central_nodes):
         assert int(node) == snap.scenario.node_ids[head]
-        assert ("off centre" in where) == (head != central)
+        assert ("off its central node" in where) == (head != central)
 
 
 def test_comparison_follows_the_uav_and_waits_for_the_baseline(game):

@@ -37,7 +37,7 @@ def test_radio_range_starts_a_new_game_held_to_the_range(app):
     base = wait_for(lambda: app.baseline.result(scenario, r), timeout=30)
     assert mask[base.heads].all()  # the central nodes keep to the range too
     text = wait_for(lambda: f"radio range {r:g} m" in results.ledger.content and results.ledger.content)
-    assert "Lifetime (rounds)" in text and "Sensors per round" in text
+    assert "Lifetime (collection rounds)" in text and "Sensors per collection round" in text
 
 
 def test_a_bad_radio_range_is_refused_and_changes_nothing(app):
