@@ -1,12 +1,5 @@
-"""Thin code that assigns the scene builders' arrays to long-lived viser scene nodes with stable names.
-
-Node names (shared by every tab; a new tab receives all of them at once):
-
-    /ground/grid, /ground/ticks/*, /ground/scale_bar, /ground/scale_bar/label, /ground/axis_*
-    /wsn/sensors, /wsn/hulls, /wsn/labels/c<k>, /wsn/central, /wsn/sinks, /wsn/sink_offsets,
-    /wsn/base, /wsn/base/label
-    /uav/route, /uav/drops, /uav/model (flying), /uav/parked (waiting at the route's start)
-    /baseline/route
+"""Thin code that assigns the scene builders' arrays to long-lived viser scene nodes with stable names
+(``dashboard.scene_paths``: shared by every tab; a new tab receives all of them at once).
 
 Only the drawing loop calls ``SceneView`` (inside ``server.atomic()``); nothing here runs in a GUI callback.
 """
@@ -22,6 +15,7 @@ from core.game.events import Snapshot
 from core.model.scenario import Scenario
 from core.model.sorties import split_route
 from dashboard import scene as sb
+from dashboard import scene_paths as paths
 from dashboard.baseline import CentralBaseline
 from dashboard.view_options import ViewOptions
 
@@ -37,8 +31,6 @@ CLUSTER_LABEL_SCALE = 0.7
 LABEL_VIEW_PX = (1040.0, 800.0)
 """The view in which cluster labels are kept apart: the scene's part of a 1440 x 900 page (screen labels
 keep their size relative to the view's height, so only the aspect matters)."""
-PARKED_NAME = "/uav/parked"
-"""The UAV model that waits at the route's start (shown instead of the flying one unless a tab flies it)."""
 UAV_SIZE_SCENE_FRACTION = 0.055
 """The UAV model is drawn this fraction of the ground's width across (not to scale, or it would vanish)."""
 
@@ -63,7 +55,7 @@ class SceneView:
         server: the viser server.
         uav_glb: the UAV model (None: ``assets/uav.glb``).
         scene: where to draw (None: ``server.scene``, every tab; a ``client.scene`` draws in one tab only).
-        prefix: put before every node name (a tab's own copy: ``/tab/live``).
+        prefix: put before every node name (a tab's own copy: ``scene_paths.OWN_LIVE_PREFIX``).
         live_only: draw only the live layer (route, drops, sinks, offsets, central-sink route, UAV) and the
             scale bar's label: a browser tab's own copy at its own height exaggeration and animation speed
             (``dashboard.tab_view``) over the shared ground.
@@ -104,15 +96,15 @@ class SceneView:
             self.scene.configure_environment_map(None)
             self.scene.configure_default_lights(enabled=True, cast_shadow=False)
             self.scene.add_light_hemisphere(
-                "/lights/sky", sky_color=(255, 255, 255), ground_color=(170, 170, 180), intensity=0.9
+                paths.SKY_LIGHT, sky_color=(255, 255, 255), ground_color=(170, 170, 180), intensity=0.9
             )
         self.route = None  # _add_route keeps a replaced node's visibility; there is none yet
         self._add_route(1)
         self.drops = self.scene.add_line_segments(
-            prefix + "/uav/drops", _empty_segments(), DROP_COLOR, thickness=1.5, thickness_units="screen"
+            prefix + paths.UAV_DROPS, _empty_segments(), DROP_COLOR, thickness=1.5, thickness_units="screen"
         )
         self.baseline_route = self.scene.add_line_segments(
-            prefix + "/baseline/route",
+            prefix + paths.BASELINE_ROUTE,
             _empty_segments(),
             BASELINE_COLOR,
             thickness=2.5,
@@ -120,7 +112,7 @@ class SceneView:
             visible=False,
         )
         self.sinks = self.scene.add_point_cloud(
-            prefix + "/wsn/sinks",
+            prefix + paths.SINKS,
             np.zeros((1, 3), np.float32),
             CENTRE_SINK_COLOR,
             point_size=0.1,
@@ -129,14 +121,14 @@ class SceneView:
             point_shading="flat",
         )
         self.offsets = self.scene.add_line_segments(
-            prefix + "/wsn/sink_offsets",
+            prefix + paths.SINK_OFFSETS,
             _empty_segments(),
             OFFSET_COLOR,
             thickness=2.5,
             thickness_units="screen",
         )
         self.uav = self._add_uav(1.0)
-        self.uav_parked = self._add_uav(1.0, PARKED_NAME)
+        self.uav_parked = self._add_uav(1.0, paths.UAV_PARKED)
 
     # ------------------------------------------------------------------ static layer (one per deployment)
 
@@ -151,7 +143,7 @@ class SceneView:
         self._route_capacity, self._route_drawn = capacity, 0
         segments = np.zeros((capacity, 2, 3), np.float32)
         self.route = self.scene.add_line_segments(
-            self.prefix + "/uav/route",
+            self.prefix + paths.UAV_ROUTE,
             segments,
             np.broadcast_to(sb.vertex_colors(np.uint8(ROUTE_COLOR)), (capacity, 2, 3)).copy(),
             thickness=3.0,
@@ -159,7 +151,7 @@ class SceneView:
             visible=True if self.route is None else self.route.visible,
         )
 
-    def _add_uav(self, size_scene: float, name: str = "/uav/model"):
+    def _add_uav(self, size_scene: float, name: str = paths.UAV_MODEL):
         """The UAV model node ``name``: the flying one (moved by ``advance_uav``) or the parked one."""
         if (
             self._uav_glb is None
@@ -195,7 +187,7 @@ class SceneView:
             self.sinks.point_size = marker * 1.9
             _, label_pos, label = sb.scale_bar(frame)
             self.scale_label = self.scene.add_label(
-                self.prefix + "/ground/scale_bar/label",
+                self.prefix + paths.SCALE_BAR_LABEL,
                 label,
                 position=label_pos,
                 anchor="top-center",
@@ -208,7 +200,7 @@ class SceneView:
         self.uav = self._add_uav(size)
         self.uav.visible = options.show_uav and options.fly_uav
         self.uav_parked.remove()
-        self.uav_parked = self._add_uav(size, PARKED_NAME)
+        self.uav_parked = self._add_uav(size, paths.UAV_PARKED)
         self.uav_parked.visible = options.show_uav and not options.fly_uav
         return frame
 
@@ -226,7 +218,7 @@ class SceneView:
         width, depth = frame.size
         cell = frame.cell / frame.units_per_scene
         self.scene.add_grid(
-            "/ground/grid",
+            paths.GROUND_GRID,
             width=width,
             height=depth,
             plane="xy",
@@ -250,25 +242,23 @@ class SceneView:
             h.remove()
         self._tick_handles = [
             scene.add_label(
-                f"/ground/ticks/t{i}", text, position=pos, anchor="center-center", font_screen_scale=0.75
+                paths.ground_tick(i), text, position=pos, anchor="center-center", font_screen_scale=0.75
             )
             for i, (text, pos) in enumerate(sb.ground_ticks(frame))
         ]
         x0, y0 = frame.xy(np.array([frame.extent[:2]]))[0]
         x1, y1 = frame.xy(np.array([frame.extent[2:]]))[0]
         for name, text, position in (
-            ("/ground/axis_x", f"x ({frame.unit_label})", ((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0)),
-            ("/ground/axis_y", f"y ({frame.unit_label})", (x0 - 0.75 * cell * 2, (y0 + y1) / 2 - cell, 0.0)),
+            (paths.AXIS_X, f"x ({frame.unit_label})", ((x0 + x1) / 2, y0 - 0.55 * cell * 2, 0.0)),
+            (paths.AXIS_Y, f"y ({frame.unit_label})", (x0 - 0.75 * cell * 2, (y0 + y1) / 2 - cell, 0.0)),
         ):
             self._tick_handles.append(
                 scene.add_label(name, text, position=position, anchor="center-center", font_screen_scale=0.8)
             )
         segs, label_pos, label = sb.scale_bar(frame)
-        scene.add_line_segments(
-            "/ground/scale_bar", segs, (30, 30, 30), thickness=3.0, thickness_units="screen"
-        )
+        scene.add_line_segments(paths.SCALE_BAR, segs, (30, 30, 30), thickness=3.0, thickness_units="screen")
         scene.add_label(
-            "/ground/scale_bar/label", label, position=label_pos, anchor="top-center", font_screen_scale=0.85
+            paths.SCALE_BAR_LABEL, label, position=label_pos, anchor="top-center", font_screen_scale=0.85
         )
 
     def _draw_sensors(
@@ -280,7 +270,7 @@ class SceneView:
         # Point sprites face the camera: lift them by half their size, or the ground hides their lower half.
         self._sink_lift = marker * 1.0
         self.sensors = scene.add_point_cloud(
-            "/wsn/sensors",
+            paths.SENSORS,
             frame.lift(layout, 0.0) + np.float32([0, 0, marker * 0.45]),
             sb.sensor_colors(scenario),
             point_size=marker * 0.85,
@@ -291,7 +281,7 @@ class SceneView:
         hulls, hull_colors = sb.hull_segments(scenario, frame, pad_scene=marker * 1.2)
         centres, wxyzs, scales = sb.segment_quads(hulls, width=marker * 0.3)
         self.hulls = scene.add_batched_meshes_simple(
-            "/wsn/hulls",
+            paths.HULLS,
             *sb.UNIT_QUAD,
             batched_wxyzs=wxyzs,
             batched_positions=centres,
@@ -309,7 +299,7 @@ class SceneView:
             h.remove()
         self._label_handles = [
             scene.add_label(
-                f"/wsn/labels/c{k}",
+                paths.cluster_label(k),
                 f"C{int(scenario.cluster_ids[k])}",
                 position=position,
                 anchor=anchor,
@@ -320,7 +310,7 @@ class SceneView:
         ]
         central_xy = frame.xy(layout[scenario.central_nodes])
         self.central = scene.add_mesh_simple(
-            "/wsn/central",
+            paths.CENTRAL,
             *sb.ring_mesh(central_xy, marker * 1.35, marker * 1.75),
             color=CENTRAL_COLOR,
             material="standard",
@@ -345,7 +335,7 @@ class SceneView:
         scene = self.scene
         if not scenario.has_base:
             scene.add_box(
-                "/wsn/base",
+                paths.BASE,
                 color=(35, 35, 35),
                 dimensions=(1e-6,) * 3,
                 visible=False,
@@ -355,7 +345,7 @@ class SceneView:
             return
         b = frame.lift(scenario.base_station[None, :], 0.0)[0]
         scene.add_box(
-            "/wsn/base",
+            paths.BASE,
             color=(35, 35, 35),
             dimensions=(marker * 3, marker * 3, marker * 3),
             position=(b[0], b[1], marker * 1.5),
@@ -363,7 +353,7 @@ class SceneView:
             receive_shadow=False,
         )
         scene.add_label(
-            "/wsn/base/label",
+            paths.BASE_LABEL,
             "Base station",
             position=(marker * 2.0, marker * 3.0, marker * 2.0),
             anchor="bottom-left",
@@ -379,7 +369,7 @@ class SceneView:
             return
         for i, b in enumerate(frame.lift(scenario.sites[1:], 0.0), start=1):
             box = self.scene.add_box(
-                f"/wsn/sites/{i}",
+                paths.site(i),
                 color=(107, 79, 42),
                 dimensions=(marker * 2.4, marker * 2.4, marker * 2.4),
                 position=(b[0], b[1], marker * 1.2),
@@ -387,7 +377,7 @@ class SceneView:
                 receive_shadow=False,
             )
             label = self.scene.add_label(
-                f"/wsn/sites/{i}/label",
+                paths.site_label(i),
                 f"Site {i}",
                 position=(marker * 1.6, marker * 2.4, marker * 1.6),
                 anchor="bottom-left",

@@ -10,6 +10,18 @@ import numpy as np
 from core.game.compare import Breakdown, PickedRoute
 from core.game.timeline import TimelinePoint
 from core.model.scenario import Scenario
+from dashboard.scene_paths import (
+    BASELINE_ROUTE,
+    HULLS,
+    SCALE_BAR_LABEL,
+    SINK_OFFSETS,
+    SINKS,
+    UAV_DROPS,
+    UAV_MODEL,
+    UAV_PARKED,
+    UAV_ROUTE,
+    cluster_label,
+)
 from dashboard.texts import format_energy, format_length
 from dashboard.view_options import ViewOptions
 
@@ -24,30 +36,27 @@ SORTS = {
 SHOW_CHOICES = {"Game": (True, False), "Central": (False, True), "Both": (True, True)}
 """Which of (game route, central-sink route) a tab's scene draws."""
 
-LIVE_LAYERS = ("/uav/route", "/uav/drops", "/uav/parked", "/wsn/sinks", "/wsn/sink_offsets")
+LIVE_LAYERS = (UAV_ROUTE, UAV_DROPS, UAV_PARKED, SINKS, SINK_OFFSETS)
 """The shared scene's nodes that draw the live game route by default (hidden in a tab that replays); a tab
-that flies the UAV shows the flying model, "/uav/model", instead of the parked one."""
+that flies the UAV shows the flying model, ``UAV_MODEL``, instead of the parked one."""
 
 ROUTE_CHOICES = {"best route so far": "best", "best + current route": "best + current"}
 """The View tab's "Route drawn (this tab)": the ``ViewOptions.route`` of each choice (the second draws the
 partners' current route too, thin)."""
-
-OWN_LIVE_PREFIX = "/tab/live"
-"""A tab's own copy of the live layer (``SceneView(live_only=True)``): the shared names under this one."""
 
 
 def live_visibility(options: ViewOptions, replaying: bool) -> dict[str, bool]:
     """Visibility of the live layer's nodes (shared or the tab's own copy, by their shared names)."""
     live = options.show_game_route and not replaying
     return {
-        "/uav/route": live,
-        "/uav/drops": live,
-        "/uav/model": live and options.show_uav and options.fly_uav,
-        "/uav/parked": live and options.show_uav and not options.fly_uav,
-        "/wsn/sinks": live,
-        "/wsn/sink_offsets": live,
-        "/baseline/route": options.show_central_route,
-        "/ground/scale_bar/label": True,
+        UAV_ROUTE: live,
+        UAV_DROPS: live,
+        UAV_MODEL: live and options.show_uav and options.fly_uav,
+        UAV_PARKED: live and options.show_uav and not options.fly_uav,
+        SINKS: live,
+        SINK_OFFSETS: live,
+        BASELINE_ROUTE: options.show_central_route,
+        SCALE_BAR_LABEL: True,
     }
 
 
@@ -59,9 +68,9 @@ def layer_visibility(options: ViewOptions, replaying: bool, num_clusters: int) -
     """
     own = options.own_live_layer
     out = {name: shown and not own for name, shown in live_visibility(options, replaying).items()}
-    out["/wsn/hulls"] = options.show_hulls
+    out[HULLS] = options.show_hulls
     for k in range(num_clusters):
-        out[f"/wsn/labels/c{k}"] = options.show_labels
+        out[cluster_label(k)] = options.show_labels
     return out
 
 

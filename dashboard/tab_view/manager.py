@@ -9,6 +9,7 @@ import viser
 
 from core.game.events import Snapshot
 from dashboard.baseline import CentralBaseline
+from dashboard.scene_paths import UAV_MODEL
 from dashboard.tab_texts import layer_visibility
 from dashboard.tab_view.side_by_side import SideBySide
 from dashboard.tab_view.tab import SharedTabs, TabView
@@ -67,7 +68,7 @@ class TabViews:
         connected = self.server.get_clients()
         return any(
             view.client.client_id in connected
-            and layer_visibility(view.options, not view.replay.live, 0)["/uav/model"]
+            and layer_visibility(view.options, not view.replay.live, 0)[UAV_MODEL]
             for view in self.tabs
         )
 

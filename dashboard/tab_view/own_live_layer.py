@@ -17,8 +17,16 @@ import viser
 from core.game.events import Snapshot
 from dashboard import scene as sb
 from dashboard.baseline import CentralBaseline
+from dashboard.scene_paths import (
+    BASELINE_ROUTE,
+    CURRENT_ROUTE,
+    OWN_LIVE_PREFIX,
+    SINK_OFFSETS,
+    SINKS,
+    UAV_ROUTE,
+)
 from dashboard.scene_view import SceneView
-from dashboard.tab_texts import OWN_LIVE_PREFIX, live_visibility
+from dashboard.tab_texts import live_visibility
 from dashboard.tab_view.overlays import add_route_line, set_visible
 from dashboard.view_options import ViewOptions
 
@@ -38,7 +46,7 @@ class OwnLiveLayer:
         self.scene_view: SceneView | None = None
         """This tab's own live layer, built the first time its heights or animation leave the defaults."""
         self._drawn_current: tuple | None = None
-        self.current_route = add_route_line(scene, "/tab/current/route", CURRENT_COLOR, 1.5)
+        self.current_route = add_route_line(scene, CURRENT_ROUTE, CURRENT_COLOR, 1.5)
 
     def draw(
         self,
@@ -62,15 +70,15 @@ class OwnLiveLayer:
         # The copy draws the best route (the current one is this tab's thin overlay: ``draw_current``).
         view = dataclasses.replace(
             options,
-            show_game_route=want["/uav/route"],
-            show_central_route=want["/baseline/route"],
+            show_game_route=want[UAV_ROUTE],
+            show_central_route=want[BASELINE_ROUTE],
             route="best",
         )
         own = self.scene_view
         own.update(snap, baseline, view)
         own.advance_uav(dt, snap.uav.speed_mps, view)
-        set_visible(own.sinks, want["/wsn/sinks"])  # update() sets the others' visibility itself
-        set_visible(own.offsets, want["/wsn/sink_offsets"])
+        set_visible(own.sinks, want[SINKS])  # update() sets the others' visibility itself
+        set_visible(own.offsets, want[SINK_OFFSETS])
         if own.scale_label is not None:
             set_visible(own.scale_label, True)
         return own.frame

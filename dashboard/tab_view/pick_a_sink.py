@@ -17,6 +17,7 @@ from core.game.compare import Breakdown, PickedRoute, route_for_sinks
 from core.game.events import Snapshot
 from core.routing.objective import RouteObjective
 from dashboard import scene as sb
+from dashboard.scene_paths import PICK_ROUTE, PICK_SINKS
 from dashboard.tab_texts import nearest_sensor, pick_markdown, toggle_pick
 from dashboard.tab_view.overlays import RouteOverlay
 
@@ -49,7 +50,7 @@ class PickASink:
         self.text: viser.GuiMarkdownHandle = gui.add_markdown(pick_markdown(None, None, None))
         self.enabled.on_update(lambda e: self._on_enabled())
         self.release.on_click(lambda e: self.set_picks({}))
-        self.overlay = RouteOverlay(client.scene, "/tab/pick/route", "/tab/pick/sinks", PICK_COLOR, 3.0, 2.6)
+        self.overlay = RouteOverlay(client.scene, PICK_ROUTE, PICK_SINKS, PICK_COLOR, 3.0, 2.6)
 
     # ------------------------------------------------------------------ callbacks (viser's thread pool)
 

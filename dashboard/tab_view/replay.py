@@ -13,6 +13,7 @@ import viser
 from core.game.events import Snapshot
 from core.game.timeline import Route, Timeline, TimelinePoint
 from dashboard import scene as sb
+from dashboard.scene_paths import REPLAY_ROUTE, REPLAY_SINKS
 from dashboard.tab_texts import replay_markdown
 from dashboard.tab_view.overlays import RouteOverlay
 
@@ -58,7 +59,7 @@ class Replay:
         self.play.on_click(lambda e: self._play())
         self.pause.on_click(lambda e: setattr(self, "playing", False))
         self.live_button.on_click(lambda e: self.go_live())
-        self.overlay = RouteOverlay(scene, "/tab/replay/route", "/tab/replay/sinks", REPLAY_COLOR, 3.5, 2.3)
+        self.overlay = RouteOverlay(scene, REPLAY_ROUTE, REPLAY_SINKS, REPLAY_COLOR, 3.5, 2.3)
 
     # ------------------------------------------------------------------ callbacks (viser's thread pool)
 
