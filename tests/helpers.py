@@ -4,10 +4,12 @@ helpers from here only, never from one another."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import itertools
 import json
 import socket
+import time
 from pathlib import Path
 
 import numpy as np
@@ -184,3 +186,122 @@ def free_udp_port() -> int:
 
 def tiny_jobs(seeds: int = 2, ref_time_limit_s: float = 0.2) -> list[JobSpec]:
     return table_jobs(TINY, seeds, scenario=TINY_SCENARIO, game=TINY_GAME, ref_time_limit_s=ref_time_limit_s)
+
+
+# ------------------------------------------------------------------------------------- the dashboard
+
+
+def typed(field, text: str) -> None:
+    """What a person does in a typed field: the text, then Enter (a newline in the field's value)."""
+    field.text.value = text
+    field.text.value = text + "\n"
+
+
+def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval)
+    raise AssertionError(f"timed out after {timeout}s waiting for {predicate}")
+
+
+def small_scenario(seed: int = 0):
+    return generate_scenario(
+        ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed), name="small"
+    )
+
+
+# ----------------------------------------------------------------------------------- browser (e2e)
+
+VIEWPORT = {"width": 1600, "height": 900}
+
+# A scene node's visibility in a page (null while the node is missing).
+VISIBLE = """(name) => {
+  const node = window.__viserSceneTree.getState()[name];
+  if (!node) return null;
+  return node.visibility === undefined ? true : node.visibility;
+}"""
+
+PERSON_DELAY_MS = 80
+PAUSE_BEFORE_ENTER_MS = 300
+"""A person's pause between the last key and Enter (or Tab)."""
+
+
+@contextlib.contextmanager
+def small_dashboard(**changes):
+    """A dashboard on a generated 8-cluster scenario, waiting for Start, pages opening with the UAV model
+    hidden (no pose updates, so the browser redraws only for changes); ``changes``: other config fields."""
+    from dashboard.app import DashboardApp, DashboardConfig
+
+    scenario = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            scenario=scenario,
+            game=GameParams(nop_epochs=400, rounds=2),
+            autostart=False,
+            baseline_time_limit_s=0.5,
+            **{"uav_hz": 4.0, "show_uav": False, **changes},
+        )
+    )
+    try:
+        assert a.trainer.wait_ready(60)
+        yield a
+    finally:
+        a.close()
+
+
+@contextlib.contextmanager
+def dashboard_page(browser, url: str):
+    """A 1440 x 900 page on ``url``, loaded up to its control tabs; closed on exit."""
+    p = browser.new_page(viewport={"width": 1440, "height": 900})
+    p.set_default_timeout(30_000)
+    try:
+        p.goto(url)
+        p.get_by_role("tab", name="UAV").wait_for()
+        yield p
+    finally:
+        p.close()
+
+
+def field(page, label: str):
+    """The typed field (a one-line textarea) whose label reads ``label``."""
+    return page.locator(
+        f"xpath=//label[normalize-space(.)='{label}']/ancestor::div[.//textarea][1]//textarea"
+    ).first
+
+
+def type_into(page, label, text, then="Enter", delay=PERSON_DELAY_MS, pause=PAUSE_BEFORE_ENTER_MS) -> None:
+    """Select the field's text, type ``text`` key by key, then press ``then`` (Enter, Tab or nothing)."""
+    box = field(page, label)
+    box.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type(text, delay=delay)
+    if then:
+        page.wait_for_timeout(pause)
+        page.keyboard.press(then)
+
+
+def says(page, app_message, text: str, timeout: float = 10.0) -> None:
+    """The page shows ``text`` (the tab's message line, on the server: ``app_message()``)."""
+    try:
+        page.get_by_text(text).first.wait_for(timeout=timeout * 1000)
+    except Exception:
+        raise AssertionError(f"{text!r} not on the page; the server's line: {app_message()!r}") from None
+
+
+def shows(page, label: str, text: str) -> None:
+    box = field(page, label)
+    deadline = time.monotonic() + 10
+    while box.input_value() != text and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert box.input_value() == text
+
+
+def eventually(predicate, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.05)

@@ -4,6 +4,7 @@ assets, its console scripts run, ``python -m dashboard`` runs, and the attention
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -15,14 +16,19 @@ ROOT = Path(__file__).resolve().parents[1]
 
 pytestmark = pytest.mark.slow
 
+COPY_IGNORED = (".git", ".venv", "build", "dist", "runs", "results", "*.egg-info", "__pycache__", ".*cache")
+
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory) -> tuple[Path, dict[str, str]]:
     """The project's wheel, built and installed (no dependencies: the test's environment has them) into a
     folder of its own; returns that folder and the environment that puts it first on the path."""
     tmp = tmp_path_factory.mktemp("wheel")
+    # A copy of the source: setuptools' build/ folder must neither land in the checkout nor carry old files.
+    source = tmp / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(*COPY_IGNORED))
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", tmp, ROOT],
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", tmp, source],
         check=True,
         timeout=300,
     )

@@ -4,7 +4,7 @@ import pytest
 
 from core.model.params import GameParams
 from dashboard.app import DashboardApp, DashboardConfig
-from tests.dashboard.test_app import small_scenario
+from tests.helpers import small_scenario
 
 
 @pytest.fixture

@@ -18,32 +18,10 @@ import msgspec
 import numpy as np
 import pytest
 
-from core.model.params import ScenarioParams, UavParams
-from core.model.scenario import generate_scenario
+from core.model.params import UavParams
 from dashboard.texts import format_rate
 from dashboard.typed import show_number
-
-
-def typed(field, text: str) -> None:
-    """What a person does in a typed field: the text, then Enter (a newline in the field's value)."""
-    field.text.value = text
-    field.text.value = text + "\n"
-
-
-def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(interval)
-    raise AssertionError(f"timed out after {timeout}s waiting for {predicate}")
-
-
-def small_scenario(seed: int = 0):
-    return generate_scenario(
-        ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed), name="small"
-    )
+from tests.helpers import small_scenario, typed, wait_for
 
 
 def best_energy_kj(app) -> float:
@@ -113,6 +91,7 @@ def test_no_browser_message_can_open_a_share_tunnel(app, monkeypatch):
     assert created == [] and app.server._share_tunnel is None
 
 
+@pytest.mark.slow
 def test_a_new_tab_sends_its_visibility_again_while_its_page_loads(app, monkeypatch):
     """A tab's visibility of the shared nodes goes to it alone, on a stream viser does not order with its
     broadcast of the nodes themselves; so a new tab sends it again 1 s and 2 s later, and on
@@ -279,7 +258,7 @@ def test_bad_input_is_explained_and_leaves_the_run_untouched(app):
 
 
 def test_a_draft_is_applied_only_when_committed_and_exactly_once(app):
-    """D1: the keystrokes of `15` change nothing; Enter applies 15 once; D2: a refusal restores the field."""
+    """The keystrokes of `15` change nothing; Enter applies 15 once; a refusal restores the field."""
     speed = app.panel.uav.fields["speed_mps"]
     posted = []
     original = app.post
@@ -307,7 +286,7 @@ def test_a_draft_is_applied_only_when_committed_and_exactly_once(app):
 
 
 def test_scientific_notation_and_integers_are_taken_as_typed(app):
-    """D3: 4e-5 is the paper's LR_NOP; D5: 2.5 propellers are refused, not read as 25."""
+    """4e-5 is the paper's LR_NOP; 2.5 propellers are refused, not read as 25."""
     agent = app.panel.learning.agents["NOP"]
     typed(agent.lr, "4e-5")
     wait_for(lambda: app.trainer.game.nop.optimizer.param_groups[0]["lr"] == 4e-5)
@@ -320,7 +299,7 @@ def test_scientific_notation_and_integers_are_taken_as_typed(app):
 
 
 def test_each_uav_field_is_validated_on_its_own(app):
-    """D4: a refused mass names mass_kg and does not hold a good speed hostage; fixing it applies only it."""
+    """A refused mass names mass_kg and does not hold a good speed hostage; fixing it applies only it."""
     fields = app.panel.uav.fields
     typed(fields["mass_kg"], "-1")
     assert "mass_kg" in app.panel.uav.message.content
@@ -364,7 +343,7 @@ def test_pause_stops_the_epoch_counter_shown(app):
 
 
 def test_a_pause_click_is_shown_at_once_while_the_epoch_under_way_finishes(app):
-    """Issue 12 item 4: the game applies Pause between epochs (up to a second at 100 clusters); the status
+    """The game applies Pause between epochs (up to a second at 100 clusters); the status
     says "pausing" as soon as the click arrives, then "paused" once the game has applied it."""
     app.start()
     wait_for(lambda: app.latest.epoch >= 2)
@@ -388,6 +367,7 @@ def test_a_pause_click_is_shown_at_once_while_the_epoch_under_way_finishes(app):
     wait_for(lambda: "**training**" in app.panel.status.content)
 
 
+@pytest.mark.slow
 def test_step_one_round_pauses_at_the_end_of_the_round(app):
     app.panel.run.step_round.value = True
     wait_for(lambda: app.latest.round == 1 and app.latest.paused, timeout=30)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from core.algorithms import algorithm
 from core.model.params import GameParams, attention_nop_defaults, chp_defaults
 from dashboard.panel.run_tab import carry_game
-from tests.dashboard.test_app import typed, wait_for
+from tests.helpers import typed, wait_for
 
 
 def test_carry_game_takes_the_new_defaults_and_keeps_the_persons_values():

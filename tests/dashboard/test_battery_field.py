@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from core.model.sorties import cluster_reach
-from tests.dashboard.test_app import typed, wait_for
+from tests.helpers import typed, wait_for
 
 
 def test_battery_and_reserve_fields_reach_the_game(app):

@@ -4,7 +4,7 @@ UAV (Model note 3); both show the values in force again."""
 from __future__ import annotations
 
 from core.model.params import UavParams, chp_defaults, nop_defaults
-from tests.dashboard.test_app import typed, wait_for
+from tests.helpers import typed, wait_for
 
 
 def test_learning_defaults_return_to_table_1_in_the_running_game(app):

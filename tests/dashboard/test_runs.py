@@ -16,7 +16,7 @@ from core.model.params import GameParams
 from core.runs.recorder import CHECKPOINT, CONFIG, HISTORY
 from dashboard.app import DashboardApp, DashboardConfig
 from dashboard.texts import NO_SELECTION
-from tests.dashboard.test_app import small_scenario, wait_for
+from tests.helpers import small_scenario, wait_for
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ import numpy as np
 from core.model.radio import sink_candidates
 from core.routing.ledger import ledger
 from dashboard.texts import format_energy
-from tests.dashboard.test_app import typed, wait_for
+from tests.helpers import typed, wait_for
 
 
 def test_radio_range_starts_a_new_game_held_to_the_range(app):

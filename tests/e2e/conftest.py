@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.helpers import VIEWPORT
+
 CHROMIUM = Path(os.environ.get("DASHBOARD_CHROMIUM", "/usr/bin/chromium"))
 CHROMIUM_ARGS = [
     "--no-sandbox",
@@ -20,14 +22,6 @@ CHROMIUM_ARGS = [
     "--no-first-run",
     "--disable-quic",
 ]
-VIEWPORT = {"width": 1600, "height": 900}
-
-# A scene node's visibility in a page (null while the node is missing).
-VISIBLE = """(name) => {
-  const node = window.__viserSceneTree.getState()[name];
-  if (!node) return null;
-  return node.visibility === undefined ? true : node.visibility;
-}"""
 
 
 def pytest_collection_modifyitems(config, items):

@@ -11,8 +11,7 @@ import pytest
 
 from core.model.params import GameParams, ScenarioParams
 from dashboard.app import DashboardApp, DashboardConfig
-from tests.dashboard.test_app import small_scenario
-from tests.e2e.conftest import VISIBLE
+from tests.helpers import VISIBLE, small_scenario
 
 pytestmark = pytest.mark.browser
 

@@ -11,7 +11,7 @@ import pytest
 from core.model.params import GameParams
 from core.model.scenario import paper_scenario
 from dashboard.app import DashboardApp, DashboardConfig
-from tests.e2e.conftest import VIEWPORT
+from tests.helpers import VIEWPORT
 
 pytestmark = pytest.mark.browser
 TOKEN = "presenter-42"

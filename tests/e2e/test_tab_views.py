@@ -14,7 +14,7 @@ from core.model.params import GameParams
 from core.model.scenario import paper_scenario
 from dashboard import scene as sb
 from dashboard.app import DashboardApp, DashboardConfig
-from tests.e2e.conftest import VIEWPORT, VISIBLE
+from tests.helpers import VIEWPORT, VISIBLE
 
 pytestmark = pytest.mark.browser
 

@@ -8,8 +8,7 @@ import time
 import pytest
 
 from core.model.radio import sink_candidates
-from tests.e2e.dashboards import dashboard_page, small_dashboard
-from tests.e2e.test_typed_fields_browser import eventually, says, shows, type_into
+from tests.helpers import dashboard_page, eventually, says, shows, small_dashboard, type_into
 
 pytestmark = pytest.mark.browser
 RANGE, WEIGHT = "Radio range (m, 0 = none)", "Sensor weight W"

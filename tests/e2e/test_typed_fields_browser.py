@@ -12,13 +12,17 @@ import time
 import pytest
 
 from core.game.events import SetLearningRate, SetUavParams
-from tests.e2e.dashboards import dashboard_page, small_dashboard
+from tests.helpers import (
+    dashboard_page,
+    eventually,
+    field,
+    says,
+    shows,
+    small_dashboard,
+    type_into,
+)
 
 pytestmark = pytest.mark.browser
-
-PERSON_DELAY_MS = 80
-PAUSE_BEFORE_ENTER_MS = 300
-"""A person's pause between the last key and Enter (or Tab)."""
 
 
 @pytest.fixture(scope="module")
@@ -41,47 +45,6 @@ def posted(app):
     app.post = lambda command: commands.append(command) or original(command)
     yield commands
     app.post = original
-
-
-def field(page, label: str):
-    """The typed field (a one-line textarea) whose label reads ``label``."""
-    return page.locator(
-        f"xpath=//label[normalize-space(.)='{label}']/ancestor::div[.//textarea][1]//textarea"
-    ).first
-
-
-def type_into(page, label, text, then="Enter", delay=PERSON_DELAY_MS, pause=PAUSE_BEFORE_ENTER_MS) -> None:
-    """Select the field's text, type ``text`` key by key, then press ``then`` (Enter, Tab or nothing)."""
-    box = field(page, label)
-    box.click()
-    page.keyboard.press("Control+A")
-    page.keyboard.type(text, delay=delay)
-    if then:
-        page.wait_for_timeout(pause)
-        page.keyboard.press(then)
-
-
-def says(page, app_message, text: str, timeout: float = 10.0) -> None:
-    """The page shows ``text`` (the tab's message line, on the server: ``app_message()``)."""
-    try:
-        page.get_by_text(text).first.wait_for(timeout=timeout * 1000)
-    except Exception:
-        raise AssertionError(f"{text!r} not on the page; the server's line: {app_message()!r}") from None
-
-
-def shows(page, label: str, text: str) -> None:
-    box = field(page, label)
-    deadline = time.monotonic() + 10
-    while box.input_value() != text and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert box.input_value() == text
-
-
-def eventually(predicate, timeout: float = 10.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.05)
 
 
 def open_tab(page, name: str) -> None:

@@ -1,6 +1,6 @@
-"""The route drawn, the UAV animation and the height exaggeration are each browser tab's own (issue 12):
+"""The route drawn, the UAV animation and the height exaggeration are each browser tab's own:
 a presenter's changes in one page leave the audience's page as it was; every page draws the best route so
-far, the one the comparison compares (D8)."""
+far, the one the comparison compares."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 from core.model.params import GameParams
 from dashboard.app import DashboardApp, DashboardConfig
-from tests.dashboard.test_app import small_scenario
+from tests.helpers import small_scenario
 
 pytestmark = pytest.mark.browser
 
