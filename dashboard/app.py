@@ -475,7 +475,7 @@ class DashboardApp:
 
 
 def aim_camera(camera: viser.CameraHandle, position: np.ndarray, look_at: np.ndarray) -> bool:
-    """Point an open page's camera from ``position`` at ``look_at``, +z up, 45° field of view (D6).
+    """Point an open page's camera from ``position`` at ``look_at``, +z up, 45° field of view.
 
     viser moves ``look_at`` along with a new ``position`` (a new position keeps the orientation), so the
     position goes first; set the other way round, the page kept its old viewing direction from the new place

@@ -138,8 +138,9 @@ def pick_markdown(
 ) -> str:
     """The hand-picked route's energy next to the game's best (and the central-sink route's).
 
-    With a sensor weight W > 0 the game minimises the UAV's energy plus W x the sensors' energy per round:
-    ``game_cost_j`` (the game's best priced so) and ``picked.cost_j`` are then what is compared."""
+    With a sensor weight W > 0 the game minimises the UAV's energy plus W x the sensors' energy per
+    collection round: ``game_cost_j`` (the game's best priced so) and ``picked.cost_j`` are then what is
+    compared."""
     if picked is None or scenario is None:
         return (
             "Tick the box, then click a sensor in the scene: it becomes its cluster's sink (click it again "

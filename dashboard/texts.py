@@ -132,7 +132,7 @@ def status_markdown(
 def comparison_markdown(
     snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None = None
 ) -> str:
-    """Central-sink route (baseline) vs the game's best route: energies, saving, sinks moved per cluster."""
+    """Central-sink route vs the game's best route: energies, saving, sinks moved per cluster."""
     if snapshot is None:
         return "…"
     s = snapshot

@@ -12,7 +12,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from core.runs.recorder import CHECKPOINT, CONFIG, HISTORY, RunError, _is_locked
+from core.runs.recorder import CHECKPOINT, CONFIG, HISTORY, RunError, is_locked
 from core.runs.resume import read_config
 
 
@@ -79,7 +79,7 @@ def run_info(run_dir: str | Path) -> RunInfo:
     path = Path(run_dir)
     config = read_config(path)
     status = config.get("status", "running")
-    if status == "running" and not _is_locked(path):
+    if status == "running" and not is_locked(path):
         status = "interrupted"
     last = _last_row(path / HISTORY)
     best_length = (

@@ -150,7 +150,7 @@ class RunRecorder:
         """Make a new run folder under ``root`` for ``game``, write its config and first checkpoint, and
         subscribe the recorder to the game. ``options``: ``flush_interval_s``, ``flush_rows``."""
         run_dir = _new_run_dir(Path(root), name or f"{_stamp()}-{game.algo}-seed{game.seed}")
-        lock = _acquire_lock(run_dir)
+        lock = acquire_lock(run_dir)
         scenario = game.scenario
         config = {
             "format": RUN_FORMAT,
@@ -159,8 +159,8 @@ class RunRecorder:
             "instance": instance or scenario.name,
             "algo": game.algo,
             "seed": int(game.seed),
-            "created": _now_iso(),
-            "updated": _now_iso(),
+            "created": now_iso(),
+            "updated": now_iso(),
             "status": "running",
             "error": None,
             "host": socket.gethostname(),
@@ -308,7 +308,7 @@ class RunRecorder:
             self.closed = True
             self._writer.close()
             self._file.close()
-            _release_lock(self._lock)
+            release_lock(self._lock)
             self._lock = None
 
     def __enter__(self) -> RunRecorder:
@@ -324,7 +324,7 @@ class RunRecorder:
 
     def _write_config(self, **changes: Any) -> None:
         with self._config_lock:  # the training thread and the checkpoint writer
-            self.config.update(changes, updated=_now_iso())
+            self.config.update(changes, updated=now_iso())
             write_text_atomic(self.run_dir / CONFIG, json.dumps(self.config, indent=1))
 
 
@@ -412,7 +412,7 @@ def _stamp() -> str:
     return time.strftime("%Y%m%d-%H%M%S")
 
 
-def _now_iso() -> str:
+def now_iso() -> str:
     return datetime.now().astimezone().isoformat(timespec="seconds")
 
 
@@ -428,7 +428,7 @@ def _new_run_dir(root: Path, name: str) -> Path:
     raise RunError(f"{root}: cannot make a new run folder named {name!r}")
 
 
-def _acquire_lock(run_dir: Path) -> Any:
+def acquire_lock(run_dir: Path) -> Any:
     """Hold the run's lock file for this process (released by the OS if the process dies)."""
     if fcntl is None:
         return None
@@ -441,7 +441,7 @@ def _acquire_lock(run_dir: Path) -> Any:
     return f
 
 
-def _release_lock(lock: Any) -> None:
+def release_lock(lock: Any) -> None:
     if lock is not None:
         try:
             fcntl.flock(lock.fileno(), fcntl.LOCK_UN)
@@ -449,7 +449,7 @@ def _release_lock(lock: Any) -> None:
             lock.close()
 
 
-def _is_locked(run_dir: Path) -> bool:
+def is_locked(run_dir: Path) -> bool:
     """True if a live process holds the run's lock (without fcntl: assume the recorded status is true)."""
     if fcntl is None:
         return True

@@ -26,10 +26,10 @@ from core.runs.recorder import (
     RUN_FORMAT,
     RunError,
     RunRecorder,
-    _acquire_lock,
-    _now_iso,
-    _release_lock,
+    acquire_lock,
     finished,
+    now_iso,
+    release_lock,
 )
 
 
@@ -46,7 +46,7 @@ def resume_run(
     """
     path = Path(run_dir)
     config = read_config(path)
-    lock = _acquire_lock(path)
+    lock = acquire_lock(path)
     try:
         if not (path / CHECKPOINT).exists():
             raise RunError(f"{path}: no {CHECKPOINT} to resume from")
@@ -58,7 +58,7 @@ def resume_run(
         kept = repair_history(path / HISTORY, game.epoch)
         every = int(checkpoint_every or config.get("checkpoint_every") or DEFAULT_CHECKPOINT_EVERY)
         config["checkpoint_every"] = every
-        config["resumed"] = [*config.get("resumed", []), {"at": _now_iso(), "epoch": game.epoch}]
+        config["resumed"] = [*config.get("resumed", []), {"at": now_iso(), "epoch": game.epoch}]
         config.update(
             status="finished" if done else "running", error=None, host=socket.gethostname(), pid=os.getpid()
         )
@@ -73,7 +73,7 @@ def resume_run(
             **options,
         )
     except BaseException:
-        _release_lock(lock)
+        release_lock(lock)
         raise
     recorder.catch_up()
     if done:

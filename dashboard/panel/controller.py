@@ -13,8 +13,8 @@ from core.game.events import Command
 from core.model.params import ScenarioParams
 from core.model.scenario import Scenario
 from core.runs.catalogue import RunInfo
-from dashboard.scene_view import ViewOptions
 from dashboard.training import GameSettings
+from dashboard.view_options import ViewOptions
 
 
 @dataclass(frozen=True)

@@ -59,8 +59,8 @@ class ResultsPanels:
                 "Sensor weight W",
                 float(game.sensor_weight),
                 self._apply_sensor_weight,
-                hint="W x the sensors' energy per round is added to a route's cost (0: the paper). "
-                "Applies to the running game.",
+                hint="W x the sensors' energy per collection round is added to a route's cost "
+                "(0: the paper). Applies to the running game.",
             )
             self.trade_off.add_lines(gui)
             self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")

@@ -35,9 +35,7 @@ class ViewSettings:
         """Each checkbox and slider, and the setting it shows."""
         gui.add_markdown("**This tab's view** (other tabs keep their own):", order=-60.0)
         self.game_route = self._add_checkbox(gui, "Game route", "show_game_route", -59.0)
-        self.central_route = self._add_checkbox(
-            gui, "Central-sink route (baseline)", "show_central_route", -58.0
-        )
+        self.central_route = self._add_checkbox(gui, "Central-sink route", "show_central_route", -58.0)
         self.hulls = self._add_checkbox(gui, "Cluster outlines", "show_hulls", -57.0)
         self.labels = self._add_checkbox(gui, "Cluster labels", "show_labels", -56.0)
         self.uav = self._add_checkbox(gui, "UAV model", "show_uav", -55.0)

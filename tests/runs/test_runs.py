@@ -54,13 +54,13 @@ def columns(game: StackelbergGame) -> dict[str, np.ndarray]:
 
 def simulate_kill(recorder: RunRecorder) -> None:
     """What SIGKILL leaves: whatever was written, no final status, the lock dropped by the OS."""
-    from core.runs.recorder import _release_lock
+    from core.runs.recorder import release_lock
 
     recorder.wait()
     recorder.closed = True
     recorder._writer.close()
     recorder._file.close()
-    _release_lock(recorder._lock)
+    release_lock(recorder._lock)
 
 
 def history_lines(run_dir: Path) -> list[dict]:
