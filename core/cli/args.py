@@ -95,20 +95,13 @@ def add_game_options(
         help=algo_help or "; ".join(f"{a}: {algorithm(a).label}" for a in algos),
     )
     parser.add_argument("--seed", type=int, default=0, help=f"{seed_help} (default: %(default)s)")
-    parser.add_argument(
-        "--epochs",
-        type=positive_int,
-        default=epochs,
-        help="the NOP's epoch budget over the whole game "
-        + ("(default 4000, Table 1)" if epochs is None else "(default: %(default)s, Table 1)"),
+    budgets = (
+        ("--epochs", epochs, "the NOP's epoch budget over the whole game", "4000, Table 1"),
+        ("--rounds", rounds, "game rounds, each a CHP phase and a NOP phase", "5"),
     )
-    parser.add_argument(
-        "--rounds",
-        type=positive_int,
-        default=rounds,
-        help="game rounds, each a CHP phase and a NOP phase "
-        + ("(default 5)" if rounds is None else "(default: %(default)s)"),
-    )
+    for flag, default, what, table_default in budgets:
+        shown = table_default if default is None else "%(default)s"
+        parser.add_argument(flag, type=positive_int, default=default, help=f"{what} (default: {shown})")
 
 
 class CliError(Exception):

@@ -14,16 +14,7 @@ from core.game.events import Pause, Resume, SetLearningRate, SetUavParams
 from core.model.params import GameParams, ScenarioParams, UavParams
 from core.model.scenario import generate_scenario
 from dashboard.training import GameSettings, TrainingThread, lower_thread_priority
-
-
-def wait_for(predicate, timeout: float = 20.0, interval: float = 0.02):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(interval)
-    raise AssertionError(f"timed out after {timeout}s waiting for {predicate}")
+from tests.helpers import wait_for
 
 
 @pytest.fixture
