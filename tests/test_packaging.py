@@ -54,7 +54,8 @@ def _run(args: list[str], env: dict[str, str], cwd: Path) -> subprocess.Complete
 def test_the_installed_cli_and_dashboard_answer_help(installed, tmp_path):
     target, env = installed
     for args, prog in (
-        ([str(target / "bin" / "uav-wsn"), "--help"], "python -m core"),
+        ([str(target / "bin" / "uav-wsn"), "--help"], "uav-wsn"),
+        ([sys.executable, "-m", "core", "--help"], "python -m core"),
         ([str(target / "bin" / "uav-wsn-dashboard"), "--help"], "uav-wsn-dashboard"),
         ([sys.executable, "-m", "dashboard", "--help"], "python -m dashboard"),
     ):

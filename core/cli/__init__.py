@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from pathlib import Path
 
 from core.cli.args import CliError, OneLineParser
 
@@ -24,7 +25,13 @@ SUBCOMMAND_MODULES = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="python -m core", description=__doc__.splitlines()[0])
+    """Every sub-command's options; the usage line names the program as it was started."""
+    started_as = Path(sys.argv[0]).name
+    prog = "python -m core" if started_as in ("__main__.py", "-c", "") else started_as
+    parser = OneLineParser(
+        prog=prog,
+        description="The headless command line: solve, resume, runs, experiment, import, export, pretrain.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     for name in SUBCOMMAND_MODULES:
         importlib.import_module(name).register(sub)
