@@ -99,7 +99,7 @@ def random_symmetry(xy: torch.Tensor, generator: torch.Generator | None = None) 
 def tour_lengths(xy: torch.Tensor, tours: torch.Tensor) -> torch.Tensor:
     """Closed-tour lengths: (B, N, 2) points, (B, P, N-1) tours of points 1..N-1 from point 0 -> (B, P)."""
     b, p, _ = tours.shape
-    zero = torch.zeros(b, p, 1, dtype=tours.dtype)
+    zero = torch.zeros(b, p, 1, dtype=tours.dtype, device=tours.device)
     seq = torch.cat([zero, tours, zero], dim=2)  # (B, P, N+1)
     pts = xy.gather(1, seq.reshape(b, -1, 1).expand(-1, -1, 2)).view(b, p, -1, 2)
     return (pts[:, :, 1:] - pts[:, :, :-1]).norm(dim=-1).sum(-1)
@@ -179,7 +179,7 @@ class AttentionPolicy(nn.Module):
     def encode(self, xy: torch.Tensor) -> Encoded:
         """(B, N, 2) normalised points (point 0 = the start) -> the decoder's cache."""
         b, n, _ = xy.shape
-        flag = torch.zeros(b, n, 1, dtype=xy.dtype)
+        flag = torch.zeros(b, n, 1, dtype=xy.dtype, device=xy.device)
         flag[:, 0] = 1.0
         emb = self.embed(torch.cat([xy, flag], dim=-1))
         for layer in self.layers:
@@ -217,20 +217,28 @@ class AttentionPolicy(nn.Module):
         actions: torch.Tensor | None = None,
         adapter: nn.Module | None = None,
         generator: torch.Generator | None = None,
+        noise: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Decode P tours per instance from the given first moves (B, P) in 1..N-1.
 
         ``actions`` (B, P, N-1) teacher-forces whole tours (their first column must equal ``first``).
+        Sampling draws each move with ``torch.multinomial`` from ``generator``, or, given ``noise``
+        (B, P, N-2) uniforms in [0, 1), one per sampled move, by the inverse CDF of the move's
+        distribution at that row's own uniform: any rows of a batch then sample exactly as they do in the
+        whole batch (multinomial's draws depend on the batch), which lets ranks that each decode a slice of
+        one batch follow the whole batch's random choices (``core.training.pretrain``).
         Returns (tours (B, P, N-1) of points 1..N-1, summed log-probabilities (B, P) of moves 2..N-1).
         """
         b, p = first.shape
         n = enc.emb.shape[1]
-        visited = torch.zeros(b, p, n, dtype=torch.bool)
+        if noise is not None and tuple(noise.shape) != (b, p, max(n - 2, 0)):
+            raise ValueError(f"noise must have shape {(b, p, max(n - 2, 0))}, got {tuple(noise.shape)}")
+        visited = torch.zeros(b, p, n, dtype=torch.bool, device=first.device)
         visited[:, :, 0] = True
         visited = visited.scatter(2, first.unsqueeze(-1), True)
         last = first
         steps = [first]
-        logp = torch.zeros(b, p, dtype=enc.emb.dtype)
+        logp = torch.zeros(b, p, dtype=enc.emb.dtype, device=first.device)
         for t in range(1, n - 1):
             logits = self.logits(enc, last, visited, adapter)
             lp = torch.log_softmax(logits / temperature, dim=-1)
@@ -238,6 +246,8 @@ class AttentionPolicy(nn.Module):
                 a = actions[:, :, t]
             elif greedy:
                 a = lp.argmax(dim=-1)
+            elif noise is not None:
+                a = inverse_cdf_sample(lp.exp(), noise[:, :, t - 1])
             else:
                 a = torch.multinomial(lp.exp().view(b * p, n), 1, generator=generator).view(b, p)
             logp = logp + lp.gather(2, a.unsqueeze(-1)).squeeze(-1)
@@ -245,6 +255,17 @@ class AttentionPolicy(nn.Module):
             last = a
             steps.append(a)
         return torch.stack(steps, dim=2), logp
+
+
+def inverse_cdf_sample(probs: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+    """One index per row of ``probs`` (..., N) (not necessarily normalised) at the uniforms ``u`` (...) in
+    [0, 1): the first index whose cumulative probability exceeds u times the row's sum, so an index of
+    probability zero is never drawn (rounding at the top end falls back to the row's last possible one)."""
+    cdf = probs.cumsum(dim=-1)
+    pick = torch.searchsorted(cdf, (u * cdf[..., -1]).unsqueeze(-1), right=True).squeeze(-1)
+    n = probs.shape[-1]
+    last_possible = n - 1 - (probs > 0).flip(-1).to(torch.int8).argmax(dim=-1)
+    return torch.minimum(pick, last_possible)
 
 
 def all_starts(batch: int, n: int) -> torch.Tensor:
