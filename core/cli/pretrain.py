@@ -1,4 +1,9 @@
-"""``python -m core pretrain --clusters 10-100 --minutes M --out FILE``: pretrain the attention NOP."""
+"""``python -m core pretrain --clusters 10-100 --minutes M --out FILE``: pretrain the attention NOP.
+
+Under ``torchrun --nproc-per-node N -m core pretrain ...`` every process runs this module: it joins the
+process group (``core.training.distributed``), rank 0 judges the files (``--out``, ``--resume``,
+``--init``) and every rank stops with its one line when it refuses them; rank 0 alone shows progress.
+"""
 
 from __future__ import annotations
 
@@ -57,21 +62,35 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="training minutes between validations and checkpoints (default 3; a resumed run keeps the "
         "checkpoint's)",
     )
-    p.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1)")
+    p.add_argument(
+        "--rollouts-cost",
+        type=positive_int,
+        default=25_600,
+        metavar="C",
+        help="batch size B and starts P of a step are set so that B x P x K is about C (default 25600); "
+        "with several processes B is the global batch's, rounded up to a multiple of their number",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="also stop at step N (in all), with a checkpoint",
+    )
+    p.add_argument(
+        "--device",
+        choices=("cpu", "cuda"),
+        default="cpu",
+        help="where to train (default cpu); under torchrun on cuda each process uses cuda:LOCAL_RANK",
+    )
+    p.add_argument("--threads", type=positive_int, default=1, help="torch threads per process (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=_pretrain)
 
 
-def _pretrain(args: argparse.Namespace) -> int:
-    import torch
-    from tqdm import tqdm
-
-    from core.training.pretrain import PretrainConfig, pretrain
-
-    out = Path(args.out)
+def _check_files(args: argparse.Namespace, out: Path) -> None:
+    """The refusals that look at the files (rank 0's judgement under torchrun)."""
     ckpt = Path(f"{out}.ckpt")
-    if args.init and args.resume:
-        raise CliError("--init starts a new run and --resume continues one: pass one of them")
     if args.init and not Path(args.init).is_file():
         raise CliError(f"--init: {args.init} does not exist")
     if args.resume and not ckpt.exists():
@@ -80,6 +99,17 @@ def _pretrain(args: argparse.Namespace) -> int:
         raise CliError(f"{ckpt} exists: pass --resume to continue it, or choose another --out")
     if out.parent and not out.parent.exists():
         out.parent.mkdir(parents=True, exist_ok=True)
+
+
+def _pretrain(args: argparse.Namespace) -> int:
+    import torch
+
+    from core.training.distributed import Distributed
+    from core.training.pretrain import PretrainConfig
+
+    out = Path(args.out)
+    if args.init and args.resume:
+        raise CliError("--init starts a new run and --resume continues one: pass one of them")
     torch.set_num_threads(args.threads)
     config = PretrainConfig(
         min_clusters=args.clusters[0],
@@ -88,11 +118,37 @@ def _pretrain(args: argparse.Namespace) -> int:
         seed=args.seed,
         validate_every_min=args.validate_every,
         checkpoint_every_min=args.validate_every,
+        rollouts_cost=args.rollouts_cost,
     )
+    dist = Distributed.from_environment(args.device)
+    try:
+        dist.from_main(lambda: _check_files(args, out), errors=(CliError, ValueError, OSError))
+        state = _run(args, out, config, dist)
+    except (CliError, ValueError, OSError) as e:
+        if getattr(e, "relayed", False):
+            return 2  # rank 0 prints the line
+        raise
+    finally:
+        dist.close()
+    if dist.is_main:
+        ranks = f" on {dist.world_size} processes" if dist.world_size > 1 else ""
+        print(
+            f"{out}: {state.step} steps{ranks}, {state.minutes:.1f} min, "
+            f"best validation gap {state.best_gap:.3f} %"
+        )
+    return 0
+
+
+def _run(args: argparse.Namespace, out: Path, config, dist):
+    from tqdm import tqdm
+
+    from core.training.pretrain import pretrain
+
+    quiet = args.quiet or not dist.is_main
     bar = []  # opened at the first step, so an input error prints no empty bar before its line
 
     def progress(state, info) -> None:
-        if args.quiet:
+        if quiet:
             return
         if not bar:
             bar.append(tqdm(total=round(args.minutes * 60), unit="s", file=sys.stderr, dynamic_ncols=True))
@@ -104,9 +160,10 @@ def _pretrain(args: argparse.Namespace) -> int:
     def log(msg: str) -> None:
         (tqdm.write if bar else print)(msg, file=sys.stderr)
 
-    command = "python -m core pretrain " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+    launcher = f"torchrun (world size {dist.world_size})" if dist.world_size > 1 else "python"
+    command = f"{launcher} -m core pretrain " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     try:
-        state = pretrain(
+        return pretrain(
             out,
             args.minutes,
             config=None if args.resume else config,
@@ -114,11 +171,11 @@ def _pretrain(args: argparse.Namespace) -> int:
             progress=progress,
             command=command,
             log=log,
+            max_steps=args.max_steps,
             learning_rate=args.lr if args.resume else None,
             init=args.init,
+            dist=dist,
         )
     finally:
         if bar:
             bar[0].close()
-    print(f"{out}: {state.step} steps, {state.minutes:.1f} min, best validation gap {state.best_gap:.3f} %")
-    return 0

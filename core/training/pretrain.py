@@ -14,10 +14,36 @@ minutes the policy's greedy multi-start x 8-symmetry tours are measured against 
 Files, for ``--out FILE``: FILE (the weights with the best validation gap so far, a ``load_policy`` file),
 FILE.ckpt (everything to resume exactly: model, optimiser, RNG states, step, minutes, learning curve) and
 FILE.valid.npz (the validation instances and their reference lengths).
+
+Several processes (``torchrun ... -m core pretrain``, ``core.training.distributed``): each step's global
+batch of B instances is one batch, whatever the number of ranks. Every rank draws the same K, the same B
+instance seeds, symmetries and POMO first moves and the same sampling noise for the whole global batch
+from the shared generators (the numpy ``rng`` and the torch ``gen``, seeded alike on every rank), then
+keeps its slice of B / world rows: it builds only its own instances, each from its own seed, and decodes
+them with the rollout's inverse-CDF sampling at the rows' own uniforms (``AttentionPolicy.rollout``'s
+``noise``), so a slice samples exactly as it would in the whole batch. What every rank draws for the whole
+batch is cheap next to its share of the rollout (B seeds, B symmetries, B permutations of the starts and
+B x P x (N - 2) uniforms; the instances, 2-6 ms each here, are built by their own rank only). The policy is
+wrapped in DistributedDataParallel, which averages the ranks' gradients (the mean over equal shards is the
+mean over the batch), and Adam takes one step per global batch, on every rank alike. Rank 0 alone reads
+the checkpoint or ``init`` weights (handing them to the others), writes FILE, FILE.ckpt and
+FILE.valid.npz, validates (the others wait at a barrier) and reports; its clock is every rank's, so all
+of them validate, checkpoint and stop at the same steps. B is rounded up to a multiple of
+``PretrainConfig.batch_multiple``, which a run on W ranks raises to a multiple of W and the checkpoint
+keeps: a checkpoint written on 2 ranks resumes in 1 process on the same global batches, and vice versa
+(a 1-process run resumed on 2 ranks rounds B up from then on where it is odd). The checkpoint is the same
+file in both modes (DDP keeps one model, so one optimiser state). One process draws the same way, so 1
+and N processes follow one random stream and compute the same updates (to float rounding: the gradient
+is summed in another order).
+
+Random stream: checkpoints written before the global-batch draws (instance seeds and the rollout's noise
+instead of one instance after another and ``torch.multinomial``) have the same format and resume, but on
+another random stream than the code that wrote them would have followed.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import io
 import math
@@ -34,13 +60,16 @@ from core.agents.attention import (
     PolicyConfig,
     WeightsError,
     load_policy,
+    policy_document,
+    policy_from_document,
     policy_tour,
-    random_symmetry,
     save_policy,
+    symmetries,
     tour_lengths,
 )
 from core.model.params import ScenarioParams
 from core.model.scenario import Scenario, generate_scenario
+from core.training.distributed import Distributed
 
 CKPT_FORMAT = "uav-wsn-attention-pretrain"
 CKPT_VERSION = 1
@@ -65,6 +94,9 @@ class PretrainConfig:
     validate_every_min: float = 3.0
     checkpoint_every_min: float = 3.0
     seed: int = 0
+    batch_multiple: int = 1
+    """B is rounded up to a multiple of this (a run on W ranks makes it a multiple of W: each rank decodes
+    B / W instances)."""
 
     def __post_init__(self) -> None:
         if not (2 <= self.min_clusters <= self.max_clusters):
@@ -73,12 +105,21 @@ class PretrainConfig:
             )
         if not (self.learning_rate > 0 and math.isfinite(self.learning_rate)):
             raise ValueError(f"learning_rate must be a finite number > 0, got {self.learning_rate!r}")
+        for name in ("rollouts_cost", "max_starts", "max_batch", "batch_multiple"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
 
     def batch_shape(self, k: int) -> tuple[int, int]:
-        """(B instances, P starts) of a step at K clusters."""
+        """(B instances of the global batch, P starts) of a step at K clusters."""
         p = min(k, self.max_starts)
         b = int(np.clip(round(self.rollouts_cost / (p * k)), 4, self.max_batch))
-        return b, p
+        return -(-b // self.batch_multiple) * self.batch_multiple, p
+
+    def for_ranks(self, world_size: int) -> PretrainConfig:
+        """This config with ``batch_multiple`` a multiple of ``world_size`` (itself when it is one)."""
+        m = self.batch_multiple * world_size // math.gcd(self.batch_multiple, world_size)
+        return self if m == self.batch_multiple else replace(self, batch_multiple=m)
 
 
 # --------------------------------------------------------------------------------------------- instances
@@ -233,43 +274,106 @@ def load_checkpoint(path: Path) -> dict:
     return doc
 
 
-def train_step(
-    policy: AttentionPolicy,
-    opt: torch.optim.Optimizer,
+@dataclass
+class Batch:
+    """One rank's rows of a step's global batch (all of it for the single process)."""
+
+    k: int
+    size: int
+    """B, the global batch's instances (a multiple of the ranks)."""
+    xy: torch.Tensor  # (B / world, N, 2) normalised points, each under its symmetry
+    first: torch.Tensor  # (B / world, P) POMO first moves in 1..N-1
+    noise: torch.Tensor  # (B / world, P, N - 2) the sampling's uniforms (``AttentionPolicy.rollout``)
+
+
+def draw_batch(
     rng: np.random.Generator,
     gen: torch.Generator,
     config: PretrainConfig,
-) -> dict:
-    """One REINFORCE step on a fresh batch; returns {"k", "batch", "starts", "loss", "length"}."""
-    policy.train()
+    rank: int = 0,
+    world_size: int = 1,
+) -> Batch:
+    """A step's global batch drawn from the shared generators, and this rank's rows of it.
+
+    Every rank draws the same (K, cycle or not, B instance seeds, B symmetries, B sets of first moves,
+    the noise of all B x P rollouts) and keeps rows ``rank * B / world`` to ``(rank + 1) * B / world``;
+    it builds only those instances, each from its own seed, so a rank's rows are those of the whole batch.
+    """
     k = sample_k(rng, config.min_clusters, config.max_clusters)
     b, p = config.batch_shape(k)
+    if b % world_size:
+        raise ValueError(f"the global batch ({b}) must be a multiple of the {world_size} ranks")
     # Cycles have N = K points, tours from a base N = K + 1: a step holds one N, so its batch is all
     # cycles (15 % of the steps) or all base-station tours.
     cycle = bool(rng.random() < 0.15)
-    pts = [sample_points(rng, k, cycle) for _ in range(b)]
-    xy = random_symmetry(torch.as_tensor(np.stack(pts), dtype=torch.float32), generator=gen)
-    bb, n = xy.shape[0], xy.shape[1]
+    seeds = rng.integers(0, 2**63 - 1, size=b)
+    n = k if cycle else k + 1
+    pick = torch.randint(0, 8, (b,), generator=gen)
     if p >= n - 1:
-        first = torch.arange(1, n).expand(bb, -1).contiguous()
+        first = torch.arange(1, n).expand(b, -1).contiguous()
     else:
-        first = torch.stack([torch.randperm(n - 1, generator=gen)[:p] + 1 for _ in range(bb)])
-    enc = policy.encode(xy)
-    tours, logp = policy.rollout(enc, first, generator=gen)
-    lengths = tour_lengths(xy, tours)
-    advantage = lengths - lengths.mean(dim=1, keepdim=True)
-    loss = (advantage.detach() * logp).mean()
-    opt.zero_grad(set_to_none=True)
-    loss.backward()
-    torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip)
-    opt.step()
-    return {
-        "k": k,
-        "batch": bb,
-        "starts": first.shape[1],
-        "loss": float(loss.detach()),
-        "length": float(lengths.mean()),
-    }
+        first = torch.stack([torch.randperm(n - 1, generator=gen)[:p] + 1 for _ in range(b)])
+    noise = torch.rand(b, first.shape[1], max(n - 2, 0), generator=gen)
+    rows = slice(rank * b // world_size, (rank + 1) * b // world_size)
+    pts = [sample_points(np.random.default_rng(int(seed)), k, cycle) for seed in seeds[rows]]
+    xy = torch.as_tensor(np.stack(pts), dtype=torch.float32)
+    mine = xy.shape[0]
+    xy = symmetries(xy).view(8, mine, n, 2)[pick[rows], torch.arange(mine)]
+    return Batch(k=k, size=b, xy=xy, first=first[rows], noise=noise[rows])
+
+
+class PomoLoss(torch.nn.Module):
+    """The REINFORCE loss of a batch with the mean of an instance's P rollouts as its baseline: the module
+    DistributedDataParallel wraps (its backward averages the ranks' gradients)."""
+
+    def __init__(self, policy: AttentionPolicy) -> None:
+        super().__init__()
+        self.policy = policy
+
+    def forward(
+        self, xy: torch.Tensor, first: torch.Tensor, noise: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        enc = self.policy.encode(xy)
+        tours, logp = self.policy.rollout(enc, first, noise=noise)
+        lengths = tour_lengths(xy, tours)
+        advantage = lengths - lengths.mean(dim=1, keepdim=True)
+        return (advantage.detach() * logp).mean(), lengths
+
+
+class Trainer:
+    """The policy, its optimiser and the shared generators of one rank: ``step`` takes one REINFORCE step
+    on a fresh global batch (this rank's rows of it)."""
+
+    def __init__(
+        self,
+        policy: AttentionPolicy,
+        opt: torch.optim.Optimizer,
+        rng: np.random.Generator,
+        gen: torch.Generator,
+        config: PretrainConfig,
+        dist: Distributed | None = None,
+    ) -> None:
+        self.policy, self.opt, self.rng, self.gen, self.config = policy, opt, rng, gen, config
+        self.dist = dist or Distributed()
+        self.loss = self.dist.wrap(PomoLoss(policy))
+
+    def step(self) -> dict:
+        """One step; returns {"k", "batch", "starts", "loss", "length"} of this rank's rows."""
+        d = self.dist
+        batch = draw_batch(self.rng, self.gen, self.config, d.rank, d.world_size)
+        self.policy.train()
+        loss, lengths = self.loss(batch.xy.to(d.device), batch.first.to(d.device), batch.noise.to(d.device))
+        self.opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.policy.parameters(), self.config.grad_clip)
+        self.opt.step()
+        return {
+            "k": batch.k,
+            "batch": batch.size,
+            "starts": batch.first.shape[1],
+            "loss": float(loss.detach()),
+            "length": float(lengths.detach().mean()),
+        }
 
 
 def pretrain(
@@ -285,6 +389,7 @@ def pretrain(
     max_steps: int | None = None,
     learning_rate: float | None = None,
     init: str | Path | None = None,
+    dist: Distributed | None = None,
 ) -> TrainState:
     """Train until ``minutes`` of training in all (resumed runs count what they had), validating and
     checkpointing on the way; writes FILE, FILE.ckpt and FILE.valid.npz (see the module docstring).
@@ -295,15 +400,22 @@ def pretrain(
 
     ``init`` starts a new run (no checkpoint yet) from a weights file (``load_policy``): its model and
     its minutes, step and commands carry on, the optimiser starts afresh (a weights file holds no Adam
-    moments) and the instances come from ``config.seed`` (choose a seed the earlier run did not use)."""
+    moments) and the instances come from ``config.seed`` (choose a seed the earlier run did not use).
+
+    ``dist``: this process's rank among several (``Distributed.from_environment``; default the single
+    process). Every rank calls ``pretrain`` alike; rank 0 alone reads and writes the files and calls
+    ``progress`` and ``log``; the state returned is rank 0's (the others' lack the learning curve)."""
+    dist = dist or Distributed()
     out = Path(out)
     ckpt_path = Path(f"{out}.ckpt")
     valid_path = Path(f"{out}.valid.npz")
+    say = log if dist.is_main else None
     if resume:
-        doc = load_checkpoint(ckpt_path)
+        doc = dist.from_main(lambda: load_checkpoint(ckpt_path))
         config = PretrainConfig(**doc["config"])
         policy = AttentionPolicy(PolicyConfig(**doc["policy_config"]))
         policy.load_state_dict(doc["model"])
+        policy.to(dist.device)
         opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
         opt.load_state_dict(doc["optimizer"])
         if learning_rate is not None:
@@ -317,73 +429,71 @@ def pretrain(
         state = TrainState(**doc["state"])
         meta = dict(doc.get("meta") or {})
         meta.setdefault("commands", []).append(command)
+        if say:
+            say(f"resumed {ckpt_path} at step {state.step}, {state.minutes:.3f} training minutes")
     else:
         config = config or PretrainConfig()
         torch.manual_seed(config.seed)
         state = TrainState()
         meta = {"commands": [command]}
         if init is not None:
-            policy, init_meta = load_policy(init)
+
+            def read_init() -> tuple[dict, dict]:
+                weights, init_meta = load_policy(init)
+                return policy_document(weights), init_meta
+
+            weights_doc, init_meta = dist.from_main(read_init)
+            policy = policy_from_document(weights_doc, str(init))[0]
             state.minutes = float(init_meta.get("minutes", 0.0))
             state.step = int(init_meta.get("step", 0))
             meta["commands"] = [*init_meta.get("commands", []), command]
             meta["init"] = str(init)
         else:
             policy = AttentionPolicy()
+        policy.to(dist.device)
         opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
         rng = np.random.default_rng(config.seed)
         gen = torch.Generator()
         gen.manual_seed(config.seed)
-    if valid_path.exists():
-        valid = ValidationSet.load(valid_path)
-    else:
-        if log:
-            log(f"solving the validation set with the reference -> {valid_path}")
-        valid = build_validation(valid_ks, valid_per_k)
-        valid.save(valid_path)
+    ranked = config.for_ranks(dist.world_size)
+    if ranked is not config:
+        if say and resume:
+            say(f"the global batch is rounded up to a multiple of {ranked.batch_multiple} from now on")
+        config = ranked
+    valid = None
+    if dist.is_main:
+        if valid_path.exists():
+            valid = ValidationSet.load(valid_path)
+        else:
+            if say:
+                say(f"solving the validation set with the reference -> {valid_path}")
+            valid = build_validation(valid_ks, valid_per_k)
+            valid.save(valid_path)
+    dist.barrier()
+    trainer = Trainer(policy, opt, rng, gen, config, dist)
 
     def checkpoint() -> None:
-        save_checkpoint(ckpt_path, _ckpt_document(policy, opt, rng, gen, state, config, meta))
+        if dist.is_main:
+            save_checkpoint(ckpt_path, _ckpt_document(policy, opt, rng, gen, state, config, meta))
 
     def validate() -> None:
-        gaps = validation_gaps(policy, valid)
-        by_k = {int(k): float(gaps[valid.ks == k].mean()) for k in np.unique(valid.ks)}
-        point = {
-            "minutes": round(state.minutes, 3),
-            "step": state.step,
-            "gap": float(gaps.mean()),
-            "gap_by_k": by_k,
-        }
-        state.curve.append(point)
-        if point["gap"] < state.best_gap:
-            state.best_gap = point["gap"]
-            save_policy(
-                policy,
-                out,
-                {
-                    "minutes": state.minutes,
-                    "step": state.step,
-                    "validation_gap_pct": point["gap"],
-                    "validation_gap_by_k": by_k,
-                    "validation": f"{len(valid.reference)} instances, K {sorted(by_k)}, seed {VALIDATION_SEED}",  # noqa: E501
-                    "config": asdict(config),
-                    "commands": meta["commands"],
-                },
-            )
-        if log:
-            log(f"minutes {state.minutes:.2f} step {state.step} validation gap {point['gap']:.3f} % {by_k}")
+        if dist.is_main:
+            _validate(cpu_copy(policy), valid, state, out, config, meta, say)
+        dist.barrier()
 
     if not state.curve:
         validate()
         checkpoint()
     last_valid = last_ckpt = state.minutes
-    info: dict = {}
     while state.minutes < minutes and (max_steps is None or state.step < max_steps):
         t0 = time.perf_counter()
-        info = train_step(policy, opt, rng, gen, config)
+        info = trainer.step()
+        info["loss"], info["length"], seconds = dist.sync_step(
+            info["loss"], info["length"], time.perf_counter() - t0
+        )
         state.step += 1
-        state.minutes += (time.perf_counter() - t0) / 60.0
-        if progress:
+        state.minutes += seconds / 60.0
+        if progress and dist.is_main:
             progress(state, info)
         if state.minutes - last_valid >= config.validate_every_min or state.minutes >= minutes:
             validate()
@@ -393,3 +503,48 @@ def pretrain(
             checkpoint()
             last_ckpt = state.minutes
     return state
+
+
+def cpu_copy(policy: AttentionPolicy) -> AttentionPolicy:
+    """The policy itself on the CPU, else a CPU copy of it (validation and weights files are CPU work)."""
+    if all(p.device.type == "cpu" for p in policy.parameters()):
+        return policy
+    return copy.deepcopy(policy).cpu()
+
+
+def _validate(
+    policy: AttentionPolicy,
+    valid: ValidationSet,
+    state: TrainState,
+    out: Path,
+    config: PretrainConfig,
+    meta: dict,
+    log: Callable[[str], None] | None,
+) -> None:
+    """Measure the validation gaps, add them to the learning curve, keep the best weights in ``out``."""
+    gaps = validation_gaps(policy, valid)
+    by_k = {int(k): float(gaps[valid.ks == k].mean()) for k in np.unique(valid.ks)}
+    point = {
+        "minutes": round(state.minutes, 3),
+        "step": state.step,
+        "gap": float(gaps.mean()),
+        "gap_by_k": by_k,
+    }
+    state.curve.append(point)
+    if point["gap"] < state.best_gap:
+        state.best_gap = point["gap"]
+        save_policy(
+            policy,
+            out,
+            {
+                "minutes": state.minutes,
+                "step": state.step,
+                "validation_gap_pct": point["gap"],
+                "validation_gap_by_k": by_k,
+                "validation": f"{len(valid.reference)} instances, K {sorted(by_k)}, seed {VALIDATION_SEED}",
+                "config": asdict(config),
+                "commands": meta["commands"],
+            },
+        )
+    if log:
+        log(f"minutes {state.minutes:.2f} step {state.step} validation gap {point['gap']:.3f} % {by_k}")
