@@ -1,6 +1,7 @@
 """``python -m core pretrain``: bad options end as one line on stderr with exit code 2."""
 
 import pytest
+import torch
 
 from core.cli import main
 
@@ -13,6 +14,9 @@ from core.cli import main
         (["--clusters", "ten", "--minutes", "1"], "--clusters"),
         (["--minutes", "0"], "--minutes"),
         (["--minutes", "1", "--lr", "-1"], "--lr"),
+        (["--minutes", "1", "--rollouts-cost", "0"], "--rollouts-cost"),
+        (["--minutes", "1", "--max-steps", "0"], "--max-steps"),
+        (["--minutes", "1", "--device", "tpu"], "--device"),
     ],
 )
 def test_bad_options_are_one_line_errors(tmp_path, capsys, argv, needle):
@@ -48,3 +52,22 @@ def test_init_with_resume_or_from_a_missing_file_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "start.pt" in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
+def test_cuda_without_a_cuda_device_is_a_one_line_error(tmp_path, capsys):
+    out = tmp_path / "w.pt"
+    assert main(["pretrain", "--minutes", "1", "--out", str(out), "--device", "cuda"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--device cuda" in err and "no CUDA device" in err and len(err.splitlines()) == 1
+    assert not out.exists() and not (tmp_path / "w.pt.ckpt").exists()
+
+
+def test_world_size_without_torchrun_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("WORLD_SIZE", "2")
+    monkeypatch.setenv("RANK", "0")
+    for name in ("MASTER_ADDR", "MASTER_PORT", "LOCAL_RANK"):
+        monkeypatch.delenv(name, raising=False)
+    assert main(["pretrain", "--minutes", "1", "--out", str(tmp_path / "w.pt")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "torchrun" in err and len(err.splitlines()) == 1
