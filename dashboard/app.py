@@ -395,7 +395,7 @@ class DashboardApp:
             now = time.perf_counter()
             dt, previous = now - previous, now
             try:
-                snap = self.trainer.latest
+                game, snap = self.trainer.newest()  # the chart's axes are numbered by the snapshot's game
                 view = self.view
                 baseline = (
                     self.baseline.result(snap.scenario, snap.params.radio_range_m)
@@ -447,7 +447,7 @@ class DashboardApp:
                     last["chart"] = now
                     drawn.update(chart_version=self.trainer.version, chart_baseline=baseline)
                     level = baseline_energy_j(snap, baseline) if (snap and baseline) else None
-                    self.panel.refresh_charts(snap, level, self.trainer.generation, self.trainer.timeline)
+                    self.panel.refresh_charts(snap, level, game, self.trainer.timeline)
                 error = (snap.error if snap is not None else None) or self.trainer.build_error
                 if error and error != shown_error:
                     self._notify_all("Training stopped", f"{error}. The server keeps running; press Reset.")

@@ -127,9 +127,17 @@ def _layout(title: str, y_title: str, game: int, **extra: Any) -> dict[str, Any]
 
 def _empty_axes(layout: dict[str, Any], y_range: tuple[float, float]) -> None:
     """Fixed axes for a figure with no data yet (a new game): with nothing to autorange, plotly would keep
-    the previous game's ranges on an open page."""
+    the previous game's ranges on an open page.
+
+    The fixed ranges get an axis revision of their own (``game-N-empty``), so the game's first data is drawn
+    under a new revision and autoranged. Under one shared revision plotly keeps the empty figure's
+    "autorange off" as if the person had set it, and without the range the axes fall back to plotly's
+    defaults (x -1..6, y -1..4): the curve is drawn off the chart."""
     layout["xaxis"]["range"] = [0, 1]
     layout["yaxis"]["range"] = list(y_range)
+    for name, axis in layout.items():
+        if name.startswith(("xaxis", "yaxis")) and "uirevision" in axis:
+            axis["uirevision"] = f"{axis['uirevision']}-empty"
 
 
 def best_energy_steps(routes, price) -> tuple[np.ndarray, np.ndarray]:
@@ -148,7 +156,8 @@ def energy_figure(
 ) -> FigureJson:
     """E_total (kJ) per epoch of the running game, with the central-sink baseline as a reference line.
 
-    ``game`` numbers the game drawn (``TrainingThread.generation``): its axes start afresh with each game.
+    ``game`` numbers the game drawn (its snapshot's game, ``TrainingThread.newest``): its axes start afresh
+    with each game.
     ``best_steps`` = (epochs, energies in J): the best route from each of those epochs on, priced over its
     sorties (``best_energy_steps``); the "best so far" line then follows it, so that it ends at the status's
     best energy also when the route needs more than one battery. Without it (or before its first epoch) the

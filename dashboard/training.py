@@ -96,6 +96,8 @@ class TrainingThread:
         self._lock = threading.Lock()
         self._generation = 0
         self._latest: Snapshot | None = None
+        self._latest_game = 0
+        """The number (``generation``) of the game ``_latest`` belongs to."""
         self._version = 0
         self.game: StackelbergGame | None = None
         """The current game. Read it for inspection only (tests, benchmarks); post commands instead."""
@@ -120,6 +122,13 @@ class TrainingThread:
     def generation(self) -> int:
         """Grows by one with every game built (Reset, a new scenario, Start after the end, a resumed run)."""
         return self._generation
+
+    def newest(self) -> tuple[int, Snapshot | None]:
+        """(the number of its game, the newest snapshot), read together. ``generation`` already counts a game
+        still being built, while ``latest`` is the previous game's until the new one publishes; a chart
+        numbered by ``generation`` would draw the old game's curve as the new game's."""
+        with self._lock:
+            return self._latest_game, self._latest
 
     @property
     def version(self) -> int:
@@ -172,7 +181,8 @@ class TrainingThread:
 
     def _store(self, generation: int, snapshot: Snapshot) -> None:
         if generation == self._generation:  # a stopped game's late snapshots are ignored
-            self._latest = snapshot
+            with self._lock:
+                self._latest, self._latest_game = snapshot, generation
             self._version += 1
 
     def _next_request(self) -> tuple[GameSettings, bool] | None:

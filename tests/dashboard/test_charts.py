@@ -95,6 +95,17 @@ def test_a_figure_without_data_has_fixed_axes():
     assert with_baseline["yaxis"]["range"] == [0, 600]  # the baseline's dashed line stays in view
 
 
+def test_the_empty_figure_and_the_games_data_have_different_axes_revisions(snapshot):
+    """The fixed axes of a game's empty figure are not kept for its data: plotly would keep "autorange
+    off" under one revision and draw the curve on its default axes (x -1..6, y -1..4)."""
+    for figure in (energy_figure, utility_figure):
+        empty = json.loads(figure(None, game=3).to_json())["layout"]
+        data = json.loads(figure(snapshot, game=3).to_json())["layout"]
+        for k in [k for k in empty if k.startswith(("xaxis", "yaxis"))]:
+            assert empty[k]["uirevision"] != data[k]["uirevision"]
+        assert "range" not in data["xaxis"] and "autorange" not in data["xaxis"]  # plotly autoranges it
+
+
 def _played_with_timeline(uav: UavParams):
     from core.game.timeline import Timeline
 

@@ -82,3 +82,73 @@ def test_reset_drops_a_zoomed_charts_old_axes(app, browser):
         assert after["range"][0] <= 1.0 and after["range"][1] >= after["last"] - 1e-9
     finally:
         context.close()
+
+
+COVERS = f"""() => {{
+  const gd = ({ENERGY})();
+  if (!gd || !gd._fullLayout || !gd._fullLayout.xaxis || !gd.data.length) return null;
+  const xs = gd.data.flatMap((t) => t.x).filter((v) => v !== null);
+  const ys = gd.data.flatMap((t) => t.y).filter((v) => v !== null);
+  const [x0, x1] = gd._fullLayout.xaxis.range, [y0, y1] = gd._fullLayout.yaxis.range;
+  return {{n: gd.data[0].x.length, x: [x0, x1], y: [y0, y1],
+          xData: [Math.min(...xs), Math.max(...xs)], yData: [Math.min(...ys), Math.max(...ys)],
+          autorange: gd._fullLayout.xaxis.autorange === true && gd._fullLayout.yaxis.autorange === true}};
+}}"""
+
+
+def test_a_new_scenario_on_an_open_page_draws_the_new_games_curve(browser, monkeypatch):
+    """A person who watches a game types 50 into Clusters K, presses New scenario and Start: the open
+    page's energy chart shows the new game's curve, its axes around the new data (not the empty chart's).
+
+    Building the 50-cluster game is slowed to 2 s, as a loaded machine does: the chart then redraws the old
+    game's last epochs while the new game is being built, the case where the axes stayed at plotly's empty
+    ranges (x -1..6, y -1..4) under the new game's axis revision."""
+    from dashboard.training import GameSettings
+    from tests.helpers import type_into
+
+    build = GameSettings.build
+
+    def slow_build(settings):
+        if settings.scenario.num_clusters == 50:
+            time.sleep(2.0)
+        return build(settings)
+
+    monkeypatch.setattr(GameSettings, "build", slow_build)
+    a = DashboardApp(
+        DashboardConfig(
+            port=0,
+            show_uav=False,
+            scenario=small_scenario(),
+            game=GameParams(nop_epochs=100_000, rounds=20),
+            autostart=True,
+            baseline_time_limit_s=0.2,
+            chart_hz=2.0,
+            training_nice=10,
+        )
+    )
+    try:
+        assert a.trainer.wait_ready(30)
+        context = browser.new_context(viewport={"width": 1440, "height": 900})
+        page = context.new_page()
+        page.set_default_timeout(120_000)
+        try:
+            page.goto(a.url)
+            wait_page(page, f"() => {{ const a = ({AXES})(); return a && a.n >= 20; }}")
+            page.get_by_role("tab", name="Scenario", exact=True).click()
+            type_into(page, "Clusters K", "50")
+            page.get_by_role("button", name="New scenario").click()
+            wait_page(page, f"() => {{ const a = ({AXES})(); return a && a.n === 0; }}")
+            page.get_by_role("tab", name="Run", exact=True).click()
+            page.get_by_role("button", name="Start").click()
+            wait_page(page, f"() => {{ const c = ({COVERS})(); return c && c.n >= 5; }}", 120)
+            time.sleep(2.0)  # a few more redraws of the growing curve
+            c = page.evaluate(COVERS)
+            page.screenshot(path="/tmp/chart-after-new-scenario.png")
+            assert a.latest.scenario.num_clusters == 50
+            assert c["autorange"], c
+            assert c["x"][0] <= c["xData"][0] and c["x"][1] >= c["xData"][1], c
+            assert c["y"][0] <= c["yData"][0] and c["y"][1] >= c["yData"][1], c
+        finally:
+            context.close()
+    finally:
+        a.close()
