@@ -38,6 +38,7 @@ from core.runs.catalogue import RunInfo, list_runs, resumable_run
 from core.solve import load_instance
 from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker, baseline_energy_j
+from dashboard.ledger_texts import radio_range_refusal
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView
 from dashboard.tab_view import TabViews
@@ -281,7 +282,7 @@ class DashboardApp:
         scenario = self.settings.scenario
         candidates = sink_candidates(scenario, radio_range_m)
         if candidates.uncovered:
-            raise ValueError(f"radio_range_m: {candidates.message(scenario)}")
+            raise ValueError(radio_range_refusal(candidates, scenario))
         snap = self.trainer.latest
         training = snap is not None and not snap.paused and not snap.done
         self.update_settings(game=game)

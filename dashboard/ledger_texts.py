@@ -7,6 +7,9 @@ the exports have them, each named by the colour the scene draws it in (``dashboa
 
 from __future__ import annotations
 
+import math
+
+from core.model.radio import SinkCandidates
 from core.results import RouteResult
 from core.routing.ledger import Ledger
 from dashboard.scene import sortie_color
@@ -53,6 +56,19 @@ def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
             + (f"{abs(life):,} collection rounds {'longer' if life > 0 else 'less'}" if life else "as long")
             + " (until the first sensor's 27 kJ are spent).",
         ]
+    )
+
+
+def radio_range_refusal(candidates: SinkCandidates, scenario) -> str:
+    """Why a radio range is refused: the clusters it leaves without a sink candidate and the range each
+    needs (a node that reaches all its cluster's members), in one line."""
+    need = [
+        f"{int(scenario.cluster_ids[c])} (needs {math.ceil(candidates.reach_m[scenario.members[c]].min())} m)"
+        for c in candidates.uncovered
+    ]
+    return (
+        f"Radio range {candidates.radio_range_m:g} m leaves {len(need)} cluster(s) without a sink candidate "
+        f"(no node reaches all its members): {', '.join(need)}"
     )
 
 

@@ -254,10 +254,11 @@ def small_dashboard(**changes):
 
 
 @contextlib.contextmanager
-def dashboard_page(browser, url: str):
-    """A 1440 x 900 page on ``url``, loaded up to its control tabs; closed on exit."""
+def dashboard_page(browser, url: str, timeout_ms: float = 60_000):
+    """A 1440 x 900 page on ``url``, loaded up to its control tabs (each wait up to ``timeout_ms``); closed
+    on exit."""
     p = browser.new_page(viewport={"width": 1440, "height": 900})
-    p.set_default_timeout(30_000)
+    p.set_default_timeout(timeout_ms)
     try:
         p.goto(url)
         p.get_by_role("tab", name="UAV").wait_for()

@@ -10,19 +10,20 @@ the value itself, the newest message then carries both the text and the commit, 
 exactly that text when it sees the newline. Keystrokes without Enter only change the draft, which the tab
 names as "typed, not applied yet" (the "Apply typed values" button commits every draft, for a person who
 Tabs from field to field). A commit parses the text (``dashboard.typed``) and lets the tab apply it (the
-core's dataclass validates); a refusal names the field, shows the value in force again and changes nothing.
+core's dataclass validates); a refusal names the field by its label (the core's message names the dataclass
+field: ``in_labels`` puts the labels in), shows the value in force again and changes nothing.
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Generic, TypeVar
 
 import viser
 
 from dashboard.panel.widgets import Feedback
-from dashboard.typed import parse_number, show_number
+from dashboard.typed import in_labels, parse_number, show_number
 
 T = TypeVar("T", int, float)
 
@@ -43,7 +44,12 @@ def draft_of(text: str) -> str:
 
 
 class TypedField(Generic[T]):
-    """One number: a text input, the value in force, and how to apply a new one."""
+    """One number: a text input, the value in force, and how to apply a new one.
+
+    ``name`` is its key in the group and, unless ``code`` says otherwise, the dataclass field a refusal of
+    it names; ``labels`` maps the code names its messages may use to the labels shown (default: those of
+    its group's fields).
+    """
 
     def __init__(
         self,
@@ -57,8 +63,12 @@ class TypedField(Generic[T]):
         integer: bool = False,
         show: Callable[[T], str] = show_number,
         hint: str | None = None,
+        code: str | None = None,
+        labels: Mapping[str, str] | None = None,
     ) -> None:
         self.group, self.name, self.label = group, name, label
+        self.code = name if code is None else code
+        self._labels = labels
         self.integer, self._apply, self._show = integer, apply, show
         self.value: T = value
         """The value in force."""
@@ -90,15 +100,25 @@ class TypedField(Generic[T]):
             self.resend(self._shown)  # Enter on the value in force: drop the newline
             return None
         try:
-            value: T = parse_number(self.draft, self.name, integer=self.integer)  # type: ignore[assignment]
-            message = self._apply(value)
-        except (ValueError, TypeError):
+            value: T = parse_number(self.draft, self.label, integer=self.integer)  # type: ignore[assignment]
+        except ValueError:
             self.restore()
             raise
+        try:
+            message = self._apply(value)
+        except (ValueError, TypeError) as e:
+            typed = self.draft
+            self.restore()
+            raise ValueError(in_labels(str(e), self.labels, own=self.code, typed=typed)) from None
         self.value = value
         self._shown = self.draft
         self.resend(self._shown)
-        return message
+        return in_labels(message, self.labels)
+
+    @property
+    def labels(self) -> Mapping[str, str]:
+        """The code names this field's messages may use, and the labels a person sees for them."""
+        return self.group.labels if self._labels is None else self._labels
 
     def restore(self) -> None:
         """Show the value in force again (the draft is dropped)."""
@@ -147,10 +167,29 @@ class FieldGroup:
         integer: bool = False,
         show: Callable[[T], str] = show_number,
         hint: str | None = None,
+        code: str | None = None,
+        labels: Mapping[str, str] | None = None,
     ) -> TypedField[T]:
-        field = TypedField(self, gui, name, label, value, apply, integer=integer, show=show, hint=hint)
+        field = TypedField(
+            self,
+            gui,
+            name,
+            label,
+            value,
+            apply,
+            integer=integer,
+            show=show,
+            hint=hint,
+            code=code,
+            labels=labels,
+        )
         self.fields[name] = field
         return field
+
+    @property
+    def labels(self) -> dict[str, str]:
+        """Each field's code name (the dataclass field) and its label."""
+        return {f.code: f.label for f in self.fields.values()}
 
     def add_lines(self, gui: viser.GuiApi, apply_button: bool = True) -> None:
         """The pending line, the "Apply typed values" button and the message line, in that order."""

@@ -15,7 +15,7 @@ from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import format_rate
-from dashboard.typed import show_number
+from dashboard.typed import in_labels, show_number
 
 LR_MIN, LR_MAX = 1e-6, 1.0
 """The learning rates the field and the slider both take (the slider is log10, so the same range)."""
@@ -28,6 +28,17 @@ ATTENTION_NOTE = (
     "ε decay is how fast its sampling temperature cools within a phase. γ, batch size and target "
     "update do not apply to it (no replay, no target network) and are disabled."
 )
+
+
+def agent_labels(partner: str) -> dict[str, str]:
+    """The labels of one partner's typed fields, by the AgentParams field each sets."""
+    return {
+        "learning_rate": f"LR_{partner}",
+        "epsilon_growth": f"ε decay (growth) {partner}",
+        "gamma": f"γ {partner}",
+        "batch_size": f"Batch size {partner}",
+        "target_update_interval": f"Target update {partner}",
+    }
 
 
 class AgentControls:
@@ -48,40 +59,32 @@ class AgentControls:
             marks=marks,
         )
         self.lr_slider.on_update(feedback.guarded(self._on_lr_slider))
-        self.lr: TypedField[float] = group.add(
-            gui,
-            f"learning_rate ({partner})",
-            f"LR_{partner}",
-            float(params.learning_rate),
-            self._apply_lr,
-            show=format_rate,
+        self.labels = agent_labels(partner)
+        """The AgentParams fields this folder sets, and their labels (a refusal names the label)."""
+
+        def add(code: str, value, apply, **kwargs) -> TypedField:
+            label = self.labels[code]
+            return group.add(
+                gui, f"{code} ({partner})", label, value, apply, code=code, labels=self.labels, **kwargs
+            )
+
+        self.lr: TypedField[float] = add(
+            "learning_rate", float(params.learning_rate), self._apply_lr, show=format_rate
         )
-        self.eps_growth: TypedField[float] = group.add(
-            gui,
-            f"epsilon_growth ({partner})",
-            f"ε decay (growth) {partner}",
-            float(params.epsilon_growth),
-            self._apply_eps,
+        self.eps_growth: TypedField[float] = add(
+            "epsilon_growth", float(params.epsilon_growth), self._apply_eps
         )
-        self.gamma: TypedField[float] = group.add(
-            gui,
-            f"gamma ({partner})",
-            f"γ {partner}",
-            float(params.gamma),
-            lambda v: self._apply_agent_param("gamma", v),
+        self.gamma: TypedField[float] = add(
+            "gamma", float(params.gamma), lambda v: self._apply_agent_param("gamma", v)
         )
-        self.batch: TypedField[int] = group.add(
-            gui,
-            f"batch_size ({partner})",
-            f"Batch size {partner}",
+        self.batch: TypedField[int] = add(
+            "batch_size",
             int(params.batch_size),
             lambda v: self._apply_agent_param("batch_size", v),
             integer=True,
         )
-        self.target_interval: TypedField[int] = group.add(
-            gui,
-            f"target_update_interval ({partner})",
-            f"Target update {partner}",
+        self.target_interval: TypedField[int] = add(
+            "target_update_interval",
             int(params.target_update_interval),
             lambda v: self._apply_agent_param("target_update_interval", v),
             integer=True,
@@ -124,16 +127,14 @@ class AgentControls:
         )
 
     def _replace(self, **changes: object) -> AgentParams:
-        """This partner's settings with ``changes`` (the dataclass validates and names the field)."""
-        try:
-            return dataclasses.replace(self.settings(), **changes)
-        except ValueError as e:
-            raise ValueError(f"{e} ({self.partner})") from None
+        """This partner's settings with ``changes`` (the dataclass validates and names the field; the
+        typed field puts its label, which names the partner, in the message)."""
+        return dataclasses.replace(self.settings(), **changes)
 
     def _apply_lr(self, value: float) -> str:
         partner = self.partner
         if not (LR_MIN <= value <= LR_MAX):
-            raise ValueError(f"learning_rate must be in [{LR_MIN:g}, {LR_MAX:g}], got {value!r} ({partner})")
+            raise ValueError(f"learning_rate must be in [{LR_MIN:g}, {LR_MAX:g}], got {value!r}")
         params = self._replace(learning_rate=float(value))
         self.app.update_settings(**{partner.lower(): params})
         self.app.post(SetLearningRate(partner, params.learning_rate))
@@ -145,7 +146,7 @@ class AgentControls:
         try:
             message = self._apply_lr(value)
         except ValueError as e:
-            self.feedback.report(self.group.message, str(e), event)  # type: ignore[arg-type]
+            self.feedback.report(self.group.message, in_labels(str(e), self.labels), event)  # type: ignore[arg-type]
             return
         self.lr.show(value)
         if self.group.message is not None:
@@ -163,7 +164,7 @@ class AgentControls:
         params = self._replace(**{name: value})
         self.app.update_settings(**{self.partner.lower(): params})
         self.app.post(SetAgentParam(self.partner, name, value))
-        return f"{name} {self.partner} = {show_number(value)} applied."
+        return f"{self.labels[name]} = {show_number(value)} applied."
 
 
 class LearningTab:

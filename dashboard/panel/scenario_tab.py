@@ -8,7 +8,7 @@ from core.model.params import ScenarioParams
 from dashboard.panel.controller import Controller, PanelConfig
 from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
-from dashboard.typed import show_number
+from dashboard.typed import in_labels, show_number
 
 
 class ScenarioTab:
@@ -27,10 +27,10 @@ class ScenarioTab:
             ("cluster_spread_m", "Cluster spread σ (m)", p.cluster_spread_m, False),
         ):
             self.fields[name] = self.group.add(
-                gui, name, label, value, lambda v, n=name: f"{n} = {show_number(v)}", integer=integer
+                gui, name, label, value, lambda v, t=label: f"{t} = {show_number(v)}", integer=integer
             )
         self.seed: TypedField[int] = self.group.add(
-            gui, "scenario seed", "Scenario seed", int(config.scenario_seed), self._check_seed, integer=True
+            gui, "seed", "Scenario seed", int(config.scenario_seed), self._check_seed, integer=True
         )
         self.new_scenario: viser.GuiButtonHandle = gui.add_button("New scenario", icon=viser.Icon.MAP_PIN)
         self.new_scenario.on_click(self._on_new_scenario)
@@ -66,8 +66,8 @@ class ScenarioTab:
     @staticmethod
     def _check_seed(seed: int) -> str:
         if seed < 0:
-            raise ValueError(f"scenario seed must be an integer >= 0, got {seed}")
-        return f"scenario seed = {seed}"
+            raise ValueError(f"Scenario seed must be an integer >= 0, got {seed}")
+        return f"Scenario seed = {seed}"
 
     def _on_new_scenario(self, event: viser.GuiEvent) -> None:
         before = {name: field.value for name, field in self.group.fields.items()}
@@ -79,7 +79,7 @@ class ScenarioTab:
             for name, field in self.group.fields.items():
                 if field.value != before[name]:
                     field.show(before[name])
-            self.feedback.report(self.message, str(e), event)
+            self.feedback.report(self.message, in_labels(str(e), self.group.labels), event)
             return
         scenario = self.app.new_scenario(params, self.seed.value)
         self.message.content = f"Scenario: **{scenario.name}** (training reset)"

@@ -86,7 +86,7 @@ class UavTab:
         uav = dataclasses.replace(self.app.settings.uav, **{name: value})  # validates; names the field
         self.app.update_settings(uav=uav)
         self.app.post(SetUavParams(uav))
-        return f"{name} = {show_number(shown)} applied: every energy shown is recomputed."
+        return f"{self.fields[name].label} = {show_number(shown)} applied: every energy shown is recomputed."
 
     def _apply_height(self, h: float) -> str:
         if not (math.isfinite(h) and 0 <= h <= MAX_HEIGHT_M):

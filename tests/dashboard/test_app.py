@@ -238,19 +238,19 @@ def test_changing_the_uav_mass_changes_the_energy_shown(app):
 def test_bad_input_is_explained_and_leaves_the_run_untouched(app):
     game, uav = app.trainer.game, app.latest.uav
     typed(app.panel.uav.fields["mass_kg"], "-1.0")
-    assert "mass_kg" in app.panel.uav.message.content and "-1" in app.panel.uav.message.content
+    assert "Mass m (kg)" in app.panel.uav.message.content and "-1" in app.panel.uav.message.content
     assert app.panel.uav.fields["mass_kg"].text.value == "2"  # the value in force is shown again
     typed(app.panel.uav.fields["speed_mps"], "0.0")
-    assert "speed_mps must be a finite number > 0" in app.panel.uav.message.content
+    assert "Speed v_UAV (m/s) must be a finite number > 0" in app.panel.uav.message.content
     typed(app.panel.learning.agents["NOP"].lr, "5.0")
-    assert "learning_rate" in app.panel.learning.message.content
+    assert "LR_NOP must be" in app.panel.learning.message.content
     fields = app.panel.scenario.fields
     fields["num_clusters"].text.value = "1"
     app.panel.scenario.new_scenario.value = True
-    assert "num_clusters must be an integer >= 2" in app.panel.scenario.message.content
+    assert "Clusters K must be an integer >= 2" in app.panel.scenario.message.content
     fields["num_clusters"].text.value = "300"
     app.panel.scenario.new_scenario.value = True
-    assert "num_sensors must be >= num_clusters (300)" in app.panel.scenario.message.content
+    assert "Sensors must be >= Clusters K (300)" in app.panel.scenario.message.content
     assert fields["num_clusters"].text.value == "20" and fields["num_clusters"].value == 20  # restored
     time.sleep(0.3)
     assert app.trainer.game is game and app.latest.uav == uav
@@ -280,7 +280,7 @@ def test_a_draft_is_applied_only_when_committed_and_exactly_once(app):
             typed(lr, bad)
             assert lr.value == in_force and len(posted) == 2
             assert lr.text.value == format_rate(in_force)  # the value in force is shown again
-            assert "learning_rate" in app.panel.learning.message.content
+            assert "LR_NOP" in app.panel.learning.message.content
     finally:
         app.post = original
 
@@ -294,37 +294,37 @@ def test_scientific_notation_and_integers_are_taken_as_typed(app):
     propellers = app.panel.uav.fields["num_propellers"]
     typed(propellers, "2.5")
     assert app.settings.uav.num_propellers == 4 and propellers.text.value == "4"
-    assert "num_propellers must be an integer, got '2.5'" in app.panel.uav.message.content
+    assert "Propellers n_p must be an integer, got '2.5'" in app.panel.uav.message.content
     typed(agent.lr, "0.01")
 
 
 def test_each_uav_field_is_validated_on_its_own(app):
-    """A refused mass names mass_kg and does not hold a good speed hostage; fixing it applies only it."""
+    """A refused mass names its field and does not hold a good speed hostage; fixing it applies only it."""
     fields = app.panel.uav.fields
     typed(fields["mass_kg"], "-1")
-    assert "mass_kg" in app.panel.uav.message.content
+    assert "Mass m (kg)" in app.panel.uav.message.content
     typed(fields["speed_mps"], "12")
     assert (
-        "speed_mps = 12 applied" in app.panel.uav.message.content
-        and "mass" not in app.panel.uav.message.content
+        "Speed v_UAV (m/s) = 12 applied" in app.panel.uav.message.content
+        and "Mass" not in app.panel.uav.message.content
     )
     wait_for(lambda: app.latest.uav.speed_mps == 12.0)
     assert app.settings.uav.mass_kg == 2.0
     typed(fields["mass_kg"], "abc")
     assert (
         fields["mass_kg"].text.value == "2"
-        and "mass_kg must be a number, got 'abc'" in app.panel.uav.message.content
+        and "Mass m (kg) must be a number, got 'abc'" in app.panel.uav.message.content
     )
     h = app.settings.scenario.flight_height_m
     typed(app.panel.uav.height, "20000")
     assert app.settings.scenario.flight_height_m == h and app.panel.uav.height.text.value == show_number(h)
-    assert "flight_height_m must be a number in [0, 10000], got 20000.0" in app.panel.uav.message.content
+    assert "Flight height h (m) must be a number in [0, 10000], got 20000" in app.panel.uav.message.content
     # Drafts in two fields, then Apply: each is judged on its own.
     fields["mass_kg"].text.value = "3"
     fields["idle_power_w"].text.value = "-5"
     app.panel.uav.group.apply_button.value = True  # a click
     assert app.settings.uav.mass_kg == 3.0 and app.settings.uav.idle_power_w == UavParams().idle_power_w
-    assert "idle_power_w" in app.panel.uav.message.content
+    assert "P_idle (W) must be" in app.panel.uav.message.content
     typed(fields["speed_mps"], "10")
     typed(fields["mass_kg"], "2")
 

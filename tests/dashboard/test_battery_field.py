@@ -30,4 +30,4 @@ def test_battery_and_reserve_fields_reach_the_game(app):
     typed(uav_tab.fields["reserve_percent"], "100")  # refused: the reserve must stay below 100 %
     time.sleep(0.3)
     assert app.settings.uav.reserve_percent == 10.0
-    assert "reserve_percent" in uav_tab.message.content
+    assert "Battery reserve (%) must be a number in [0, 100), got 100" in uav_tab.message.content

@@ -47,7 +47,7 @@ def test_a_bad_radio_range_is_refused_and_changes_nothing(app):
         typed(results.radio_range, text)
         time.sleep(0.2)
         message = results.trade_off.message.content
-        assert "radio_range_m" in message and says in message, message
+        assert "Radio range" in message and says in message and "radio_range_m" not in message, message
         assert app.settings.game.radio_range_m is None and app.trainer.game is game
         assert results.radio_range.text.value == "0"  # the value in force is shown again
 
@@ -60,7 +60,7 @@ def test_sensor_weight_applies_to_the_running_game(app):
     assert app.trainer.game is game and app.settings.game.sensor_weight == 2.5
     typed(results.sensor_weight, "-1")
     time.sleep(0.2)
-    assert "sensor_weight" in results.trade_off.message.content
+    assert "Sensor weight W must be" in results.trade_off.message.content
     assert app.settings.game.sensor_weight == 2.5
 
 

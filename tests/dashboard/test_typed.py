@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from dashboard.typed import parse_number, show_number
+from dashboard.typed import in_labels, parse_number, show_number
 
 
 @pytest.mark.parametrize(
@@ -33,3 +33,15 @@ def test_values_in_force_are_shown_so_that_they_read_back_the_same():
     for value in (1.000027, 4e-5, 0.3, 10.0, 2, 1e6, 0.1 + 0.2):
         assert parse_number(show_number(value), "x") == pytest.approx(value, rel=1e-12)
     assert show_number(4) == "4" and show_number(10.0) == "10" and show_number(1.000027) == "1.000027"
+
+
+def test_a_refusal_names_the_field_by_its_label():
+    labels = {"speed_mps": "Speed v_UAV (m/s)", "max_speed_mps": "v_max (m/s)", "mass_kg": "Mass m (kg)"}
+    message = "speed_mps must be <= max_speed_mps (20.0), got 25.0"
+    assert in_labels(message, labels) == "Speed v_UAV (m/s) must be <= v_max (m/s) (20.0), got 25.0"
+    # the field's own refusal ends with the text as typed (a field shown in Mbit is not refused in bits)
+    refusal = "data_volume_bits must be a finite number >= 0, got -1000000.0"
+    shown = in_labels(refusal, {"data_volume_bits": "Data (Mbit)"}, own="data_volume_bits", typed="-1")
+    assert shown == "Data (Mbit) must be a finite number >= 0, got -1"
+    assert in_labels("max_speed_mps = 30", {"speed_mps": "Speed"}) == "max_speed_mps = 30"  # whole names only
+    assert in_labels("gamma does not apply", {}) == "gamma does not apply"

@@ -45,7 +45,7 @@ def test_a_typed_radio_range_starts_a_new_game_held_to_it(app, page):
 def test_a_range_no_cluster_can_meet_is_refused_in_the_page(app, page):
     game, in_force = app.trainer.game, app.settings.game.radio_range_m
     type_into(page, RANGE, "10")
-    says(page, lambda: app.panel.results.trade_off.message.content, "radio_range_m: radio range 10 m")
+    says(page, lambda: app.panel.results.trade_off.message.content, "Radio range 10 m leaves")
     time.sleep(0.3)
     assert app.trainer.game is game and app.settings.game.radio_range_m == in_force
     shows(page, RANGE, f"{in_force:g}")

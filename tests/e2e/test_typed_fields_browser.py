@@ -72,7 +72,7 @@ def test_d1_typing_30_applies_30_once_and_nothing_before_enter(app, page, posted
     page.keyboard.press("Enter")
     eventually(lambda: app.trainer.game.uav.speed_mps == 15.0)
     assert [u.speed_mps for u in uav_posts(posted)] == [15.0]
-    says(page, lambda: app.panel.uav.message.content, "speed_mps = 15 applied")
+    says(page, lambda: app.panel.uav.message.content, "Speed v_UAV (m/s) = 15 applied")
     type_into(page, "Speed v_UAV (m/s)", "10")
     eventually(lambda: app.settings.uav.speed_mps == 10.0)
 
@@ -93,7 +93,7 @@ def test_d1_a_refused_height_leaves_h_as_it_was(app, page):
     says(
         page,
         lambda: app.panel.uav.message.content,
-        "flight_height_m must be a number in [0, 10000], got 20000.0",
+        "Flight height h (m) must be a number in [0, 10000], got 20000",
     )
     shows(page, "Flight height h (m)", f"{h:g}")
     time.sleep(0.3)
@@ -101,21 +101,15 @@ def test_d1_a_refused_height_leaves_h_as_it_was(app, page):
 
 
 @pytest.mark.parametrize(
-    ("label", "typed", "name"),
-    [
-        ("LR_NOP", "10", "learning_rate"),
-        ("LR_NOP", "0", "learning_rate"),
-        ("LR_NOP", "-1", "learning_rate"),
-        ("ε decay (growth) NOP", "10", "epsilon_growth"),
-        ("γ NOP", "10", "gamma"),
-    ],
+    ("label", "typed"),
+    [("LR_NOP", "10"), ("LR_NOP", "0"), ("LR_NOP", "-1"), ("ε decay (growth) NOP", "10"), ("γ NOP", "10")],
 )
-def test_d2_a_refusal_then_tab_applies_nothing(app, page, posted, label, typed, name):
+def test_d2_a_refusal_then_tab_applies_nothing(app, page, posted, label, typed):
     open_tab(page, "Learning")
     before = (nop_lr(app), app.latest.epsilon_growth_nop, app.settings.nop)
     shown = field(page, label).input_value()
     type_into(page, label, typed)
-    page.get_by_text(f"{name} must be").first.wait_for()
+    page.get_by_text(f"{label} must be").first.wait_for()
     shows(page, label, shown)
     page.keyboard.press("Tab")
     time.sleep(0.5)
@@ -139,14 +133,14 @@ def test_d3_scientific_notation_is_taken_as_typed(app, page):
 def test_d4_uav_fields_are_judged_one_by_one(app, page):
     open_tab(page, "UAV")
     type_into(page, "Mass m (kg)", "-1")
-    says(page, lambda: app.panel.uav.message.content, "mass_kg must be a finite number > 0, got -1.0")
+    says(page, lambda: app.panel.uav.message.content, "Mass m (kg) must be a finite number > 0, got -1")
     shows(page, "Mass m (kg)", "2")
     type_into(page, "Speed v_UAV (m/s)", "12")
     eventually(lambda: app.trainer.game.uav.speed_mps == 12.0)
-    says(page, lambda: app.panel.uav.message.content, "speed_mps = 12 applied")
+    says(page, lambda: app.panel.uav.message.content, "Speed v_UAV (m/s) = 12 applied")
     assert app.settings.uav.mass_kg == 2.0
     type_into(page, "Mass m (kg)", "abc")
-    says(page, lambda: app.panel.uav.message.content, "mass_kg must be a number, got 'abc'")
+    says(page, lambda: app.panel.uav.message.content, "Mass m (kg) must be a number, got 'abc'")
     shows(page, "Mass m (kg)", "2")
     type_into(page, "Mass m (kg)", "2.5")
     eventually(lambda: app.trainer.game.uav.mass_kg == 2.5)
@@ -159,7 +153,7 @@ def test_d4_uav_fields_are_judged_one_by_one(app, page):
 def test_d5_propellers_are_an_integer_or_refused(app, page, posted):
     open_tab(page, "UAV")
     type_into(page, "Propellers n_p", "2.5")
-    says(page, lambda: app.panel.uav.message.content, "num_propellers must be an integer, got '2.5'")
+    says(page, lambda: app.panel.uav.message.content, "Propellers n_p must be an integer, got '2.5'")
     shows(page, "Propellers n_p", "4")
     time.sleep(0.3)
     assert app.trainer.game.uav.num_propellers == 4 and uav_posts(posted) == []
