@@ -16,7 +16,7 @@ from core.game.events import Snapshot
 from core.runs.catalogue import RunInfo
 from dashboard.baseline import CentralBaseline
 from dashboard.panel.controller import Controller, PanelConfig
-from dashboard.panel.fields import ONE_LINE_CSS
+from dashboard.panel.fields import LABELS_FOR_FIELDS_JS, ONE_LINE_CSS
 from dashboard.panel.learning_tab import LearningTab
 from dashboard.panel.mission_tab import MissionTab
 from dashboard.panel.results import ResultsPanels
@@ -28,6 +28,7 @@ from dashboard.panel.view_tab import ViewTab
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import status_markdown
 from dashboard.training import GameSettings
+from dashboard.viser_internals import run_javascript
 
 
 class ControlPanel:
@@ -45,6 +46,7 @@ class ControlPanel:
         )
         gui.set_panel_label("UAV-WSN game: CHP × NOP")
         gui.add_html(ONE_LINE_CSS)
+        run_javascript(gui, LABELS_FOR_FIELDS_JS)
         self.status: viser.GuiMarkdownHandle = gui.add_markdown(status_markdown(None))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Run", viser.Icon.PLAYER_PLAY):

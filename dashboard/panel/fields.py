@@ -37,6 +37,31 @@ ONE_LINE_CSS = """<style>
 (``dashboard.access``, the same Enter commit) are the only multiline inputs. Added once per panel with
 ``GuiApi.add_html``."""
 
+LABELS_FOR_FIELDS_JS = """(() => {
+  if (window.__dashboardLabelsTied) return;
+  window.__dashboardLabelsTied = true;
+  const labelable = (e) => e !== null && /^(INPUT|TEXTAREA|SELECT)$/.test(e.tagName);
+  const tie = () => {
+    for (const label of document.querySelectorAll("label[for]")) {
+      if (labelable(document.getElementById(label.htmlFor))) continue;
+      const row = label.closest(".mantine-Flex-root");
+      const input = row && row.querySelector("textarea, input:not([type=hidden]), select");
+      if (input && input.id) label.htmlFor = input.id;
+    }
+  };
+  let queued = false;
+  new MutationObserver(() => {
+    if (queued) return;
+    queued = true;
+    setTimeout(() => { queued = false; tie(); }, 100);
+  }).observe(document.body, { childList: true, subtree: true });
+  tie();
+})();"""
+"""viser labels a text input with ``<label for=UUID>`` but gives the input Mantine's own id, so the label
+names nothing: a screen reader reads the fields unnamed and ``get_by_label`` finds none. This points each
+such label at the input in its row, and again whenever the page adds elements (a tab's content mounts, a
+page's own Presenter folder appears). Run once per page (``viser_internals.run_javascript``)."""
+
 
 def draft_of(text: str) -> str:
     """The typed text without the newline(s) Enter put in it."""

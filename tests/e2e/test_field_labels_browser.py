@@ -1,5 +1,6 @@
 """The typed fields by their labels, in a real browser: every refusal a person can type names the field by
-the label on the page (never the dataclass field behind it)."""
+the label on the page (never the dataclass field behind it), and every field is found by its label, as a
+screen reader names it (``get_by_label``, ``get_by_role("textbox", name=...)``)."""
 
 from __future__ import annotations
 
@@ -11,15 +12,20 @@ pytestmark = pytest.mark.browser
 
 
 @pytest.fixture(scope="module")
-def app():
-    with small_dashboard() as a:
-        yield a
+def opened(browser):
+    """A small dashboard and one page on it, for the whole module."""
+    with small_dashboard() as app, dashboard_page(browser, app.url, timeout_ms=90_000) as page:
+        yield app, page
 
 
-@pytest.fixture(scope="module")
-def page(app, browser):
-    with dashboard_page(browser, app.url, timeout_ms=90_000) as p:
-        yield p
+@pytest.fixture
+def app(opened):
+    return opened[0]
+
+
+@pytest.fixture
+def page(opened):
+    return opened[1]
 
 
 def open_tab(page, name: str) -> None:
@@ -95,3 +101,38 @@ def test_new_scenario_names_the_fields_it_refuses_by_their_labels(app, page):
     says(page, lambda: app.panel.scenario.message.content, "Sensors must be >= Clusters K (300), got 200")
     assert "num_" not in app.panel.scenario.message.content
     shows(page, "Clusters K", "20")
+
+
+def typed_fields(app) -> dict[str, dict]:
+    """Each control tab's typed fields (the Limbic vs central panel's too), by their labels."""
+    panel = app.panel
+    return {
+        "Run": panel.run.group.fields,
+        "Learning": panel.learning.group.fields,
+        "UAV": panel.uav.group.fields,
+        "Scenario": panel.scenario.group.fields,
+        "Limbic vs central": panel.results.trade_off.fields,
+    }
+
+
+def test_every_typed_field_is_found_by_its_label(app, page):
+    for tab, fields in typed_fields(app).items():
+        if tab != "Limbic vs central":
+            open_tab(page, tab)
+        for f in fields.values():
+            box = page.get_by_label(f.label, exact=True)
+            box.first.wait_for(state="attached", timeout=20_000)
+            assert box.count() == 1, (tab, f.label)
+            assert box.evaluate("e => e.tagName") == "TEXTAREA", (tab, f.label)
+            assert box.input_value() == f.text.value, (tab, f.label)
+            assert page.get_by_role("textbox", name=f.label, exact=True).count() == 1, (tab, f.label)
+    # what a screen reader's user (or a test) finds by the label is the field itself: typing there applies
+    open_tab(page, "UAV")
+    box = page.get_by_label("Speed v_UAV (m/s)", exact=True)
+    box.click()
+    page.keyboard.press("Control+A")
+    page.keyboard.type("12", delay=80)
+    page.keyboard.press("Enter")
+    says(page, lambda: app.panel.uav.message.content, "Speed v_UAV (m/s) = 12 applied")
+    type_into(page, "Speed v_UAV (m/s)", "10")
+    says(page, lambda: app.panel.uav.message.content, "Speed v_UAV (m/s) = 10 applied")
