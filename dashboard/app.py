@@ -31,14 +31,14 @@ from core.game.events import Command, Pause, Resume, SetFlightHeight, Snapshot
 from core.missions.exporters import render
 from core.missions.importers import import_sensors
 from core.model.params import GameParams, ScenarioParams, UavParams
-from core.model.radio import sink_candidates
+from core.model.radio import SinkCandidates, sink_candidates
 from core.model.scenario import Scenario, ScenarioError, generate_scenario, paper_scenario
 from core.results import RouteResult
 from core.runs.catalogue import RunInfo, list_runs, resumable_run
 from core.solve import load_instance
 from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker, baseline_energy_j
-from dashboard.ledger_texts import radio_range_refusal
+from dashboard.ledger_texts import radio_range_applied, radio_range_named, radio_range_refusal
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.scene_view import SceneView
 from dashboard.tab_view import TabViews
@@ -270,6 +270,17 @@ class DashboardApp:
             self.settings = dataclasses.replace(self.settings, **changes)
             return self.settings
 
+    def check_radio_range(self, radio_range_m: float | None) -> tuple[GameParams, SinkCandidates]:
+        """The game's parameters held to ``radio_range_m`` and its sink candidates, changing nothing; a
+        range that leaves a cluster without a candidate raises ValueError naming them and the smallest
+        range that gives every cluster one."""
+        game = dataclasses.replace(self.settings.game, radio_range_m=radio_range_m)  # validates the number
+        scenario = self.settings.scenario
+        candidates = sink_candidates(scenario, radio_range_m)
+        if candidates.uncovered:
+            raise ValueError(radio_range_refusal(candidates, scenario))
+        return game, candidates
+
     def set_radio_range(self, radio_range_m: float | None) -> str:
         """Hold every sink to a radio range (None: unlimited) and start a new game on the same scenario.
 
@@ -278,21 +289,14 @@ class DashboardApp:
         training) and the central baseline is recomputed for the range. A range that leaves a cluster
         without a candidate raises ValueError naming it, and nothing changes.
         """
-        game = dataclasses.replace(self.settings.game, radio_range_m=radio_range_m)  # validates the number
+        game, candidates = self.check_radio_range(radio_range_m)
         scenario = self.settings.scenario
-        candidates = sink_candidates(scenario, radio_range_m)
-        if candidates.uncovered:
-            raise ValueError(radio_range_refusal(candidates, scenario))
         snap = self.trainer.latest
         training = snap is not None and not snap.paused and not snap.done
         self.update_settings(game=game)
         self.reset(autostart=training)
-        n = int(candidates.mask.sum())
-        what = "no range" if radio_range_m is None else f"{radio_range_m:g} m"
-        return (
-            f"Radio range {what}: {n} of {scenario.num_sensors} nodes are sink candidates; "
-            "a new game started."
-        )
+        what = radio_range_named(radio_range_m)
+        return radio_range_applied(what, int(candidates.mask.sum()), scenario.num_sensors, training)
 
     def set_flight_height(self, height_m: float) -> None:
         with self._lock:

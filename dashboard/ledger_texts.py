@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from core.game.events import Snapshot
 from core.model.radio import SinkCandidates
 from core.results import RouteResult
 from core.routing.ledger import Ledger
@@ -59,17 +60,50 @@ def ledger_markdown(book: Ledger | None, waiting: str = "computing…") -> str:
     )
 
 
+def cluster_ranges_m(candidates: SinkCandidates, scenario) -> list[int]:
+    """The radio range (m, rounded up) each cluster needs for one sink candidate: a node that reaches all
+    its members."""
+    return [math.ceil(float(candidates.reach_m[members].min())) for members in scenario.members]
+
+
 def radio_range_refusal(candidates: SinkCandidates, scenario) -> str:
-    """Why a radio range is refused: the clusters it leaves without a sink candidate and the range each
-    needs (a node that reaches all its cluster's members), in one line."""
-    need = [
-        f"{int(scenario.cluster_ids[c])} (needs {math.ceil(candidates.reach_m[scenario.members[c]].min())} m)"
-        for c in candidates.uncovered
-    ]
+    """Why a radio range is refused, in one line: the clusters it leaves without a sink candidate, the
+    range each needs, and the smallest range that gives every cluster one."""
+    ranges = cluster_ranges_m(candidates, scenario)
+    need = [f"{int(scenario.cluster_ids[c])} (needs {ranges[c]} m)" for c in candidates.uncovered]
     return (
         f"Radio range {candidates.radio_range_m:g} m leaves {len(need)} cluster(s) without a sink candidate "
-        f"(no node reaches all its members): {', '.join(need)}"
+        f"(no node reaches all its members): {', '.join(need)}; the smallest range that gives every cluster "
+        f"a candidate is {max(ranges)} m"
     )
+
+
+def radio_range_named(radio_range_m: float | None) -> str:
+    """A radio range as the messages name it: "Radio range 500 m", or "No radio range"."""
+    return "No radio range" if radio_range_m is None else f"Radio range {radio_range_m:g} m"
+
+
+def radio_range_question(snapshot: Snapshot | None, what: str) -> str | None:
+    """What a new radio range (``what``: ``radio_range_named``) would discard, asked before it is applied;
+    None when the game has nothing to lose (not started)."""
+    if snapshot is None or not (snapshot.done or snapshot.epoch > 0):
+        return None
+    best = format_energy(snapshot.best_energy_j)
+    lost = (
+        f"the finished result (best {best})"
+        if snapshot.done
+        else f"the game in progress (epoch {snapshot.epoch:,}, best {best})"
+    )
+    return (
+        f"{what} starts a new game and discards {lost}: press Enter again in the field or "
+        "click Confirm to go on; type another value to cancel."
+    )
+
+
+def radio_range_applied(what: str, candidates: int, sensors: int, training: bool) -> str:
+    """What a radio range applied did: the sink candidates it leaves and the new game's state."""
+    game = "a new game started and trains" if training else "a new game is ready: press Start"
+    return f"{what}: {candidates} of {sensors} nodes are sink candidates; {game}."
 
 
 def sorties_markdown(result: RouteResult, reach: str = "") -> str:

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
-from core.game.events import Command
-from core.model.params import ScenarioParams
+from core.game.events import Command, Snapshot
+from core.model.params import GameParams, ScenarioParams
+from core.model.radio import SinkCandidates
 from core.model.scenario import Scenario
 from core.runs.catalogue import RunInfo
 from dashboard.training import GameSettings
@@ -37,6 +38,11 @@ class Controller(Protocol):
     @property
     def view(self) -> ViewOptions: ...
 
+    @property
+    def latest(self) -> Snapshot | None:
+        """The game's newest snapshot (None before the first)."""
+        ...
+
     def post(self, command: Command) -> None:
         """Hand a command to the training thread (it applies it between epochs)."""
         ...
@@ -54,6 +60,10 @@ class Controller(Protocol):
     def update_settings(self, **changes: object) -> GameSettings: ...
 
     def set_flight_height(self, height_m: float) -> None: ...
+
+    def check_radio_range(self, radio_range_m: float | None) -> tuple[GameParams, SinkCandidates]:
+        """Raise ValueError (in one line) if the range is refused; change nothing."""
+        ...
 
     def set_radio_range(self, radio_range_m: float | None) -> str:
         """Hold the sinks to a radio range (None: unlimited): a new game; raises ValueError naming it."""

@@ -63,6 +63,12 @@ such label at the input in its row, and again whenever the page adds elements (a
 page's own Presenter folder appears). Run once per page (``viser_internals.run_javascript``)."""
 
 
+class AskFirst(Exception):
+    """What a tab's apply function raises when the value would discard something (a finished result): the
+    message asks to confirm; nothing is applied and the draft stays in the field, so Enter again (or the
+    tab's confirm button) commits it."""
+
+
 def draft_of(text: str) -> str:
     """The typed text without the newline(s) Enter put in it."""
     return text.replace("\r", "").replace("\n", "").strip()
@@ -100,6 +106,9 @@ class TypedField(Generic[T]):
         self._shown = show(value)
         self.text: viser.GuiTextHandle = gui.add_text(label, self._shown, multiline=True, hint=hint)
         self._quiet = False
+        self.on_draft: Callable[[str], None] | None = None
+        """Called with the draft after each keystroke that is not Enter (a tab that asked to confirm a value
+        forgets it when the draft changes)."""
         self.text.on_update(self._on_text)
 
     def _on_text(self, event: viser.GuiEvent) -> None:
@@ -108,6 +117,8 @@ class TypedField(Generic[T]):
         if "\n" in self.text.value or "\r" in self.text.value:  # Enter
             self.group.commit([self], event)
         else:
+            if self.on_draft is not None:
+                self.on_draft(self.draft)
             self.group.drafts_changed()
 
     @property
@@ -120,7 +131,8 @@ class TypedField(Generic[T]):
         return self.draft != self._shown.strip()
 
     def commit(self) -> str | None:
-        """Apply the draft; its message, or None when there was no draft. Raises ValueError (restored)."""
+        """Apply the draft; its message, or None when there was no draft. Raises ValueError (restored), or
+        AskFirst (the draft is kept, nothing applied)."""
         if not self.pending:
             self.resend(self._shown)  # Enter on the value in force: drop the newline
             return None
@@ -131,6 +143,9 @@ class TypedField(Generic[T]):
             raise
         try:
             message = self._apply(value)
+        except AskFirst:
+            self.resend(self.draft)  # Enter's newline dropped, the draft kept for a second Enter
+            raise
         except (ValueError, TypeError) as e:
             typed = self.draft
             self.restore()
@@ -250,9 +265,13 @@ class FieldGroup:
         with self._lock:
             done: list[str] = []
             refused: list[str] = []
+            asked: list[str] = []
             for field in fields:
                 try:
                     message = field.commit()
+                except AskFirst as question:
+                    asked.append(str(question))
+                    continue
                 except (ValueError, TypeError) as e:
                     refused.append(str(e))
                     continue
@@ -262,8 +281,14 @@ class FieldGroup:
             if self.message is not None:
                 if refused:
                     self.feedback.report(self.message, "; ".join(refused), event)
-                    if done:
-                        self.message.content += " · " + " · ".join(done)
+                elif asked:
+                    self.feedback.ask(self.message, " ".join(asked), event)
+                if not asked:
+                    self.feedback.drop_question(event)
+                if (refused or asked) and done:
+                    self.message.content += " · " + " · ".join(done)
                 elif done:
                     self.message.content = " · ".join(done)
+                if refused and asked:
+                    self.message.content += " · ❓ " + " ".join(asked)
             return not refused

@@ -12,9 +12,9 @@ from core.game.timeline import Route, Timeline
 from core.routing.ledger import Ledger, ledger
 from dashboard.baseline import CentralBaseline
 from dashboard.charts import PLOTLY_SAFE_PURGE_JS, best_energy_steps, energy_figure, utility_figure
-from dashboard.ledger_texts import ledger_markdown
+from dashboard.ledger_texts import ledger_markdown, radio_range_named, radio_range_question
 from dashboard.panel.controller import Controller
-from dashboard.panel.fields import FieldGroup, TypedField
+from dashboard.panel.fields import AskFirst, FieldGroup, TypedField
 from dashboard.panel.view_tab import ViewTab
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import comparison_markdown
@@ -63,6 +63,17 @@ class ResultsPanels:
                 "(0: the paper). Applies to the running game.",
             )
             self.trade_off.add_lines(gui)
+            self.confirm_range: viser.GuiButtonHandle = gui.add_button(
+                "Confirm: new game with this radio range",
+                color="red",
+                icon=viser.Icon.ALERT_TRIANGLE,
+                visible=False,
+            )
+            """Shown while a typed radio range waits for the person to confirm it (it discards the game)."""
+            self.confirm_range.on_click(self._on_confirm_range)
+            self.radio_range.on_draft = self._on_range_draft
+            self._range_asked: tuple[float | None] | None = None
+            """The range the person was asked to confirm (a 1-tuple; None: none asked)."""
             self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")
         self._ledger_key: tuple | None = None
         self._priced_key: tuple | None = None
@@ -116,7 +127,28 @@ class ResultsPanels:
         return self.book
 
     def _apply_radio_range(self, value: float) -> str:
-        return self.app.set_radio_range(None if value == 0 else float(value))
+        """A new range starts a new game: when that discards a game played (finished or in progress), the
+        first Enter only asks (``AskFirst``); Enter again on the same value, or Confirm, applies it."""
+        radio_range_m = None if value == 0 else float(value)
+        what = radio_range_named(radio_range_m)
+        asked, self._range_asked = self._range_asked, None
+        self.confirm_range.visible = False
+        question = radio_range_question(self.app.latest, what)
+        if question is not None and asked != (radio_range_m,):
+            self.app.check_radio_range(radio_range_m)  # a range refused is refused at once, not asked
+            self._range_asked = (radio_range_m,)
+            self.confirm_range.visible = True
+            raise AskFirst(question)
+        return self.app.set_radio_range(radio_range_m)
+
+    def _on_range_draft(self, draft: str) -> None:
+        """Another value typed after the question: the question is dropped."""
+        if self._range_asked is not None:
+            self._range_asked = None
+            self.confirm_range.visible = False
+
+    def _on_confirm_range(self, event: viser.GuiEvent) -> None:
+        self.trade_off.commit([self.radio_range], event)
 
     def _apply_sensor_weight(self, value: float) -> str:
         game = dataclasses.replace(self.app.settings.game, sensor_weight=float(value))  # validates; names it

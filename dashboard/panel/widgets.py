@@ -17,6 +17,8 @@ class Feedback:
 
     def __init__(self) -> None:
         self._local = threading.local()
+        self._questions: dict[int, viser.NotificationHandle] = {}
+        """The open "Confirm first" notification of each browser tab (client id)."""
 
     def report(
         self,
@@ -31,6 +33,28 @@ class Feedback:
         if client is not None and error:
             with contextlib.suppress(Exception):  # a client that just closed its tab
                 client.add_notification("Not applied", message, color="red", auto_close_seconds=8.0)
+
+    def ask(
+        self, target: viser.GuiMarkdownHandle, question: str, event: viser.GuiEvent | None = None
+    ) -> None:
+        """Show ``question`` in ``target`` and as a notification to the browser that caused it (a value that
+        waits for the person to confirm it)."""
+        target.content = "❓ " + question
+        client = event.client if event is not None else None
+        if client is not None:
+            self.drop_question(event)
+            with contextlib.suppress(Exception):
+                self._questions[client.client_id] = client.add_notification(
+                    "Confirm first", question, color="yellow", auto_close_seconds=15.0
+                )
+
+    def drop_question(self, event: viser.GuiEvent | None) -> None:
+        """Close the question notified to the browser that caused ``event`` (it was answered)."""
+        client = event.client if event is not None else None
+        question = self._questions.pop(client.client_id, None) if client is not None else None
+        if question is not None:
+            with contextlib.suppress(Exception):
+                question.remove()
 
     def guarded(self, fn: Callable[[viser.GuiEvent], None]) -> Callable[[viser.GuiEvent], None]:
         """Skip a callback that fires because another callback set this element (slider <-> field)."""

@@ -24,7 +24,7 @@ def test_radio_range_starts_a_new_game_held_to_the_range(app):
     typed(results.radio_range, str(r))
     wait_for(lambda: app.latest is not None and app.latest.params.radio_range_m == r)
     assert app.trainer.game is not before  # a range changes the action space: a new game
-    assert "a new game started" in results.trade_off.message.content
+    assert "a new game is ready: press Start" in results.trade_off.message.content  # it had not started
     app.start()
     wait_for(lambda: app.latest.epoch >= 30, timeout=60)
     snap = app.latest
