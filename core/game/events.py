@@ -144,6 +144,8 @@ class Snapshot:
     notice: str | None = None
     """Set when the last command was refused (bad value); the game goes on unchanged."""
     central_heads: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    """(K,) each cluster's central node as the game counts it: under a radio range its sink candidate nearest
+    the centroid (``RouteObjective.central``, Model note 21), else ``Scenario.central_nodes``."""
     equilibria: int = 0
     """Nash equilibria reached so far (the game plays on from a perturbed copy of each, budget allowing)."""
     seed: int = 0

@@ -340,7 +340,7 @@ class StackelbergGame:
             history=self.history.view(),
             error=self.error,
             notice=self.notice,
-            central_heads=self.scenario.central_nodes.copy(),
+            central_heads=self.objective.central.copy(),
             equilibria=self.equilibria,
             seed=self.seed,
             env_steps=self.env_steps,

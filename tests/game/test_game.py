@@ -199,3 +199,22 @@ def test_state_dict_round_trip():
     assert ra.tour_length == rb.tour_length and ra.epochs == rb.epochs > 70
     with pytest.raises(ValueError, match="CHP state"):
         StackelbergGame(s, "dqn", seed=1, game=params).load_state_dict(a.state_dict())
+
+
+def test_the_snapshot_names_the_central_nodes_the_game_counts_under_a_radio_range():
+    """Under a radio range a cluster's central node may not be a sink candidate; the snapshot's central
+    heads are then the candidates nearest the centroids (what the baseline flies), else the central nodes."""
+    from core.model.radio import sink_candidates
+    from core.model.scenario import paper_scenario
+    from core.routing.objective import central_candidates
+
+    s = paper_scenario(0)
+    plain = StackelbergGame(s, "gf-dueling", 0, game=GameParams(nop_epochs=16, rounds=1)).snapshot()
+    np.testing.assert_array_equal(plain.central_heads, s.central_nodes)
+    ranged = GameParams(nop_epochs=16, rounds=1, radio_range_m=500.0)
+    mask = sink_candidates(s, 500.0).mask
+    expected = central_candidates(s, mask)
+    assert (expected != s.central_nodes).any()  # the range moves some clusters' central node
+    snap = StackelbergGame(s, "gf-dueling", 0, game=ranged).snapshot()
+    np.testing.assert_array_equal(snap.central_heads, expected)
+    assert mask[snap.central_heads].all()
