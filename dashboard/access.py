@@ -7,13 +7,20 @@ draws (scene, charts, status, replay) and keeps its own per-page view settings, 
 ``client.gui`` (per browser tab), but the shared controls in ``server.gui`` (Start/Pause, parameters,
 scenario, uploads, exports, the runs list) refuse it.
 
+A watcher's page shows the shared inputs (typed fields, sliders, dropdowns, checkboxes) read-only, so a
+person cannot type into them at all: every page is told they are disabled (a page opened later too), and
+only a page that entered the token is told, on its own, which of them the server really disables (the
+Learning tab disables γ for the attention NOP); a later change of that is sent to those pages alone. The
+buttons stay clickable, so a watcher's click is answered.
+
 The refusal happens where viser receives the browser's messages: the server-level handlers of every
 message that acts on a shared GUI element (value updates, button presses and holds, form submits, file
 upload parts, command-palette triggers) are wrapped, so a watcher's message never reaches a callback,
 never changes the shared value and is never broadcast to the other pages. Its own page is told the value
 in force again (so the widget springs back), gets a notification, and the server logs the attempt on
-stderr and in ``ControlGuard.refused``. Per-tab widgets (``client.gui``) are handled by each client's own
-connection and are not affected.
+stderr and in ``ControlGuard.refused`` (values sent to one element in a burst, keystroke by keystroke,
+count as one attempt). Per-tab widgets (``client.gui``) are handled by each client's own connection and are
+not affected.
 """
 
 from __future__ import annotations
@@ -96,6 +103,10 @@ class ControlGuard:
         self._controllers: set[int] = set()
         self._notified: dict[int, float] = {}
         self._status: dict[int, viser.GuiMarkdownHandle] = {}
+        self._read_only: set[str] = set()
+        """The shared inputs (uuids) a watcher's page shows disabled."""
+        self._last_refused: dict[tuple[int, str], float] = {}
+        """When a page's value for an element was last refused (one attempt may be many keystrokes)."""
 
     @property
     def enabled(self) -> bool:
@@ -115,6 +126,7 @@ class ControlGuard:
         if hmac.compare_digest(str(token).encode(), self.token.encode()):
             with self._lock:
                 self._controllers.add(int(client_id))
+            self._show_inputs(int(client_id), editable=True)
             self.log(f"dashboard: client {client_id} entered the control token and controls the run")
             return True
         self._refuse(int(client_id), "a wrong control token")
@@ -124,6 +136,7 @@ class ControlGuard:
         """Make page ``client_id`` a watcher again."""
         with self._lock:
             self._controllers.discard(int(client_id))
+        self._show_inputs(int(client_id), editable=False)
 
     @property
     def controllers(self) -> set[int]:
@@ -138,8 +151,48 @@ class ControlGuard:
             return
         for message_cls in GATED_MESSAGES:
             internals.wrap_message_handlers(self.server, message_cls, self._gate)
+        self._read_only = {
+            uuid
+            for uuid, handle in internals.shared_inputs(self.server).items()
+            if not internals.is_button(handle)
+        }
+        for uuid in self._read_only:  # every page, and every page opened later, shows them disabled ...
+            internals.broadcast_gui_values(self.server, uuid, {"disabled": True})
+        internals.rewrite_broadcasts(self.server, self._keep_read_only)  # ... whatever the server sets later
         self.server.on_client_connect(self._add_presenter_folder)
         self.server.on_client_disconnect(self._forget)
+
+    # ------------------------------------------------------------------ read-only for watchers
+
+    def _keep_read_only(self, message: object) -> object | None:
+        """A broadcast that enables or disables a shared input goes to the controlling pages alone (each on
+        its own); the watchers' pages keep it disabled."""
+        if not (isinstance(message, GuiUpdateMessage) and message.uuid in self._read_only):
+            return message
+        if "disabled" not in message.updates:
+            return message
+        disabled = bool(message.updates["disabled"])
+        clients = self.server.get_clients()
+        for client_id in self.controllers:
+            client = clients.get(client_id)
+            if client is not None:
+                internals.send_gui_values(client, message.uuid, {"disabled": disabled})
+        rest = {name: value for name, value in message.updates.items() if name != "disabled"}
+        return internals.gui_update(message.uuid, rest, like=message) if rest else None
+
+    def _show_inputs(self, client_id: int, editable: bool) -> None:
+        """Tell page ``client_id`` the shared inputs' state: as the server has them (``editable``), or all
+        disabled (a watcher's)."""
+        client = self.server.get_clients().get(client_id)
+        if client is None:
+            return
+        inputs = internals.shared_inputs(self.server)
+        for uuid in self._read_only:
+            handle = inputs.get(uuid)
+            if handle is not None:
+                internals.send_gui_values(
+                    client, uuid, {"disabled": bool(handle.disabled) if editable else True}
+                )
 
     def _gate(self, callback: internals.MessageHandler) -> internals.MessageHandler:
         """``callback`` behind the gate: it runs for a page that may control the run and for a message about
@@ -175,6 +228,9 @@ class ControlGuard:
 
     def _refuse_message(self, client_id: int, message: object) -> None:
         handle = self._handle_of(message)
+        if isinstance(message, GuiUpdateMessage) and self._same_attempt(client_id, message, handle):
+            self._restore(client_id, message, handle)  # the next keystroke of an attempt already logged
+            return
         label = getattr(handle, "label", None) or type(message).__name__
         if isinstance(message, FileTransferStartUpload):
             what = f"an upload of {message.filename!r} ({label})"
@@ -205,6 +261,17 @@ class ControlGuard:
                     with_close_button=True,
                     auto_close_seconds=5.0,
                 )
+
+    def _same_attempt(self, client_id: int, message: GuiUpdateMessage, handle: object) -> bool:
+        """Whether this page's value for this element (``handle``) follows a refused one within
+        ``NOTIFY_EVERY_S`` (the keystrokes of one attempt); a button's press is an attempt of its own."""
+        if handle is None or internals.is_button(handle):
+            return False
+        now, key = time.time(), (int(client_id), message.uuid)
+        with self._lock:
+            last = self._last_refused.get(key)
+            self._last_refused[key] = now
+        return last is not None and now - last < NOTIFY_EVERY_S
 
     def _handle_of(self, message: object):
         uuid = getattr(message, "uuid", None) or getattr(message, "source_component_uuid", None)
@@ -257,6 +324,8 @@ class ControlGuard:
             self._controllers.discard(client.client_id)
             self._notified.pop(client.client_id, None)
             self._status.pop(client.client_id, None)
+            for key in [key for key in self._last_refused if key[0] == client.client_id]:
+                del self._last_refused[key]
 
 
 def _status_text(controls: bool, tried: bool = False) -> str:
@@ -264,8 +333,9 @@ def _status_text(controls: bool, tried: bool = False) -> str:
         return "**This page controls the run.**"
     lead = "Wrong token. " if tried else ""
     return (
-        f"{lead}**This page watches.** It sees everything and keeps its own view settings; to change the "
-        "run, the scenario or the files, type the control token printed by `run_dashboard.py`, then Enter."
+        f"{lead}**This page watches.** It sees everything and keeps its own view settings; the shared "
+        "fields are read-only. To change the run, the scenario or the files, type the control token printed "
+        "by `run_dashboard.py`, then Enter."
     )
 
 

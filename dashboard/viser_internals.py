@@ -8,7 +8,9 @@ form in viser 1.1.x:
 - seeing the browser's messages before the shared GUI acts on them (the control token refuses a
   watcher's): the server's table of incoming-message handlers;
 - telling which element a message is about, and running a script once in every page: the GUI's tables of
-  elements and its websocket interface.
+  elements and its websocket interface;
+- seeing what the server broadcasts before it is sent (a watcher's page keeps the shared inputs read-only
+  while the server enables one): the server's websocket interface.
 
 Everything else in ``dashboard/`` calls these functions. They were written for ``PINNED``;
 ``tests/dashboard/test_viser_internals.py`` checks that every private name used here exists in the
@@ -77,6 +79,12 @@ def send_gui_values(client: viser.ClientHandle, uuid: str, values: dict[str, Any
     send_to_client(client, GuiUpdateMessage(uuid, values))
 
 
+def broadcast_gui_values(server: viser.ViserServer, uuid: str, values: dict[str, Any]) -> None:
+    """Tell every page, and every page opened later, the element ``uuid``'s ``values`` ({property: value})
+    without changing the server's own state of it (its handle keeps its values)."""
+    server.gui._websock_interface.queue_message(GuiUpdateMessage(uuid, values))  # noqa: SLF001
+
+
 def run_javascript(gui: viser.GuiApi, source: str) -> None:
     """Run ``source`` in every page of ``gui`` (``server.gui``: every page now and every page opened later,
     in the order of the other messages)."""
@@ -97,6 +105,30 @@ def wrap_message_handlers(
     handlers[message_cls] = [wrap(callback) for callback in handlers.get(message_cls, [])]
 
 
+def rewrite_broadcasts(server: viser.ViserServer, rewrite: Callable[[Any], Any | None]) -> None:
+    """Pass every message the server broadcasts (to all pages, and kept for the pages opened later) through
+    ``rewrite``, which returns the message to send, another one, or None to send nothing. Messages to one
+    tab (``send_to_client``) do not pass through it."""
+    websock = server._websock_server  # noqa: SLF001  (viser has no hook for outgoing messages)
+    queue = websock.queue_message
+
+    def queue_rewritten(message: Any) -> None:
+        message = rewrite(message)
+        if message is not None:
+            queue(message)
+
+    websock.queue_message = queue_rewritten  # type: ignore[method-assign]
+
+
+def gui_update(uuid: str, updates: dict[str, Any], like: Any | None = None) -> Any:
+    """A GUI update message (``uuid``, ``updates``) addressed as ``like`` is (the page it skips, if any)."""
+    message = GuiUpdateMessage(uuid, updates)
+    excluded = getattr(like, "excluded_self_client", None)
+    if excluded is not None:
+        message.excluded_self_client = excluded
+    return message
+
+
 # ---------------------------------------------------------------------------------------------- elements
 
 
@@ -115,6 +147,11 @@ def is_shared_command(server: viser.ViserServer, uuid: str) -> bool:
     return uuid in server.gui._command_handle_from_uuid  # noqa: SLF001
 
 
+def shared_inputs(server: viser.ViserServer) -> dict[str, viser.GuiInputHandle[Any]]:
+    """The shared GUI's (``server.gui``) input elements by uuid, buttons included."""
+    return dict(server.gui._gui_input_handle_from_uuid)  # noqa: SLF001
+
+
 def is_button(handle: object) -> bool:
     """Whether the element ``handle`` is a button (its value is a click, not a state)."""
     return bool(getattr(getattr(handle, "_impl", None), "is_button", False))
@@ -128,6 +165,10 @@ def values_in_force(handle: viser.GuiInputHandle[Any], names: Iterable[str]) -> 
 
 __all__ = [
     "PINNED",
+    "broadcast_gui_values",
+    "gui_update",
+    "rewrite_broadcasts",
+    "shared_inputs",
     "CommandTriggerMessage",
     "FileTransferPart",
     "FileTransferStartUpload",

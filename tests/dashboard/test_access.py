@@ -16,6 +16,7 @@ import pytest
 import viser
 import viser._messages as viser_messages
 
+from dashboard import viser_internals
 from dashboard.access import ControlGuard, check_token, new_token
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -97,6 +98,36 @@ def test_uploads_and_button_presses_of_watchers_are_refused(server):
     deliver(server, 3, viser_messages.GuiUpdateMessage(button._impl.uuid, {"value": True}))
     whats = [r.what for r in guard.refused]
     assert whats == ["an upload of 'evil.json' (Load scenario)", "'Reset'"]
+
+
+def test_the_keystrokes_of_one_refused_attempt_are_logged_once(server):
+    field = server.gui.add_text("LR_NOP", "0.01", multiline=True)
+    lines: list[str] = []
+    guard = ControlGuard(server, "s3cret", log=lines.append)
+    guard.install()
+    for typed in ("0", "0.", "0.5", "0.5\n"):  # a watcher's keys, as its page sends them
+        deliver(server, 4, viser_messages.GuiUpdateMessage(field._impl.uuid, {"value": typed}))
+    assert field.value == "0.01"
+    assert [(r.client_id, r.what) for r in guard.refused] == [(4, "'LR_NOP' = '0'")] and len(lines) == 1
+    deliver(server, 5, viser_messages.GuiUpdateMessage(field._impl.uuid, {"value": "9"}))  # another page
+    assert [r.client_id for r in guard.refused] == [4, 5]
+
+
+def test_every_page_is_told_the_shared_inputs_are_read_only(server):
+    field = server.gui.add_text("LR_NOP", "0.01", multiline=True)
+    button = server.gui.add_button("Start")
+    sent: list = []
+    viser_internals.rewrite_broadcasts(server, lambda message: sent.append(message) or message)
+    ControlGuard(server, "s3cret", log=lambda line: None).install()
+    updates = [(m.uuid, m.updates) for m in sent if isinstance(m, viser_messages.GuiUpdateMessage)]
+    assert (field._impl.uuid, {"disabled": True}) in updates
+    assert all(uuid != button._impl.uuid for uuid, _ in updates)  # a button stays clickable
+    sent.clear()
+    field.disabled = True  # the server disables it (as for the attention NOP): only its controllers are told
+    field.disabled = False
+    field.value = "0.02"  # a value reaches every page
+    assert [(m.uuid, m.updates) for m in sent] == [(field._impl.uuid, {"value": "0.02"})]
+    assert not field.disabled and field.value == "0.02"  # the server's own state is untouched
 
 
 def test_without_a_token_nothing_is_gated(server):

@@ -159,6 +159,30 @@ def test_the_server_keeps_its_handlers_and_elements_where_the_adapter_looks(serv
     assert viser_internals.values_in_force(slider, {"value": 0.9, "not a property": 1}) == {"value": 0.5}
     assert viser_internals.is_shared_container(server, folder._impl.uuid)
     assert not viser_internals.is_shared_command(server, state.uuid)
+    assert viser_internals.shared_inputs(server)[state.uuid] is slider
+
+
+def test_what_the_server_broadcasts_passes_through_a_rewrite():
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        check_queue(server, "_websock_server")
+        slider = server.gui.add_slider("x", min=0.0, max=1.0, step=0.1, initial_value=0.5)
+        seen: list = []
+        viser_internals.rewrite_broadcasts(
+            server, lambda m: seen.append(m) if getattr(m, "uuid", None) == "gone" else m
+        )
+        viser_internals.rewrite_broadcasts(server, lambda m: seen.append(m) or m)  # sees them first
+        slider.disabled = True  # a handle's update goes through the server's websocket side
+        viser_internals.broadcast_gui_values(server, "gone", {"disabled": True})
+        updates = [(m.uuid, m.updates) for m in seen if isinstance(m, messages.GuiUpdateMessage)]
+        assert updates[:3] == [
+            (slider._impl.uuid, {"disabled": True}),
+            ("gone", {"disabled": True}),
+            ("gone", {"disabled": True}),  # the inner rewrite saw it too, and sent nothing
+        ]
+        assert viser_internals.gui_update("u", {"value": 1}).updates == {"value": 1}
+    finally:
+        server.stop()
 
 
 def test_a_page_has_its_own_connection(server):

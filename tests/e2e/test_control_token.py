@@ -11,7 +11,7 @@ import pytest
 from core.model.params import GameParams
 from core.model.scenario import paper_scenario
 from dashboard.app import DashboardApp, DashboardConfig
-from tests.helpers import VIEWPORT
+from tests.helpers import VIEWPORT, type_into
 
 pytestmark = pytest.mark.browser
 TOKEN = "presenter-42"
@@ -51,6 +51,35 @@ def open_in_new_context(browser, url):
     return context, page
 
 
+SHARED_FIELDS = {
+    "Run": ("Seed", "NOP epoch budget", "Algorithm", "Local search"),
+    "Learning": ("LR_NOP", "γ NOP"),
+    "UAV": ("Mass m (kg)", "Flight height h (m)"),
+    "Scenario": ("Clusters K",),
+    "Mission": ("Export format",),
+    None: ("Radio range (m, 0 = none)", "Sensor weight W"),  # the Limbic vs central panel
+}
+"""Shared fields of every tab (typed fields, a dropdown, a checkbox) that a watcher sees read-only."""
+
+
+def editable(page) -> dict[str, bool]:
+    """Whether each of ``SHARED_FIELDS`` takes input on this page (each tab opened in turn)."""
+    seen = {}
+    for tab, labels in SHARED_FIELDS.items():
+        if tab is not None:
+            page.get_by_role("tab", name=tab, exact=True).click()
+        for label in labels:
+            seen[label] = page.get_by_label(label, exact=True).is_enabled()
+    page.get_by_role("tab", name="Run", exact=True).click()
+    return seen
+
+
+def choose(page, label: str, option: str) -> None:
+    """Pick ``option`` in the dropdown ``label``, as a person does: open it, click the option."""
+    page.get_by_label(label, exact=True).click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
 def epoch_in_page(page) -> int:
     text = page.locator("p", has_text="Epoch:").first.inner_text()
     return int(re.search(r"Epoch:\s*(\d+)", text).group(1))
@@ -79,10 +108,11 @@ def test_only_the_page_with_the_token_controls_the_run(app, browser):
         time.sleep(1.0)
         assert app.latest.epoch == 0 and app.latest.paused
 
+        # Every shared field is read-only on both pages before the token: a watcher cannot type into it.
+        for page in (presenter, audience):
+            assert not any(editable(page).values()), editable(page)
         # A wrong token does not unlock; the right one does, for the presenter's page only.
-        # viser's text inputs are not tied to their label (for= names another id): find it next to the label
-        row = "xpath=//label[text()='Control token']/ancestor::div[contains(@class,'mantine-Flex-root')][1]"
-        field = presenter.locator(row).locator("textarea")
+        field = presenter.get_by_label("Control token", exact=True)
         field.click()
         presenter.keyboard.type("guess-0000")
         presenter.get_by_role("button", name="Unlock controls").click()
@@ -92,6 +122,9 @@ def test_only_the_page_with_the_token_controls_the_run(app, browser):
         presenter.keyboard.press("Enter")
         presenter.get_by_text("This page controls the run").first.wait_for()
         assert len(app.access.controllers) == 1
+        # the presenter's fields become editable; the audience's stay read-only
+        assert wait_until(lambda: all(editable(presenter).values()), 20), editable(presenter)
+        assert not any(editable(audience).values()), editable(audience)
 
         presenter.get_by_role("tab", name="Run", exact=True).click()
         presenter.get_by_role("button", name="Start").click()
@@ -105,23 +138,37 @@ def test_only_the_page_with_the_token_controls_the_run(app, browser):
         assert wait_until(lambda: epoch_in_page(audience) > seen)
         assert not app.latest.paused
 
-        # A value typed by the audience is refused and its field shows the value in force again.
+        # The audience cannot type into a shared field at all: its keys reach nothing, so nothing is sent,
+        # refused or logged keystroke by keystroke, and the value stays.
         audience.get_by_role("tab", name="Learning").click()
-        # The typed fields are one-line textareas (dashboard/panel/fields.py), next to their label.
-        lr = audience.locator(
-            "xpath=//label[normalize-space(.)='LR_NOP']/ancestor::div[.//textarea][1]//textarea"
-        )
+        lr = audience.get_by_label("LR_NOP", exact=True)
         before = lr.input_value()
         lr_now = app.trainer.game.nop.optimizer.param_groups[0]["lr"]
-        lr.click()
+        refused = len(app.access.refused)
+        lr.click(force=True)  # a click on the greyed field
         audience.keyboard.press("Control+A")
-        audience.keyboard.type("0.5")
+        audience.keyboard.type("0.5", delay=80)
         audience.keyboard.press("Enter")
-        audience.keyboard.press("Tab")
-        assert wait_until(lambda: any("LR_NOP" in r.what for r in app.access.refused), 10)
-        assert wait_until(lambda: lr.input_value() == before, 10), lr.input_value()
-        time.sleep(0.5)
+        time.sleep(1.0)
+        assert lr.input_value() == before
+        assert len(app.access.refused) == refused, app.access.refused[refused:]
         assert app.trainer.game.nop.optimizer.param_groups[0]["lr"] == lr_now
+        # the audience's own view settings stay free (they change only its page)
+        audience.get_by_role("tab", name="View", exact=True).click()
+        assert audience.get_by_label("Fly the UAV along the route", exact=True).is_enabled()
+
+        # The presenter types a value: applied. An algorithm whose NOP has no use for γ disables it for the
+        # presenter (the audience's stays read-only either way), and the next one enables it again.
+        presenter.get_by_role("tab", name="Learning").click()
+        type_into(presenter, "LR_NOP", "0.004")
+        assert wait_until(lambda: app.trainer.game.nop.optimizer.param_groups[0]["lr"] == 0.004, 20)
+        presenter.get_by_role("tab", name="Run", exact=True).click()
+        choose(presenter, "Algorithm", "G-F Attention")
+        gamma = presenter.get_by_label("γ NOP", exact=True)
+        assert wait_until(gamma.is_disabled, 10) and audience.get_by_label("γ NOP", exact=True).is_disabled()
+        choose(presenter, "Algorithm", "G-F Dueling")
+        assert wait_until(gamma.is_enabled, 10) and audience.get_by_label("γ NOP", exact=True).is_disabled()
+        presenter.get_by_role("tab", name="Run", exact=True).click()
 
         # The presenter's Pause works, and the audience sees it.
         presenter.get_by_role("button", name="Pause").click()
