@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from core.game.events import Snapshot
 from core.model.radio import SinkCandidates
+from core.model.sorties import ClusterReach
 from core.results import RouteResult
 from core.routing.ledger import Ledger
 from dashboard.scene import sortie_color
@@ -106,14 +109,46 @@ def radio_range_applied(what: str, candidates: int, sensors: int, training: bool
     return f"{what}: {candidates} of {sensors} nodes are sink candidates; {game}."
 
 
+def reach_markdown(reach: ClusterReach | None, scenario) -> str:
+    """Every cluster the base (and its launch sites) cannot reach on the usable battery, each with the energy
+    its cheapest sortie needs, and the battery that reaches them all ('' when every cluster is in reach).
+    Its own paragraph: the Mission tab shows it whole, wrapped."""
+    if reach is None or not reach.out_of_reach:
+        return ""
+    far = sorted(reach.out_of_reach, key=lambda c: -reach.need_j[c])
+    shown = ", ".join(
+        f"{int(scenario.cluster_ids[c])} "
+        + (f"({reach.need_j[c] / 3600:.0f} Wh)" if np.isfinite(reach.need_j[c]) else "(no sink candidate)")
+        for c in far
+    )
+    sites = "the base" if reach.sites == 1 else f"the base and its {reach.sites - 1} launch site(s)"
+    usable = f"{reach.usable_energy_j / 3600:.1f} Wh"
+    lead = (
+        f"**{len(far)} cluster(s) out of reach** from {sites} on {usable} usable, even alone out and back "
+        f"from their best sink: {shown}."
+    )
+    if not np.isfinite(reach.min_battery_wh):
+        return lead + " A cluster without a sink candidate cannot be served (Limbic vs central: Radio range)."
+    battery = f"{np.ceil(reach.min_battery_wh):.0f} Wh"
+    return (
+        f"{lead} Every cluster is in reach with a battery of at least **{battery}** at "
+        f"{reach.reserve_percent:g} % reserve (UAV tab: Battery (Wh)), or from launch sites (load a scenario "
+        "with them: `python -m core import ... --launch-sites auto`)."
+    )
+
+
 def sorties_markdown(result: RouteResult, reach: str = "") -> str:
-    """The best route's sorties: colour, UAV, sinks, length, energy and battery used; ``reach``
-    (``ClusterReach.message``) follows an over-battery route's warning."""
+    """The best route's sorties: colour, UAV, sinks, length, energy and battery used, a sortie over the
+    usable battery marked in its row ("⚠ 85 % (over 80 %)") and counted in the heading; ``reach``
+    (``reach_markdown``) follows an over-battery route's warning as a paragraph of its own."""
     uav = result.uav
     n = len(result.sorties)
+    over = [s.energy_j > uav.usable_energy_j for s in result.sorties]
+    usable = 100 - uav.reserve_percent
     head = (
-        f"**Best route: {n} sort{'ie' if n == 1 else 'ies'}** "
-        f"({uav.battery_wh:g} Wh battery, {100 - uav.reserve_percent:g} % usable"
+        f"**Best route: {n} sort{'ie' if n == 1 else 'ies'}"
+        + (f", {sum(over)} over the battery" if any(over) else "")
+        + f"** ({uav.battery_wh:g} Wh battery, {usable:g} % usable"
         + (f", {result.uavs} UAVs, {result.objective}" if result.uavs > 1 else "")
         + ")"
     )
@@ -122,18 +157,27 @@ def sorties_markdown(result: RouteResult, reach: str = "") -> str:
         "| # | colour | UAV | " + ("from | " if sited else "") + "sinks | length | energy | battery |",
         "|--:|:--|--:|" + (":--|" if sited else "") + "--:|--:|--:|--:|",
     ]
-    for i, s in enumerate(result.sorties):
-        over = " ⚠" if s.energy_j > uav.usable_energy_j else ""
+    for i, (s, too_much) in enumerate(zip(result.sorties, over)):
+        used = f"{100 * s.battery_used:.0f} %"
         where = ("base | " if s.site == 0 else f"site {s.site} | ") if sited else ""
         rows.append(
             f"| {i + 1} | {sortie_color(i)[0]} | {s.uav + 1} | {where}{len(s.tour)} | "
             f"{s.length_m / 1000:,.2f} km | {format_energy(s.energy_j)} | "
-            f"{100 * s.battery_used:.0f} %{over} |"
+            + (f"**⚠ {used} (over {usable:g} %)** |" if too_much else f"{used} |")
         )
     tail = (
         "Every sortie fits the usable battery."
         if result.feasible
-        else "⚠ A sortie needs more than the usable battery (a sink out of reach): export refuses it."
-        + (f" {reach[0].upper()}{reach[1:]}." if reach else "")
+        else f"⚠ **{sum(over)} of {n} sorties need more than the usable battery** "
+        f"({uav.usable_energy_j / 3600:.1f} Wh; a sink out of reach): export refuses the route."
     )
-    return "\n".join([head, "", *rows, "", f"Total {format_energy(result.energy_j)}. {tail}"])
+    return "\n".join(
+        [
+            head,
+            "",
+            *rows,
+            "",
+            f"Total {format_energy(result.energy_j)}. {tail}",
+            *(["", reach] if reach else []),
+        ]
+    )

@@ -9,7 +9,7 @@ from core.game.events import Snapshot
 from core.model.radio import sink_candidates
 from core.model.sorties import cluster_reach
 from core.results import RouteResult
-from dashboard.ledger_texts import sorties_markdown
+from dashboard.ledger_texts import reach_markdown, sorties_markdown
 from dashboard.panel.controller import Controller
 from dashboard.panel.widgets import Feedback
 
@@ -47,8 +47,7 @@ class MissionTab:
         reach = ""
         if not result.feasible and snap.scenario.has_base:
             mask = sink_candidates(snap.scenario, snap.params.radio_range_m).mask
-            far = cluster_reach(snap.scenario, snap.uav, mask)
-            reach = far.message(snap.scenario, "UAV tab: Battery (Wh)")
+            reach = reach_markdown(cluster_reach(snap.scenario, snap.uav, mask), snap.scenario)
         text = sorties_markdown(result, reach)
         if text != self.sorties.content:
             self.sorties.content = text

@@ -23,10 +23,12 @@ def test_battery_and_reserve_fields_reach_the_game(app):
     assert not plan.feasible
     # the Mission tab says which clusters no sortie can reach and the battery that would reach them all
     reach = cluster_reach(snap.scenario, snap.uav)
-    wait_for(lambda: "out of reach from the base" in app.panel.mission.sorties.content)
+    wait_for(lambda: "out of reach** from the base" in app.panel.mission.sorties.content)
     text = app.panel.mission.sorties.content
-    assert f"{len(reach.out_of_reach)} cluster(s) out of reach" in text
-    assert f"at least {np.ceil(reach.min_battery_wh):.0f} Wh at 10 % reserve (UAV tab: Battery (Wh))" in text
+    assert f"**{len(reach.out_of_reach)} cluster(s) out of reach**" in text
+    assert (
+        f"at least **{np.ceil(reach.min_battery_wh):.0f} Wh** at 10 % reserve (UAV tab: Battery (Wh))" in text
+    )
     typed(uav_tab.fields["reserve_percent"], "100")  # refused: the reserve must stay below 100 %
     time.sleep(0.3)
     assert app.settings.uav.reserve_percent == 10.0
