@@ -12,6 +12,8 @@ import numpy as np
 from core.algorithms import ALGORITHM_LABELS
 from core.game.events import Snapshot
 from core.model.energy import energy_conserving_percent
+from core.model.scenario import Scenario
+from core.model.sorties import SortiePlan
 from core.runs.catalogue import RunInfo
 from dashboard.baseline import CentralBaseline, baseline_energy_j
 from dashboard.scene import sink_offsets_m
@@ -101,25 +103,20 @@ def status_markdown(
         return "\n\n".join(lines)
     s = snapshot
     eps_now = s.epsilon_chp if s.partner == "CHP" else s.epsilon_nop
-    metric = s.scenario.distance == "euclidean"
-    route = f"tour {format_length(s.best_tour_length, metric)}"
-    if s.scenario.num_sites > 1:  # the base's tour is not what is flown: each sortie leaves its own site
-        plan = s.best_sorties
-        flown = sum(x.length_m for x in plan.sorties)
-        route = f"flown {format_length(flown, metric)} in {len(plan.sorties)} sorties from launch sites"
+    best_j, route, over_battery = best_route_text(s)
     lines += [
         f"Game round: **{s.round + 1}** · training: **{s.partner}** ({ALGORITHM_LABELS.get(s.algo, s.algo)})",
         f"Epoch: **{s.epoch}** (CHP {s.chp_epochs} · NOP {s.nop_epochs} / {s.nop_epoch_budget})",
         f"ε now: **{eps_now:.3f}** (CHP {s.epsilon_chp:.3f} · NOP {s.epsilon_nop:.3f})",
-        f"Best energy: **{format_energy(s.best_energy_j)}** "
-        f"({route}) · current {format_energy(s.current_energy_j)}",
+        f"Best energy: **{format_energy(best_j)}** ({route}) · current {format_energy(s.current_energy_j)}",
+        *([over_battery] if over_battery else []),
         f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
         + (
             f" ({s.equilibria}; playing on from a perturbed copy)"
             if s.equilibria > 1 or (s.equilibria and not s.done)
             else ""
         ),
-        f"Steps/s: **{s.steps_per_s:,.0f}** · LR_CHP {format_rate(s.learning_rate_chp)}"
+        f"Steps/s: {steps_text(s, state)} · LR_CHP {format_rate(s.learning_rate_chp)}"
         f" · LR_NOP {format_rate(s.learning_rate_nop)}",
     ]
     if s.error:
@@ -127,6 +124,72 @@ def status_markdown(
     if s.notice:
         lines.append(f"⚠ {s.notice}")
     return "\n\n".join(lines)
+
+
+_IDLE = {"ready": "not started", "paused": "paused", "resuming": "paused", "finished": "finished"}
+"""Why no epoch runs, by state (an error's game: "stopped")."""
+
+
+def steps_text(s: Snapshot, state: str) -> str:
+    """Environment steps per second while epochs run (training, or pausing: the last epoch is under way);
+    "– (paused)" and the like while none does, rather than the last rate the game measured."""
+    if state in ("training", "pausing"):
+        return f"**{s.steps_per_s:,.0f}**"
+    return f"– ({_IDLE.get(state, 'stopped')})"
+
+
+_PLANS: dict[tuple, tuple[Scenario, SortiePlan | None]] = {}
+"""The best routes' sorties by route, UAV and fleet (the status redraws 4 times a second; a split at 100
+clusters takes tens of milliseconds). Each entry keeps its scenario, so the ``id`` in its key stays its."""
+
+
+def best_plan(s: Snapshot) -> SortiePlan | None:
+    """The best route's sorties (``Snapshot.best_sorties``), or None when it is one flight that fits the
+    usable battery (one UAV, no launch sites: eq (1), no split needed, as ``Snapshot.best_energy_j``)."""
+    one_flight = float(s.energy(s.best_tour_length))
+    if s.params.uavs == 1 and s.scenario.num_sites <= 1 and one_flight <= s.uav.usable_energy_j:
+        return None
+    key = (
+        id(s.scenario),
+        s.scenario.flight_height_m,
+        s.uav,
+        s.params.uavs,
+        s.params.objective,
+        s.best_heads.tobytes(),
+        s.best_order.tobytes(),
+    )
+    entry = _PLANS.get(key)
+    if entry is None:
+        entry = (s.scenario, s.best_sorties)
+        if len(_PLANS) >= 16:
+            _PLANS.clear()
+        _PLANS[key] = entry
+    return entry[1]
+
+
+def best_route_text(s: Snapshot) -> tuple[float, str, str | None]:
+    """The best route for the status: its energy (J, over its sorties), what it flies ("3 sorties, 36.75 km
+    flown") and, when some of its sorties exceed the usable battery, a warning that says how many of how many.
+
+    The tour (the comparison's "Tour length") is one closed loop through the sinks; the UAV flies it split
+    into battery sorties, each back to the base (or from launch sites, where the base's tour is not flown at
+    all), so the distance flown is the sum of the sorties' lengths, climbs included."""
+    metric = s.scenario.distance == "euclidean"
+    plan = best_plan(s)
+    if plan is None:
+        flown = s.scenario.flight_length(s.best_heads, s.best_order)
+        return float(s.energy(s.best_tour_length)), f"one sortie, {format_length(flown, metric)} flown", None
+    n = len(plan.sorties)
+    flown = format_length(sum(x.length_m for x in plan.sorties), metric)
+    sites = " from launch sites" if s.scenario.num_sites > 1 else ""
+    route = f"{'one sortie' if n == 1 else f'{n} sorties'}{sites}, {flown} flown"
+    over = sum(x.energy_j > plan.usable_energy_j for x in plan.sorties)
+    warning = (
+        f"⚠ **{over} of {n} {'sortie' if n == 1 else 'sorties'} {'exceeds' if over == 1 else 'exceed'} "
+        f"the usable battery** ({plan.usable_energy_j / 3600:.4g} of {s.uav.battery_wh:g} Wh): "
+        "see the Mission tab"
+    )
+    return plan.energy_j, route, warning if over else None
 
 
 def comparison_markdown(

@@ -146,3 +146,42 @@ def test_the_legend_names_the_grid_drawn():
     assert "grid: 2.5 km cells, 5 km sections" in legend_markdown(2500.0)
     assert "grid: 10 units cells, 20 units sections" in legend_markdown(10.0, metric=False)
     assert "{grid}" not in legend_markdown(500.0) and "central node" in legend_markdown(500.0)
+
+
+def test_the_status_says_the_distance_flown_over_all_sorties_and_which_exceed_the_battery(game):
+    """The tour is one loop through the sinks; over the battery it is flown as several sorties. The status
+    gives their number and the distance flown over all of them (not the tour), and says how many exceed the
+    battery."""
+    from dashboard.texts import format_length
+
+    snap = game.snapshot()
+    fits = dataclasses.replace(snap, uav=UavParams(battery_wh=1e4))  # one sortie: the flight itself
+    text = status_markdown(fits)
+    flown = snap.scenario.flight_length(snap.best_heads, snap.best_order)
+    assert f"(one sortie, {format_length(flown)} flown)" in text
+    assert "exceed" not in text
+    small = dataclasses.replace(snap, uav=UavParams(battery_wh=30.0))
+    plan = small.best_sorties
+    n, over = len(plan.sorties), sum(s.energy_j > plan.usable_energy_j for s in plan.sorties)
+    assert n > 1 and 0 < over < n
+    text = status_markdown(small)
+    total = format_length(sum(s.length_m for s in plan.sorties))
+    assert f"({n} sorties, {total} flown)" in text
+    assert f"⚠ **{over} of {n} sorties exceed the usable battery** (24 of 30 Wh): see the Mission tab" in text
+
+
+def test_steps_per_second_is_a_dash_while_no_epoch_runs(game):
+    """The game measures steps/s while it trains; paused, finished or not started, no epoch runs."""
+    training = dataclasses.replace(game.snapshot(), paused=False, done=False, steps_per_s=1234.0)
+    assert "Steps/s: **1,234**" in status_markdown(training)
+    assert "Steps/s: **1,234**" in status_markdown(training, pending="pause")  # the epoch under way
+    for snap, pending, why in (
+        (dataclasses.replace(training, paused=True), None, "paused"),
+        (dataclasses.replace(training, paused=True), "resume", "paused"),
+        (dataclasses.replace(training, paused=True, epoch=0), None, "not started"),
+        (dataclasses.replace(training, done=True), None, "finished"),
+        (dataclasses.replace(training, done=True, error="boom"), None, "stopped"),
+    ):
+        text = status_markdown(snap, pending=pending)
+        assert f"Steps/s: – ({why})" in text and "1,234" not in text
+
