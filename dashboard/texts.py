@@ -78,7 +78,7 @@ def pending_settled(pending: str | None, state: str) -> bool:
 
 _STATE_TEXT = {  # symbols DejaVu Sans has: Debian's Chromium has no emoji font
     "error": "✖ **stopped by an error**",
-    "finished": "✔ **finished**",
+    "finished": "✔ **finished** – Reset or play on",
     "paused": "❚❚ **paused**",
     "pausing": "❚❚ **pausing**: the epoch under way finishes first",
     "ready": "■ **ready**: press Start",

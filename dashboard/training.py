@@ -3,9 +3,10 @@
 GUI callbacks (viser's thread pool) call ``post`` (a game command: Pause, SetLearningRate, ...), ``start``
 or ``reset``; none of them ever touches the game. The game's listener only stores the newest immutable
 ``Snapshot``, which the drawing loop reads. After a game ends (finished, stopped or failed) the thread keeps
-applying posted commands to it, so changing the UAV still recomputes the energies shown; ``reset`` builds a
-fresh game from new settings. An exception inside the game stops that game (``StackelbergGame.fail``), is
-kept in ``latest.error`` for the GUI, and leaves the thread ready for the next ``reset``.
+applying posted commands to it, so changing the UAV still recomputes the energies shown, and a ``PlayOn``
+makes it train again past its budget; ``reset`` builds a fresh game from new settings. An exception inside
+the game stops that game (``StackelbergGame.fail``), is kept in ``latest.error`` for the GUI, and leaves the
+thread ready for the next ``reset``.
 
 With ``runs_root`` set, every game built is recorded as a run folder (``core.runs.recorder``); settings with
 ``resume_from`` rebuild a recorded run from its last checkpoint and record on into its folder.
@@ -242,11 +243,24 @@ class TrainingThread:
         self.game = game
         self._store(generation, first)
         self._ready.set()
-        try:
-            game.run()
-        except Exception as e:
-            self._fail(game, generation, e)
-        # The game has ended; keep applying commands (UAV, height, ...) until the next request.
+        while True:
+            try:
+                game.run()
+            except Exception as e:
+                self._fail(game, generation, e)
+            if not self._while_ended(game, generation):
+                return
+            # PlayOn revived the game: the rest of it goes into a run folder of its own (the finished run's
+            # folder stays as it ended), which holds the whole game from its first epoch.
+            if self.runs_root is not None:
+                try:
+                    RunRecorder.create(self.runs_root, game, instance=settings.scenario.name)
+                except Exception as e:  # the game trains on unrecorded
+                    print(f"dashboard: recording the game played on failed: {e}", file=sys.stderr)
+
+    def _while_ended(self, game: StackelbergGame, generation: int) -> bool:
+        """The game has ended: keep applying the commands posted to it (UAV, height, ...) until the next
+        request (False) or until one of them makes it train again (``PlayOn``: True)."""
         while self._requests.empty():
             self._wake.wait(0.25)
             self._wake.clear()
@@ -256,6 +270,9 @@ class TrainingThread:
                 game.step()  # a game that is done only applies its queued commands here
             except Exception as e:
                 self._fail(game, generation, e)
+            if not game.done:
+                return True
+        return False
 
     def _fail(self, game: StackelbergGame, generation: int, error: Exception) -> None:
         where = traceback.extract_tb(error.__traceback__)[-1] if error.__traceback__ else None

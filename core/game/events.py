@@ -279,6 +279,21 @@ class SetSensorWeight:
     weight: float
 
 
+@dataclass(frozen=True)
+class PlayOn:
+    """Play ``rounds`` more game rounds after the game has ended (its budget spent, or the equilibrium it
+    stopped at): the budget grows to R + rounds game rounds and N + rounds x N // R NOP epochs, and the game
+    goes on with the same learners, replay memories, ε schedules and best route.
+
+    From the end of its last round it plays as a game built with the larger budget plays its rounds R + 1
+    on: the same NOP share per round, ε restarts (computed for the new R) and end test. (The rounds already
+    played keep the ε restarts of the smaller budget, so the whole game is not the larger game's.) A game
+    that stopped at a Nash equilibrium plays on from a perturbed copy of its best route, as with
+    ``restart_at_equilibrium``. Refused while the game still trains or after an error."""
+
+    rounds: int = 1
+
+
 Command = (
     Pause
     | Resume
@@ -290,4 +305,5 @@ Command = (
     | SetUavParams
     | SetFlightHeight
     | SetSensorWeight
+    | PlayOn
 )

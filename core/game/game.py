@@ -39,6 +39,7 @@ from core.game.events import (
     History,
     HistoryView,
     Pause,
+    PlayOn,
     Resume,
     SetAgentParam,
     SetEpsilonGrowth,
@@ -528,12 +529,7 @@ class StackelbergGame:
     def _nop_epoch(self) -> None:
         """``nop_parallel_tours`` NOP epochs at once: that many tours in lockstep, then the greedy tour."""
         s = self.scenario
-        last_round = self.round == self.params.rounds - 1
-        quota = (
-            self.params.nop_epochs - self.nop_epochs_per_round * self.round
-            if last_round
-            else self.nop_epochs_per_round
-        )
+        quota = self._nop_quota()
         batch = self.nop.batch_tours if self.attention else self.params.nop_parallel_tours
         n = max(1, min(batch, quota - self._phase_epochs))
         orders = self.nop.run_episodes(n, train=True)
@@ -552,6 +548,15 @@ class StackelbergGame:
         self.order = greedy
         if self._phase_epochs >= quota:
             self._end_round()
+
+    def _nop_quota(self) -> int:
+        """The NOP epochs of this round's NOP phase: the per-round share, and in the last round the rest of
+        the budget (the budget less the NOP epochs of the rounds before: every round before the last plays
+        exactly its share, so this is N - share x round; after ``PlayOn`` it is what the larger budget
+        leaves)."""
+        if self.round == self.params.rounds - 1:
+            return self.params.nop_epochs - (self.nop_epochs - self._phase_epochs)
+        return self.nop_epochs_per_round
 
     def _begin_anticipation(self) -> None:
         """The leader's look-ahead: its best candidate sink sets, to be priced by the NOP's polished reply
@@ -616,6 +621,10 @@ class StackelbergGame:
         if out_of_budget or (self.equilibrium and not self.params.restart_at_equilibrium):
             self.done = True
             return
+        self._next_round()
+
+    def _next_round(self) -> None:
+        """Begin the next game round; after an equilibrium, from a perturbed copy of the best route."""
         if self.equilibrium:  # play on from a perturbed copy of the best route (see Model notes)
             self.equilibrium = False
             self._utilities = []
@@ -752,6 +761,22 @@ class StackelbergGame:
         if self.chp is not None:
             self.chp.node_cost_m = self.objective.node_cost_m
 
+    def _on_play_on(self, cmd: PlayOn) -> None:
+        rounds = cmd.rounds
+        if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
+            raise ValueError(f"rounds must be an integer >= 1, got {rounds!r}")
+        if self.error is not None:
+            raise ValueError("the game was stopped by an error; Reset starts a new one")
+        at_round_end = self.phase == "NOP" and self._phase_epochs >= self._nop_quota()
+        if not (self.done and at_round_end):
+            raise ValueError("the game has not finished its last round; Play on applies once it has")
+        budget = self.params.nop_epochs + rounds * self.nop_epochs_per_round
+        self.params = dataclasses.replace(self.params, rounds=self.params.rounds + rounds, nop_epochs=budget)
+        self.eps_chp.rounds = self.eps_nop.rounds = self.params.rounds  # the larger budget's ε restarts
+        self.done = False
+        self.paused = False
+        self._next_round()
+
     _COMMAND_HANDLERS: ClassVar[dict[type, Callable[[StackelbergGame, Any], None]]] = {
         Pause: _on_pause,
         Resume: _on_resume,
@@ -763,6 +788,7 @@ class StackelbergGame:
         SetUavParams: _on_uav_params,
         SetFlightHeight: _on_flight_height,
         SetSensorWeight: _on_sensor_weight,
+        PlayOn: _on_play_on,
     }
     """How the game applies each command (``StackelbergGame.post``): one handler per command type."""
 

@@ -7,13 +7,22 @@ import dataclasses
 import viser
 
 from core.algorithms import ALGORITHM_LABELS, GAME_ALGORITHMS, algorithm
-from core.game.events import StepRound
+from core.game.events import PlayOn, StepRound
 from core.model.params import AgentParams, GameParams
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import FieldGroup, TypedField
 from dashboard.panel.widgets import Feedback
 from dashboard.texts import format_rate
 from dashboard.training import GameSettings
+
+PLAY_ON_HINT = (
+    "A finished game trains one more game round past its budget: the NOP epoch budget grows by its share per "
+    "round (budget / rounds). The same learners, replay memories and best route go on, and the round is "
+    "played as a game built with the larger budget plays it (its ε restart, NOP share and end). A game that "
+    "stopped at a Nash equilibrium plays on from a perturbed copy of its best route. A recorded game goes on "
+    "in a new run folder. The Run tab's fields (what Reset builds) stay as they are."
+)
+"""The Play on button's hint: what playing on does (``core.game.events.PlayOn``)."""
 
 
 class RunTab:
@@ -33,11 +42,15 @@ class RunTab:
         self.step_round: viser.GuiButtonHandle = gui.add_button(
             "Step one game round", icon=viser.Icon.PLAYER_SKIP_FORWARD
         )
+        self.play_on_round: viser.GuiButtonHandle = gui.add_button(
+            "Play on one more round", icon=viser.Icon.PLAYER_TRACK_NEXT, hint=PLAY_ON_HINT
+        )
         self.reset: viser.GuiButtonHandle = gui.add_button("Reset", color="red", icon=viser.Icon.REFRESH)
         self.start.on_click(lambda e: app.start())
-        self.pause.on_click(lambda e: app.pause())
-        self.resume.on_click(lambda e: app.resume())
+        self.pause.on_click(lambda e: self._unless_finished(e, "pause", app.pause))
+        self.resume.on_click(lambda e: self._unless_finished(e, "resume", app.resume))
         self.step_round.on_click(lambda e: app.post(StepRound()))
+        self.play_on_round.on_click(self._on_play_on)
         self.reset.on_click(self._on_reset)
 
         self.algo: viser.GuiDropdownHandle[str] = gui.add_dropdown(
@@ -94,6 +107,46 @@ class RunTab:
     def message(self) -> viser.GuiMarkdownHandle:
         assert self.group.message is not None
         return self.group.message
+
+    def _finished(self) -> bool:
+        snap = self.app.latest
+        return snap is not None and snap.done and snap.error is None
+
+    def _unless_finished(self, event: viser.GuiEvent, verb: str, act) -> None:
+        """Pause or Resume; a finished game has nothing to pause or resume, and the line says what does."""
+        if not self._finished():
+            act()
+            return
+        self.feedback.report(
+            self.message,
+            f"The game has finished: there is nothing to {verb}. Reset starts a new game; "
+            "Play on one more round trains on past the budget.",
+            event,
+            error=False,
+        )
+
+    def _on_play_on(self, event: viser.GuiEvent) -> None:
+        snap = self.app.latest
+        if snap is None or snap.error is not None:
+            self.feedback.report(self.message, "Play on: no game to play on; Reset starts a new one", event)
+            return
+        if not snap.done:
+            self.feedback.report(
+                self.message,
+                f"Play on applies once the game has finished (it is in game round {snap.round + 1} of "
+                f"{snap.params.rounds}); Pause and Resume stop and go on",
+                event,
+            )
+            return
+        share = max(1, snap.params.nop_epochs // snap.params.rounds)
+        self.app.post(PlayOn(1))
+        self.feedback.report(
+            self.message,
+            f"Playing on: game round {snap.params.rounds + 1}, NOP epoch budget {snap.params.nop_epochs} → "
+            f"{snap.params.nop_epochs + share} (the fields keep what Reset builds).",
+            event,
+            error=False,
+        )
 
     def _on_reset(self, event: viser.GuiEvent) -> None:
         if not self.group.commit(list(self.group.fields.values()), event):

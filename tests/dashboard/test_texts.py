@@ -185,3 +185,7 @@ def test_steps_per_second_is_a_dash_while_no_epoch_runs(game):
         text = status_markdown(snap, pending=pending)
         assert f"Steps/s: – ({why})" in text and "1,234" not in text
 
+
+def test_a_finished_game_says_reset_or_play_on(game):
+    text = status_markdown(dataclasses.replace(game.snapshot(), done=True))
+    assert "State: ✔ **finished** – Reset or play on" in text

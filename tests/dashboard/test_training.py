@@ -127,3 +127,32 @@ def test_the_training_thread_yields_the_cpu_by_its_nice_increment_and_nothing_el
         t.close()
         plain.close()
     assert lower_thread_priority(0) is False
+
+
+@pytest.mark.slow
+def test_play_on_trains_a_finished_game_again_and_records_it_in_a_new_run_folder(tmp_path):
+    """A finished game plays on at full speed (the thread runs it again, not one epoch per wake-up), the
+    finished run's folder stays as it ended, and the rest goes into a new folder with the whole game."""
+    from core.game.events import PlayOn
+    from core.runs.catalogue import list_runs
+    from core.runs.resume import read_history
+
+    s = generate_scenario(ScenarioParams(num_sensors=30, num_clusters=6), np.random.default_rng(0))
+    game = GameParams(nop_epochs=32, rounds=2, chp_max_epochs=10, chp_patience=5, nop_parallel_tours=8)
+    t = TrainingThread(GameSettings(scenario=s, game=game), autostart=True, runs_root=tmp_path)
+    try:
+        assert t.wait_ready(30)
+        wait_for(lambda: t.latest.done, timeout=120)
+        first = t.latest
+        wait_for(lambda: [r.status for r in list_runs(tmp_path)] == ["finished"])
+        t.post(PlayOn())
+        wait_for(lambda: not t.latest.done and t.latest.nop_epoch_budget == 48)
+        wait_for(lambda: t.latest.done, timeout=120)
+        assert t.latest.nop_epochs == 48 and t.latest.epoch > first.epoch
+        both = ["finished", "finished"]
+        wait_for(lambda: sorted(r.status for r in list_runs(tmp_path)) == both, timeout=30)
+        runs = sorted(list_runs(tmp_path), key=lambda r: r.epochs)
+        assert [r.epochs for r in runs] == [first.epoch, t.latest.epoch]
+        assert len(read_history(runs[1].path)["epoch"]) == t.latest.epoch  # the whole game, from epoch 1
+    finally:
+        t.close()

@@ -1,7 +1,7 @@
-"""The status block in a real browser, as a person meets it: a route over the battery and steps/s while
-no epoch runs.
+"""The status block in a real browser, as a person meets it: a route over the battery, steps/s while no
+epoch runs, and a game that has finished (Pause and Resume say so, Play on trains past the budget).
 
-The tests share one dashboard and one page and run in file order.
+The tests share one dashboard and one page and run in file order: the last one plays the game to its end.
 """
 
 from __future__ import annotations
@@ -122,3 +122,31 @@ def test_steps_per_second_is_a_dash_while_no_epoch_runs(app, page):
     click(page, "Resume")
     status_says(page, r"Steps/s: [1-9][\d,]*")
 
+
+def test_a_finished_game_says_so_and_plays_on_past_its_budget(app, page):
+    """The game spends its budget: the status says "finished – Reset or play on"; Pause and Resume each
+    answer in one line instead of doing nothing; Play on trains one more game round (the NOP's share of
+    epochs per round) and the game ends again at the larger budget, its learners and best route kept."""
+    status_says(page, r"State: ✔ finished – Reset or play on", timeout=240)
+    text = status(page)
+    assert re.search(r"Steps/s: – \(finished\)", text), text
+    snap = app.latest
+    assert snap.done and snap.nop_epochs == GAME.nop_epochs
+    page.screenshot(path="/tmp/status-finished.png")
+    click(page, "Pause")
+    page.get_by_text("The game has finished: there is nothing to pause.").wait_for()
+    click(page, "Resume")
+    page.get_by_text("The game has finished: there is nothing to resume.").wait_for()
+    best_before, epochs_before = snap.best_energy_j, snap.epoch
+    nop_before = app.trainer.game.nop
+    click(page, "Play on one more round")
+    share = GAME.nop_epochs // GAME.rounds
+    budget = GAME.nop_epochs + share
+    status_says(page, rf"NOP \d+ / {budget}\)", timeout=30)
+    status_says(page, r"State: ✔ finished – Reset or play on", timeout=240)
+    status_says(page, rf"NOP {budget} / {budget}\)")
+    snap = app.latest
+    assert snap.done and snap.nop_epochs == budget and snap.round == GAME.rounds  # one more round
+    assert snap.epoch > epochs_before and snap.best_energy_j <= best_before
+    assert app.trainer.game.nop is nop_before  # the same learner trained on
+    page.screenshot(path="/tmp/status-played-on.png")
