@@ -68,7 +68,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=25_600,
         metavar="C",
         help="batch size B and starts P of a step are set so that B x P x K is about C (default 25600); "
-        "with several processes B is the global batch's, rounded up to a multiple of their number",
+        "with several processes B is the global batch's, rounded up to a multiple of their number (a "
+        "resumed run keeps the checkpoint's)",
     )
     p.add_argument(
         "--max-steps",
