@@ -73,6 +73,63 @@ software-rendered browser; the purge deletes ``gd._fullLayout`` and the draw's l
 the purge of a detached chart until its draw settles removes the error and changes nothing else."""
 
 
+REPLAY_MARK_COLOR = "#8232c8"
+"""The replayed route's purple (``dashboard.tab_view.replay.REPLAY_COLOR``)."""
+
+REPLAY_MARK_JS = """
+(() => {
+  const isEnergy = (layout) =>
+    !!(layout && layout.title && String(layout.title.text || "").startsWith("Energy per epoch"));
+  const mark = (epoch) => ({
+    type: "line", name: "replayed epoch", xref: "x", x0: epoch, x1: epoch, yref: "paper", y0: 0, y1: 1,
+    line: {color: "%(color)s", width: 2, dash: "dot"}, layer: "above",
+    label: {text: "replay " + epoch, textangle: 0, textposition: "end", yanchor: "top", xanchor: "left",
+            padding: 4, font: {size: 10, color: "%(color)s"}},
+  });
+  const install = () => {
+    const P = window.Plotly;
+    if (!P) { setTimeout(install, 250); return; }
+    if (P.__replayMark) return;
+    const react = P.react;
+    P.react = function (gd, data, layout, ...rest) {
+      if (isEnergy(layout)) {
+        gd.__ownShapes = layout.shapes || [];
+        const epoch = window.__replayEpoch;
+        if (epoch !== null && epoch !== undefined) {
+          layout = {...layout, shapes: [...gd.__ownShapes, mark(epoch)]};
+        }
+      }
+      return react.call(this, gd, data, layout, ...rest);
+    };
+    P.__replayMark = (epoch) => {
+      for (const gd of document.querySelectorAll(".js-plotly-plot")) {
+        if (!gd._fullLayout || !isEnergy(gd.layout)) continue;
+        const own = gd.__ownShapes || gd.layout.shapes || [];
+        P.relayout(gd, {shapes: epoch === null ? own : [...own, mark(epoch)]});
+      }
+    };
+    P.__replayMark(window.__replayEpoch === undefined ? null : window.__replayEpoch);
+  };
+  install();
+})();
+""" % {"color": REPLAY_MARK_COLOR}
+"""Run once in a browser tab (its replay, ``dashboard.tab_view.replay``): the tab's energy chart draws a
+dotted vertical line at the epoch it replays (``replay_mark_js``), whatever figure the server sends next.
+
+The chart is shared by every tab, so the line is added in the page: ``Plotly.react`` (viser's redraw) adds
+it to the figure's own shapes, and a new epoch moves it at once (``Plotly.relayout``). Waits for plotly.js
+when the page has not loaded it yet."""
+
+
+def replay_mark_js(epoch: int | None) -> str:
+    """The script that marks ``epoch`` on the tab's energy chart (None: no mark, the tab is live)."""
+    value = "null" if epoch is None else str(int(epoch))
+    return (
+        f"window.__replayEpoch = {value};"
+        f" if (window.Plotly && window.Plotly.__replayMark) window.Plotly.__replayMark({value});"
+    )
+
+
 class FigureJson:
     """A ready figure dictionary that viser's ``add_plotly`` accepts in place of a ``go.Figure``.
 

@@ -230,20 +230,35 @@ PAUSE_BEFORE_ENTER_MS = 300
 
 
 @contextlib.contextmanager
+def one_torch_thread():
+    """Train on one torch thread while the block runs (a browser's software WebGL needs the other core);
+    the thread count is restored after."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
+@contextlib.contextmanager
 def small_dashboard(**changes):
     """A dashboard on a generated 8-cluster scenario, waiting for Start, pages opening with the UAV model
-    hidden (no pose updates, so the browser redraws only for changes); ``changes``: other config fields."""
+    hidden (no pose updates, so the browser redraws only for changes); ``changes``: other config fields
+    (``game`` included)."""
     from dashboard.app import DashboardApp, DashboardConfig
 
     scenario = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(0))
+    defaults = {"game": GameParams(nop_epochs=400, rounds=2), "uav_hz": 4.0, "show_uav": False}
     a = DashboardApp(
         DashboardConfig(
             port=0,
             scenario=scenario,
-            game=GameParams(nop_epochs=400, rounds=2),
             autostart=False,
             baseline_time_limit_s=0.5,
-            **{"uav_hz": 4.0, "show_uav": False, **changes},
+            **{**defaults, **changes},
         )
     )
     try:

@@ -7,17 +7,23 @@ route meanwhile (``TabView`` asks ``live``).
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import viser
 
 from core.game.events import Snapshot
 from core.game.timeline import Route, Timeline, TimelinePoint
 from dashboard import scene as sb
+from dashboard.charts import REPLAY_MARK_JS, replay_mark_js
 from dashboard.scene_paths import REPLAY_ROUTE, REPLAY_SINKS
 from dashboard.tab_texts import replay_markdown
 from dashboard.tab_view.overlays import RouteOverlay
+from dashboard.viser_internals import run_javascript
 
 REPLAY_COLOR = (130, 50, 200)
+LIVE_SLIDER_S = 2.0
+"""Most seconds between two moves of a live slider while the game trains (``Replay._show_live``)."""
 
 
 class Replay:
@@ -31,6 +37,7 @@ class Replay:
 
     def __init__(self, gui: viser.GuiApi, scene: viser.SceneApi, app) -> None:
         self.app = app
+        self.gui = gui
         self.live = True
         """The scene follows the game (False: it shows ``epoch``)."""
         self.playing = False
@@ -60,6 +67,11 @@ class Replay:
         self.pause.on_click(lambda e: setattr(self, "playing", False))
         self.live_button.on_click(lambda e: self.go_live())
         self.overlay = RouteOverlay(scene, REPLAY_ROUTE, REPLAY_SINKS, REPLAY_COLOR, 3.5, 2.3)
+        self._marked: int | None = None
+        """The epoch marked on this tab's energy chart (None: live, no mark)."""
+        self._live_shown = (-1, 0.0)
+        """(live epoch, time) the slider was last moved to while live."""
+        run_javascript(gui, REPLAY_MARK_JS)  # this page only (``gui`` is the tab's own)
 
     # ------------------------------------------------------------------ callbacks (viser's thread pool)
 
@@ -78,12 +90,14 @@ class Replay:
     def go_live(self) -> None:
         """Follow the game again."""
         self.live, self.playing = True, False
+        self._live_shown = (-1, 0.0)  # the slider jumps to the live epoch at the next refresh
 
     # ------------------------------------------------------------------ drawing loop
 
     def restart(self) -> None:
         """A new game: back to live, from the first epoch."""
         self.live, self.playing, self.epoch = True, False, 0.0
+        self._live_shown = (-1, 0.0)
 
     def advance(self, dt: float, last_epoch: int) -> None:
         """Play ``dt`` seconds further at the playback speed; reaching the newest epoch goes live."""
@@ -95,6 +109,19 @@ class Replay:
     def point(self, timeline: Timeline) -> TimelinePoint | None:
         """The epoch replayed (None: live)."""
         return None if self.live else timeline.at(int(self.epoch))
+
+    def _show_live(self, last_epoch: int) -> None:
+        """Live, the slider shows the live epoch: at once after going live and whenever the game stands
+        still, else at most every ``LIVE_SLIDER_S`` seconds. A value pushed just as the person starts typing
+        into the slider's number box replaces what they typed (their first key sends its value and ends
+        live mode, but a push already on its way lands after it), so pushes while training stay rare."""
+        shown, at = self._live_shown
+        now = time.monotonic()
+        still = last_epoch == shown
+        if self.epoch_slider.value != last_epoch and (still or shown < 0 or now - at >= LIVE_SLIDER_S):
+            self.epoch_slider.value = last_epoch
+            at = now
+        self._live_shown = (last_epoch, at)
 
     def draw(self, snap: Snapshot, frame: sb.SceneFrame, point: TimelinePoint | None) -> None:
         """The replayed route (best or current, as the tab chose) in ``frame``; hidden while live."""
@@ -117,13 +144,18 @@ class Replay:
     def refresh_texts(
         self, snap: Snapshot, timeline: Timeline, point: TimelinePoint | None, last_epoch: int
     ) -> None:
-        """The slider's range and the text (the epoch, round, partner, equilibria and energies)."""
+        """The slider's range and value, the text (the epoch, round, partner, equilibria and energies) and the
+        mark of the replayed epoch on this tab's energy chart."""
         if self.epoch_slider.max != max(1, last_epoch):
             self.epoch_slider.max = max(1, last_epoch)
-        # Live, the slider is left alone (a value pushed while the person types would clobber the field);
-        # playing back, it follows the replay.
-        if not self.live and self.epoch_slider.value != int(self.epoch):
+        if self.live:
+            self._show_live(last_epoch)
+        elif self.epoch_slider.value != int(self.epoch):  # playing back, it follows the replay
             self.epoch_slider.value = int(self.epoch)
+        marked = None if self.live else int(self.epoch)
+        if marked != self._marked:
+            self._marked = marked
+            run_javascript(self.gui, replay_mark_js(marked))
         text = replay_markdown(
             point if point is not None else timeline.at(last_epoch), self.live, last_epoch, snap.energy
         )

@@ -147,3 +147,14 @@ def test_without_sorties_the_best_line_is_the_one_flight_energy():
     assert [t["name"] for t in fig["data"]] == ["training route", "greedy route", "best so far"]
     expected = snap.energy(snap.history.column("best_tour_length")) / 1000
     np.testing.assert_allclose(np.array(fig["data"][2]["y"], dtype=float), expected, rtol=1e-5)
+
+
+def test_the_replay_mark_script_names_the_epoch_or_none():
+    from dashboard.charts import REPLAY_MARK_JS, replay_mark_js
+
+    assert replay_mark_js(1160) == (
+        "window.__replayEpoch = 1160; if (window.Plotly && window.Plotly.__replayMark) "
+        "window.Plotly.__replayMark(1160);"
+    )
+    assert "__replayMark(null)" in replay_mark_js(None)
+    assert "%(" not in REPLAY_MARK_JS and "replayed epoch" in REPLAY_MARK_JS

@@ -12,9 +12,8 @@ import time
 import pytest
 
 from core.model.params import GameParams, UavParams
-from dashboard.app import DashboardApp, DashboardConfig
 from dashboard.texts import format_length
-from tests.helpers import dashboard_page, eventually, small_scenario, type_into
+from tests.helpers import dashboard_page, eventually, one_torch_thread, small_dashboard, type_into
 
 pytestmark = pytest.mark.browser
 
@@ -29,28 +28,8 @@ STATUS = """() => {
 
 @pytest.fixture(scope="module")
 def app():
-    import torch
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # the browser's software WebGL needs the other core
-    a = DashboardApp(
-        DashboardConfig(
-            port=0,
-            scenario=small_scenario(),
-            game=GAME,
-            autostart=False,
-            baseline_time_limit_s=0.5,
-            uav_hz=4.0,
-            show_uav=False,
-            training_nice=10,
-        )
-    )
-    try:
-        assert a.trainer.wait_ready(60)
+    with one_torch_thread(), small_dashboard(game=GAME, training_nice=10) as a:
         yield a
-    finally:
-        a.close()
-        torch.set_num_threads(threads)
 
 
 @pytest.fixture(scope="module")
