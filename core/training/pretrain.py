@@ -15,26 +15,25 @@ Files, for ``--out FILE``: FILE (the weights with the best validation gap so far
 FILE.ckpt (everything to resume exactly: model, optimiser, RNG states, step, minutes, learning curve) and
 FILE.valid.npz (the validation instances and their reference lengths).
 
-Several processes (``torchrun ... -m core pretrain``, ``core.training.distributed``): each step's global
-batch of B instances is one batch, whatever the number of ranks. Every rank draws the same K, the same B
-instance seeds, symmetries and POMO first moves and the same sampling noise for the whole global batch
-from the shared generators (the numpy ``rng`` and the torch ``gen``, seeded alike on every rank), then
-keeps its slice of B / world rows: it builds only its own instances, each from its own seed, and decodes
-them with the rollout's inverse-CDF sampling at the rows' own uniforms (``AttentionPolicy.rollout``'s
-``noise``), so a slice samples exactly as it would in the whole batch. What every rank draws for the whole
-batch is cheap next to its share of the rollout (B seeds, B symmetries, B permutations of the starts and
-B x P x (N - 2) uniforms; the instances, 2-6 ms each here, are built by their own rank only). The policy is
-wrapped in DistributedDataParallel, which averages the ranks' gradients (the mean over equal shards is the
-mean over the batch), and Adam takes one step per global batch, on every rank alike. Rank 0 alone reads
-the checkpoint or ``init`` weights (handing them to the others), writes FILE, FILE.ckpt and
-FILE.valid.npz, validates (the others wait at a barrier) and reports; its clock is every rank's, so all
-of them validate, checkpoint and stop at the same steps. B is rounded up to a multiple of
-``PretrainConfig.batch_multiple``, which a run on W ranks raises to a multiple of W and the checkpoint
-keeps: a checkpoint written on 2 ranks resumes in 1 process on the same global batches, and vice versa
-(a 1-process run resumed on 2 ranks rounds B up from then on where it is odd). The checkpoint is the same
-file in both modes (DDP keeps one model, so one optimiser state). One process draws the same way, so 1
-and N processes follow one random stream and compute the same updates (to float rounding: the gradient
-is summed in another order).
+Several processes (``torchrun ... -m core pretrain``, ``core.training.distributed``, Model note 31): each
+step's global batch of B instances is one batch, whatever the number of ranks. Every rank draws the same K,
+the same B instance seeds, symmetries and POMO first moves and the same sampling noise for the whole global
+batch from the shared generators (the numpy ``rng`` and the torch ``gen``, seeded alike on every rank), then
+keeps its slice of B / world rows: it builds only its own instances, each from its own seed, and decodes them
+with the rollout's inverse-CDF sampling at the rows' own uniforms (``AttentionPolicy.rollout``'s ``noise``),
+so a slice samples exactly as it would in the whole batch. What every rank draws for the whole batch is cheap
+next to its share of the rollout (B seeds, B symmetries, B permutations of the starts and B x P x (N - 2)
+uniforms; the instances, 2-6 ms each here, are built by their own rank only). The policy is wrapped in
+DistributedDataParallel, which averages the ranks' gradients (the mean over equal shards is the mean over the
+batch), and Adam takes one step per global batch, on every rank alike. Rank 0 alone reads the checkpoint or
+``init`` weights (handing them to the others), writes FILE, FILE.ckpt and FILE.valid.npz, validates (the
+others wait at a barrier) and reports; its clock is every rank's, so all of them validate, checkpoint and stop
+at the same steps. B is rounded up to a multiple of ``PretrainConfig.batch_multiple``, which a run on W ranks
+raises to a multiple of W and the checkpoint keeps: a checkpoint written on 2 ranks resumes in 1 process on
+the same global batches, and vice versa (a 1-process run resumed on 2 ranks rounds B up from then on where it
+is odd). The checkpoint is the same file in both modes (DDP keeps one model, so one optimiser state). One
+process draws the same way, so 1 and N processes follow one random stream and compute the same updates (to
+float rounding: the gradient is summed in another order).
 
 Random stream: checkpoints written before the global-batch draws (instance seeds and the rollout's noise
 instead of one instance after another and ``torch.multinomial``) have the same format and resume, but on
