@@ -113,7 +113,8 @@ class RunTab:
         return snap is not None and snap.done and snap.error is None
 
     def _unless_finished(self, event: viser.GuiEvent, verb: str, act) -> None:
-        """Pause or Resume; a finished game has nothing to pause or resume, and the line says what does."""
+        """Pause or Resume; a finished game has nothing to pause or resume, and the line says what does (a
+        notification too: the Run tab's line is below the fold at 1280 x 720)."""
         if not self._finished():
             act()
             return
@@ -122,7 +123,6 @@ class RunTab:
             f"The game has finished: there is nothing to {verb}. Reset starts a new game; "
             "Play on one more round trains on past the budget.",
             event,
-            error=False,
         )
 
     def _on_play_on(self, event: viser.GuiEvent) -> None:

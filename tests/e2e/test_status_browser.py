@@ -113,9 +113,9 @@ def test_a_finished_game_says_so_and_plays_on_past_its_budget(app, page):
     assert snap.done and snap.nop_epochs == GAME.nop_epochs
     page.screenshot(path="/tmp/status-finished.png")
     click(page, "Pause")
-    page.get_by_text("The game has finished: there is nothing to pause.").wait_for()
+    page.get_by_text("The game has finished: there is nothing to pause.").first.wait_for()
     click(page, "Resume")
-    page.get_by_text("The game has finished: there is nothing to resume.").wait_for()
+    page.get_by_text("The game has finished: there is nothing to resume.").first.wait_for()
     best_before, epochs_before = snap.best_energy_j, snap.epoch
     nop_before = app.trainer.game.nop
     click(page, "Play on one more round")
