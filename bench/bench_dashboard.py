@@ -192,6 +192,22 @@ def click_scenario(clusters: int):
     return generate_scenario(params, np.random.default_rng(0), name=f"generated-{clusters}x{10 * clusters}")
 
 
+def print_scale(scenario, load: list[str], epoch: int, what: str, note: str, rows: dict) -> None:
+    """One scale's heading (the scenario, the load average before and now, the epoch reached) and its
+    table: for each row of ``rows`` ({name: ms samples}), the median, the max and every sample."""
+    now = " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    print(
+        f"### {scenario.name}: {scenario.num_clusters} clusters, {scenario.num_sensors} sensors "
+        f"(load average before: {' '.join(load)}, after: {now}; epoch {epoch})\n"
+    )
+    print(f"| {what} | median | max | samples, in order (ms{'; ' + note if note else ''}) |")
+    print("|---|---:|---:|---|")
+    for name, values in rows.items():
+        if values:
+            each = " ".join(f"{v:.0f}" for v in values)
+            print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {each} |")
+
+
 def part_clicks(args, browser) -> None:
     """2b. Click in the page -> shown on the page, for each scale in ``--clusters``, training running."""
     from core.model.params import GameParams
@@ -254,17 +270,7 @@ def part_clicks(args, browser) -> None:
                 time.sleep(0.5)
                 resume = page.get_by_role("button", name="Resume", exact=True)
                 keep([list(shown)[2]], click_until_shown(page, resume, ["resuming|training"], scope="State:"))
-            print(
-                f"### {scenario.name}: {scenario.num_clusters} clusters, {scenario.num_sensors} sensors "
-                f"(load average before: {' '.join(load)}, after: "
-                f"{' '.join(Path('/proc/loadavg').read_text().split()[:3])}; epoch {app.latest.epoch})\n"
-            )
-            print("| click | median | max | samples, in order (ms; a tab's first is its first visit) |")
-            print("|---|---:|---:|---|")
-            for name, values in shown.items():
-                if values:
-                    each = " ".join(f"{v:.0f}" for v in values)
-                    print(f"| {name} | {statistics.median(values):.0f} | {max(values):.0f} | {each} |")
+            print_scale(scenario, load, app.latest.epoch, "click", "a tab's first is its first visit", shown)
             print(f"\n({len(missed)} clicks not timed{': ' + ', '.join(missed) if missed else ''}.)\n")
         finally:
             page.close()

@@ -38,10 +38,13 @@ from core.runs.catalogue import RunInfo, list_runs, resumable_run
 from core.solve import load_instance
 from dashboard.access import ControlGuard
 from dashboard.baseline import BaselineWorker, baseline_energy_j
+from dashboard.comparisons import ComparisonWorker
 from dashboard.ledger_texts import radio_range_applied, radio_range_named, radio_range_refusal
 from dashboard.panel import ControlPanel, PanelConfig
+from dashboard.panel.results import DEFAULT_LAYOUT
 from dashboard.scene_view import SceneView
 from dashboard.tab_view import TabViews
+from dashboard.tab_view.layout_view import aim_camera  # noqa: F401  (part of this module's interface)
 from dashboard.texts import pending_settled, training_state
 from dashboard.training import GameSettings, TrainingThread
 from dashboard.view_options import ViewOptions
@@ -138,6 +141,8 @@ class DashboardApp:
         self.server = LocalViserServer(host=config.host, port=config.port, verbose=config.verbose)
         self.baseline = BaselineWorker(config.baseline_time_limit_s, seed=config.seed)
         self.baseline.request(scenario, config.game.radio_range_m)
+        self.comparisons = ComparisonWorker()
+        """The best route against the central-sink route (ledger, breakdown), priced in the background."""
         first = dataclasses.replace(self.settings, resume_from=config.resume_from)
         self.panel: ControlPanel | None = None
         self.trainer = TrainingThread(
@@ -162,10 +167,11 @@ class DashboardApp:
             self.access.install()
             results = self.panel.results
             self.tabs = TabViews(
-                self.server, self, self.panel.view_tab, results.comparison_tab, results.results_panel
+                self.server, self, self.panel.view_tab, results.comparison_tab, results.panels
             )
         except BaseException:
             self.trainer.close()
+            self.comparisons.close()
             self.server.stop()
             raise
         self.draw_error: str | None = None
@@ -377,17 +383,21 @@ class DashboardApp:
         self.panel.view.show_grid(self.scene.frame.cell, scenario.distance == "euclidean")
 
     def _frame_camera(self) -> None:
-        """Aim the camera of every open page, and of pages opened later, at the whole ground."""
-        position, look_at = self.scene.camera_pose()
+        """Aim the camera of every open page, and of pages opened later, at the whole ground: framed in
+        the scene band between the floating panels (``dashboard.layout``; each page's own, once it has
+        reported its canvas)."""
+        layout = DEFAULT_LAYOUT
+        position, look_at = self.scene.camera_pose(
+            aspect=layout.width / layout.height, view_box=layout.view_box()
+        )
         cam = self.server.initial_camera
         cam.fov = np.deg2rad(45.0)
         cam.look_at = look_at
         cam.position = position
         cam.up = (0.0, 0.0, 1.0)
-        for client in list(self.server.get_clients().values()):
-            camera = client.camera
-            if camera.update_timestamp:  # each page framed for its own window's shape
-                aim_camera(camera, *self.scene.camera_pose(aspect=float(np.clip(camera.aspect, 0.8, 2.5))))
+        tabs = getattr(self, "tabs", None)  # none yet while the app is being built
+        if tabs is not None:
+            tabs.aim_cameras()
 
     def _draw_loop(self) -> None:
         cfg = self.config
@@ -412,6 +422,7 @@ class DashboardApp:
                     drawn["state"] = state
                     self.show_status()
                 if snap is not None:
+                    self.scene.sorties(snap, view)  # the split, before the atomic block (pages wait in it)
                     with self.server.atomic():
                         changed = (
                             self.trainer.version != drawn["version"]
@@ -432,7 +443,9 @@ class DashboardApp:
                                 view, show_game_route=True, show_uav=True, fly_uav=True
                             )
                             self.scene.advance_uav(dt, snap.uav.speed_mps, flying)
-                    self.tabs.refresh(snap, baseline, dt, now)  # each browser tab's own view and replay
+                comparison = self.comparisons.latest_for(snap, baseline)  # priced in the background
+                if snap is not None:
+                    self.tabs.refresh(snap, baseline, dt, now, comparison)  # each tab's own view and replay
                 if now - last["status"] >= 1.0 / cfg.status_hz:
                     last["status"] = now
                     self.show_status()
@@ -441,7 +454,7 @@ class DashboardApp:
                         if snap is not None
                         else None
                     )
-                    self.panel.refresh_comparison(snap, baseline, error)
+                    self.panel.refresh_comparison(snap, baseline, error, comparison)
                     self.panel.refresh_sorties(snap)
                 if cfg.runs_root is not None and now - last["runs"] >= 1.0 / cfg.runs_hz:
                     last["runs"] = now
@@ -475,28 +488,9 @@ class DashboardApp:
         """Stop drawing and training, then the server."""
         self._stop.set()
         self._loop.join(2.0)
+        self.comparisons.close()
         self.trainer.close()
         self.server.stop()
-
-
-def aim_camera(camera: viser.CameraHandle, position: np.ndarray, look_at: np.ndarray) -> bool:
-    """Point an open page's camera from ``position`` at ``look_at``, +z up, 45° field of view.
-
-    viser moves ``look_at`` along with a new ``position`` (a new position keeps the orientation), so the
-    position goes first; set the other way round, the page kept its old viewing direction from the new place
-    and a new area landed rotated in a corner. A page that has not reported its camera yet is skipped: it
-    opens at the server's initial camera. Returns whether the camera was aimed.
-    """
-    if camera.update_timestamp == 0.0:
-        return False
-    try:
-        camera.fov = float(np.deg2rad(45.0))
-        camera.position = np.asarray(position, dtype=float)
-        camera.look_at = np.asarray(look_at, dtype=float)
-        camera.up_direction = np.array([0.0, 0.0, 1.0])
-    except Exception:  # a page that closes meanwhile
-        return False
-    return True
 
 
 def scenario_summary(scenario: Scenario) -> str:

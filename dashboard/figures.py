@@ -1,8 +1,9 @@
 """The limbic-vs-central figure (the paper's Fig. 1a/1b): two route maps side by side, and its export.
 
 ``side_by_side_figure`` is a plotly figure (a plain dictionary, as ``dashboard.charts`` builds them) with the
-central-sink route above the game's route (the panel is narrow); their axes are tied (``matches``), so
-zooming or panning one view moves the other the same way. ``comparison_document`` draws the same two maps
+central-sink route beside the game's route (left and right); their axes are tied (``matches``), so
+zooming or panning one view moves the other the same way; ``side_by_side_aspect`` is its height over its
+width for an area. ``comparison_document`` draws the same two maps
 with matplotlib, with a legend, axis labels, the energies in the titles and the per-cluster table under
 them, as SVG or PDF bytes (for a paper or a slide). Nothing here imports viser.
 """
@@ -80,17 +81,45 @@ def _plotly_values(values: np.ndarray) -> list:
     return [None if np.isnan(v) else float(v) for v in values]
 
 
+LEGEND_PX = 46
+"""The legend's rows, at the figure's foot."""
+MARGIN_PX = {"l": 44, "r": 8, "t": 34, "b": 40 + LEGEND_PX}
+"""The side-by-side figure's margins (the titles above; the x axis, its title and the legend below)."""
+MAP_GAP = 0.06
+"""The gap between the two maps, as a share of the figure's width."""
+
+
+def side_by_side_aspect(scenario: Scenario | None, width_px: float = 480.0) -> float:
+    """The figure's height over its width (viser's ``aspect``) so that two maps of the area, side by side
+    at one scale, fill a ``width_px`` wide figure with their titles, axes and legend."""
+    if scenario is None:
+        return 0.45
+    xy = layout_positions(scenario)
+    span = np.ptp(xy, axis=0)
+    depth_over_width = float(span[1] / span[0]) if span[0] > 0 else 1.0
+    map_w = (width_px - MARGIN_PX["l"] - MARGIN_PX["r"]) * (1.0 - MAP_GAP) / 2.0
+    height = min(map_w * depth_over_width, 1.2 * map_w) + MARGIN_PX["t"] + MARGIN_PX["b"]
+    return float(np.clip(height / width_px, 0.3, 1.1))
+
+
 def side_by_side_figure(pair: RoutePair | None) -> FigureJson:
-    """Central-sink route (top) and the game's route (below), with tied axes; a placeholder without data."""
+    """Central-sink route (left) and the game's route (right), with tied axes; a placeholder without data."""
+    half = (1.0 - MAP_GAP) / 2.0
     layout: dict = {
-        "margin": {"l": 50, "r": 10, "t": 40, "b": 40},
+        "margin": MARGIN_PX,
         "showlegend": True,
-        "legend": {"orientation": "h", "y": -0.12},
-        # Two maps one above the other (a wide area reads better so in a narrow panel), axes tied.
-        "xaxis": {"domain": [0.0, 1.0], "anchor": "y", "showticklabels": False},
-        "yaxis": {"domain": [0.56, 1.0], "title": {"text": "y"}, "scaleanchor": "x"},
-        "xaxis2": {"domain": [0.0, 1.0], "anchor": "y2", "matches": "x", "title": {"text": "x"}},
-        "yaxis2": {"domain": [0.0, 0.44], "anchor": "x2", "matches": "y", "title": {"text": "y"}},
+        "legend": {
+            "orientation": "h",
+            "yref": "container",  # at the figure's foot, under the x axes' titles, whatever the maps' height
+            "y": 0.0,
+            "yanchor": "bottom",
+            "font": {"size": 10},
+        },
+        # Two maps side by side, at one scale, axes tied.
+        "xaxis": {"domain": [0.0, half], "anchor": "y", "title": {"text": "x"}},
+        "yaxis": {"domain": [0.0, 1.0], "title": {"text": "y"}, "scaleanchor": "x"},
+        "xaxis2": {"domain": [1.0 - half, 1.0], "anchor": "y2", "matches": "x", "title": {"text": "x"}},
+        "yaxis2": {"domain": [0.0, 1.0], "anchor": "x2", "matches": "y", "showticklabels": False},
         "annotations": [],
         "plot_bgcolor": "#ffffff",
     }
@@ -197,13 +226,14 @@ def side_by_side_figure(pair: RoutePair | None) -> FigureJson:
                 "xref": f"x{axis} domain",
                 "yref": f"y{axis} domain",
                 "x": 0.5,
-                "y": 1.12,
+                "y": 1.0,
+                "yanchor": "bottom",
                 "showarrow": False,
             }
         )
+    layout["xaxis"]["title"]["text"] = f"x ({unit})"
     layout["xaxis2"]["title"]["text"] = f"x ({unit})"
     layout["yaxis"]["title"]["text"] = f"y ({unit})"
-    layout["yaxis2"]["title"]["text"] = f"y ({unit})"
     return FigureJson({"data": data, "layout": layout})
 
 

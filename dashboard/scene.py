@@ -399,6 +399,52 @@ def place_cluster_labels(
     return {k: (places[c][k], anchors[c]) for k, c in enumerate(chosen) if c is not None}
 
 
+def label_places(
+    scenario: Scenario, frame: SceneFrame, placed: dict[int, tuple[np.ndarray, str]]
+) -> dict[int, tuple[np.ndarray, str]]:
+    """Every cluster's label place: ``placed``'s (``place_cluster_labels``, from the opening camera) where
+    it has one, else just above the cluster's sensors."""
+    above = cluster_label_positions(scenario, frame)
+    return {k: placed.get(k, (above[k], "bottom-center")) for k in range(scenario.num_clusters)}
+
+
+def visible_labels(
+    places: dict[int, tuple[np.ndarray, str]],
+    texts: dict[int, str],
+    camera_position: np.ndarray,
+    look_at: np.ndarray,
+    fov_deg: float,
+    view_px: tuple[float, float],
+    font_screen_scale: float = 0.7,
+) -> frozenset[int]:
+    """The labels one page can show without overlap, seen from its camera in its ``view_px`` canvas.
+
+    Labels nearer the camera go first (a label hides only behind nearer ones), so zooming in on a part of a
+    large area shows more of its labels and zooming out thins them; labels off the canvas are left out.
+    ``places``: {cluster: (scene position, viser anchor)}; ``texts``: each label's text.
+    """
+    if not places:
+        return frozenset()
+    width, height = view_px
+    keys = sorted(places)
+    points = np.array([places[k][0] for k in keys], dtype=float)
+    px = project_to_screen(points, camera_position, look_at, fov_deg, width, height)
+    depth = np.linalg.norm(points - np.asarray(camera_position, dtype=float), axis=1)
+    em = 12.0 * font_screen_scale * height / 800.0
+    ordered = [keys[i] for i in np.argsort(depth, kind="stable")]
+    at = {k: px[i] for i, k in enumerate(keys)}
+    candidates, sizes = [], []
+    for k in ordered:
+        x, y = at[k]
+        w, h = label_size_px(texts[k], em)
+        inside = x - w / 2 >= 0 and x + w / 2 <= width and y - h >= 0 and y + h <= height
+        side = "bottom" if places[k][1].startswith("bottom") else "top"
+        candidates.append([(x, y, side)] if inside else [])
+        sizes.append((w, h))
+    chosen = declutter_labels(candidates, sizes)
+    return frozenset(k for k, c in zip(ordered, chosen) if c is not None)
+
+
 def ring_mesh(
     centres: np.ndarray, inner: float, outer: float, z: float = 0.003, sections: int = 16
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -13,7 +13,7 @@ import viser
 
 from core.game.events import Snapshot
 from core.model.scenario import Scenario
-from core.model.sorties import split_route
+from core.model.sorties import SortiePlan, split_route
 from dashboard import scene as sb
 from dashboard import scene_paths as paths
 from dashboard.baseline import CentralBaseline
@@ -27,6 +27,9 @@ CENTRAL_COLOR = (110, 110, 110)
 MOVED_SINK_COLOR = (225, 20, 60)
 CENTRE_SINK_COLOR = (40, 40, 40)
 OFFSET_COLOR = (225, 20, 60)
+BASE_COLOR = (35, 35, 35)
+SITE_COLOR = (107, 79, 42)
+"""A launch site's box (brown)."""
 CLUSTER_LABEL_SCALE = 0.7
 LABEL_VIEW_PX = (1040.0, 800.0)
 """The view in which cluster labels are kept apart: the scene's part of a 1440 x 900 page (screen labels
@@ -77,10 +80,18 @@ class SceneView:
         self._scenario_key: object | None = None
         self._exaggeration: float | None = None
         self._label_handles: list = []
+        """One label per cluster, by cluster index."""
+        self.label_places: dict[int, tuple[np.ndarray, str]] = {}
+        """Each cluster's label: (scene position, viser anchor)."""
+        self.label_texts: dict[int, str] = {}
+        self.opening_labels: frozenset[int] = frozenset()
+        """The clusters whose labels do not overlap from the opening camera."""
         self.hulls = None
         self._sink_lift = 0.0
         self._tick_handles: list = []
         self._route_key: tuple | None = None
+        self._plan: tuple[tuple, SortiePlan] | None = None
+        """The drawn route's key and sorties (``sorties``)."""
         self._heads_key: tuple | None = None
         self._baseline_key: tuple | None = None
         self._route_points = np.zeros((1, 3), np.float32)
@@ -297,16 +308,23 @@ class SceneView:
         )
         for h in self._label_handles:
             h.remove()
+        # Every cluster has a label; the opening camera's view shows those that do not overlap from it
+        # (``opening_labels``), and each browser tab shows those that do not overlap from its own camera
+        # (``dashboard.tab_view.labels_view``).
+        placed = self.cluster_label_places(scenario, frame, marker)
+        self.opening_labels = frozenset(placed)
+        self.label_places = sb.label_places(scenario, frame, placed)
+        self.label_texts = {k: f"C{int(scenario.cluster_ids[k])}" for k in self.label_places}
         self._label_handles = [
             scene.add_label(
                 paths.cluster_label(k),
-                f"C{int(scenario.cluster_ids[k])}",
+                self.label_texts[k],
                 position=position,
                 anchor=anchor,
                 font_screen_scale=CLUSTER_LABEL_SCALE,
-                visible=options.show_labels,
+                visible=options.show_labels and k in self.opening_labels,
             )
-            for k, (position, anchor) in self.cluster_label_places(scenario, frame, marker).items()
+            for k, (position, anchor) in self.label_places.items()
         ]
         central_xy = frame.xy(layout[scenario.central_nodes])
         self.central = scene.add_mesh_simple(
@@ -336,7 +354,7 @@ class SceneView:
         if not scenario.has_base:
             scene.add_box(
                 paths.BASE,
-                color=(35, 35, 35),
+                color=BASE_COLOR,
                 dimensions=(1e-6,) * 3,
                 visible=False,
                 cast_shadow=False,
@@ -346,7 +364,7 @@ class SceneView:
         b = frame.lift(scenario.base_station[None, :], 0.0)[0]
         scene.add_box(
             paths.BASE,
-            color=(35, 35, 35),
+            color=BASE_COLOR,
             dimensions=(marker * 3, marker * 3, marker * 3),
             position=(b[0], b[1], marker * 1.5),
             cast_shadow=False,
@@ -370,7 +388,7 @@ class SceneView:
         for i, b in enumerate(frame.lift(scenario.sites[1:], 0.0), start=1):
             box = self.scene.add_box(
                 paths.site(i),
-                color=(107, 79, 42),
+                color=SITE_COLOR,
                 dimensions=(marker * 2.4, marker * 2.4, marker * 2.4),
                 position=(b[0], b[1], marker * 1.2),
                 cast_shadow=False,
@@ -449,6 +467,27 @@ class SceneView:
             or self._exaggeration != options.vertical_exaggeration
         )
 
+    def sorties(self, snapshot: Snapshot, options: ViewOptions) -> SortiePlan:
+        """The drawn route's sorties (``split_route``; the last one is kept). The drawing loop asks for them
+        before ``update``, outside ``server.atomic()``: at 200 clusters a split takes tens of milliseconds,
+        and nothing reaches any page while an atomic block is open (a Pause's "pausing" included)."""
+        heads, order = self._drawn_route(snapshot, options)
+        p = snapshot.params
+        key = (heads.tobytes(), order.tobytes(), id(snapshot.scenario), snapshot.uav, p.uavs, p.objective)
+        if self._plan is None or self._plan[0] != key:
+            plan = split_route(
+                snapshot.scenario, heads, order, snapshot.uav, uavs=p.uavs, objective=p.objective
+            )
+            self._plan = (key, plan)
+        return self._plan[1]
+
+    @staticmethod
+    def _drawn_route(snapshot: Snapshot, options: ViewOptions) -> tuple[np.ndarray, np.ndarray]:
+        """The route drawn: the current one for ``route == "current"``, else the best so far."""
+        if options.route == "current":
+            return snapshot.heads, snapshot.order
+        return snapshot.best_heads, snapshot.best_order  # "best", or a tab's "best + current"
+
     def update(self, snapshot: Snapshot, baseline: CentralBaseline | None, options: ViewOptions) -> bool:
         """Refresh route, drops, sinks and baseline from ``snapshot``; True if the scenario was rebuilt."""
         scenario = snapshot.scenario
@@ -457,24 +496,13 @@ class SceneView:
             self.set_scenario(scenario, options)
             rebuilt = True
         frame = self.frame
-        heads, order = (
-            (snapshot.heads, snapshot.order)
-            if options.route == "current"
-            else (snapshot.best_heads, snapshot.best_order)  # "best", or a tab's "best + current"
-        )
+        heads, order = self._drawn_route(snapshot, options)
         fleet = (snapshot.uav, snapshot.params.uavs, snapshot.params.objective)
         key = (heads.tobytes(), order.tobytes(), scenario.flight_height_m, options.route, fleet)
         if key != self._route_key:
             self._route_key = key
             # Drawn as its sorties, each in its own colour (one sortie: the usual blue).
-            plan = split_route(
-                scenario,
-                heads,
-                order,
-                snapshot.uav,
-                uavs=snapshot.params.uavs,
-                objective=snapshot.params.objective,
-            )
+            plan = self.sorties(snapshot, options)
             points, colors = sb.sortie_route(scenario, heads, order, plan, frame)
             old_length = self._route_length
             self._route_points = points
@@ -524,11 +552,12 @@ class SceneView:
         return rebuilt
 
     def set_layer_visibility(self, options: ViewOptions) -> None:
-        """Outlines and labels (the static layer)."""
+        """Outlines and labels (the static layer): the labels that do not overlap from the opening camera
+        (each browser tab then shows those that do not overlap from its own)."""
         if self.hulls is not None:
             self._set_visible(self.hulls, options.show_hulls)
-        for h in self._label_handles:
-            self._set_visible(h, options.show_labels)
+        for k, h in enumerate(self._label_handles):
+            self._set_visible(h, options.show_labels and k in self.opening_labels)
 
     @staticmethod
     def _set_visible(handle, visible: bool) -> None:

@@ -108,7 +108,7 @@ def status_markdown(
         f"Game round: **{s.round + 1}** · training: **{s.partner}** ({ALGORITHM_LABELS.get(s.algo, s.algo)})",
         f"Epoch: **{s.epoch}** (CHP {s.chp_epochs} · NOP {s.nop_epochs} / {s.nop_epoch_budget})",
         f"ε now: **{eps_now:.3f}** (CHP {s.epsilon_chp:.3f} · NOP {s.epsilon_nop:.3f})",
-        f"Best energy: **{format_energy(best_j)}** ({route}) · current {format_energy(s.current_energy_j)}",
+        f"Best energy: **{format_energy(best_j)}** ({route}) · current {format_energy(current_energy_j(s))}",
         *([over_battery] if over_battery else []),
         f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
         + (
@@ -141,6 +141,23 @@ def steps_text(s: Snapshot, state: str) -> str:
 _PLANS: dict[tuple, tuple[Scenario, SortiePlan | None]] = {}
 """The best routes' sorties by route, UAV and fleet (the status redraws 4 times a second; a split at 100
 clusters takes tens of milliseconds). Each entry keeps its scenario, so the ``id`` in its key stays its."""
+_CURRENT: dict[tuple, tuple[Scenario, float]] = {}
+"""The current routes' energies, kept as ``_PLANS`` (a Pause click redraws the status too: at 200
+clusters the split took tens of milliseconds of that click's answer)."""
+
+
+def _kept(cache: dict, s: Snapshot, heads: np.ndarray, order: np.ndarray, compute):
+    """``compute()`` for the route (``heads``, ``order``) of ``s``'s scenario, UAV and fleet, kept in
+    ``cache`` (the drawing loop and a click's callback may both ask: never read after a clear)."""
+    key = (id(s.scenario), s.scenario.flight_height_m, s.uav, s.params.uavs, s.params.objective)
+    key += (heads.tobytes(), order.tobytes())
+    entry = cache.get(key)
+    if entry is None:
+        entry = (s.scenario, compute())
+        if len(cache) >= 16:
+            cache.clear()
+        cache[key] = entry
+    return entry[1]
 
 
 def best_plan(s: Snapshot) -> SortiePlan | None:
@@ -149,22 +166,12 @@ def best_plan(s: Snapshot) -> SortiePlan | None:
     one_flight = float(s.energy(s.best_tour_length))
     if s.params.uavs == 1 and s.scenario.num_sites <= 1 and one_flight <= s.uav.usable_energy_j:
         return None
-    key = (
-        id(s.scenario),
-        s.scenario.flight_height_m,
-        s.uav,
-        s.params.uavs,
-        s.params.objective,
-        s.best_heads.tobytes(),
-        s.best_order.tobytes(),
-    )
-    entry = _PLANS.get(key)
-    if entry is None:
-        entry = (s.scenario, s.best_sorties)
-        if len(_PLANS) >= 16:
-            _PLANS.clear()
-        _PLANS[key] = entry
-    return entry[1]
+    return _kept(_PLANS, s, s.best_heads, s.best_order, lambda: s.best_sorties)
+
+
+def current_energy_j(s: Snapshot) -> float:
+    """``Snapshot.current_energy_j``, kept for the snapshot's route."""
+    return _kept(_CURRENT, s, s.heads, s.order, lambda: s.current_energy_j)
 
 
 def best_route_text(s: Snapshot) -> tuple[float, str, str | None]:

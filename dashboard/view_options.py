@@ -17,6 +17,8 @@ class ViewOptions:
     show_central_route: bool = False
     show_hulls: bool = True
     show_labels: bool = True
+    show_legend: bool = True
+    """The legend over the scene (under the headline)."""
     show_uav: bool = True
     fly_uav: bool = False
     """The UAV model flies along the route (True) or waits at its start (False: nothing moves between route

@@ -54,6 +54,9 @@ CommandTriggerMessage = _message_class("CommandTriggerMessage")
 """A command-palette entry was triggered (``uuid``)."""
 _SetSceneNodeVisibilityMessage = _message_class("SetSceneNodeVisibilityMessage")
 _RunJavascriptMessage = _message_class("RunJavascriptMessage")
+_SetPanelPositionMessage = _message_class("GuiSetPanelPositionMessage")
+_SetPanelWidthMessage = _message_class("GuiSetPanelWidthMessage")
+_SetPanelHeightMessage = _message_class("GuiSetPanelHeightMessage")
 
 MessageHandler = Callable[[int, Any], "None | Coroutine[Any, Any, None]"]
 """A server-level handler of a browser's message: (client id, message), plain or async."""
@@ -89,6 +92,29 @@ def run_javascript(gui: viser.GuiApi, source: str) -> None:
     """Run ``source`` in every page of ``gui`` (``server.gui``: every page now and every page opened later,
     in the order of the other messages)."""
     gui._websock_interface.queue_message(_RunJavascriptMessage(source=source))  # noqa: SLF001
+
+
+def float_panel_in_tab(
+    client: viser.ClientHandle,
+    gui: viser.GuiApi,
+    panel: viser.PanelHandle,
+    x: float,
+    y: float,
+    width: float,
+    height: float | None = None,
+) -> None:
+    """Float the shared panel ``panel`` (of ``gui``: ``server.gui``) at (``x``, ``y``) with ``width`` and
+    ``height`` (None: as tall as its content) in this one browser tab (viser's placement commands go to
+    every page). The commands carry ``gui``'s run id and newer counters than any placement before, so the
+    page applies them over the shared placement whichever of the two it receives first."""
+    uuid = panel._placement_uuid  # noqa: SLF001  (no public per-client placement)
+    run_id = gui._layout_run_id  # noqa: SLF001
+    counters = [gui._next_layout_counter() for _ in range(3)]  # noqa: SLF001
+    position = {"kind": "float", "x": float(x), "y": float(y)}
+    tall = None if height is None else float(height)
+    send_to_client(client, _SetPanelPositionMessage(uuid, position, counters[0], run_id))
+    send_to_client(client, _SetPanelWidthMessage(uuid, float(width), counters[1], run_id))
+    send_to_client(client, _SetPanelHeightMessage(uuid, tall, counters[2], run_id))
 
 
 # ---------------------------------------------------------------------------------------------- receiving
@@ -165,6 +191,7 @@ def values_in_force(handle: viser.GuiInputHandle[Any], names: Iterable[str]) -> 
 
 __all__ = [
     "PINNED",
+    "float_panel_in_tab",
     "broadcast_gui_values",
     "gui_update",
     "rewrite_broadcasts",

@@ -244,6 +244,27 @@ def one_torch_thread():
 
 
 @contextlib.contextmanager
+def paper_dashboard(**changes):
+    """A dashboard on the paper's scenario (seed 0) with the Table 1 budget, training at once on one torch
+    thread, pages opening with the UAV model hidden; ``changes``: other config fields."""
+    from core.model.scenario import paper_scenario
+    from dashboard.app import DashboardApp, DashboardConfig
+
+    defaults = {"game": GameParams(nop_epochs=4000, rounds=5), "autostart": True, "show_uav": False}
+    with one_torch_thread():
+        a = DashboardApp(
+            DashboardConfig(
+                port=0, scenario=paper_scenario(0), baseline_time_limit_s=1.0, **{**defaults, **changes}
+            )
+        )
+        try:
+            assert a.trainer.wait_ready(60)
+            yield a
+        finally:
+            a.close()
+
+
+@contextlib.contextmanager
 def small_dashboard(**changes):
     """A dashboard on a generated 8-cluster scenario, waiting for Start, pages opening with the UAV model
     hidden (no pose updates, so the browser redraws only for changes); ``changes``: other config fields
@@ -269,10 +290,10 @@ def small_dashboard(**changes):
 
 
 @contextlib.contextmanager
-def dashboard_page(browser, url: str, timeout_ms: float = 60_000):
-    """A 1440 x 900 page on ``url``, loaded up to its control tabs (each wait up to ``timeout_ms``); closed
-    on exit."""
-    p = browser.new_page(viewport={"width": 1440, "height": 900})
+def dashboard_page(browser, url: str, timeout_ms: float = 60_000, size: tuple[int, int] = (1440, 900)):
+    """A page on ``url`` (``size``: its window, 1440 x 900 by default), loaded up to its control tabs (each
+    wait up to ``timeout_ms``); closed on exit."""
+    p = browser.new_page(viewport={"width": size[0], "height": size[1]})
     p.set_default_timeout(timeout_ms)
     try:
         p.goto(url)
@@ -321,3 +342,36 @@ def eventually(predicate, timeout: float = 10.0) -> None:
     while not predicate():
         assert time.monotonic() < deadline, "timed out"
         time.sleep(0.05)
+
+
+# ------------------------------------------------------------------------------- the page's layout
+
+LAYOUT_VIEWPORTS = [(1280, 720), (1440, 900), (1920, 1080)]
+"""The window sizes the layout tests check (a laptop, the docs' screenshot, a desktop)."""
+
+PANEL_RECTS = """() => {
+  // The floating panels and the docked control panel as the page shows them: [name, x, y, w, h], the name
+  // being the start of the panel's text.
+  const rect = (e) => { const r = e.getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; };
+  const out = [...document.querySelectorAll('[data-floating-window]')]
+    .filter((e) => e.getClientRects().length)
+    .map((e) => [e.innerText.trim().slice(0, 40), ...rect(e)]);
+  for (const e of document.querySelectorAll('[data-dock-region]')) {
+    if (e.getClientRects().length && e.innerText.trim()) out.push(['controls', ...rect(e)]);
+  }
+  return out;
+}"""
+
+
+def close_notifications(page) -> None:
+    """Close the notifications in the page's corner (a software-WebGL browser gets one on every load)."""
+    for button in page.locator(".mantine-Notification-closeButton").all():
+        with contextlib.suppress(Exception):
+            button.click(timeout=2000)
+
+
+def overlap(a, b) -> float:
+    """The area two [x, y, w, h] rectangles share (0 when they only touch)."""
+    w = min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0])
+    h = min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1])
+    return max(0.0, w) * max(0.0, h)

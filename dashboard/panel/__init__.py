@@ -15,6 +15,7 @@ import viser
 from core.game.events import Snapshot
 from core.runs.catalogue import RunInfo
 from dashboard.baseline import CentralBaseline
+from dashboard.comparisons import Comparison
 from dashboard.panel.controller import Controller, PanelConfig
 from dashboard.panel.fields import LABELS_FOR_FIELDS_JS, ONE_LINE_CSS
 from dashboard.panel.learning_tab import LearningTab
@@ -79,9 +80,13 @@ class ControlPanel:
             self.status.content = text
 
     def refresh_comparison(
-        self, snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None
+        self,
+        snapshot: Snapshot | None,
+        baseline: CentralBaseline | None,
+        baseline_error: str | None,
+        comparison: Comparison | None = None,
     ) -> None:
-        self.results.refresh_comparison(snapshot, baseline, baseline_error)
+        self.results.refresh_comparison(snapshot, baseline, baseline_error, comparison)
 
     def refresh_charts(
         self, snapshot: Snapshot | None, baseline_energy_j: float | None, game: int = 0, timeline=None

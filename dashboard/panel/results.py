@@ -1,17 +1,22 @@
-"""The panels over the scene: the charts (bottom left) and "Limbic vs central" (bottom right)."""
+"""The panels over the scene: the headline and legend (top), the charts (bottom left) and "Limbic vs
+central" (bottom right), placed for each page's canvas by ``dashboard.layout``."""
 
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 import viser
 
 from core.game.events import SetSensorWeight, Snapshot
 from core.game.timeline import Route, Timeline
-from core.routing.ledger import Ledger, ledger
+from core.routing.ledger import Ledger
 from dashboard.baseline import CentralBaseline
 from dashboard.charts import PLOTLY_SAFE_PURGE_JS, best_energy_steps, energy_figure, utility_figure
+from dashboard.comparisons import Comparison
+from dashboard.headline import WAITING, headline_markdown
+from dashboard.layout import PanelLayout, panel_layout
 from dashboard.ledger_texts import ledger_markdown, radio_range_named, radio_range_question
 from dashboard.panel.controller import Controller
 from dashboard.panel.fields import AskFirst, FieldGroup, TypedField
@@ -20,28 +25,67 @@ from dashboard.panel.widgets import Feedback
 from dashboard.texts import comparison_markdown
 from dashboard.viser_internals import run_javascript
 
-CHART_WIDTH = 470
-RESULTS_WIDTH = 500
-PANEL_HEIGHT = 360
-"""The charts and the comparison side by side fit the scene's part of a 1440 px wide page (1440 - 430 px of
-controls), under a 7 km x 2 km area."""
+TOP_LABEL = "At a glance"
+"""The top panel's header (short: a panel's header cuts a long label off)."""
+CONTROLS_WIDTH = 430
+"""The control panel's column (px); the rest of the page is the canvas the floating panels share."""
+DEFAULT_LAYOUT = panel_layout(1440 - CONTROLS_WIDTH - 4, 900)
+"""The panels' places before a page has reported its canvas (then ``dashboard.tab_view`` places them for
+it): a 1440 x 900 page's."""
+
+
+@dataclass(frozen=True)
+class FloatingPanels:
+    """The shared panels that float over the scene; each browser tab places them for its own canvas."""
+
+    gui: viser.GuiApi
+    """The GUI they belong to (``server.gui``)."""
+    top: viser.PanelHandle
+    """The headline, and each tab's legend under it."""
+    top_tab: viser.GuiTabHandle
+    charts: viser.PanelHandle
+    results: viser.PanelHandle
+
+
+def float_shared(panels: FloatingPanels, layout: PanelLayout) -> None:
+    """Place the panels for every page (a page then places them for its own canvas)."""
+    panels.top.float(x=layout.top.x, y=layout.top.y, width=layout.top.width)
+    panels.charts.float(
+        x=layout.charts.x,
+        y=-(layout.height - layout.charts.bottom),
+        width=layout.charts.width,
+        height=layout.charts.height,
+    )
+    panels.results.float(
+        x=-(layout.width - layout.results.right),
+        y=-(layout.height - layout.results.bottom),
+        width=layout.results.width,
+        height=layout.results.height,
+    )
 
 
 class ResultsPanels:
-    """The comparison and the charts (two tabs) float over the lower part of the scene; the controls keep
+    """The headline (top), the comparison and the charts (bottom) float over the scene; the controls keep
     the right-hand column to themselves."""
 
     def __init__(self, gui: viser.GuiApi, app: Controller, feedback: Feedback, view_tab: ViewTab) -> None:
         self.app, self.feedback, self.view_tab = app, feedback, view_tab
         gui.main_panel.dock_right()
-        gui.main_panel.set_width(430)
+        gui.main_panel.set_width(CONTROLS_WIDTH)
+        # The headline first: it is what the audience reads first (and is no tab's: always in view).
+        self.top_panel: viser.PanelHandle = gui.add_panel()
+        self.top_tab: viser.GuiTabHandle = self.top_panel.add_tab(TOP_LABEL, viser.Icon.BULB)
+        """Each browser tab adds its own legend under the headline."""
+        with self.top_tab:
+            self.headline: viser.GuiMarkdownHandle = gui.add_markdown(headline_markdown(None), order=-300.0)
         self.results_panel: viser.PanelHandle = gui.add_panel()
         self.comparison_tab: viser.GuiTabHandle = self.results_panel.add_tab(
             "Limbic vs central", viser.Icon.SCALE
         )
         """Each browser tab adds its own scene choice (game / central / both) and downloads to it."""
         with self.comparison_tab:
-            self.ledger: viser.GuiMarkdownHandle = gui.add_markdown(ledger_markdown(None))
+            # First in the tab, before each browser tab's scene choice and downloads: always in view.
+            self.ledger: viser.GuiMarkdownHandle = gui.add_markdown(ledger_markdown(None), order=-200.0)
             self.trade_off = FieldGroup(feedback)
             game = app.settings.game
             self.radio_range: TypedField[float] = self.trade_off.add(
@@ -75,16 +119,16 @@ class ResultsPanels:
             self._range_asked: tuple[float | None] | None = None
             """The range the person was asked to confirm (a 1-tuple; None: none asked)."""
             self.comparison: viser.GuiMarkdownHandle = gui.add_markdown("computing…")
-        self._ledger_key: tuple | None = None
         self._priced_key: tuple | None = None
+        self._comparison_key: tuple | None = None
+        """What the comparison's text was last written for (the status rate re-asks it)."""
         self._priced: dict[tuple, float] = {}
         self.book: Ledger | None = None
-        """The ledger shown (``core.routing.ledger``), recomputed when the route, UAV or parameters change."""
+        """The ledger shown (``core.routing.ledger``, priced by ``dashboard.comparisons``)."""
         # The controls keep the whole right-hand column (a panel docked below them would take half its
-        # height: viser splits a column 50/50). The comparison and the charts float over the lower part
-        # of the scene, which the camera leaves free (a 7 km x 2 km area fills only the top of a landscape
-        # view): the charts on the left, the comparison on the right, side by side in a 1440 px page.
-        self.results_panel.float(x=-12, y=-12, width=RESULTS_WIDTH, height=PANEL_HEIGHT)
+        # height: viser splits a column 50/50). The headline floats over the top of the scene, the
+        # comparison and the charts over its lower part, which the camera leaves free (a 7 km x 2 km area
+        # fills only a band of a landscape view).
         # Before the first chart (which sends plotly.js; both are replayed to every new page, in order).
         run_javascript(gui, PLOTLY_SAFE_PURGE_JS)
         self.charts_panel: viser.PanelHandle = gui.add_panel()
@@ -92,39 +136,43 @@ class ResultsPanels:
             self.energy_chart: viser.GuiPlotlyHandle = gui.add_plotly(energy_figure(None), aspect=0.5)
         with self.charts_panel.add_tab("Utility & ε", viser.Icon.CHART_DOTS):
             self.utility_chart: viser.GuiPlotlyHandle = gui.add_plotly(utility_figure(None), aspect=0.5)
-        self.charts_panel.float(x=12, y=-12, width=CHART_WIDTH, height=PANEL_HEIGHT)
+        self.panels = FloatingPanels(gui, self.top_panel, self.top_tab, self.charts_panel, self.results_panel)
+        float_shared(self.panels, DEFAULT_LAYOUT)
 
     def refresh_comparison(
-        self, snapshot: Snapshot | None, baseline: CentralBaseline | None, baseline_error: str | None
+        self,
+        snapshot: Snapshot | None,
+        baseline: CentralBaseline | None,
+        baseline_error: str | None,
+        comparison: Comparison | None = None,
     ) -> None:
-        text = comparison_markdown(snapshot, baseline, baseline_error)
-        if text != self.comparison.content:
-            self.comparison.content = text
-        text = ledger_markdown(self._ledger(snapshot, baseline), baseline_error or "computing…")
+        """The comparison's text, and the headline and ledger of ``comparison`` (``dashboard.comparisons``:
+        priced in the background; None: "computing…" or the central-sink route's error)."""
+        key = None
+        if snapshot is not None:  # the text prices the best route over its sorties: only when it changed
+            s = snapshot
+            route = (s.best_heads.tobytes(), s.best_order.tobytes(), s.best_tour_length)
+            key = (
+                route,
+                s.uav,
+                s.params,
+                id(s.scenario),
+                s.scenario.flight_height_m,
+                id(baseline),
+                baseline_error,
+            )
+        if key is None or key != self._comparison_key:
+            self._comparison_key = key
+            text = comparison_markdown(snapshot, baseline, baseline_error)
+            if text != self.comparison.content:
+                self.comparison.content = text
+        self.book = comparison.book if comparison is not None else None
+        text = ledger_markdown(self.book, baseline_error or WAITING)
         if text != self.ledger.content:
             self.ledger.content = text
-
-    def _ledger(self, snap: Snapshot | None, baseline: CentralBaseline | None) -> Ledger | None:
-        if snap is None or baseline is None:
-            return None
-        key = (
-            snap.best_heads.tobytes(),
-            snap.best_order.tobytes(),
-            snap.uav,
-            snap.params,
-            snap.scenario.flight_height_m,
-            id(baseline),
-        )
-        if key != self._ledger_key:
-            self._ledger_key = key
-            self.book = ledger(
-                snap.scenario,
-                snap.uav,
-                snap.params,
-                (snap.best_heads, snap.best_order),
-                (baseline.heads, baseline.order),
-            )
-        return self.book
+        text = headline_markdown(self.book, baseline_error or WAITING)
+        if text != self.headline.content:
+            self.headline.content = text
 
     def _apply_radio_range(self, value: float) -> str:
         """A new range starts a new game: when that discards a game played (finished or in progress), the

@@ -9,6 +9,8 @@ import viser
 
 from core.game.events import Snapshot
 from dashboard.baseline import CentralBaseline
+from dashboard.comparisons import Comparison
+from dashboard.panel.results import FloatingPanels
 from dashboard.scene_paths import UAV_MODEL
 from dashboard.tab_texts import layer_visibility
 from dashboard.tab_view.side_by_side import SideBySide
@@ -24,8 +26,8 @@ class TabViews:
         app: the dashboard (``latest``, ``trainer.timeline``, ``scene``: the shared ``SceneView``).
         view_tab: the panel's View tab (each tab's own toggles go in it).
         comparison_tab: the "Limbic vs central" tab (each tab's scene choice and downloads go in it).
-        results_panel: the panel holding the comparison; Replay, Pick a sink, Per cluster and Side by side
-            are added to it.
+        panels: the floating panels: each tab's legend goes under the headline; Replay, Pick a sink, Per
+            cluster and Side by side are added to the results panel; each tab places them for its page.
     """
 
     def __init__(
@@ -34,13 +36,16 @@ class TabViews:
         app,
         view_tab: viser.GuiTabHandle,
         comparison_tab: viser.GuiTabHandle,
-        results_panel: viser.PanelHandle,
+        panels: FloatingPanels,
     ) -> None:
-        self.server, self.app = server, app
+        self.server, self.app, self.panels = server, app, panels
+        results_panel = panels.results
         replay_tab = results_panel.add_tab("Replay", viser.Icon.PLAYER_TRACK_PREV)
         pick_tab = results_panel.add_tab("Pick a sink", viser.Icon.HAND_CLICK)
         clusters_tab = results_panel.add_tab("Per cluster", viser.Icon.TABLE)
-        self.shared_tabs = SharedTabs(view_tab, comparison_tab, replay_tab, pick_tab, clusters_tab)
+        self.shared_tabs = SharedTabs(
+            view_tab, comparison_tab, replay_tab, pick_tab, clusters_tab, panels.top_tab, panels
+        )
         with results_panel.add_tab("Side by side", viser.Icon.COLUMNS):
             self.side_by_side = SideBySide(server.gui)
         self._lock = threading.Lock()
@@ -72,6 +77,11 @@ class TabViews:
             for view in self.tabs
         )
 
+    def aim_cameras(self) -> None:
+        """Frame the ground in every open page's scene band (a new area)."""
+        for view in self.tabs:
+            view.layout.aim(view.options.show_legend)
+
     def tab(self, client_id: int) -> TabView | None:
         with self._lock:
             return self._tabs.get(client_id)
@@ -91,11 +101,19 @@ class TabViews:
 
     # ------------------------------------------------------------------ drawing loop
 
-    def refresh(self, snap: Snapshot | None, baseline: CentralBaseline | None, dt: float, now: float) -> None:
-        """Update the shared breakdown and figure when the routes change, then every tab's own view."""
+    def refresh(
+        self,
+        snap: Snapshot | None,
+        baseline: CentralBaseline | None,
+        dt: float,
+        now: float,
+        comparison: Comparison | None = None,
+    ) -> None:
+        """Show the newest comparison (``dashboard.comparisons``) in the shared Side by side tab, then draw
+        every tab's own view."""
         if snap is None:
             return
-        self.side_by_side.refresh(snap, baseline)
+        self.side_by_side.refresh(comparison)
         connected = self.server.get_clients()
         for view in self.tabs:
             if view.client.client_id not in connected:

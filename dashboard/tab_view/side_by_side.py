@@ -1,14 +1,13 @@
-"""The "Side by side" tab, shared by every browser tab: the central-sink route above the game's best, and
+"""The "Side by side" tab, shared by every browser tab: the central-sink route beside the game's best, and
 the per-cluster breakdown of the saving that the tabs' tables, texts and figures show."""
 
 from __future__ import annotations
 
 import viser
 
-from core.game.compare import Breakdown, cluster_breakdown
-from core.game.events import Snapshot
-from dashboard.baseline import CentralBaseline
-from dashboard.figures import RoutePair, side_by_side_figure
+from core.game.compare import Breakdown
+from dashboard.comparisons import Comparison
+from dashboard.figures import RoutePair, side_by_side_aspect, side_by_side_figure
 
 
 class SideBySide:
@@ -20,43 +19,30 @@ class SideBySide:
 
     def __init__(self, gui: viser.GuiApi) -> None:
         gui.add_markdown(
-            "Top: the best tour through every cluster's **central node**; below: the **game's** best "
+            "Left: the best tour through every cluster's **central node**; right: the **game's** best "
             "route. The two views are tied: zoom or pan one and the other follows."
         )
-        self.figure: viser.GuiPlotlyHandle = gui.add_plotly(side_by_side_figure(None), aspect=1.1)
+        self.figure: viser.GuiPlotlyHandle = gui.add_plotly(
+            side_by_side_figure(None), aspect=side_by_side_aspect(None)
+        )
         self.breakdown: Breakdown | None = None
         """The game's best route against the central-sink route, cluster by cluster (None: no baseline)."""
         self.pair: RoutePair | None = None
         """The two routes the figures draw (None: no baseline)."""
-        self._key: tuple | None = None
+        self._shown: Comparison | None = None
 
-    def refresh(self, snap: Snapshot, baseline: CentralBaseline | None) -> None:
-        """Recompute the breakdown and the figure when the best route, the baseline or the UAV changed."""
-        key = (
-            snap.best_heads.tobytes(),
-            snap.best_order.tobytes(),
-            id(baseline),
-            id(snap.uav),
-            snap.scenario.flight_height_m,
-            snap.params.uavs,
-            snap.params.objective,
-        )
-        if key != self._key and baseline is not None:
-            self._key = key
-            s = snap.scenario
-            self.breakdown = cluster_breakdown(s, snap.uav, baseline.order, snap.best_heads, snap.best_order)
-            self.pair = RoutePair(
-                s,
-                baseline.order,
-                snap.best_heads,
-                snap.best_order,
-                self.breakdown.central_energy_j,
-                self.breakdown.game_energy_j,
-                uav=snap.uav,
-                uavs=snap.params.uavs,
-                objective=snap.params.objective,
-            )
-            self.figure.figure = side_by_side_figure(self.pair)
-        elif baseline is None and self.breakdown is not None:
-            self._key, self.breakdown, self.pair = None, None, None
+    def refresh(self, comparison: Comparison | None) -> None:
+        """Show ``comparison`` (``dashboard.comparisons``: the best route priced against the central-sink
+        route in the background; None: none for this area and central-sink route yet)."""
+        if comparison is self._shown:
+            return
+        self._shown = comparison
+        if comparison is None:
+            self.breakdown, self.pair = None, None
             self.figure.figure = side_by_side_figure(None)
+            return
+        self.breakdown, self.pair = comparison.breakdown, comparison.pair
+        aspect = side_by_side_aspect(comparison.pair.scenario)
+        if self.figure.aspect != aspect:
+            self.figure.aspect = aspect
+        self.figure.figure = side_by_side_figure(self.pair)

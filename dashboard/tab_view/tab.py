@@ -9,8 +9,13 @@ import viser
 
 from core.game.events import Snapshot
 from dashboard.baseline import CentralBaseline
+from dashboard.panel.results import FloatingPanels
+from dashboard.scene_paths import cluster_label
 from dashboard.tab_texts import layer_visibility
 from dashboard.tab_view.downloads import Downloads
+from dashboard.tab_view.labels_view import TabLabels
+from dashboard.tab_view.layout_view import TabLayout
+from dashboard.tab_view.legend_view import ENTRIES, TabLegend
 from dashboard.tab_view.node_visibility import SharedNodeVisibility
 from dashboard.tab_view.own_live_layer import OwnLiveLayer
 from dashboard.tab_view.per_cluster import PerCluster
@@ -38,6 +43,10 @@ class SharedTabs:
     """Pick a sink."""
     clusters: viser.GuiTabHandle
     """Per cluster."""
+    top: viser.GuiTabHandle
+    """The headline's: the tab's legend goes under it."""
+    panels: FloatingPanels
+    """The floating panels the tab places for its page."""
 
 
 class TabView:
@@ -76,6 +85,10 @@ class TabView:
             self.pick = PickASink(gui, client, app, on_change=self._texts_due)
         with tabs.clusters:
             self.per_cluster = PerCluster(gui, self.settings)
+        with tabs.top:
+            self.legend = TabLegend(gui, self.settings.options.show_legend)
+        self.layout = TabLayout(client, tabs.panels, app.scene.camera_pose, len(ENTRIES))
+        self.labels = TabLabels(client)
         self.own_live = OwnLiveLayer(self.app.server, client.scene)
         self.visibility = SharedNodeVisibility(client)
 
@@ -108,7 +121,14 @@ class TabView:
         last = timeline.last_epoch
         self.replay.advance(dt, last)
         options, replaying = self.settings.options, not self.replay.live
-        self.visibility.apply(layer_visibility(options, replaying, snap.scenario.num_clusters))
+        self.legend.show(options.show_legend)
+        self.layout.refresh(options.show_legend)
+        visibility = layer_visibility(options, replaying, snap.scenario.num_clusters)
+        labels = self.labels.refresh(self.app.scene, now)  # those that do not overlap from this camera
+        if labels is not None:
+            for k in range(snap.scenario.num_clusters):
+                visibility[cluster_label(k)] = options.show_labels and k in labels
+        self.visibility.apply(visibility)
         frame = self.own_live.draw(snap, baseline, dt, frame, options, replaying)  # at this tab's heights
         point = self.replay.point(timeline)
         self.replay.draw(snap, frame, point)

@@ -38,6 +38,13 @@ class ViewSettings:
         self.central_route = self._add_checkbox(gui, "Central-sink route", "show_central_route", -58.0)
         self.hulls = self._add_checkbox(gui, "Cluster outlines", "show_hulls", -57.0)
         self.labels = self._add_checkbox(gui, "Cluster labels", "show_labels", -56.0)
+        self.legend = self._add_checkbox(
+            gui,
+            "Legend over the scene",
+            "show_legend",
+            -55.5,
+            hint="What each glyph and line is, under the headline (this tab only).",
+        )
         self.uav = self._add_checkbox(gui, "UAV model", "show_uav", -55.0)
         self.fly = self._add_checkbox(
             gui,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -281,3 +282,47 @@ def test_cluster_labels_never_overlap_from_the_opening_camera(paper, clusters):
     for k, (position, anchor) in places.items():  # each label sits just above or below its own sensors
         ys = frame.xy(s.positions[s.members[k]])[:, 1]
         assert position[1] > ys.max() if anchor == "bottom-center" else position[1] < ys.min()
+
+
+def test_a_page_shows_the_labels_that_do_not_overlap_from_its_own_camera_nearer_first():
+    """At 200 clusters every cluster has a label; a page shows those that do not overlap from its camera,
+    and one is left out only behind a nearer label (or off the canvas)."""
+    from types import SimpleNamespace
+
+    from dashboard.layout import panel_layout
+    from dashboard.scene_view import SceneView
+
+    s = generate_scenario(ScenarioParams(num_clusters=200, num_sensors=2000), np.random.default_rng(0))
+    frame = sb.scene_frame(s, 3.0)
+    marker = max(frame.size) / 160.0
+    layout = panel_layout(1006, 900)
+    camera, look_at = SceneView.camera_pose(
+        SimpleNamespace(frame=frame), aspect=1006 / 900, view_box=layout.view_box()
+    )
+    placed = sb.place_cluster_labels(s, frame, camera, look_at, marker)
+    places = sb.label_places(s, frame, placed)
+    assert set(places) == set(range(200)) and all(places[k] == placed[k] for k in placed)
+    texts = {k: f"C{int(s.cluster_ids[k])}" for k in places}
+    shown = sb.visible_labels(places, texts, camera, look_at, 45.0, (1006, 900), 0.7)
+    em = 12.0 * 0.7 * 900 / 800.0
+
+    def box(k):
+        x, y = sb.project_to_screen(places[k][0][None, :], camera, look_at, 45.0, 1006, 900)[0]
+        w, h = sb.label_size_px(texts[k], em)
+        top = y - h if places[k][1] == "bottom-center" else y
+        return (x - w / 2, top, x + w / 2, top + h)
+
+    def hit(a, b, gap=0.0):
+        return a[0] - gap < b[2] and b[0] - gap < a[2] and a[1] - gap < b[3] and b[1] - gap < a[3]
+
+    boxes = {k: box(k) for k in shown}
+    for a, b in itertools.combinations(sorted(boxes), 2):
+        assert not hit(boxes[a], boxes[b]), (a, b)
+    assert len(shown) >= 40
+    depth = {k: float(np.linalg.norm(places[k][0] - camera)) for k in places}
+    for k in set(places) - shown:
+        b = box(k)
+        h = b[3] - b[1]
+        inside = b[0] >= 0 and b[2] <= 1006 and b[1] >= h and b[3] <= 900 - h
+        # left out behind a nearer label (closer than the 2 px the labels keep apart), or off the canvas
+        assert not inside or any(hit(b, boxes[j], 4.0) and depth[j] <= depth[k] for j in shown), k

@@ -33,6 +33,9 @@ MESSAGE_FIELDS = {
     "CommandTriggerMessage": ("uuid",),
     "SetSceneNodeVisibilityMessage": ("name", "visible"),
     "RunJavascriptMessage": ("source",),
+    "GuiSetPanelPositionMessage": ("uuid", "position", "counter", "run_id"),
+    "GuiSetPanelWidthMessage": ("uuid", "width", "counter", "run_id"),
+    "GuiSetPanelHeightMessage": ("uuid", "height", "counter", "run_id"),
 }
 """The message classes of ``viser._messages`` the adapter uses, and the fields it reads or fills."""
 
@@ -45,6 +48,9 @@ PRIVATE_ATTRIBUTES = {
     "_container_handle_from_uuid": "GuiApi._container_handle_from_uuid (uuid -> container)",
     "_command_handle_from_uuid": "GuiApi._command_handle_from_uuid (uuid -> command-palette entry)",
     "_impl": "an element's _impl (its server-side state: uuid, value, is_button)",
+    "_placement_uuid": "PanelHandle._placement_uuid (the uuid a panel's placement commands name)",
+    "_layout_run_id": "GuiApi._layout_run_id (the run id placement commands carry)",
+    "_next_layout_counter": "GuiApi._next_layout_counter() (the placement commands' counter)",
 }
 """Every private attribute the adapter reads, and what it is."""
 
@@ -206,3 +212,26 @@ def test_a_page_has_its_own_connection(server):
         client = clients[0]
         check_queue(client, "_websock_connection")
         viser_internals.send_node_visibility(client, "/a/node", False)  # reaches its queue, raises nothing
+        # a shared panel floated in this page alone: position, width and height, newer than the shared ones
+        panel = server.gui.add_panel()
+        panel.add_tab("t")
+        attribute(panel, "_placement_uuid")
+        before = attribute(server.gui, "_next_layout_counter")()
+        if not isinstance(attribute(server.gui, "_layout_run_id"), str):
+            pytest.fail(broken(PRIVATE_ATTRIBUTES["_layout_run_id"], "is not a string"))
+        sent: list = []
+        queue = client._websock_connection.queue_message
+        client._websock_connection.queue_message = lambda m: (sent.append(m), queue(m))
+        try:
+            viser_internals.float_panel_in_tab(client, server.gui, panel, 8.0, 16.0, 300.0)
+        finally:
+            client._websock_connection.queue_message = queue
+        assert [type(m).__name__ for m in sent] == [
+            "GuiSetPanelPositionMessage",
+            "GuiSetPanelWidthMessage",
+            "GuiSetPanelHeightMessage",
+        ]
+        assert sent[0].position == {"kind": "float", "x": 8.0, "y": 16.0} and sent[1].width == 300.0
+        assert sent[2].height is None  # as tall as its content
+        assert all(m.uuid == panel._placement_uuid and m.counter > before for m in sent)
+        assert all(m.run_id == server.gui._layout_run_id for m in sent)

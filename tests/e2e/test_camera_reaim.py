@@ -93,8 +93,11 @@ def test_a_new_area_reaims_every_open_page(app, browser):
         wait_for(lambda: app.latest.scenario is scenario and app.scene.frame is not old_frame)
         assert app.scene.frame.size[0] == pytest.approx(app.scene.frame.size[1], rel=0.3)  # a square area
         for c in clients:
+            # framed in the page's scene band, between its floating panels (``dashboard.layout``)
+            view = app.tabs.tab(c.client_id)
+            box = view.layout.view_box(view.options.show_legend)
             expected_position, expected_look_at = app.scene.camera_pose(
-                aspect=float(np.clip(c.camera.aspect, 0.8, 2.5))
+                aspect=float(np.clip(c.camera.aspect, 0.5, 4.0)), view_box=box
             )
             # the page reports its camera back: it moved to the new pose
             wait_for(lambda c=c, e=expected_look_at: np.allclose(c.camera.look_at, e, atol=1e-2))
@@ -102,7 +105,9 @@ def test_a_new_area_reaims_every_open_page(app, browser):
             assert not np.allclose(before[c.client_id], expected_look_at, atol=1e-2)
             ndc, right = ground_in_view(c.camera, app.scene.frame)
             assert np.all(np.abs(ndc) <= 1.0), f"page {c.client_id}: ground corners at {ndc.round(2)}"
-            assert max(np.ptp(ndc[:, 0]), np.ptp(ndc[:, 1])) > 0.8, "the area fills a good part of the view"
+            x0, x1, y0, y1 = box
+            fills = max(np.ptp(ndc[:, 0]) / (x1 - x0), np.ptp(ndc[:, 1]) / (y1 - y0))
+            assert fills > 0.6, f"the area fills only {fills:.0%} of the page's scene band"
             assert abs(right[2]) < 1e-3, f"page {c.client_id} is rolled: right = {right}"
             assert np.allclose(c.camera.up_direction, (0, 0, 1))
         # The new scenario's labels are new nodes: hidden in the first page (its choice), shown in the other,

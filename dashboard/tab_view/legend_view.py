@@ -1,0 +1,60 @@
+"""One browser tab's legend over the scene, under the shared headline: what each glyph and line is.
+
+The entries name the colours the scene draws in (``scene_view``, ``scene``, and the tab's own overlays:
+the current, replayed and picked routes), so the legend follows them. The View tab's "Legend over the
+scene" hides it in this tab only.
+"""
+
+from __future__ import annotations
+
+import viser
+
+from dashboard.legend import LegendEntry, legend_html
+from dashboard.scene import DRIVE_COLOR, SORTIE_COLORS, cluster_palette
+from dashboard.scene_view import (
+    BASE_COLOR,
+    BASELINE_COLOR,
+    CENTRAL_COLOR,
+    CENTRE_SINK_COLOR,
+    DROP_COLOR,
+    MOVED_SINK_COLOR,
+    OFFSET_COLOR,
+    SITE_COLOR,
+)
+from dashboard.tab_view.own_live_layer import CURRENT_COLOR
+from dashboard.tab_view.pick_a_sink import PICK_COLOR
+from dashboard.tab_view.replay import REPLAY_COLOR
+
+ENTRIES: tuple[LegendEntry, ...] = (
+    LegendEntry("◆", (MOVED_SINK_COLOR,), "limbic sink (moved)"),
+    LegendEntry("◆", (CENTRE_SINK_COLOR,), "sink at its central node"),
+    LegendEntry("◯", (CENTRAL_COLOR,), "central node (grey ring)"),
+    LegendEntry("━", (OFFSET_COLOR,), "how far a sink moved"),
+    LegendEntry("━", tuple(c for _, c in SORTIE_COLORS[:2]), "best route, a colour per sortie"),
+    LegendEntry("┃", (DROP_COLOR,), "drop line down to a sink"),
+    LegendEntry("━", (BASELINE_COLOR,), "central-sink route (grey)"),
+    LegendEntry("━", (CURRENT_COLOR,), "current route (light blue)"),
+    LegendEntry("━", (REPLAY_COLOR,), "replayed route (Replay)"),
+    LegendEntry("━", (PICK_COLOR,), "route via picked sinks"),
+    LegendEntry("■", (BASE_COLOR,), "base station"),
+    LegendEntry("■", (SITE_COLOR,), "launch site (brown box)"),
+    LegendEntry("┅", (DRIVE_COLOR,), "UAV driven between sites"),
+    LegendEntry("●", tuple(tuple(int(v) for v in c) for c in cluster_palette(3)), "sensors, by cluster"),
+)
+"""The scene's glyphs, in the order the legend lists them."""
+
+
+class TabLegend:
+    """The legend in this tab's part of the top panel.
+
+    Args:
+        gui: the tab's own GUI (``client.gui``), inside the shared top panel's tab.
+        shown: whether it starts shown (the tab's ``ViewOptions.show_legend``).
+    """
+
+    def __init__(self, gui: viser.GuiApi, shown: bool = True) -> None:
+        self.html: viser.GuiHtmlHandle = gui.add_html(legend_html(ENTRIES), order=-290.0, visible=shown)
+
+    def show(self, shown: bool) -> None:
+        if self.html.visible != shown:
+            self.html.visible = shown
