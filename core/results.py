@@ -220,8 +220,10 @@ class RouteResult:
             cluster_ids=tuple(int(c) for c in cids),
             order=tuple(int(cids[c]) for c in order),
             tour=tuple(int(ids[h]) for h in heads[order]),
-            tour_length=float(tour_length),
-            flight_length_m=float(scenario.flight_length(heads, order)),
+            tour_length=float(
+                tour_length if scenario.air is None else scenario.ground_tour_length(heads, order)
+            ),
+            flight_length_m=float(scenario.ground_flight_length(heads, order)),
             energy_j=one_flight if single else float(plan.energy_j),
             uav=uav,
             scenario=None if scenario.distance == "explicit" else scenario.to_dict(),

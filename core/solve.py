@@ -16,6 +16,7 @@ import numpy as np
 from core.algorithms import algorithm
 from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario, ScenarioError, paper_scenario
+from core.model.wind import in_wind
 from core.results import RouteResult
 
 
@@ -73,6 +74,7 @@ def solve(
     """
     spec = algorithm(algo)
     uav = uav or UavParams()
+    scenario = in_wind(scenario, uav)  # planning lengths in the scenario's wind (core.model.wind)
     if run_dir is not None and not spec.is_rl:
         raise ValueError(f"a recorded run (--run-dir) needs an RL algorithm, not {algo!r}")
     t0 = time.perf_counter()
@@ -153,6 +155,7 @@ def reference_route(
     from core.routing.sortie_reference import solve_sortie_reference
 
     objective = RouteObjective(scenario, uav, game)
+    scenario = objective.scenario  # in its wind
     mask = objective.mask if objective.restricted else None
     node_j = None if objective.sensor_j is None else objective.weight * objective.sensor_j
     tour = solve_reference(

@@ -105,6 +105,25 @@ def tour_lengths(xy: torch.Tensor, tours: torch.Tensor) -> torch.Tensor:
     return (pts[:, :, 1:] - pts[:, :, :-1]).norm(dim=-1).sum(-1)
 
 
+def matrix_tour_lengths(d: torch.Tensor, tours: torch.Tensor) -> torch.Tensor:
+    """Closed-tour lengths from a length matrix, where legs are not straight or not symmetric (a wind):
+    (N, N) or (B, N, N) lengths from row to column between the points of ``points_for``, (B, P, N-1) tours
+    from point 0 -> (B, P)."""
+    b, p, _ = tours.shape
+    zero = torch.zeros(b, p, 1, dtype=tours.dtype, device=tours.device)
+    seq = torch.cat([zero, tours, zero], dim=2)  # (B, P, N+1)
+    if d.dim() == 2:
+        return d[seq[..., :-1], seq[..., 1:]].sum(-1)
+    batch = torch.arange(b, device=tours.device)[:, None, None]
+    return d[batch, seq[..., :-1], seq[..., 1:]].sum(-1)
+
+
+def point_nodes(scenario: Any, heads: np.ndarray) -> np.ndarray:
+    """The node indices (rows of ``Scenario.distance_matrix``) of the points of ``points_for``."""
+    heads = np.asarray(heads, dtype=np.int64)
+    return np.concatenate([[scenario.base_index], heads]) if scenario.has_base else heads
+
+
 def points_for(scenario: Any, heads: np.ndarray) -> np.ndarray:
     """The (N, 2) points of the tour through ``heads``: the base station first (N = K + 1), or cluster 0's
     sink first for a cycle (N = K). Explicit-distance instances have no coordinates (ValueError)."""

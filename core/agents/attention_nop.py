@@ -31,8 +31,10 @@ from core.agents.attention import (
     AttentionPolicy,
     Encoded,
     load_policy,
+    matrix_tour_lengths,
     normalise,
     order_from_tour,
+    point_nodes,
     points_for,
     policy_tour,
     symmetries,
@@ -123,6 +125,8 @@ class AttentionNOP:
         self.last_loss = float("nan")
         self._enc: Encoded | None = None
         self._xy: torch.Tensor | None = None
+        self._legs: torch.Tensor | None = None
+        """In a wind, the planning lengths between the phase's points (``_leg_matrix``)."""
         self._heads: np.ndarray | None = None
         self._incumbent: tuple[float, np.ndarray] | None = None
 
@@ -157,13 +161,31 @@ class AttentionNOP:
     def begin_phase(self, heads: np.ndarray, order: np.ndarray | None = None) -> None:
         """New sinks (the CHP's answer): encode them once; ``order`` becomes the incumbent tour."""
         self._heads = np.asarray(heads, dtype=np.int64).copy()
-        xy, _ = normalise(points_for(self.scenario, self._heads))
+        xy, scale = normalise(points_for(self.scenario, self._heads))
         self._xy = symmetries(torch.as_tensor(xy, dtype=torch.float32).unsqueeze(0))
+        self._legs = self._leg_matrix(self._heads, scale)
         with torch.no_grad():
             self._enc = self.policy.encode(self._xy)
         self._incumbent = None
         if order is not None:
             self._offer(np.asarray(order, dtype=np.int64))
+
+    @property
+    def heads(self) -> np.ndarray | None:
+        """The phase's sinks (None before the first phase)."""
+        return self._heads
+
+    def _leg_matrix(self, heads: np.ndarray, scale: float) -> torch.Tensor | None:
+        """In a wind, the planning lengths between the tour's points, in the unit square's scale (the policy
+        sees positions only; its tours are priced as flown). None in still air: straight lengths."""
+        if self.scenario.air is None:
+            return None
+        nodes = point_nodes(self.scenario, heads)
+        d = self.scenario.distance_matrix[np.ix_(nodes, nodes)] * scale
+        return torch.as_tensor(d, dtype=torch.float32)
+
+    def _lengths(self, xy: torch.Tensor, tours: torch.Tensor, legs: torch.Tensor | None) -> torch.Tensor:
+        return tour_lengths(xy, tours) if legs is None else matrix_tour_lengths(legs, tours)
 
     def _offer(self, order: np.ndarray) -> None:
         length = self.scenario.tour_length(self._heads, order)
@@ -195,7 +217,7 @@ class AttentionNOP:
         tours, logp = self.policy.rollout(
             self._enc, first, temperature=temperature, adapter=self.adapter, generator=self.generator
         )
-        lengths = tour_lengths(self._xy, tours)
+        lengths = self._lengths(self._xy, tours, self._legs)
         loss = ((lengths - lengths.mean(dim=1, keepdim=True)).detach() * logp).mean()
         flat = tours.reshape(-1, self.n_points - 1).numpy()
         orders = np.stack([order_from_tour(t, self.scenario.has_base) for t in flat])
@@ -224,7 +246,7 @@ class AttentionNOP:
         with torch.inference_mode():
             first = torch.arange(1, self.n_points).expand(8, -1).contiguous()
             tours, _ = self.policy.rollout(self._enc, first, greedy=True, adapter=self.adapter)
-            lengths = tour_lengths(self._xy, tours)
+            lengths = self._lengths(self._xy, tours, self._legs)
             tour = tours.reshape(-1, self.n_points - 1)[int(lengths.argmin())].numpy()
         return order_from_tour(tour, self.scenario.has_base)
 
@@ -239,9 +261,11 @@ class AttentionNOP:
             for lo in range(0, len(heads), chunk):
                 part = heads[lo : lo + chunk]
                 b = len(part)
-                xy = torch.as_tensor(
-                    np.stack([normalise(points_for(self.scenario, h))[0] for h in part]), dtype=torch.float32
-                )
+                scaled = [normalise(points_for(self.scenario, h)) for h in part]
+                xy = torch.as_tensor(np.stack([x for x, _ in scaled]), dtype=torch.float32)
+                legs = None
+                if self.scenario.air is not None:
+                    legs = torch.stack([self._leg_matrix(h, sc) for h, (_, sc) in zip(part, scaled)])
                 enc = self.policy.encode(xy)
                 if n - 1 <= REPLY_STARTS:
                     first = torch.arange(1, n).expand(b, -1).contiguous()
@@ -249,7 +273,7 @@ class AttentionNOP:
                     gap = (xy[:, 1:] - xy[:, :1]).norm(dim=-1)
                     first = gap.topk(REPLY_STARTS, dim=1, largest=False).indices + 1
                 tours, _ = self.policy.rollout(enc, first, greedy=True, adapter=self.adapter)
-                best = tour_lengths(xy, tours).argmin(dim=1)
+                best = self._lengths(xy, tours, legs).argmin(dim=1)
                 picked = tours[torch.arange(b), best].numpy()
                 out += [order_from_tour(t, self.scenario.has_base) for t in picked]
         return np.stack(out)

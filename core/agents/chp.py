@@ -90,8 +90,10 @@ class ClusterHeadProcessor(DeepQLearner):
         self.state = self.local_index(heads)
 
     def set_scenario(self, scenario: Scenario) -> None:
-        """The same deployment at another flight height (the CHP's rewards are horizontal lengths)."""
+        """The same deployment at another flight height, or with the planning lengths of another UAV or wind
+        (the CHP's rewards are horizontal lengths)."""
         self.scenario = scenario
+        self.distances = scenario.distance_matrix
 
     # ------------------------------------------------------------------ state (torch-style)
 

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 from core.algorithms import algorithm
 from core.model.params import UavParams
+from core.model.wind import Wind, WindError
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -56,6 +57,49 @@ def percent(text: str) -> float:
     if v >= 100:
         raise argparse.ArgumentTypeError(f"must be below 100, got {text}")
     return v
+
+
+def wind_type(text: str) -> Wind:
+    """argparse type of ``--wind``: SPEED,FROM_DEG."""
+    try:
+        return Wind.parse(text)
+    except WindError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def wind_any_type(text: str) -> Wind:
+    """argparse type of ``--wind-any``: SPEED."""
+    try:
+        return Wind.parse_any(text)
+    except WindError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def add_wind_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--wind SPEED,FROM_DEG`` and ``--wind-any SPEED`` (one of them; default: the scenario's own wind,
+    none for a generated one)."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument(
+        "--wind",
+        type=wind_type,
+        default=None,
+        metavar="SPEED,FROM_DEG",
+        help="fly in a steady wind: speed in m/s and the direction it blows from, degrees clockwise from "
+        "north as in weather reports (e.g. 8,270: 8 m/s from the west); every leg is priced at its "
+        "airspeed (docs/model-notes.md, note 32); default: the scenario's own wind, or still air",
+    )
+    group.add_argument(
+        "--wind-any",
+        type=wind_any_type,
+        default=None,
+        metavar="SPEED",
+        help="plan for a wind of up to SPEED m/s from any direction: each leg priced at its worst heading",
+    )
+
+
+def wind_of(args: argparse.Namespace) -> Wind | None:
+    """The wind ``--wind`` or ``--wind-any`` gave (None: neither)."""
+    return args.wind if args.wind is not None else args.wind_any
 
 
 def battery_uav(args: argparse.Namespace) -> UavParams:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 
@@ -10,14 +11,17 @@ from core.algorithms import ALGORITHMS, algorithm
 from core.atomic import write_text_atomic
 from core.cli.args import (
     add_game_options,
+    add_wind_options,
     battery_uav,
     nonnegative_float,
     percent,
     positive_float,
     positive_int,
+    wind_of,
 )
 from core.game.events import Snapshot
 from core.model.radio import sink_candidates
+from core.model.scenario import ScenarioError
 from core.model.sorties import cluster_reach
 from core.solve import load_instance, solve, torch_threads
 
@@ -151,11 +155,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="weight of the sensors' radio energy per round in the route's cost (default 0: the paper's "
         "objective, the UAV's energy alone)",
     )
+    add_wind_options(b)
     p.set_defaults(handler=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     scenario = load_instance(args.instance, args.seed)
+    if wind_of(args) is not None:
+        try:
+            scenario = dataclasses.replace(scenario, wind=wind_of(args))
+        except ScenarioError as e:
+            raise ValueError(f"--wind: {e}") from None
     torch_threads(args.threads)
     changes = {
         "uavs": args.uavs,
@@ -206,6 +216,9 @@ def _run(args: argparse.Namespace) -> int:
     route = f"tour {doc['tour_length']:.6g}"
     if scenario.num_sites > 1:  # the base's tour is not what is flown: each sortie leaves its own site
         route = f"flown {sum(s.length_m for s in result.sorties):.6g} m"
+    wind = scenario.wind
+    if wind is not None and not wind.calm:
+        route += f" in wind {wind.describe()}"
     print(
         f"{doc['instance']} {doc['algo']} seed {doc['seed']}: {route}, "
         f"energy {doc['energy_j']:,.0f} J ({result.battery_line}), "

@@ -12,10 +12,10 @@ from typing import Literal
 
 import numpy as np
 
-from core.model.energy import total_energy
 from core.model.params import GameParams, UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import SortiePlan, split_route
+from core.model.wind import Wind, one_flight_energy
 
 Partner = Literal["CHP", "NOP"]
 
@@ -202,11 +202,9 @@ class Snapshot:
 
 
 def route_energy(scenario: Scenario, uav: UavParams, tour_length: float | np.ndarray) -> float | np.ndarray:
-    """E_total (J), eq (1), of routes of horizontal length ``tour_length`` in ``scenario`` (adds 2h climb)."""
-    climb = 2.0 * scenario.flight_height_m if scenario.has_base else 0.0
-    return total_energy(
-        np.asarray(tour_length, dtype=float) + climb, scenario.cluster_data_volume(uav.data_volume_bits), uav
-    )
+    """E_total (J), eq (1), of routes of horizontal length ``tour_length`` in ``scenario`` (adds 2h climb; in
+    a wind, planning lengths and the hover in the wind: ``core.model.wind.one_flight_energy``)."""
+    return one_flight_energy(scenario, uav, tour_length)
 
 
 # ---------------------------------------------------------------------------------------------- commands
@@ -265,6 +263,13 @@ class SetUavParams:
 
 
 @dataclass(frozen=True)
+class SetWind:
+    """Fly in another wind (None: still air): every leg is re-priced (``core.model.wind``)."""
+
+    wind: Wind | None
+
+
+@dataclass(frozen=True)
 class SetFlightHeight:
     """Move the route to another flight height h (m)."""
 
@@ -303,6 +308,7 @@ Command = (
     | SetEpsilonGrowth
     | SetAgentParam
     | SetUavParams
+    | SetWind
     | SetFlightHeight
     | SetSensorWeight
     | PlayOn

@@ -47,6 +47,7 @@ from core.game.events import (
     SetLearningRate,
     SetSensorWeight,
     SetUavParams,
+    SetWind,
     Snapshot,
     StepRound,
     Stop,
@@ -54,6 +55,7 @@ from core.game.events import (
 from core.game.lookahead import Entry, ReplyLookahead, SinkLookahead, exact_sinks, repriced, sortie_reply
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
+from core.model.wind import in_wind
 from core.routing.localsearch import double_bridge, improve_order
 from core.routing.objective import RouteObjective
 
@@ -115,9 +117,11 @@ class StackelbergGame:
         self.algo = algo
         self.plays_chp = spec.plays_chp
         self.attention = spec.nop == "attention"
-        self.scenario = scenario
         self.seed = seed
         self.uav = uav or UavParams()
+        # In a wind every length the game compares is a planning length (core.model.wind).
+        scenario = in_wind(scenario, self.uav)
+        self.scenario = scenario
         self.params = game or spec.game_params()
         self.chp_params = chp or spec.game_chp()
         self.nop_params = nop or spec.nop_defaults()
@@ -743,9 +747,29 @@ class StackelbergGame:
         agent.set_param(cmd.name, float(cmd.value) if cmd.name == "gamma" else int(cmd.value))
 
     def _on_uav_params(self, cmd: SetUavParams) -> None:
+        scenario = in_wind(self.scenario, cmd.uav)  # a wind the new UAV cannot fly in is refused here
         self.uav = cmd.uav
         self.nop.set_uav(self.uav)
+        self._new_lengths(scenario)
         self._reprice()
+
+    def _on_wind(self, cmd: SetWind) -> None:
+        ground = dataclasses.replace(self.scenario.ground, wind=cmd.wind)
+        self._new_lengths(in_wind(ground, self.uav))
+        self._reprice()
+
+    def _new_lengths(self, scenario: Scenario) -> None:
+        """Planning lengths for a new UAV or wind: the best route's length and the agents' scenario."""
+        if scenario is self.scenario:
+            return
+        self.scenario = scenario
+        self.best_length = scenario.tour_length(self.best_heads, self.best_order)
+        if self.chp is not None:
+            self.chp.set_scenario(scenario)
+        if self.attention:
+            self.nop.set_scenario(scenario)
+            if self.nop.heads is not None:  # its tours priced with the new lengths
+                self.nop.begin_phase(self.nop.heads, self.order)
 
     def _on_flight_height(self, cmd: SetFlightHeight) -> None:
         self.scenario = self.scenario.with_height(float(cmd.height_m))
@@ -786,6 +810,7 @@ class StackelbergGame:
         SetEpsilonGrowth: _on_epsilon_growth,
         SetAgentParam: _on_agent_param,
         SetUavParams: _on_uav_params,
+        SetWind: _on_wind,
         SetFlightHeight: _on_flight_height,
         SetSensorWeight: _on_sensor_weight,
         PlayOn: _on_play_on,

@@ -41,10 +41,11 @@ from typing import Any
 import numpy as np
 
 from core.missions import geo
-from core.model.energy import total_energy
+from core.model.energy import flight_energy, hover_time, total_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario, ScenarioError
 from core.model.sorties import sites_phrase, split_route
+from core.model.wind import hover_power_in_wind, in_wind
 from core.results import RouteResult, check_route, check_sorties
 
 
@@ -169,8 +170,14 @@ def _mission_route(
     volumes = scenario.cluster_data_volume(uav.data_volume_bits)
     nodes = heads[order]
     start = scenario.sites[site] if scenario.has_base else scenario.positions[nodes[0]]
-    flight = scenario.flight_length(heads, order, site)
-    energy = float(total_energy(flight, volumes[order], uav))
+    flight = scenario.ground_flight_length(heads, order, site)
+    air = in_wind(scenario, uav)  # the same scenario in still air
+    if air is scenario:
+        energy = float(total_energy(flight, volumes[order], uav))
+    else:  # planning lengths and the hover in the wind (core.model.wind)
+        planned = air.flight_length(heads, order, site)
+        hold = hover_time(volumes[order], uav) * hover_power_in_wind(uav, scenario.wind)
+        energy = float(flight_energy(planned, uav) + hold)
     return MissionRoute(
         start_xy=np.array(start, dtype=float),
         has_base=scenario.has_base,
@@ -180,7 +187,7 @@ def _mission_route(
         hold_s=volumes[order] / uav.transmission_rate_bps,
         data_volume_bits=volumes[order].copy(),
         height_m=float(scenario.flight_height_m),
-        tour_length_m=scenario.tour_length(heads, order, site),
+        tour_length_m=scenario.ground_tour_length(heads, order, site),
         flight_length_m=flight,
         energy_j=energy,
         sortie=sortie,

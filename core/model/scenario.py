@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from core.model.params import ScenarioParams
+from core.model.wind import AirLegs, Wind, WindError
 
 SCENARIO_FORMAT = "uav-wsn-scenario"
 SCENARIO_VERSION = 1
@@ -60,6 +61,8 @@ class Scenario:
     origin_latlon: tuple[float, float] | None = None
     name: str = "scenario"
     launch_sites: np.ndarray | None = None
+    wind: Wind | None = None
+    air: AirLegs | None = dataclasses.field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.positions, dtype=float)
@@ -121,6 +124,16 @@ class Scenario:
             elif self.base_station is None:
                 raise ScenarioError("launch sites need a base station (site 0) to go with them")
             object.__setattr__(self, "launch_sites", sites)
+        if self.wind is not None and not isinstance(self.wind, Wind):
+            raise ScenarioError(f"wind must be a core.model.wind.Wind, got {self.wind!r}")
+        if self.wind is not None and not self.wind.calm and self.distance == "explicit":
+            raise ScenarioError("wind needs coordinates: an explicit-distance instance has no headings")
+        if self.air is not None and (
+            self.air.wind != self.wind
+            or self.air.matrix.shape != (n + 1, n + 1)
+            or self.air.out.shape != (self.num_sites, n)
+        ):
+            raise ScenarioError("the scenario's planning lengths do not match its wind or its sites")
 
     # ----------------------------------------------------------------- structure
 
@@ -192,8 +205,11 @@ class Scenario:
     def distance_matrix(self) -> np.ndarray:
         """(N+1, N+1) horizontal distances; index N is the base station (row of zeros when there is none).
 
-        "euc_2d" follows TSPLIB: floor(sqrt(dx^2 + dy^2) + 0.5).
+        "euc_2d" follows TSPLIB: floor(sqrt(dx^2 + dy^2) + 0.5). In a wind (``air``) these are the planning
+        lengths, from row to column (``core.model.wind``); ``ground.distance_matrix`` has the ground ones.
         """
+        if self.air is not None:
+            return self.air.matrix
         n = self.num_sensors
         out = np.zeros((n + 1, n + 1))
         if self.distance == "explicit":
@@ -210,13 +226,35 @@ class Scenario:
     @cached_property
     def site_distances(self) -> np.ndarray:
         """(S, N) horizontal distances from each site (``sites``: row 0 the base station) to each sensor, in
-        the instance's distance convention; (0, N) without a base station."""
+        the instance's distance convention; (0, N) without a base station. In a wind: the planning lengths out
+        from each site (``site_return_distances``: back to it)."""
+        if self.air is not None:
+            return self.air.out
         if not self.has_base:
             return np.zeros((0, self.num_sensors))
         if self.launch_sites is None:
             return self.distance_matrix[self.base_index, : self.num_sensors][None, :]
         d = np.linalg.norm(self.sites[:, None, :] - self.positions[None, :, :], axis=-1)
         return np.floor(d + 0.5) if self.distance == "euc_2d" else d
+
+    @property
+    def site_return_distances(self) -> np.ndarray:
+        """(S, N) lengths from each sensor back to each site: ``site_distances`` but in a wind, where flying
+        back costs differently from flying out."""
+        return self.air.back if self.air is not None else self.site_distances
+
+    @cached_property
+    def ground(self) -> Scenario:
+        """The scenario with ground lengths: itself unless it holds planning lengths for a wind."""
+        return self if self.air is None else dataclasses.replace(self, air=None)
+
+    def ground_tour_length(self, heads: np.ndarray, order: np.ndarray, site: int = 0) -> float:
+        """``tour_length`` over the ground (what is flown and shown), also in a wind."""
+        return self.ground.tour_length(heads, order, site)
+
+    def ground_flight_length(self, heads: np.ndarray, order: np.ndarray, site: int = 0) -> float:
+        """``flight_length`` over the ground, also in a wind."""
+        return self.ground.flight_length(heads, order, site)
 
     @property
     def base_index(self) -> int:
@@ -244,9 +282,8 @@ class Scenario:
         """
         seq = np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]
         if self.has_base and site:
-            d = self.site_distances[site]
             legs = self.distance_matrix[seq[:-1], seq[1:]].sum() if len(seq) > 1 else 0.0
-            return float(d[seq[0]] + legs + d[seq[-1]])
+            return float(self.site_distances[site][seq[0]] + legs + self.site_return_distances[site][seq[-1]])
         if self.has_base:
             seq = np.concatenate([[self.base_index], seq])
         return float(cycle_lengths(self.distance_matrix, seq))
@@ -288,6 +325,7 @@ class Scenario:
                 if self.launch_sites is None
                 else {"launch_sites": [[float(x), float(y)] for x, y in self.launch_sites]}
             ),
+            **({} if self.wind is None else {"wind": self.wind.to_dict()}),
             "clusters": clusters,
             "sensors": [
                 {"id": int(i), "x": float(x), "y": float(y), "cluster": int(self.cluster_ids[c])}
@@ -369,6 +407,12 @@ class Scenario:
             )
         ):
             raise ScenarioError(f"{source}: 'launch_sites' must be a list of [x, y] pairs of numbers")
+        wind = None
+        if doc.get("wind") is not None:
+            try:
+                wind = Wind.from_dict(doc["wind"], source="wind")
+            except WindError as e:
+                raise ScenarioError(f"{source}: {e}") from None
         height = doc.get("flight_height_m", 0.0)
         if not isinstance(height, (int, float)) or isinstance(height, bool):
             raise ScenarioError(f"{source}: flight_height_m must be a number, got {height!r}")
@@ -385,6 +429,7 @@ class Scenario:
                 origin_latlon=origin,
                 name=str(doc.get("name", Path(source).stem)),
                 launch_sites=None if not sites else np.asarray(sites, dtype=float),
+                wind=wind,
             )
         except ScenarioError as e:
             raise ScenarioError(f"{source}: {e}") from None

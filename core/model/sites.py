@@ -28,8 +28,9 @@ from math import comb
 import numpy as np
 from numpy.typing import ArrayLike
 
-from core.model.energy import flight_power, hover_power
+from core.model.energy import flight_power
 from core.model.params import UavParams
+from core.model.wind import energy_factor, hover_power_in_wind
 
 
 def site_needs(
@@ -44,15 +45,25 @@ def site_needs(
     if mask.shape != (scenario.num_sensors,):
         raise ValueError(f"candidates must be an (N,) mask with N = {scenario.num_sensors}")
     j_per_m = flight_power(uav) / uav.speed_mps
-    hold_j = hover_power(uav) * scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
+    wind = scenario.wind if scenario.wind is not None and not scenario.wind.calm else None
+    p_hover = hover_power_in_wind(uav, wind)
+    hold_j = p_hover * scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
     need = np.full((len(pts), scenario.num_clusters), np.inf)
     for c, members in enumerate(scenario.members):
         nodes = np.asarray(members)[mask[members]]
         if len(nodes):  # one cluster at a time: P x N distances at once would not fit for large N
-            d = np.linalg.norm(pts[:, None, :] - scenario.positions[nodes][None, :, :], axis=-1)
+            to = scenario.positions[nodes][None, :, :] - pts[:, None, :]
+            d = np.linalg.norm(to, axis=-1)
             if scenario.distance == "euc_2d":
                 d = np.floor(d + 0.5)
-            need[:, c] = j_per_m * (2.0 * d.min(axis=1) + 2.0 * scenario.flight_height_m) + hold_j[c]
+            if wind is None:
+                out_and_back = 2.0 * d
+            else:  # out and back cost differently in a wind (core.model.wind)
+                out_and_back = d * (
+                    energy_factor(to[..., 0], to[..., 1], uav, wind)
+                    + energy_factor(-to[..., 0], -to[..., 1], uav, wind)
+                )
+            need[:, c] = j_per_m * (out_and_back.min(axis=1) + 2.0 * scenario.flight_height_m) + hold_j[c]
     return need
 
 

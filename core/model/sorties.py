@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike
 
 from core.model.energy import flight_power, hover_power
 from core.model.params import UavParams
+from core.model.wind import hover_power_in_wind, in_wind
 
 OBJECTIVES = ("energy", "makespan")
 
@@ -103,37 +104,73 @@ class SortiePlan:
 
 
 class _Costs:
-    """Length, energy and time of every candidate sortie order[i:j], from cumulative sums (O(S) each)."""
+    """Length, energy and time of every candidate sortie order[i:j], from cumulative sums (O(S) each).
 
-    def __init__(self, to_base, legs, hold_s, climb_m: float, uav: UavParams) -> None:
-        to_base = np.asarray(to_base, dtype=float)
-        self.to_base = to_base[None, :] if to_base.ndim == 1 else to_base  # (S, K): site s to stop k
+    Energies come from the planning lengths (``out``, ``back``, ``legs``: in a wind they differ from the
+    ground lengths, ``core.model.wind``); flown lengths and times from the ``ground`` ones (the same arrays in
+    still air)."""
+
+    def __init__(
+        self,
+        to_base,
+        legs,
+        hold_s,
+        climb_m: float,
+        uav: UavParams,
+        back=None,
+        ground=None,
+        hover_w: float | None = None,
+    ) -> None:
+        self.out = self._sites(to_base)  # (S, K): site s to stop k
+        self.back = self.out if back is None else self._sites(back)  # (S, K): stop k back to site s
         self.legs_cum = np.concatenate([[0.0], np.cumsum(np.asarray(legs, dtype=float))])
+        self.same = ground is None
+        if self.same:
+            self.g_out, self.g_back, self.g_legs_cum = self.out, self.back, self.legs_cum
+        else:
+            g_out, g_back, g_legs = ground
+            self.g_out, self.g_back = self._sites(g_out), self._sites(g_back)
+            self.g_legs_cum = np.concatenate([[0.0], np.cumsum(np.asarray(g_legs, dtype=float))])
         self.hold_cum = np.concatenate([[0.0], np.cumsum(np.asarray(hold_s, dtype=float))])
         self.climb = float(climb_m)
         self.j_per_m = flight_power(uav) / uav.speed_mps
-        self.p_hover = hover_power(uav)
+        self.p_hover = hover_power(uav) if hover_w is None else float(hover_w)
         self.speed = uav.speed_mps
         self.limit = uav.usable_energy_j
         self.battery = uav.battery_j
 
-    def _ends(self, i, j) -> np.ndarray:
+    @staticmethod
+    def _sites(a) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        return a[None, :] if a.ndim == 1 else a
+
+    def _ends(self, i, j, ground: bool = False) -> np.ndarray:
         """(S, ...) site -> stop i plus stop j-1 -> site, for every site (i, j scalars or arrays)."""
         i, j = np.broadcast_arrays(np.asarray(i), np.asarray(j))
-        return self.to_base[:, i] + self.to_base[:, j - 1]
+        if ground:
+            return self.g_out[:, i] + self.g_back[:, j - 1]
+        return self.out[:, i] + self.back[:, j - 1]
 
     def site(self, i: int, j: int) -> int:
-        """The site sortie i..j-1 flies from: the one that makes it shortest (the lowest index on a tie)."""
+        """The site sortie i..j-1 flies from: the one that makes it cheapest (the lowest index on a tie)."""
         return int(np.argmin(self._ends(i, j), axis=0))
 
-    def length(self, i: int, j: int) -> float:
+    def planning_length(self, i: int, j: int) -> float:
         return self._ends(i, j).min(axis=0) + (self.legs_cum[j - 1] - self.legs_cum[i]) + self.climb
+
+    def length(self, i: int, j: int) -> float:
+        """The flown (ground) length, from the site ``site`` chooses."""
+        if self.same:
+            return self.planning_length(i, j)
+        chosen = np.argmin(self._ends(i, j), axis=0)
+        ends = np.take_along_axis(self._ends(i, j, ground=True), np.asarray(chosen)[None, ...], axis=0)[0]
+        return ends + (self.g_legs_cum[j - 1] - self.g_legs_cum[i]) + self.climb
 
     def hold(self, i: int, j: int) -> float:
         return self.hold_cum[j] - self.hold_cum[i]
 
     def energy(self, i: int, j: int) -> float:
-        return self.j_per_m * self.length(i, j) + self.p_hover * self.hold(i, j)
+        return self.j_per_m * self.planning_length(i, j) + self.p_hover * self.hold(i, j)
 
     def time(self, i: int, j: int) -> float:
         return self.length(i, j) / self.speed + self.hold(i, j)
@@ -226,6 +263,10 @@ def split_order(
     climb_m: float = 0.0,
     uavs: int = 1,
     objective: str = "energy",
+    *,
+    back_m: ArrayLike | None = None,
+    ground: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None,
+    hover_w: float | None = None,
 ) -> SortiePlan:
     """The exact optimal split of a visiting order into battery-feasible sorties (module docstring).
 
@@ -238,6 +279,11 @@ def split_order(
         climb_m: extra length every sortie flies (climb and descent at the base, 2h) (m).
         uavs: M, the number of UAVs flying in parallel.
         objective: "energy" (least total energy) or "makespan" (shortest longest UAV time).
+        back_m: like ``to_base_m``, from each stop back to the site(s), where it differs (a wind); None: the
+            same as ``to_base_m``.
+        ground: (to_base, back, legs) ground lengths for the flown lengths and times, where the lengths
+            above are planning lengths (a wind, ``core.model.wind``); None: the same.
+        hover_w: the power of hovering at a stop (W); None: P_hover of eq (4).
     """
     to_base = np.asarray(to_base_m, dtype=float)
     if to_base.ndim not in (1, 2) or (to_base.ndim == 2 and not len(to_base)):
@@ -251,7 +297,7 @@ def split_order(
         raise ValueError(f"uavs must be an integer >= 1, got {uavs!r}")
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    costs = _Costs(to_base, legs_m, hold_s, climb_m, uav)
+    costs = _Costs(to_base, legs_m, hold_s, climb_m, uav, back=back_m, ground=ground, hover_w=hover_w)
 
     if objective == "energy" or uavs == 1:
         _, prev = _paths(costs, 0, k, costs.energy)
@@ -322,14 +368,17 @@ def split_route(
     A scenario without a base station (a GTSPLIB cycle) cannot be split: its one sortie is the whole cycle,
     feasible if it fits the battery.
     """
+    scenario = in_wind(scenario, uav)  # planning lengths in its wind (core.model.wind); cached
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
     stops = heads[order]
     hold = scenario.cluster_data_volume(uav.data_volume_bits)[order] / uav.transmission_rate_bps
     d = scenario.distance_matrix
+    p_hover = hover_power_in_wind(uav, scenario.wind)
     if not scenario.has_base:
-        length = scenario.tour_length(heads, order)
-        e = flight_power(uav) / uav.speed_mps * length + hover_power(uav) * float(hold.sum())
+        length = scenario.ground_tour_length(heads, order)
+        planned = scenario.tour_length(heads, order)
+        e = flight_power(uav) / uav.speed_mps * planned + p_hover * float(hold.sum())
         t = length / uav.speed_mps + float(hold.sum())
         sortie = Sortie(
             start=0,
@@ -341,6 +390,14 @@ def split_route(
             battery_used=e / uav.battery_j,
         )
         return SortiePlan((sortie,), e, t, e <= uav.usable_energy_j, uav.usable_energy_j, uavs, objective)
+    ground = None
+    if scenario.air is not None:
+        g = scenario.ground
+        ground = (
+            g.site_distances[:, stops],
+            g.site_distances[:, stops],
+            g.distance_matrix[stops[:-1], stops[1:]],
+        )
     return split_order(
         scenario.site_distances[:, stops],
         d[stops[:-1], stops[1:]],
@@ -349,6 +406,9 @@ def split_route(
         climb_m=2.0 * scenario.flight_height_m,
         uavs=uavs,
         objective=objective,
+        back_m=None if scenario.air is None else scenario.site_return_distances[:, stops],
+        ground=ground,
+        hover_w=None if scenario.air is None else p_hover,
     )
 
 
@@ -415,10 +475,14 @@ def cluster_reach(scenario, uav: UavParams, candidates: ArrayLike | None = None)
     mask = np.ones(scenario.num_sensors, dtype=bool) if candidates is None else np.asarray(candidates, bool)
     if mask.shape != (scenario.num_sensors,):
         raise ValueError(f"candidates must be an (N,) mask with N = {scenario.num_sensors}")
-    out_and_back = 2.0 * scenario.site_distances.min(axis=0)
+    scenario = in_wind(scenario, uav)
+    if scenario.air is None:
+        out_and_back = 2.0 * scenario.site_distances.min(axis=0)
+    else:
+        out_and_back = (scenario.site_distances + scenario.site_return_distances).min(axis=0)
     length = out_and_back + 2.0 * scenario.flight_height_m
     hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
-    j_per_m, p_hover = flight_power(uav) / uav.speed_mps, hover_power(uav)
+    j_per_m, p_hover = flight_power(uav) / uav.speed_mps, hover_power_in_wind(uav, scenario.wind)
     need = np.full(scenario.num_clusters, np.inf)
     for c, members in enumerate(scenario.members):
         nodes = np.asarray(members)[mask[members]]

@@ -17,8 +17,13 @@ from core.model.scenario import cycle_lengths
 EPS = 1e-9
 
 
-def two_opt(d: np.ndarray, cycle: np.ndarray, max_moves: int = 10_000) -> np.ndarray:
-    """Steepest-descent 2-opt on a cycle (symmetric ``d``). Position 0 stays first."""
+def two_opt(
+    d: np.ndarray, cycle: np.ndarray, max_moves: int = 10_000, asymmetric: bool = False
+) -> np.ndarray:
+    """Steepest-descent 2-opt on a cycle. Position 0 stays first.
+
+    ``asymmetric``: ``d`` differs from its transpose (a wind): a move also prices the reversed segment's
+    inner legs, flown the other way (from prefix sums, still one numpy step per pass)."""
     t = np.asarray(cycle, dtype=np.int64).copy()
     n = len(t)
     if n < 4:
@@ -29,6 +34,10 @@ def two_opt(d: np.ndarray, cycle: np.ndarray, max_moves: int = 10_000) -> np.nda
     for _ in range(max_moves):
         a, b = t, np.roll(t, -1)
         delta = d[a[i_idx], a[j_idx]] + d[b[i_idx], b[j_idx]] - d[a[i_idx], b[i_idx]] - d[a[j_idx], b[j_idx]]
+        if asymmetric:  # the segment t[i+1..j] is flown backwards: its inner legs change cost
+            fwd = np.concatenate([[0.0], np.cumsum(d[a, b])])
+            rev = np.concatenate([[0.0], np.cumsum(d[b, a])])
+            delta = delta + (rev[j_idx] - rev[i_idx + 1]) - (fwd[j_idx] - fwd[i_idx + 1])
         m = int(np.argmin(delta))
         if delta[m] >= -EPS:
             break
@@ -38,11 +47,17 @@ def two_opt(d: np.ndarray, cycle: np.ndarray, max_moves: int = 10_000) -> np.nda
 
 
 def or_opt(
-    d: np.ndarray, cycle: np.ndarray, max_segment: int = 3, reverse: bool = True, max_moves: int = 10_000
+    d: np.ndarray,
+    cycle: np.ndarray,
+    max_segment: int = 3,
+    reverse: bool = True,
+    max_moves: int = 10_000,
+    asymmetric: bool = False,
 ) -> np.ndarray:
     """Steepest-descent Or-opt: move a run of 1..``max_segment`` nodes elsewhere (reversed too if allowed).
 
-    Position 0 (the start: base station or the rooted cluster) never moves.
+    Position 0 (the start: base station or the rooted cluster) never moves. ``asymmetric``: a reversed run
+    also prices its inner legs flown the other way.
     """
     t = np.asarray(cycle, dtype=np.int64).copy()
     n = len(t)
@@ -60,6 +75,10 @@ def or_opt(
             ins = d[x[None, :], s0[:, None]] + d[s1[:, None], y[None, :]] - d[x, y][None, :]
             if reverse:
                 ins_r = d[x[None, :], s1[:, None]] + d[s0[:, None], y[None, :]] - d[x, y][None, :]
+                if asymmetric and seg > 1:
+                    inner = starts[:, None] + np.arange(seg - 1)[None, :]  # legs t[q] -> t[q+1] of the run
+                    turn = (d[t[inner + 1], t[inner]] - d[t[inner], t[inner + 1]]).sum(axis=1)
+                    ins_r = ins_r + turn[:, None]
             else:
                 ins_r = np.full_like(ins, np.inf)
             # Edge p is free when p is outside [start-1, start+seg-1] (cyclically).
@@ -84,14 +103,14 @@ def or_opt(
 
 
 def improve_cycle(d: np.ndarray, cycle: np.ndarray) -> np.ndarray:
-    """2-opt and Or-opt, alternated until neither improves (2-opt only when ``d`` is symmetric)."""
-    symmetric = bool(np.allclose(d, d.T))
+    """2-opt and Or-opt, alternated until neither improves; on an asymmetric ``d`` (a wind, or an explicit
+    matrix) both price the legs a reversed segment flies the other way."""
+    asymmetric = not bool(np.array_equal(d, d.T))
     t = np.asarray(cycle, dtype=np.int64).copy()
     length = float(cycle_lengths(d, t))
     while True:
-        if symmetric:
-            t = two_opt(d, t)
-        t = or_opt(d, t, reverse=symmetric)
+        t = two_opt(d, t, asymmetric=asymmetric)
+        t = or_opt(d, t, asymmetric=asymmetric)
         new = float(cycle_lengths(d, t))
         if new >= length - EPS:
             return t

@@ -126,7 +126,8 @@ def solve_makespan_reference(
 
     hold = scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps  # (K,) s
     location_node = np.concatenate([[scenario.base_index], *groups])
-    seconds = scenario.distance_matrix[np.ix_(location_node, location_node)] / uav.speed_mps
+    ground = scenario.ground.distance_matrix  # times are ground lengths at the ground speed
+    seconds = ground[np.ix_(location_node, location_node)] / uav.speed_mps
     climb = scenario.flight_height_m / uav.speed_mps
     seconds[0, 1:] += climb
     seconds[1:, 0] += climb

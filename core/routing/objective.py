@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.model.energy import flight_power, hover_power, total_energy
+from core.model.energy import flight_power
 from core.model.params import GameParams, UavParams
 from core.model.radio import RadioParams, SinkCandidates, sink_candidates, sink_costs
 from core.model.scenario import Scenario
 from core.model.sorties import SortiePlan, split_route
+from core.model.wind import hover_power_in_wind, in_wind, one_flight_energy
 
 
 def central_candidates(scenario: Scenario, mask: np.ndarray) -> np.ndarray:
@@ -54,6 +55,7 @@ class RouteObjective:
     def __init__(
         self, scenario: Scenario, uav: UavParams, params: GameParams, radio: RadioParams | None = None
     ) -> None:
+        scenario = in_wind(scenario, uav)  # planning lengths in a wind (core.model.wind)
         self.scenario = scenario
         self.uav = uav
         self.uavs = params.uavs
@@ -70,10 +72,13 @@ class RouteObjective:
         self.central = central_candidates(scenario, self.mask)
         self.j_per_m = flight_power(uav) / uav.speed_mps
         self._volumes = scenario.cluster_data_volume(uav.data_volume_bits)
-        self._hover_j = hover_power(uav) * float(self._volumes.sum() / uav.transmission_rate_bps)
+        self._p_hover = hover_power_in_wind(uav, scenario.wind)
+        self._hover_j = self._p_hover * float(self._volumes.sum() / uav.transmission_rate_bps)
+        self._hover_s = self._hover_j / self._p_hover  # as the still-air bounds always computed it
         self._climb = 2.0 * scenario.flight_height_m if scenario.has_base else 0.0
-        self._hold_j = hover_power(uav) * self._volumes / uav.transmission_rate_bps  # (K,) per cluster
-        self._site_d = scenario.site_distances  # (S, N)
+        self._hold_j = self._p_hover * self._volumes / uav.transmission_rate_bps  # (K,) per cluster
+        self._site_d = scenario.site_distances  # (S, N): out from each site
+        self._site_back = scenario.site_return_distances  # (S, N): back to each site
         self.sensor_j = sink_costs(scenario, uav, self.radio) if self.weight else None
         # The sensor term in metres of flight, per node (index N = the base: 0), for the CHP and best sinks.
         self.node_cost_m = None
@@ -82,7 +87,7 @@ class RouteObjective:
 
     def single_flight_j(self, length: float) -> float:
         """E_total of the route flown as one flight, eq (1): a lower bound of its split energy."""
-        return float(total_energy(float(length) + self._climb, self._volumes, self.uav))
+        return float(one_flight_energy(self.scenario, self.uav, float(length)))
 
     def plan(self, heads: np.ndarray, order: np.ndarray) -> SortiePlan:
         """The route's sorties (exact split for ``uavs`` UAVs and the objective)."""
@@ -112,12 +117,13 @@ class RouteObjective:
         stops = np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]
         k = len(stops)
         to_base = self._site_d[:, stops]  # (S, K)
+        back = self._site_back[:, stops]
         legs = np.concatenate([[0.0], np.cumsum(d[stops[:-1], stops[1:]])])
         hold = np.concatenate([[0.0], np.cumsum(self._hold_j[order])])
         i = np.arange(k)[:, None]
         j = np.arange(1, k + 1)[None, :]
         ii, jj = np.broadcast_arrays(i, j)
-        ends = to_base[:, ii] + to_base[:, jj - 1]
+        ends = to_base[:, ii] + back[:, jj - 1]
         ends = ends[0] if len(to_base) == 1 else ends.min(axis=0)
         length = ends + legs[jj - 1] - legs[ii] + self._climb
         energy = self.j_per_m * length + hold[jj] - hold[ii]
@@ -142,13 +148,13 @@ class RouteObjective:
             if self.kind == "energy":
                 bound = self._hover_j + self._climb * self.j_per_m
             else:
-                seconds = self._hover_j / hover_power(self.uav) + self._climb / self.uav.speed_mps
+                seconds = self._hover_s + self._climb / self.uav.speed_mps
                 bound = seconds / self.uavs * flight_power(self.uav)
         elif self.kind == "energy":
             bound = self.single_flight_j(length)
         else:  # the UAVs' times add up to at least the one-flight time
             p = flight_power(self.uav)
-            bound = (self.single_flight_j(length) - self._hover_j) / p + self._hover_j / hover_power(self.uav)
+            bound = (self.single_flight_j(length) - self._hover_j) / p + self._hover_s
             bound = bound / self.uavs * p
         return bound + self._sensor_term(heads)
 

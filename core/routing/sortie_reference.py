@@ -29,10 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.model.energy import flight_power, hover_power
+from core.model.energy import flight_power
 from core.model.params import UavParams
 from core.model.scenario import Scenario
 from core.model.sorties import SortiePlan, split_route
+from core.model.wind import hover_power_in_wind
 from core.routing import pyvrp_model as pm
 
 MILLIJOULES_PER_JOULE = 1000
@@ -100,14 +101,15 @@ def solve_sortie_reference(
     points = np.vstack([scenario.sites, scenario.positions[clients]])
     d = np.zeros((len(points), len(points)))
     d[:sites, sites:] = scenario.site_distances[:, clients]
-    d[sites:, :sites] = d[:sites, sites:].T
+    d[sites:, :sites] = scenario.site_return_distances[:, clients].T  # back to each site (a wind: not d.T)
     d[sites:, sites:] = scenario.distance_matrix[np.ix_(clients, clients)]
     energy = d * j_per_m
     climb = scenario.flight_height_m * j_per_m
     energy[:sites, sites:] += climb
     energy[sites:, :sites] += climb
     weights = np.rint(energy * MILLIJOULES_PER_JOULE).astype(np.int64)
-    service = np.rint(hover_power(uav) * hold * MILLIJOULES_PER_JOULE).astype(np.int64)
+    p_hover = hover_power_in_wind(uav, scenario.wind)
+    service = np.rint(p_hover * hold * MILLIJOULES_PER_JOULE).astype(np.int64)
     limit = int(np.floor(uav.usable_energy_j * MILLIJOULES_PER_JOULE))
     out_and_back = (weights[:sites, sites:] + weights[sites:, :sites].T).min(axis=0)
     out_and_back += service[scenario.cluster[clients]]
@@ -145,7 +147,7 @@ def solve_sortie_reference(
     for route, route_nodes in zip(routes, visited):
         sub = order[at : at + len(route_nodes)]
         length = scenario.flight_length(heads, sub, int(route.start_depot()))
-        pyvrp_energy += j_per_m * length + hover_power(uav) * float(hold[sub].sum())
+        pyvrp_energy += j_per_m * length + p_hover * float(hold[sub].sum())
         at += len(route_nodes)
     plan = split_route(scenario, heads, order, uav)
     return SortieReference(
