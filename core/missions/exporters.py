@@ -129,7 +129,7 @@ def render_files(
         raise ExportError(f"format must be one of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
     routes = sorties_from_result(result, scenario, uav)
     if not allow_over_battery:
-        check_battery(routes, uav)
+        check_battery(routes, uav, scenario)
     if fmt == "plan":
         texts = [
             json.dumps(plan_for_route(r, scenario, uav), indent=4, allow_nan=False) + "\n" for r in routes

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from core.missions import geo
+from core.missions.homing import Homing, homing
 from core.model.energy import flight_energy, hover_time, total_energy
 from core.model.params import UavParams
 from core.model.scenario import Scenario, ScenarioError
@@ -74,6 +75,8 @@ class MissionRoute:
         battery_used: ``energy_j`` over the full battery (a fraction).
         over_battery: the route needs more than the usable battery (``UavParams.usable_energy_j``).
         site: where it takes off and lands (``Scenario.sites``: 0 the base station, i launch site i).
+        homing: the battery left and the energy to come home at each sink (``core.missions.homing``);
+            None without a base station.
     """
 
     start_xy: np.ndarray
@@ -92,6 +95,7 @@ class MissionRoute:
     battery_used: float = 0.0
     over_battery: bool = False
     site: int = 0
+    homing: Homing | None = None
 
 
 # --------------------------------------------------------------------------------------------- loading
@@ -195,6 +199,7 @@ def _mission_route(
         site=site,
         battery_used=energy / uav.battery_j,
         over_battery=energy > uav.usable_energy_j,
+        homing=homing(scenario, uav, nodes, order, site) if scenario.has_base else None,
     )
 
 
@@ -248,8 +253,10 @@ def battery_line(routes: list[MissionRoute], uav: UavParams) -> str:
     )
 
 
-def check_battery(routes: list[MissionRoute], uav: UavParams) -> None:
-    """``ExportError`` naming the first sortie that needs more than the usable battery."""
+def check_battery(routes: list[MissionRoute], uav: UavParams, scenario: Scenario | None = None) -> None:
+    """``ExportError`` naming the first sortie that needs more than the usable battery, or from one of whose
+    sinks the way home needs more than is left (``core.missions.homing``; clusters named by ``scenario``'s
+    ids when given)."""
     for r in routes:
         if r.over_battery:
             raise ExportError(
@@ -258,6 +265,34 @@ def check_battery(routes: list[MissionRoute], uav: UavParams) -> None:
                 "reserve): a sink is out of reach and back on one battery (give --allow-over-battery to "
                 "write it anyway)"
             )
+        bad = None if r.homing is None else r.homing.first_out_of_reach()
+        if bad is not None:
+            c = int(r.clusters[bad] if scenario is None else scenario.cluster_ids[r.clusters[bad]])
+            raise ExportError(
+                f"sortie {r.sortie + 1}: from its sink {bad + 1} (cluster {c}) the way home needs "
+                f"{r.homing.return_j[bad] / 3600:.2f} Wh, more than the "
+                f"{max(r.homing.left_j[bad], 0) / 3600:.2f} Wh left of the usable battery "
+                "(give --allow-over-battery to write it anyway)"
+            )
+
+
+def homing_line(routes: list[MissionRoute]) -> str:
+    """The way home in words: "home in reach from every sink (least margin 12.3 Wh, sortie 2 sink 4)", or
+    where the point of no return is; '' without a base station."""
+    homed = [r for r in routes if r.homing is not None]
+    if not homed:
+        return ""
+    for r in homed:
+        if r.homing.point_of_no_return is not None:
+            p = r.homing.point_of_no_return
+            where = "before its first sink" if p < 0 else f"at its sink {p + 1}"
+            return f"point of no return: sortie {r.sortie + 1} {where}; home is out of reach after it"
+    margins = [(float(r.homing.margin_j.min()), r.sortie, int(r.homing.margin_j.argmin())) for r in homed]
+    least, sortie, sink = min(margins)
+    return (
+        f"home in reach from every sink (least margin {least / 3600:.1f} Wh: sortie {sortie + 1} "
+        f"sink {sink + 1})"
+    )
 
 
 # --------------------------------------------------------------------------------------------- lat/lon

@@ -244,6 +244,8 @@ def test_waypoints_csv(geo_scenario, metric_scenario):
         "hold_s",
         "sortie",
         "site",
+        "battery_left_j",
+        "return_j",
     ]
     assert {r["sortie"] for r in rows} == {"1"}
     assert [r["kind"] for r in rows] == ["base"] + ["sink"] * 5 + ["base"]

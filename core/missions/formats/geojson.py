@@ -21,12 +21,15 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
 
     Features carry a ``kind`` property: ``route``, one per sortie (LineString start -> sinks -> start; algo,
     sortie and uav numbered from 1, site (0 the base, i launch site i), energy_j, battery_used, tour_length_m,
-    flight_length_m, height_m), ``sink`` (cluster id, order index from 0 over the whole tour, sortie, node_id,
-    hold_s, data_volume_bits), ``base`` (only with a base station), ``launch_site`` (site: i) and ``sensor``
-    (id, cluster; and, when the scenario has its own volumes, data_volume_bits: the cluster's volume split
-    evenly over its sensors, so that re-importing sums it back). A geo-referenced scenario gives RFC 7946
-    coordinates [lon, lat]; a metric-only one gives [x, y] in metres and the collection says so with a
-    top-level ``"crs": "local metric, metres"`` member (which the importer reads).
+    flight_length_m, height_m; with a base station landing_left_j and point_of_no_return: the index of the
+    sortie's last sink from which home is in reach while a later one is not, null when home is in reach from
+    every sink, ``core.missions.homing``), ``sink`` (cluster id, order index from 0 over the whole tour,
+    sortie, node_id, hold_s, data_volume_bits; with a base station battery_left_j on arrival and return_j, the
+    energy of the straight way home), ``base`` (only with a base station), ``launch_site`` (site: i) and
+    ``sensor`` (id, cluster; and, when the scenario has its own volumes, data_volume_bits: the cluster's
+    volume split evenly over its sensors, so that re-importing sums it back). A geo-referenced scenario gives
+    RFC 7946 coordinates [lon, lat]; a metric-only one gives [x, y] in metres and the collection says so with
+    a top-level ``"crs": "local metric, metres"`` member (which the importer reads).
     ``core.missions.importers.import_sensors`` reads the file back: sensors, clusters, volumes and base.
     """
     routes = sorties_from_result(result, scenario, uav)
@@ -56,17 +59,28 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
                     "tour_length_m": route.tour_length_m,
                     "flight_length_m": route.flight_length_m,
                     "height_m": route.height_m,
+                    **(
+                        {}
+                        if route.homing is None
+                        else {
+                            "landing_left_j": route.homing.landing_left_j,
+                            "point_of_no_return": route.homing.point_of_no_return,
+                        }
+                    ),
                 },
             }
         )
     order = 0
     for route in routes:
-        for xy, c, node, hold, volume in zip(
-            route.sink_xy,
-            route.clusters.tolist(),
-            route.nodes.tolist(),
-            route.hold_s.tolist(),
-            route.data_volume_bits.tolist(),
+        home = route.homing
+        for i, (xy, c, node, hold, volume) in enumerate(
+            zip(
+                route.sink_xy,
+                route.clusters.tolist(),
+                route.nodes.tolist(),
+                route.hold_s.tolist(),
+                route.data_volume_bits.tolist(),
+            )
         ):
             features.append(
                 {
@@ -80,6 +94,14 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
                         "node_id": int(scenario.node_ids[node]),
                         "hold_s": hold,
                         "data_volume_bits": volume,
+                        **(
+                            {}
+                            if home is None
+                            else {
+                                "battery_left_j": float(home.left_j[i]),
+                                "return_j": float(home.return_j[i]),
+                            }
+                        ),
                     },
                 }
             )
