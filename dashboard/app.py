@@ -42,6 +42,7 @@ from dashboard.comparisons import ComparisonWorker
 from dashboard.ledger_texts import radio_range_applied, radio_range_named, radio_range_refusal
 from dashboard.panel import ControlPanel, PanelConfig
 from dashboard.panel.results import DEFAULT_LAYOUT
+from dashboard.panel.runs_tab import LISTED_RUNS
 from dashboard.scene_view import SceneView
 from dashboard.tab_view import TabViews
 from dashboard.tab_view.layout_view import aim_camera  # noqa: F401  (part of this module's interface)
@@ -246,7 +247,7 @@ class DashboardApp:
         """The most recent recorded runs, newest first (none without ``config.runs_root``)."""
         if self.config.runs_root is None:
             return []
-        return list_runs(self.config.runs_root, limit=10)
+        return list_runs(self.config.runs_root, limit=LISTED_RUNS)
 
     def resume_run(self, run_dir: str | Path) -> RunInfo:
         """Replace the current game by a recorded run, resumed from its checkpoint, and train it.
