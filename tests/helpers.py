@@ -178,6 +178,25 @@ def check_mavsdk_items(items, route, scenario) -> None:
     assert items[0].z == pytest.approx(scenario.flight_height_m)
 
 
+def record_tiny_run(root: Path, seed: int, scenario_seed: int = 0, algo: str = "gf-dueling", **game_args):
+    """A finished tiny game (``TINY_GAME`` on 30 sensors in 6 clusters) recorded by ``RunRecorder`` under
+    ``root`` in the folder ``<algo>-seed<seed>``; returns (that folder, the game). ``game_args``: the
+    game's ``uav``, ``chp``, ``nop``."""
+    import torch
+
+    from core.game.game import StackelbergGame
+    from core.runs.recorder import RunRecorder
+
+    scenario = generate_scenario(
+        ScenarioParams(num_sensors=30, num_clusters=6), np.random.default_rng(scenario_seed), name="tiny"
+    )
+    with one_torch_thread():
+        game = StackelbergGame(scenario, algo, seed, game=TINY_GAME, **game_args)
+        with RunRecorder.create(root, game, instance="tiny", name=f"{algo}-seed{seed}") as recorder:
+            game.run()
+    return recorder.run_dir, game
+
+
 def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))

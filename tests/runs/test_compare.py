@@ -14,12 +14,10 @@ import numpy as np
 import pytest
 import torch
 
-from core.game.game import StackelbergGame
-from core.model.params import AgentParams, ScenarioParams
-from core.model.scenario import generate_scenario
+from core.model.params import AgentParams
 from core.runs.compare import differing_settings, load_run, load_runs, run_settings
-from core.runs.recorder import BEST, CONFIG, HISTORY, RunError, RunRecorder
-from tests.helpers import TINY_GAME
+from core.runs.recorder import BEST, CONFIG, HISTORY, RunError
+from tests.helpers import record_tiny_run as record
 
 
 @pytest.fixture(autouse=True)
@@ -28,17 +26,6 @@ def _one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(threads)
-
-
-def record(root: Path, seed: int, scenario_seed: int = 0, algo: str = "gf-dueling", **game_args):
-    """A finished tiny game recorded under ``root``; returns (run folder, the game)."""
-    scenario = generate_scenario(
-        ScenarioParams(num_sensors=30, num_clusters=6), np.random.default_rng(scenario_seed), name="tiny"
-    )
-    game = StackelbergGame(scenario, algo, seed, game=TINY_GAME, **game_args)
-    with RunRecorder.create(root, game, instance="tiny", name=f"{algo}-seed{seed}") as recorder:
-        game.run()
-    return recorder.run_dir, game
 
 
 def history_column(run_dir: Path, name: str) -> list:
