@@ -10,6 +10,7 @@ draws each run's best route (sinks and route in x/y) in small maps with tied axe
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -34,8 +35,12 @@ RUN_COLORS = ("#1f5ad2", "#e8710a", "#2ca02c", "#c0307a")
 MAP_COLUMNS = 2
 """Maps per row in ``routes_figure`` (2 runs: one row; 3 or 4: two)."""
 MAP_GAP = 0.08
-"""The gap between two maps, as a share of the figure's width or height."""
-MAP_MARGIN_PX = {"l": 44, "r": 8, "t": 34, "b": 40}
+"""The gap between two maps of a row, as a share of the figure's width."""
+TITLE_PX, TICKS_PX = 30.0, 22.0
+"""A map's title (the run's name and energy, two lines) above it; an upper row's x tick labels."""
+MAP_MARGIN_PX = {"l": 44, "r": 8, "t": 4 + TITLE_PX, "b": 40}
+FIGURE_WIDTH_PX = 400.0
+"""About the width of a figure in the control panel."""
 
 
 def run_color(i: int) -> str:
@@ -84,21 +89,42 @@ def energy_overlay_aspect(runs: list[ComparedRun] | None) -> float:
     return 0.62 + 0.04 * len(runs or [])
 
 
-def _grid(n: int) -> tuple[int, int]:
-    columns = min(MAP_COLUMNS, max(1, n))
-    return math.ceil(max(1, n) / columns), columns
+@dataclass(frozen=True)
+class MapGrid:
+    """Where ``routes_figure`` puts its maps, in pixels of a figure ``width_px`` wide."""
+
+    rows: int
+    columns: int
+    map_w: float
+    map_h: float
+    width_px: float
+
+    @property
+    def plot_h(self) -> float:
+        """The maps and the room between two rows (the upper row's x ticks, the lower row's title)."""
+        return self.rows * self.map_h + (self.rows - 1) * (TICKS_PX + TITLE_PX)
+
+    @property
+    def height_px(self) -> float:
+        return self.plot_h + MAP_MARGIN_PX["t"] + MAP_MARGIN_PX["b"]
 
 
-def routes_aspect(runs: list[ComparedRun] | None, width_px: float = 440.0) -> float:
-    """Height over width of ``routes_figure`` so that its maps, at one scale, fill a ``width_px`` figure."""
-    rows, columns = _grid(len(runs or []))
+def map_grid(runs: list[ComparedRun] | None, width_px: float = FIGURE_WIDTH_PX) -> MapGrid:
+    """The maps' grid for ``runs``: ``MAP_COLUMNS`` a row, each as deep as the deepest area drawn at one
+    scale (at most 1.2 x its width)."""
+    n = max(1, len(runs or []))
+    columns = min(MAP_COLUMNS, n)
+    rows = math.ceil(n / columns)
     spans = [np.ptp(layout_positions(r.scenario), axis=0) for r in runs or [] if r.scenario is not None]
     depth_over_width = max((float(s[1] / s[0]) for s in spans if s[0] > 0), default=0.5)
     inner = width_px - MAP_MARGIN_PX["l"] - MAP_MARGIN_PX["r"]
     map_w = inner * (1.0 - MAP_GAP * (columns - 1)) / columns
-    map_h = min(map_w * depth_over_width, 1.2 * map_w) + 30.0  # each map's title above it
-    height = rows * map_h + MAP_MARGIN_PX["t"] + MAP_MARGIN_PX["b"]
-    return float(np.clip(height / width_px, 0.3, 1.4))
+    return MapGrid(rows, columns, map_w, min(map_w * depth_over_width, 1.2 * map_w), width_px)
+
+
+def routes_aspect(runs: list[ComparedRun] | None, width_px: float = FIGURE_WIDTH_PX) -> float:
+    """Height over width of ``routes_figure`` so that its maps, at one scale, fill a ``width_px`` figure."""
+    return float(np.clip(map_grid(runs, width_px).height_px / width_px, 0.3, 1.6))
 
 
 def routes_figure(runs: list[ComparedRun] | None) -> FigureJson:
@@ -106,9 +132,11 @@ def routes_figure(runs: list[ComparedRun] | None) -> FigureJson:
     moved off the central node), base station and the route in the run's colour, the run's name and its
     best energy above the map (None: a placeholder)."""
     runs = runs or []
-    rows, columns = _grid(len(runs))
+    grid = map_grid(runs)
+    rows, columns = grid.rows, grid.columns
     width = (1.0 - MAP_GAP * (columns - 1)) / columns
-    height = (1.0 - MAP_GAP * (rows - 1)) / rows
+    height = grid.map_h / grid.plot_h
+    row_step = (grid.map_h + TICKS_PX + TITLE_PX) / grid.plot_h
     layout: dict[str, Any] = {
         "margin": MAP_MARGIN_PX,
         "showlegend": False,
@@ -128,7 +156,7 @@ def routes_figure(runs: list[ComparedRun] | None) -> FigureJson:
         row, col = divmod(i, columns)
         suffix = "" if i == 0 else str(i + 1)
         xa, ya = f"x{suffix}", f"y{suffix}"
-        top = 1.0 - row * (height + MAP_GAP)
+        top = 1.0 - row * row_step
         left = col * (width + MAP_GAP)
         xaxis: dict[str, Any] = {
             "domain": [left, left + width],

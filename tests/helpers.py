@@ -182,7 +182,6 @@ def record_tiny_run(root: Path, seed: int, scenario_seed: int = 0, algo: str = "
     """A finished tiny game (``TINY_GAME`` on 30 sensors in 6 clusters) recorded by ``RunRecorder`` under
     ``root`` in the folder ``<algo>-seed<seed>``; returns (that folder, the game). ``game_args``: the
     game's ``uav``, ``chp``, ``nop``."""
-    import torch
 
     from core.game.game import StackelbergGame
     from core.runs.recorder import RunRecorder
@@ -195,6 +194,29 @@ def record_tiny_run(root: Path, seed: int, scenario_seed: int = 0, algo: str = "
         with RunRecorder.create(root, game, instance="tiny", name=f"{algo}-seed{seed}") as recorder:
             game.run()
     return recorder.run_dir, game
+
+
+def deliver(server, client_id: int, message) -> None:
+    """Hand a browser message to the viser server's handlers, as viser's websocket loop does.
+
+    In a thread of its own: after the browser tests, Playwright's loop runs in this one."""
+    import asyncio
+    import threading
+
+    websock = server._websock_server
+    errors: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            asyncio.run(websock._handle_incoming_message(client_id, message))
+        except BaseException as e:
+            errors.append(e)
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join(30)
+    if errors:
+        raise errors[0]
 
 
 def free_udp_port() -> int:

@@ -3,12 +3,10 @@ per-page widgets stay free, and run_dashboard.py generates and prints a token wh
 
 from __future__ import annotations
 
-import asyncio
 import os
 import re
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -18,6 +16,7 @@ import viser._messages as viser_messages
 
 from dashboard import viser_internals
 from dashboard.access import ControlGuard, check_token, new_token
+from tests.helpers import deliver
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -27,26 +26,6 @@ def server():
     s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     yield s
     s.stop()
-
-
-def deliver(server: viser.ViserServer, client_id: int, message) -> None:
-    """Hand a browser message to the server's handlers, as viser's websocket loop does.
-
-    In a thread of its own: after the browser tests, Playwright's loop runs in this one."""
-    websock = server._websock_server
-    errors: list[BaseException] = []
-
-    def run() -> None:
-        try:
-            asyncio.run(websock._handle_incoming_message(client_id, message))
-        except BaseException as e:
-            errors.append(e)
-
-    thread = threading.Thread(target=run)
-    thread.start()
-    thread.join(30)
-    if errors:
-        raise errors[0]
 
 
 def test_tokens_must_be_typeable():

@@ -13,8 +13,9 @@ from core.model.params import GameParams
 from core.runs.compare import differing_settings, load_runs
 from dashboard.app import DashboardApp, DashboardConfig
 from dashboard.run_comparison import differences_markdown, energy_overlay_figure, routes_figure
+from dashboard.viser_internals import GuiUpdateMessage
+from tests.helpers import deliver, small_scenario
 from tests.helpers import record_tiny_run as record
-from tests.helpers import small_scenario
 
 
 @pytest.fixture(autouse=True)
@@ -55,11 +56,10 @@ def test_the_overlay_has_one_curve_per_run_and_the_maps_one_route_each(tmp_path)
     assert differences_markdown(same, differing_settings(same)) == "**Settings:** all the same in the 2 runs."
 
 
-@pytest.fixture
-def app(tmp_path):
+def dashboard(tmp_path, **changes) -> DashboardApp:
     for seed in (1, 2):
         record(tmp_path, seed)
-    a = DashboardApp(
+    return DashboardApp(
         DashboardConfig(
             port=0,
             scenario=small_scenario(),
@@ -68,8 +68,14 @@ def app(tmp_path):
             baseline_time_limit_s=0.2,
             runs_root=tmp_path,
             runs_hz=1e-4,  # the listing is read once, then on Refresh clicks: the test says when
+            **changes,
         )
     )
+
+
+@pytest.fixture
+def app(tmp_path):
+    a = dashboard(tmp_path)
     assert a.trainer.wait_ready(30)
     yield a
     a.close()
@@ -107,3 +113,29 @@ def test_ticked_runs_are_compared_and_one_run_is_refused(app, tmp_path):
     tab.refresh_button.value = True
     assert "gf-dueling-seed2" not in boxes(tab)
     assert tab.chosen_runs() == ["gf-dueling-seed1"]
+
+
+def test_a_watching_page_cannot_tick_runs_or_compare(tmp_path):
+    """With a control token the checkboxes are shared inputs a watcher sees read-only: its tick and its
+    Compare press are refused where the server receives them; the presenter's comparison is what it sees."""
+    a = dashboard(tmp_path, control_token="s3cret")
+    try:
+        assert a.trainer.wait_ready(30)
+        tab = a.panel.runs
+        tab.refresh_button.value = True
+        shown = boxes(tab)
+        for box in shown.values():
+            assert box._impl.uuid in a.access._read_only  # every page is told it is disabled
+        seed1 = shown["gf-dueling-seed1"]
+        deliver(a.server, 9, GuiUpdateMessage(seed1._impl.uuid, {"value": True}))
+        deliver(a.server, 9, GuiUpdateMessage(tab.compare_button._impl.uuid, {"value": True}))
+        assert not seed1.value and tab.compare_message.content == ""
+        assert [r.what for r in a.access.refused] == ["'gf-dueling-seed1' = True", "'Compare'"]
+        a.access.unlock(9, "s3cret")  # the presenter's page: its ticks are taken
+        for name in ("gf-dueling-seed1", "gf-dueling-seed2"):
+            deliver(a.server, 9, GuiUpdateMessage(shown[name]._impl.uuid, {"value": True}))
+        assert tab.chosen_runs() == ["gf-dueling-seed2", "gf-dueling-seed1"]
+        tab.compare_button.value = True  # its click (viser calls back only for a connected page)
+        assert tab.compare_message.content.startswith("Comparing 2 runs"), tab.compare_message.content
+    finally:
+        a.close()
