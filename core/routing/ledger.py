@@ -83,7 +83,8 @@ class Ledger:
         return self.game.lifetime_rounds - self.central.lifetime_rounds
 
 
-def _side(objective: RouteObjective, heads: np.ndarray, order: np.ndarray, radio: RadioParams) -> Side:
+def route_side(objective: RouteObjective, heads: np.ndarray, order: np.ndarray, radio: RadioParams) -> Side:
+    """One route (heads (K,), order (K,)) on both sides, priced with ``objective``'s UAV and sorties."""
     s = objective.scenario
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
@@ -115,8 +116,8 @@ def ledger(
     radio = radio or RadioParams()
     objective = RouteObjective(scenario, uav, params, radio)
     return Ledger(
-        game=_side(objective, *game_route, radio),
-        central=_side(objective, *central_route, radio),
+        game=route_side(objective, *game_route, radio),
+        central=route_side(objective, *central_route, radio),
         radio_range_m=params.radio_range_m,
         sensor_weight=float(params.sensor_weight),
     )
