@@ -488,6 +488,7 @@ class DashboardApp:
         """Stop drawing and training, then the server."""
         self._stop.set()
         self._loop.join(2.0)
+        self.tabs.close()
         self.comparisons.close()
         self.trainer.close()
         self.server.stop()

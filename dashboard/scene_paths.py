@@ -13,7 +13,8 @@ The shared scene (``dashboard.scene_view.SceneView``, every tab; a new tab recei
 
 One browser tab's own nodes (``dashboard.tab_view``, in ``client.scene``):
 
-    /tab/replay/route, /tab/replay/sinks, /tab/pick/route, /tab/pick/sinks, /tab/current/route
+    /tab/replay/route, /tab/replay/sinks, /tab/pick/route, /tab/pick/sinks,
+    /tab/front/route, /tab/front/sinks, /tab/current/route
     /tab/live/...: its own copy of the live layer, the shared names under ``OWN_LIVE_PREFIX``
 """
 
@@ -52,6 +53,9 @@ REPLAY_ROUTE = "/tab/replay/route"
 REPLAY_SINKS = "/tab/replay/sinks"
 PICK_ROUTE = "/tab/pick/route"
 PICK_SINKS = "/tab/pick/sinks"
+FRONT_ROUTE = "/tab/front/route"
+FRONT_SINKS = "/tab/front/sinks"
+"""The route of the point a tab shows from the front (Front tab's "Show point")."""
 CURRENT_ROUTE = "/tab/current/route"
 """A tab's thin line of the partners' current route."""
 OWN_LIVE_PREFIX = "/tab/live"

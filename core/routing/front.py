@@ -22,7 +22,9 @@ own W. For W1 < W2 the two chosen routes r1, r2 then satisfy U1 + W1 S1 <= U2 + 
 U2 + W2 S2 <= U1 + W2 S1; adding them gives (W2 - W1)(S1 - S2) >= 0: a larger W never gives more sensor
 energy (nor less UAV energy), whatever the solver's time budget.
 
-The sweep is deterministic for a seed (PyVRP's seed and time budget), reports its progress after each
+With ``max_iterations`` the sweep is deterministic for a seed (PyVRP stops after that many iterations,
+however busy the machine is); with a time budget alone it is so once the budget lets the search settle,
+as it does on small instances. It reports its progress after each
 point (``progress(done, total)``) and stops between points when ``cancel`` is set.
 """
 
@@ -175,6 +177,7 @@ def sweep_front(
     radio: RadioParams | None = None,
     cancel: threading.Event | None = None,
     progress: Callable[[int, int], None] | None = None,
+    max_iterations: int | None = None,
 ) -> Front:
     """Sweep W over ``weight_grid`` and return the front (module docstring).
 
@@ -189,6 +192,7 @@ def sweep_front(
         radio: the radio model (default ``RadioParams()``).
         cancel: set it to stop the sweep after the point in progress.
         progress: called as ``progress(done, total)`` after each point (and with 0 before the first).
+        max_iterations: PyVRP's iterations per point instead of ``time_limit_s`` (deterministic).
 
     Raises:
         ValueError: the radio range leaves a cluster without a sink candidate; bad ``points``.
@@ -209,13 +213,24 @@ def sweep_front(
         if weight > 0:
             node_cost = np.append(weight * sink_costs(scenario, uav, radio) / base.j_per_m, 0.0)
         found = solve_reference(
-            scenario, time_limit_s=time_limit_s, seed=seed, candidates=mask, node_cost=node_cost
+            scenario,
+            time_limit_s=time_limit_s,
+            seed=seed,
+            candidates=mask,
+            node_cost=node_cost,
+            max_iterations=max_iterations,
         )
         return price_route(scenario, uav, params, found.heads, found.order, radio, weight)
 
     central = None
     if not stopped():
-        found = solve_reference(scenario, heads_allowed=base.central, time_limit_s=time_limit_s, seed=seed)
+        found = solve_reference(
+            scenario,
+            heads_allowed=base.central,
+            time_limit_s=time_limit_s,
+            seed=seed,
+            max_iterations=max_iterations,
+        )
         central = price_route(scenario, uav, params, found.heads, found.order, radio)
     found_points: list[FrontPoint] = []
     weights = np.zeros(0)  # known once the W = 0 route is

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pyvrp
-from pyvrp.stop import MaxRuntime
+from pyvrp.stop import MaxIterations, MaxRuntime
 
 from core.model.scenario import Scenario
 
@@ -106,11 +106,18 @@ def build_data(
     return model.data().replace(distance_matrices=[distances], duration_matrices=[durations])
 
 
-def search(data: pyvrp.ProblemData, time_limit_s: float, seed: int) -> pyvrp.Result:
-    """PyVRP's iterated local search on ``data`` for ``time_limit_s`` seconds."""
-    return pyvrp.solve(
-        data, stop=MaxRuntime(float(time_limit_s)), seed=int(seed), collect_stats=False, display=False
-    )
+def search(
+    data: pyvrp.ProblemData, time_limit_s: float, seed: int, max_iterations: int | None = None
+) -> pyvrp.Result:
+    """PyVRP's iterated local search on ``data`` for ``time_limit_s`` seconds, or (``max_iterations``) for
+    that many iterations whatever the time: the same answer for a seed however busy the machine is."""
+    if max_iterations is not None:
+        if not isinstance(max_iterations, int) or isinstance(max_iterations, bool) or max_iterations < 1:
+            raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+        stop = MaxIterations(max_iterations)
+    else:
+        stop = MaxRuntime(float(time_limit_s))
+    return pyvrp.solve(data, stop=stop, seed=int(seed), collect_stats=False, display=False)
 
 
 def route_stops(solution: pyvrp.Solution, client_nodes: np.ndarray) -> list[np.ndarray]:

@@ -108,6 +108,7 @@ def solve_reference(
     seed: int = 0,
     candidates: np.ndarray | None = None,
     node_cost: np.ndarray | None = None,
+    max_iterations: int | None = None,
 ) -> ReferenceResult:
     """Solve the scenario's GTSP (or, with ``heads_allowed``, the TSP through fixed heads) with PyVRP.
 
@@ -123,6 +124,8 @@ def solve_reference(
         node_cost: optional (N,) or (N+1,) cost of each node as a sink, in distance units (the sensor term,
             ``RouteObjective.node_cost_m``), folded into the edges (module docstring); the descent minimises
             the tour length plus these costs. ``solver_distance`` then includes them.
+        max_iterations: stop PyVRP after this many iterations instead of ``time_limit_s``: the same tour
+            for a seed however busy the machine is.
 
     Returns:
         The best tour found; see :class:`ReferenceResult`.
@@ -167,7 +170,7 @@ def solve_reference(
         distances,
         np.zeros_like(distances),
     )
-    result = search(data, time_limit_s, seed)
+    result = search(data, time_limit_s, seed, max_iterations)
     heads, order, solver_distance = _tour(scenario, result, location_node, len(depot_nodes), depot_cluster)
     pyvrp_length = scenario.tour_length(heads, order)
     heads, order, length = descend(

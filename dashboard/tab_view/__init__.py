@@ -17,6 +17,7 @@ a page without the control token (``dashboard.access``) can use all of it.
     pick_a_sink.py      PickASink: sinks picked by clicking sensors, priced at once
     per_cluster.py      PerCluster: the per-cluster table, sorted as the tab chose
     side_by_side.py     SideBySide: the shared figure and breakdown
+    front_view.py       FrontSweep (shared: the sweep of W, its figure), FrontPoints (the point a tab shows)
     own_live_layer.py   OwnLiveLayer: the tab's own copy of the live layer, and the current route
     node_visibility.py  SharedNodeVisibility: the shared nodes' visibility, sent to this tab alone
     overlays.py         what the overlay nodes share

@@ -1,4 +1,5 @@
-"""``TabViews``: one ``TabView`` per connected browser tab, plus what they share (the Side by side tab)."""
+"""``TabViews``: one ``TabView`` per connected browser tab, plus what they share (the Side by side and Front
+tabs)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from dashboard.comparisons import Comparison
 from dashboard.panel.results import FloatingPanels
 from dashboard.scene_paths import UAV_MODEL
 from dashboard.tab_texts import layer_visibility
+from dashboard.tab_view.front_view import FrontSweep
 from dashboard.tab_view.side_by_side import SideBySide
 from dashboard.tab_view.tab import SharedTabs, TabView
 from dashboard.view_options import ViewOptions
@@ -27,7 +29,7 @@ class TabViews:
         view_tab: the panel's View tab (each tab's own toggles go in it).
         comparison_tab: the "Limbic vs central" tab (each tab's scene choice and downloads go in it).
         panels: the floating panels: each tab's legend goes under the headline; Replay, Pick a sink, Per
-            cluster and Side by side are added to the results panel; each tab places them for its page.
+            cluster, Side by side and Front are added to the results panel; each tab places them for its page.
     """
 
     def __init__(
@@ -43,11 +45,14 @@ class TabViews:
         replay_tab = results_panel.add_tab("Replay", viser.Icon.PLAYER_TRACK_PREV)
         pick_tab = results_panel.add_tab("Pick a sink", viser.Icon.HAND_CLICK)
         clusters_tab = results_panel.add_tab("Per cluster", viser.Icon.TABLE)
-        self.shared_tabs = SharedTabs(
-            view_tab, comparison_tab, replay_tab, pick_tab, clusters_tab, panels.top_tab, panels
-        )
         with results_panel.add_tab("Side by side", viser.Icon.COLUMNS):
             self.side_by_side = SideBySide(server.gui)
+        front_tab = results_panel.add_tab("Front", viser.Icon.CHART_DOTS)
+        with front_tab:
+            self.front = FrontSweep(server.gui, app)
+        self.shared_tabs = SharedTabs(
+            view_tab, comparison_tab, replay_tab, pick_tab, clusters_tab, front_tab, panels.top_tab, panels
+        )
         self._lock = threading.Lock()
         self._tabs: dict[int, TabView] = {}
         server.on_client_connect(self._connect)
@@ -82,13 +87,19 @@ class TabViews:
         for view in self.tabs:
             view.layout.aim(view.options.show_legend)
 
+    def close(self) -> None:
+        """Stop a sweep of the front under way (after its point in progress)."""
+        self.front.close()
+
     def tab(self, client_id: int) -> TabView | None:
         with self._lock:
             return self._tabs.get(client_id)
 
     def _connect(self, client: viser.ClientHandle) -> None:
         try:
-            view = TabView(client, self.app, self.shared_tabs, self.default_options, self.side_by_side)
+            view = TabView(
+                client, self.app, self.shared_tabs, self.default_options, self.side_by_side, self.front
+            )
         except Exception as e:  # a tab that closes while it is being built
             print(f"dashboard: building a tab's own view failed: {e}", file=sys.stderr)
             return
@@ -114,6 +125,7 @@ class TabViews:
         if snap is None:
             return
         self.side_by_side.refresh(comparison)
+        self.front.refresh(snap, comparison, now)
         connected = self.server.get_clients()
         for view in self.tabs:
             if view.client.client_id not in connected:

@@ -13,6 +13,7 @@ from dashboard.panel.results import FloatingPanels
 from dashboard.scene_paths import cluster_label
 from dashboard.tab_texts import layer_visibility
 from dashboard.tab_view.downloads import Downloads
+from dashboard.tab_view.front_view import FrontPoints, FrontSweep
 from dashboard.tab_view.labels_view import TabLabels
 from dashboard.tab_view.layout_view import TabLayout
 from dashboard.tab_view.legend_view import ENTRIES, TabLegend
@@ -43,6 +44,8 @@ class SharedTabs:
     """Pick a sink."""
     clusters: viser.GuiTabHandle
     """Per cluster."""
+    front: viser.GuiTabHandle
+    """Front: the point the tab shows, and the front's downloads."""
     top: viser.GuiTabHandle
     """The headline's: the tab's legend goes under it."""
     panels: FloatingPanels
@@ -59,6 +62,7 @@ class TabView:
         tabs: where the tab's widgets go.
         defaults: a new tab's view settings (and what "Restore view defaults" goes back to).
         shared: the shared comparison (breakdown and route pair).
+        front: the shared sweep of the sensor weight (the Front tab).
     """
 
     def __init__(
@@ -68,6 +72,7 @@ class TabView:
         tabs: SharedTabs,
         defaults: Callable[[], ViewOptions],
         shared: SideBySide,
+        front: FrontSweep,
     ) -> None:
         self.client, self.app, self.shared = client, app, shared
         self._frame = None
@@ -85,6 +90,8 @@ class TabView:
             self.pick = PickASink(gui, client, app, on_change=self._texts_due)
         with tabs.clusters:
             self.per_cluster = PerCluster(gui, self.settings)
+        with tabs.front:
+            self.front = FrontPoints(gui, client, front)
         with tabs.top:
             self.legend = TabLegend(gui, self.settings.options.show_legend)
         self.layout = TabLayout(client, tabs.panels, app.scene.camera_pose, len(ENTRIES))
@@ -116,6 +123,7 @@ class TabView:
             self.visibility.send_again_from(now)
             self.replay.overlay.new_frame(frame)
             self.pick.overlay.new_frame(frame)
+            self.front.overlay.new_frame(frame)
         else:
             self.visibility.send_again_if_due(now)
         last = timeline.last_epoch
@@ -133,6 +141,7 @@ class TabView:
         point = self.replay.point(timeline)
         self.replay.draw(snap, frame, point)
         self.pick.draw(snap, frame)
+        self.front.draw(snap, frame)
         self.own_live.draw_current(snap, frame, options, live=self.replay.live)
         if now - self._text_at >= 1.0 / TEXT_HZ:
             self._text_at = now

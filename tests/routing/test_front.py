@@ -106,12 +106,13 @@ def _plain(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return r.heads, r.order
 
 
-def test_deterministic_for_a_seed(front) -> None:
-    s, uav, f = front
-    again = sweep_front(s, uav, GameParams(), points=6, time_limit_s=BUDGET_S, seed=0)
-    assert again.weights == f.weights
-    for a, b in zip(again.points, f.points, strict=True):
+def test_deterministic_for_a_seed_with_an_iteration_budget() -> None:
+    s, uav = tiny(1), UavParams()
+    one, two = (sweep_front(s, uav, GameParams(), points=4, max_iterations=50, seed=3) for _ in range(2))
+    assert one.weights == two.weights
+    for a, b in zip(one.points, two.points, strict=True):
         assert np.array_equal(a.heads, b.heads) and np.array_equal(a.order, b.order)
+        assert a.uav_j == b.uav_j and a.sensor_j == b.sensor_j
 
 
 def test_cancel_stops_early_and_progress_counts_points() -> None:
