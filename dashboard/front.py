@@ -252,13 +252,13 @@ def front_figure(front: Front | None, game: Side | None = None) -> FigureJson:
         )
     layout = {
         "title": {"text": FRONT_TITLE, "font": {"size": 13}, "x": 0.02, "xanchor": "left"},
-        "margin": {"l": 60, "r": 16, "t": 34, "b": 78},
+        "margin": {"l": 56, "r": 12, "t": 30, "b": 70},
         "xaxis": {
             "title": {"text": "network lifetime (collection rounds)", "standoff": 4},
             "zeroline": False,
         },
         "yaxis": {"title": {"text": "UAV energy (kJ)"}, "zeroline": False},
-        "legend": {"orientation": "h", "y": -0.3, "yanchor": "top", "x": 0, "font": {"size": 10}},
+        "legend": {"orientation": "h", "y": -0.32, "yanchor": "top", "x": 0, "font": {"size": 10}},
         "plot_bgcolor": "#ffffff",
         "paper_bgcolor": "#ffffff",
         "font": {"size": 11},

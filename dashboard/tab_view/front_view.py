@@ -29,6 +29,10 @@ from dashboard.tab_view.overlays import RouteOverlay
 FIGURE_HZ = 1.0
 """Most redraws of the shared figure per second (plotly figures are sent whole)."""
 NO_POINT = "(none)"
+FIGURE_ASPECT = 1.8
+"""The figure's width over its height."""
+ORDER = {"intro": 1.0, "sweep": 2.0, "cancel": 3.0, "status": 4.0, "choice": 5.0, "figure": 6.0, "files": 7.0}
+"""The tab's rows, shared and per-tab widgets together: the controls, the figure, the files."""
 FRONT_RGB = tuple(int(FRONT_COLOR[i : i + 2], 16) for i in (1, 3, 5))
 
 
@@ -45,17 +49,22 @@ class FrontSweep:
         self.app = app
         self.worker = worker or FrontWorker(seed=int(getattr(app.config, "seed", 0)))
         gui.add_markdown(
-            "Each point is the route the classical reference finds when the cost is UAV energy + **W** × "
-            "the sensors' radio energy per collection round: W = 0 is the paper's (the UAV alone), a larger "
-            "W moves sinks to where the sensors spend less and the network lives longer."
+            "Each point: the route minimising UAV energy + **W** × the sensors' radio energy per "
+            "collection round (the classical reference). W = 0 is the paper's objective.",
+            order=ORDER["intro"],
         )
-        with gui.add_folder("Sweep", expand_by_default=True):
-            self.sweep: viser.GuiButtonHandle = gui.add_button("Sweep W", icon=viser.Icon.CHART_DOTS)
-            self.cancel: viser.GuiButtonHandle = gui.add_button(
-                "Cancel the sweep", icon=viser.Icon.X, disabled=True
-            )
-        self.status: viser.GuiMarkdownHandle = gui.add_markdown(front_status(self.worker.state))
-        self.figure: viser.GuiPlotlyHandle = gui.add_plotly(front_figure(None), aspect=1.4)
+        self.sweep: viser.GuiButtonHandle = gui.add_button(
+            "Sweep W", icon=viser.Icon.CHART_DOTS, order=ORDER["sweep"]
+        )
+        self.cancel: viser.GuiButtonHandle = gui.add_button(
+            "Cancel the sweep", icon=viser.Icon.X, disabled=True, order=ORDER["cancel"]
+        )
+        self.status: viser.GuiMarkdownHandle = gui.add_markdown(
+            front_status(self.worker.state), order=ORDER["status"]
+        )
+        self.figure: viser.GuiPlotlyHandle = gui.add_plotly(
+            front_figure(None), aspect=FIGURE_ASPECT, order=ORDER["figure"]
+        )
         self.sweep.on_click(lambda e: self._on_sweep())
         self.cancel.on_click(lambda e: self._say(self.worker.cancel()))
         self._said: str | None = None
@@ -118,12 +127,14 @@ class FrontPoints:
     def __init__(self, gui: viser.GuiApi, client: viser.ClientHandle, shared: FrontSweep) -> None:
         self.client, self.shared = client, shared
         self.choice: viser.GuiDropdownHandle[str] = gui.add_dropdown(
-            "Show point", (NO_POINT,), initial_value=NO_POINT, disabled=True
+            "Show point",
+            (NO_POINT,),
+            initial_value=NO_POINT,
+            disabled=True,
+            hint="Draw that point's route and sinks in teal, in this browser tab's scene only.",
+            order=ORDER["choice"],
         )
-        self.hint: viser.GuiMarkdownHandle = gui.add_markdown(
-            "The chosen point's route and sinks are drawn in teal in this tab's scene."
-        )
-        with gui.add_folder("Download the front", expand_by_default=False):
+        with gui.add_folder("Download the front", expand_by_default=False, order=ORDER["files"]):
             self.buttons = {
                 fmt: gui.add_button(f"Download the front ({fmt.upper()})", icon=viser.Icon.DOWNLOAD)
                 for fmt in ("png", "svg", "pdf")
