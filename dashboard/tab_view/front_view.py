@@ -29,8 +29,8 @@ from dashboard.tab_view.overlays import RouteOverlay
 FIGURE_HZ = 1.0
 """Most redraws of the shared figure per second (plotly figures are sent whole)."""
 NO_POINT = "(none)"
-FIGURE_ASPECT = 1.8
-"""The figure's width over its height."""
+FIGURE_ASPECT = 0.6
+"""The figure's height over its width (viser's ``aspect``)."""
 ORDER = {"intro": 1.0, "sweep": 2.0, "cancel": 3.0, "status": 4.0, "choice": 5.0, "figure": 6.0, "files": 7.0}
 """The tab's rows, shared and per-tab widgets together: the controls, the figure, the files."""
 FRONT_RGB = tuple(int(FRONT_COLOR[i : i + 2], 16) for i in (1, 3, 5))
