@@ -104,5 +104,24 @@ def add_game_options(
         parser.add_argument(flag, type=positive_int, default=default, help=f"{what} (default: {shown})")
 
 
+def add_no_fly_options(parser: argparse.ArgumentParser) -> None:
+    """``--no-fly FILE`` and ``--no-fly-clearance M``, as ``solve`` and ``import`` both take them."""
+    parser.add_argument(
+        "--no-fly",
+        default=None,
+        metavar="FILE",
+        help="GeoJSON FeatureCollection of Polygon / MultiPolygon no-fly zones ([lon, lat] for a "
+        "geo-referenced scenario, metres in its frame for a metric one): legs fly around them, and a "
+        "sensor inside one is never a sink",
+    )
+    parser.add_argument(
+        "--no-fly-clearance",
+        type=nonnegative_float,
+        default=2.0,
+        metavar="M",
+        help="how far every leg keeps from a no-fly zone, in m (default %(default)s)",
+    )
+
+
 class CliError(Exception):
     """A problem with the user's input; the message is printed as one line."""

@@ -2,7 +2,7 @@
 
     python -m core import sensors.csv --out scenario.json --clusters 20 [--balanced] [--seed N]
                           [--height H] [--base X,Y] [--radio-range M] [--battery-wh WH [--reserve PCT]]
-                          [--launch-sites auto|X,Y[;X,Y...]] [--split-regions]
+                          [--launch-sites auto|X,Y[;X,Y...]] [--split-regions] [--no-fly FILE]
     python -m core export result.json --format plan|geojson|csv|waypoints --out mission.plan
                           [--allow-over-battery]
 
@@ -19,10 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from core.cli.args import CliError, battery_uav, percent, positive_float
+from core.cli.args import CliError, add_no_fly_options, battery_uav, percent, positive_float
 from core.missions.exporters import EXPORT_FORMATS, format_for, sortie_paths, write_export
 from core.missions.importers import import_regions, import_sensors
 from core.missions.routes import battery_line, load_result, sorties_from_result
+from core.missions.zones import with_no_fly
 from core.model.radio import sink_candidates
 from core.model.sites import choose_launch_sites
 from core.model.sorties import cluster_reach
@@ -127,6 +128,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="a lat/lon deployment wider than the local frame's 100 km: write one scenario per region "
         "(OUT-1.json, OUT-2.json, ...) instead of refusing it; --clusters is shared in proportion",
     )
+    add_no_fly_options(p)
     p.set_defaults(handler=run_import)
 
     e = subparsers.add_parser(
@@ -189,7 +191,8 @@ def _with_sites(scenario, args: argparse.Namespace):
         return scenario, ""
     if args.launch_sites == "auto":
         uav = battery_uav(args)
-        mask = sink_candidates(scenario, args.radio_range).mask if args.radio_range is not None else None
+        limited = args.radio_range is not None or scenario.no_fly is not None
+        mask = sink_candidates(scenario, args.radio_range).mask if limited else None
         try:
             sites = choose_launch_sites(scenario, uav, mask)
         except ValueError as e:
@@ -214,9 +217,15 @@ def _summary(scenario, out: Path) -> str:
         where = "metric-only (no lat/lon origin)"
     else:
         where = f"geo-referenced at origin {scenario.origin_latlon[0]:.6f}, {scenario.origin_latlon[1]:.6f}"
+    zones = ""
+    if scenario.no_fly is not None:
+        zones = (
+            f", {len(scenario.no_fly.polygons)} no-fly zone(s) ({int(scenario.in_no_fly.sum())} sensor(s) "
+            "inside, never sinks)"
+        )
     return (
         f"{scenario.num_sensors} sensors, {scenario.num_clusters} clusters "
-        f"(sizes {sizes.min()}-{sizes.max()}), {where}; wrote {out}"
+        f"(sizes {sizes.min()}-{sizes.max()}), {where}{zones}; wrote {out}"
     )
 
 
@@ -230,6 +239,8 @@ def run_import(args: argparse.Namespace) -> int:
             base_station=args.base,
             flight_height_m=args.height,
         )
+        if args.no_fly is not None:
+            scenarios = [with_no_fly(s, args.no_fly, args.no_fly_clearance) for s in scenarios]
         outs = [args.out] if len(scenarios) == 1 else sortie_paths(args.out, len(scenarios))
         placed = [_with_sites(scenario, args) for scenario in scenarios]  # all checked before any write
         for (scenario, _), out in zip(placed, outs):
@@ -252,6 +263,8 @@ def run_import(args: argparse.Namespace) -> int:
         base_station=args.base,
         flight_height_m=args.height,
     )
+    if args.no_fly is not None:
+        scenario = with_no_fly(scenario, args.no_fly, args.no_fly_clearance)
     scenario, sites = _with_sites(scenario, args)
     scenario.save(args.out)
     print(

@@ -10,6 +10,7 @@ from core.algorithms import ALGORITHMS, algorithm
 from core.atomic import write_text_atomic
 from core.cli.args import (
     add_game_options,
+    add_no_fly_options,
     battery_uav,
     nonnegative_float,
     percent,
@@ -17,6 +18,7 @@ from core.cli.args import (
     positive_int,
 )
 from core.game.events import Snapshot
+from core.missions.zones import with_no_fly
 from core.model.radio import sink_candidates
 from core.model.sorties import cluster_reach
 from core.solve import load_instance, solve, torch_threads
@@ -151,11 +153,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="weight of the sensors' radio energy per round in the route's cost (default 0: the paper's "
         "objective, the UAV's energy alone)",
     )
+    add_no_fly_options(b)
     p.set_defaults(handler=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     scenario = load_instance(args.instance, args.seed)
+    if args.no_fly is not None:
+        scenario = with_no_fly(scenario, args.no_fly, args.no_fly_clearance)
     torch_threads(args.threads)
     changes = {
         "uavs": args.uavs,

@@ -18,6 +18,9 @@ where they are: floor(min over sensors of capacity / energy per round).
 
 Radio range: node j can be its cluster's sink only if it reaches every member within the range. A cluster in
 which no node does has no candidate; ``sink_candidates`` reports it.
+
+No-fly zones (``Scenario.no_fly``): a sensor inside one sends as usual (the radio goes through the zone:
+members' distances stay straight), but is never a sink candidate, since the UAV may not hover over it.
 """
 
 from __future__ import annotations
@@ -81,8 +84,13 @@ def rx_energy(bits: ArrayLike, radio: RadioParams) -> np.ndarray:
 
 
 def _member_distances(scenario, members: np.ndarray) -> np.ndarray:
-    """(n, n) distances between a cluster's members (the scenario's own distance convention)."""
-    return scenario.distance_matrix[np.ix_(members, members)]
+    """(n, n) distances between a cluster's members (the scenario's own distance convention; straight through
+    no-fly zones, which bend the UAV's legs, not the radio)."""
+    if getattr(scenario, "no_fly", None) is None:
+        return scenario.distance_matrix[np.ix_(members, members)]
+    pts = scenario.positions[members]
+    d = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(axis=-1))
+    return np.floor(d + 0.5) if scenario.distance == "euc_2d" else d
 
 
 def _upload(scenario, upload_distance_m: float | None) -> float:
@@ -186,22 +194,28 @@ class SinkCandidates:
         """One line naming the clusters without a candidate and the range each would need."""
         if not self.uncovered:
             return ""
+        outside = ~np.asarray(getattr(scenario, "in_no_fly", np.zeros(scenario.num_sensors, dtype=bool)))
         need = [
-            f"{int(scenario.cluster_ids[c])} (needs {self.reach_m[scenario.members[c]].min():.0f} m)"
+            f"{int(scenario.cluster_ids[c])} (needs "
+            f"{self.reach_m[scenario.members[c][outside[scenario.members[c]]]].min():.0f} m)"
             for c in self.uncovered
         ]
+        where = " from outside the no-fly zones" if not outside.all() else ""
         return (
             f"radio range {self.radio_range_m:g} m: no node reaches all members of cluster(s) "
             + ", ".join(need)
+            + where
         )
 
 
 def sink_candidates(scenario, radio_range_m: float | None) -> SinkCandidates:
-    """The radio-range sink mask: node j is a candidate iff it reaches all its cluster's members in range."""
+    """The radio-range sink mask: node j is a candidate iff it reaches all its cluster's members in range and
+    lies outside the no-fly zones (``Scenario.in_no_fly``, which leaves every cluster a node outside)."""
     need = reach(scenario)
+    outside = ~np.asarray(getattr(scenario, "in_no_fly", np.zeros(scenario.num_sensors, dtype=bool)))
     if radio_range_m is None:
-        return SinkCandidates(None, np.ones(scenario.num_sensors, dtype=bool), (), need)
+        return SinkCandidates(None, outside.copy(), (), need)
     _positive("radio_range_m", radio_range_m)
-    mask = need <= float(radio_range_m)
+    mask = (need <= float(radio_range_m)) & outside
     uncovered = tuple(c for c, members in enumerate(scenario.members) if not mask[members].any())
     return SinkCandidates(float(radio_range_m), mask, uncovered, need)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from core.model.nofly import NoFlyError, NoFlyZones
 from core.model.params import ScenarioParams
 
 SCENARIO_FORMAT = "uav-wsn-scenario"
@@ -46,6 +47,9 @@ class Scenario:
         launch_sites: (L, 2) further places a sortie may take off from and land at (m), besides the base
             station, or None: the UAV is driven between them (``core.model.sites``, Model note 30). Site 0 of
             ``sites`` is the base station, site i the launch site i - 1.
+        no_fly: zones the UAV keeps out of (``core.model.nofly``), or None: legs that would cross one are
+            flown around it (``distance_matrix``, ``site_distances``), and a sensor inside one is never a
+            sink (``in_no_fly``). Only for an instance with coordinates.
     """
 
     positions: np.ndarray
@@ -60,6 +64,7 @@ class Scenario:
     origin_latlon: tuple[float, float] | None = None
     name: str = "scenario"
     launch_sites: np.ndarray | None = None
+    no_fly: NoFlyZones | None = None
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.positions, dtype=float)
@@ -121,6 +126,30 @@ class Scenario:
             elif self.base_station is None:
                 raise ScenarioError("launch sites need a base station (site 0) to go with them")
             object.__setattr__(self, "launch_sites", sites)
+        if self.no_fly is not None:
+            self._check_no_fly()
+
+    def _check_no_fly(self) -> None:
+        """Zones need coordinates; the base, the launch sites and at least one sensor per cluster outside."""
+        if not isinstance(self.no_fly, NoFlyZones):
+            raise ScenarioError(f"no_fly must be a NoFlyZones, got {type(self.no_fly).__name__}")
+        if self.distance == "explicit":
+            raise ScenarioError("no-fly zones need coordinates: an explicit-distance instance has none")
+        for i, xy in enumerate(self.sites):
+            zone = self.no_fly.zone_of(xy)
+            if zone is not None:
+                what = "the base station" if i == 0 else f"launch site {i}"
+                raise ScenarioError(
+                    f"{what} lies inside no-fly zone {self.no_fly.names[zone]!r} "
+                    f"(or within its {self.no_fly.clearance_m:g} m clearance)"
+                )
+        inside = self.in_no_fly
+        for c, members in enumerate(self.members):
+            if inside[members].all():
+                raise ScenarioError(
+                    f"cluster {int(self.cluster_ids[c])}: every sensor lies inside a no-fly zone (or within "
+                    f"its {self.no_fly.clearance_m:g} m clearance), so it has no sink the UAV may fly to"
+                )
 
     # ----------------------------------------------------------------- structure
 
@@ -158,6 +187,14 @@ class Scenario:
         bounds = np.cumsum(np.bincount(self.cluster, minlength=self.num_clusters))[:-1]
         return tuple(np.split(order, bounds))
 
+    @cached_property
+    def in_no_fly(self) -> np.ndarray:
+        """(N,) True where a sensor lies inside a no-fly zone or its clearance: it sends, but is never a sink
+        (the UAV may not hover over it). All False without zones."""
+        if self.no_fly is None:
+            return np.zeros(self.num_sensors, dtype=bool)
+        return self.no_fly.contains(self.positions)
+
     @property
     def cluster_sizes(self) -> np.ndarray:
         """(K,) number of sensors in each cluster."""
@@ -192,7 +229,9 @@ class Scenario:
     def distance_matrix(self) -> np.ndarray:
         """(N+1, N+1) horizontal distances; index N is the base station (row of zeros when there is none).
 
-        "euc_2d" follows TSPLIB: floor(sqrt(dx^2 + dy^2) + 0.5).
+        "euc_2d" follows TSPLIB: floor(sqrt(dx^2 + dy^2) + 0.5). With no-fly zones a leg that would cross one
+        is the shortest flight around it (``NoFlyZones.lengths``; then rounded for "euc_2d"); the others keep
+        the straight length, the same floats as without zones.
         """
         n = self.num_sensors
         out = np.zeros((n + 1, n + 1))
@@ -202,6 +241,8 @@ class Scenario:
         pts = self.positions if self.base_station is None else np.vstack([self.positions, self.base_station])
         diff = pts[:, None, :] - pts[None, :, :]
         d = np.sqrt((diff**2).sum(axis=-1))
+        if self.no_fly is not None:
+            d = self.no_fly.lengths(pts, pts, d, symmetric=True)
         if self.distance == "euc_2d":
             d = np.floor(d + 0.5)
         out[: len(pts), : len(pts)] = d
@@ -216,6 +257,8 @@ class Scenario:
         if self.launch_sites is None:
             return self.distance_matrix[self.base_index, : self.num_sensors][None, :]
         d = np.linalg.norm(self.sites[:, None, :] - self.positions[None, :, :], axis=-1)
+        if self.no_fly is not None:
+            d = self.no_fly.lengths(self.sites, self.positions, d)
         return np.floor(d + 0.5) if self.distance == "euc_2d" else d
 
     @property
@@ -288,6 +331,7 @@ class Scenario:
                 if self.launch_sites is None
                 else {"launch_sites": [[float(x), float(y)] for x, y in self.launch_sites]}
             ),
+            **({} if self.no_fly is None else {"no_fly": self.no_fly.to_dict()}),
             "clusters": clusters,
             "sensors": [
                 {"id": int(i), "x": float(x), "y": float(y), "cluster": int(self.cluster_ids[c])}
@@ -369,6 +413,12 @@ class Scenario:
             )
         ):
             raise ScenarioError(f"{source}: 'launch_sites' must be a list of [x, y] pairs of numbers")
+        no_fly = doc.get("no_fly")
+        if no_fly is not None:
+            try:
+                no_fly = NoFlyZones.from_dict(no_fly, source=f"{source}: no_fly")
+            except NoFlyError as e:
+                raise ScenarioError(str(e)) from None
         height = doc.get("flight_height_m", 0.0)
         if not isinstance(height, (int, float)) or isinstance(height, bool):
             raise ScenarioError(f"{source}: flight_height_m must be a number, got {height!r}")
@@ -385,6 +435,7 @@ class Scenario:
                 origin_latlon=origin,
                 name=str(doc.get("name", Path(source).stem)),
                 launch_sites=None if not sites else np.asarray(sites, dtype=float),
+                no_fly=no_fly,
             )
         except ScenarioError as e:
             raise ScenarioError(f"{source}: {e}") from None
