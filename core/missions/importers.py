@@ -321,7 +321,7 @@ def _read_feature(table: _Table, feature: Any, where: str) -> None:
     if not isinstance(props, dict):
         raise ValueError("'properties' must be an object or null")
     kind = props.get("kind")
-    if kind in ("route", "sink"):
+    if kind in ("route", "sink", "no_fly"):
         return  # written by the exporter beside the sensors
     geometry = feature.get("geometry")
     if not isinstance(geometry, dict):

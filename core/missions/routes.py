@@ -73,6 +73,9 @@ class MissionRoute:
         battery_used: ``energy_j`` over the full battery (a fraction).
         over_battery: the route needs more than the usable battery (``UavParams.usable_energy_j``).
         site: where it takes off and lands (``Scenario.sites``: 0 the base station, i launch site i).
+        detours: the corners (m, 2) each leg bends at around the no-fly zones (``NoFlyZones.path``), one
+            array per leg of start -> sinks -> start (the cycle through the sinks without a base); () for a
+            scenario without zones.
     """
 
     start_xy: np.ndarray
@@ -91,6 +94,34 @@ class MissionRoute:
     battery_used: float = 0.0
     over_battery: bool = False
     site: int = 0
+    detours: tuple[np.ndarray, ...] = ()
+
+    def waypoints(self) -> list[tuple[np.ndarray, int | None]]:
+        """What the UAV flies over between take-off and landing, in order: (xy, k) for sink k of the visiting
+        order, (xy, None) for a corner of a detour around a no-fly zone. Without a base the first sink is the
+        start, and the list ends with the detour of the leg back to it."""
+        out: list[tuple[np.ndarray, int | None]] = []
+        for k, xy in enumerate(self.sink_xy):
+            out += [(p, None) for p in self._leg(k if self.has_base else k - 1)]
+            out.append((xy, k))
+        out += [(p, None) for p in self._leg(len(self.detours) - 1)]
+        return out
+
+    def _leg(self, i: int) -> np.ndarray:
+        return self.detours[i] if 0 <= i < len(self.detours) else np.zeros((0, 2))
+
+    def flown_xy(self) -> np.ndarray:
+        """(M, 2) the horizontal polyline flown: start, the waypoints, start."""
+        return np.vstack([self.start_xy, *[xy for xy, _ in self.waypoints()], self.start_xy])
+
+
+def leg_detours(scenario: Scenario, start_xy: np.ndarray, sink_xy: np.ndarray, has_base: bool):
+    """The corners of every leg of start -> sinks -> start (the cycle of the sinks without a base) around the
+    scenario's no-fly zones: a tuple of (m, 2) arrays; () without zones."""
+    if scenario.no_fly is None:
+        return ()
+    stops = np.vstack([start_xy, sink_xy, start_xy]) if has_base else np.vstack([sink_xy, sink_xy[:1]])
+    return tuple(scenario.no_fly.path(p, q)[1:-1] for p, q in zip(stops[:-1], stops[1:]))
 
 
 # --------------------------------------------------------------------------------------------- loading
@@ -188,6 +219,9 @@ def _mission_route(
         site=site,
         battery_used=energy / uav.battery_j,
         over_battery=energy > uav.usable_energy_j,
+        detours=leg_detours(
+            scenario, np.array(start, dtype=float), scenario.positions[nodes], scenario.has_base
+        ),
     )
 
 

@@ -33,7 +33,8 @@ WAYPOINT_COLUMNS = (
 def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
     """The route as CSV text, one row per waypoint in flying order.
 
-    Columns: seq (from 0), kind (``base``, ``launch_site`` or ``sink``), cluster (id; empty for the base),
+    Columns: seq (from 0), kind (``base``, ``launch_site``, ``sink`` or ``detour``: a corner of the way
+    around a no-fly zone, at h with no hold), cluster (id; empty for the base),
     node_id (empty for the base), x_m, y_m, lat, lon (degrees; these two only when the scenario is
     geo-referenced), alt_m (0 at the base, h at a sink), hold_s (0 at the base), sortie (from 1), site (the
     sortie's: 0 the base, i launch site i). With a base station every sortie starts and ends with a row of its
@@ -65,10 +66,19 @@ def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
         start = "base" if route.site == 0 else "launch_site"
         if route.has_base:
             add(start, route.start_xy, "", "", 0.0, 0.0)
-        for xy, c, node, hold in zip(
-            route.sink_xy, route.clusters.tolist(), route.nodes.tolist(), route.hold_s.tolist()
-        ):
-            add("sink", xy, int(scenario.cluster_ids[c]), int(scenario.node_ids[node]), route.height_m, hold)
+        for xy, k in route.waypoints():
+            if k is None:
+                add("detour", xy, "", "", route.height_m, 0.0)
+                continue
+            c, node = int(route.clusters[k]), int(route.nodes[k])
+            add(
+                "sink",
+                xy,
+                int(scenario.cluster_ids[c]),
+                int(scenario.node_ids[node]),
+                route.height_m,
+                route.hold_s[k].item(),
+            )
         if route.has_base:
             add(start, route.start_xy, "", "", 0.0, 0.0)
     out = io.StringIO()

@@ -19,14 +19,15 @@ from core.model.scenario import Scenario
 def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, Any]:
     """A GeoJSON FeatureCollection of the route, its sinks, the base station and every sensor.
 
-    Features carry a ``kind`` property: ``route``, one per sortie (LineString start -> sinks -> start; algo,
-    sortie and uav numbered from 1, site (0 the base, i launch site i), energy_j, battery_used, tour_length_m,
-    flight_length_m, height_m), ``sink`` (cluster id, order index from 0 over the whole tour, sortie, node_id,
-    hold_s, data_volume_bits), ``base`` (only with a base station), ``launch_site`` (site: i) and ``sensor``
-    (id, cluster; and, when the scenario has its own volumes, data_volume_bits: the cluster's volume split
-    evenly over its sensors, so that re-importing sums it back). A geo-referenced scenario gives RFC 7946
-    coordinates [lon, lat]; a metric-only one gives [x, y] in metres and the collection says so with a
-    top-level ``"crs": "local metric, metres"`` member (which the importer reads).
+    Features carry a ``kind`` property: ``route``, one per sortie (LineString start -> sinks -> start, with
+    the corners of the detours around no-fly zones; algo, sortie and uav numbered from 1, site (0 the base, i
+    launch site i), energy_j, battery_used, tour_length_m, flight_length_m, height_m), ``sink`` (cluster id,
+    order index from 0 over the whole tour, sortie, node_id, hold_s, data_volume_bits), ``base`` (only with a
+    base station), ``launch_site`` (site: i), ``no_fly`` (a Polygon per no-fly zone: name, clearance_m) and
+    ``sensor`` (id, cluster; and, when the scenario has its own volumes, data_volume_bits: the cluster's
+    volume split evenly over its sensors, so that re-importing sums it back). A geo-referenced scenario gives
+    RFC 7946 coordinates [lon, lat]; a metric-only one gives [x, y] in metres and the collection says so with
+    a top-level ``"crs": "local metric, metres"`` member (which the importer reads).
     ``core.missions.importers.import_sensors`` reads the file back: sensors, clusters, volumes and base.
     """
     routes = sorties_from_result(result, scenario, uav)
@@ -40,7 +41,7 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
 
     features: list[dict[str, Any]] = []
     for route in routes:
-        line = np.vstack([route.start_xy, route.sink_xy, route.start_xy])
+        line = route.flown_xy()
         features.append(
             {
                 "type": "Feature",
@@ -100,6 +101,16 @@ def to_geojson(result: dict, scenario: Scenario, uav: UavParams) -> dict[str, An
             props["data_volume_bits"] = float(share[c])
         features.append(
             {"type": "Feature", "geometry": {"type": "Point", "coordinates": xy}, "properties": props}
+        )
+    zones = scenario.no_fly
+    for name, poly in zip(zones.names, zones.polygons) if zones is not None else ():
+        ring = coords(np.vstack([poly, poly[:1]]))
+        features.append(
+            {
+                "type": "Feature",
+                "geometry": {"type": "Polygon", "coordinates": [ring]},
+                "properties": {"kind": "no_fly", "name": name, "clearance_m": zones.clearance_m},
+            }
         )
     doc: dict[str, Any] = {"type": "FeatureCollection"}
     if origin is None:

@@ -7,6 +7,7 @@ from core.missions.formats.plan import (
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    flight_waypoints,
 )
 from core.missions.routes import MissionRoute, latlon_points, require_origin
 from core.model.scenario import Scenario
@@ -20,7 +21,8 @@ def to_wpl(route: MissionRoute, scenario: Scenario) -> str:
 
     Tab-separated lines ``INDEX CURRENT FRAME COMMAND P1 P2 P3 P4 LAT LON ALT AUTOCONTINUE``: line 0 is home
     (frame 0, global, altitude 0 as in the .plan), then NAV_TAKEOFF to h, one NAV_WAYPOINT per sink with
-    P1 = its hold time, NAV_RETURN_TO_LAUNCH, all in frame 3 (altitude relative to home).
+    P1 = its hold time (and one with P1 = 0 per corner of a detour around a no-fly zone),
+    NAV_RETURN_TO_LAUNCH, all in frame 3 (altitude relative to home).
     """
     origin = require_origin(scenario)
     h = route.height_m
@@ -29,7 +31,7 @@ def to_wpl(route: MissionRoute, scenario: Scenario) -> str:
         (MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, 0.0, home_lat, home_lon, 0.0),
         (MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_TAKEOFF, 0.0, home_lat, home_lon, h),
     ]
-    for (lat, lon), hold in zip(latlon_points(route.sink_xy, origin).tolist(), route.hold_s.tolist()):
+    for lat, lon, hold in flight_waypoints(route, origin):
         rows.append((MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_WAYPOINT, hold, lat, lon, h))
     rows.append((MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_RETURN_TO_LAUNCH, 0.0, 0.0, 0.0, 0.0))
     lines = ["QGC WPL 110"]
