@@ -11,6 +11,7 @@ from core.algorithms import ALGORITHMS, algorithm
 from core.atomic import write_text_atomic
 from core.cli.args import (
     add_game_options,
+    add_no_fly_options,
     add_wind_options,
     battery_uav,
     nonnegative_float,
@@ -20,6 +21,7 @@ from core.cli.args import (
     wind_of,
 )
 from core.game.events import Snapshot
+from core.missions.zones import with_no_fly
 from core.model.radio import sink_candidates
 from core.model.scenario import ScenarioError
 from core.model.sorties import cluster_reach
@@ -156,6 +158,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "objective, the UAV's energy alone)",
     )
     add_wind_options(b)
+    add_no_fly_options(b)
     p.set_defaults(handler=_run)
 
 
@@ -166,6 +169,8 @@ def _run(args: argparse.Namespace) -> int:
             scenario = dataclasses.replace(scenario, wind=wind_of(args))
         except ScenarioError as e:
             raise ValueError(f"--wind: {e}") from None
+    if args.no_fly is not None:
+        scenario = with_no_fly(scenario, args.no_fly, args.no_fly_clearance)
     torch_threads(args.threads)
     changes = {
         "uavs": args.uavs,

@@ -218,9 +218,28 @@ def air_legs(scenario, uav: UavParams, wind: Wind) -> AirLegs:
         raise WindError(
             f"wind {wind.describe()}: a leg flown {into} needs airspeed {worst:.1f} m/s to hold "
             f"the {uav.speed_mps:g} m/s ground speed, over the UAV's maximum {uav.max_speed_mps:g} m/s "
-            "(lower --speed or raise the maximum speed)"
+            "(a slower ground speed or a faster UAV would fly it)"
         )
+    if getattr(scenario, "no_fly", None) is not None:  # legs bent around no-fly zones: priced leg by leg
+        _price_detours(scenario, pts, pts, ground[:m, :m], matrix[:m, :m], uav, wind)
+        if len(sites):
+            _price_detours(scenario, sites, scenario.positions, site_d, out, uav, wind)
+            _price_detours(scenario, scenario.positions, sites, site_d.T, back.T, uav, wind)
     return AirLegs(uav, wind, matrix, out, back, worst)
+
+
+def _price_detours(scenario, a, b, ground, planned, uav: UavParams, wind: Wind) -> None:
+    """Re-price in ``planned`` (in place) the legs a[i] -> b[j] whose ground length is a detour around the
+    scenario's no-fly zones: each straight piece of the detour at its own heading (the path is the shortest
+    over the ground, ``NoFlyZones.path``, the one the exports fly)."""
+    straight = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=-1))
+    if scenario.distance == "euc_2d":
+        straight = np.floor(straight + 0.5)
+    for i, j in zip(*np.nonzero(ground > straight + 1e-9)):
+        path = scenario.no_fly.path(a[i], b[j])
+        d = np.diff(path, axis=0)
+        pieces = np.hypot(d[:, 0], d[:, 1])
+        planned[i, j] = float((pieces * energy_factor(d[:, 0], d[:, 1], uav, wind)).sum())
 
 
 def in_wind(scenario, uav: UavParams):

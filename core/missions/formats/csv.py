@@ -36,7 +36,8 @@ with a base station."""
 def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
     """The route as CSV text, one row per waypoint in flying order.
 
-    Columns: seq (from 0), kind (``base``, ``launch_site`` or ``sink``), cluster (id; empty for the base),
+    Columns: seq (from 0), kind (``base``, ``launch_site``, ``sink`` or ``detour``: a corner of the way
+    around a no-fly zone, at h with no hold), cluster (id; empty for the base),
     node_id (empty for the base), x_m, y_m, lat, lon (degrees; these two only when the scenario is
     geo-referenced), alt_m (0 at the base, h at a sink), hold_s (0 at the base), sortie (from 1), site (the
     sortie's: 0 the base, i launch site i), battery_left_j (the usable energy left on arrival: at take-off the
@@ -78,14 +79,17 @@ def to_waypoints_csv(result: dict, scenario: Scenario, uav: UavParams) -> str:
         home = route.homing
         if route.has_base:
             add(start, route.start_xy, "", "", 0.0, 0.0, uav.usable_energy_j, 0.0)
-        for i, (xy, c, node, hold) in enumerate(
-            zip(route.sink_xy, route.clusters.tolist(), route.nodes.tolist(), route.hold_s.tolist())
-        ):
+        for xy, k in route.waypoints():
+            if k is None:  # a corner of a detour around a no-fly zone
+                add("detour", xy, "", "", route.height_m, 0.0)
+                continue
+            c, node = int(route.clusters[k]), int(route.nodes[k])
             cid, nid = int(scenario.cluster_ids[c]), int(scenario.node_ids[node])
+            hold = route.hold_s[k].item()
             if home is None:
                 add("sink", xy, cid, nid, route.height_m, hold)
             else:
-                add("sink", xy, cid, nid, route.height_m, hold, home.left_j[i], home.return_j[i])
+                add("sink", xy, cid, nid, route.height_m, hold, home.left_j[k], home.return_j[k])
         if route.has_base:
             add(start, route.start_xy, "", "", 0.0, 0.0, home.landing_left_j, 0.0)
     out = io.StringIO()
