@@ -1,5 +1,5 @@
-"""The headless command line: ``python -m core {solve,resume,runs,experiment,import,export,pretrain} ...``
-(installed as ``uav-wsn``).
+"""The headless command line: ``python -m core
+{solve,resume,runs,replay,experiment,import,export,pretrain} ...`` (installed as ``uav-wsn``).
 
 Each sub-command lives in its own module that exposes ``register(subparsers)``; the handler it sets
 (``set_defaults(handler=fn)``) returns the exit code. Errors a user can cause raise ``CliError``
@@ -30,7 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
     prog = "python -m core" if started_as in ("__main__.py", "-c", "") else started_as
     parser = OneLineParser(
         prog=prog,
-        description="The headless command line: solve, resume, runs, experiment, import, export, pretrain.",
+        description="The headless command line: "
+        "solve, resume, runs, replay, experiment, import, export, pretrain.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     for name in SUBCOMMAND_MODULES:

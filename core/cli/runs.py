@@ -1,5 +1,6 @@
-"""``python -m core resume RUN_DIR`` (continue a recorded run from its last checkpoint) and ``python -m core
-runs [ROOT]`` (list recent runs)."""
+"""``python -m core resume RUN_DIR`` (continue a recorded run from its last checkpoint), ``python -m core
+runs [ROOT]`` (list recent runs) and ``python -m core replay RUN_DIR --html FILE`` (the run's replay as one
+self-contained HTML file)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,10 @@ import json
 import math
 import sys
 from datetime import datetime
+from pathlib import Path
 
 from core.atomic import write_text_atomic
-from core.cli.args import positive_float, positive_int
+from core.cli.args import CliError, positive_float, positive_int
 from core.cli.solve import ProgressBar
 from core.results import RouteResult
 from core.solve import torch_threads
@@ -53,6 +55,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--json", action="store_true", help="one JSON object per run instead of a table")
     r.set_defaults(handler=_list)
 
+    h = sub.add_parser(
+        "replay",
+        help="write a recorded run's replay as one self-contained HTML file",
+        description="Write a recorded run's game, epoch by epoch (the best route and its sinks, the "
+        "central-node route for comparison, the energy in each frame's title), as one HTML file with "
+        "plotly.js inline: it opens with no server and no network. At most 200 frames, evenly sampled.",
+    )
+    h.add_argument("run_dir", help="the run folder (e.g. runs/20250101-120000-gf-dueling-seed0)")
+    h.add_argument("--html", required=True, metavar="FILE", help="the HTML file to write")
+    h.add_argument(
+        "--max-frames",
+        type=positive_int,
+        default=200,
+        metavar="N",
+        help="most frames, evenly sampled, first and last epoch included (default 200)",
+    )
+    h.add_argument(
+        "--central-time-limit",
+        type=positive_float,
+        default=2.0,
+        metavar="S",
+        help="PyVRP search time of the central-node route drawn for comparison (default 2 s)",
+    )
+    h.set_defaults(handler=_replay)
+
 
 def _resume(args: argparse.Namespace) -> int:
     from core.runs.resume import resume_run  # the game (and torch) only when a run resumes
@@ -79,6 +106,26 @@ def _resume(args: argparse.Namespace) -> int:
         f"{recorder.run_dir.name}: {status} after {game.epoch} epochs (resumed at {start}), "
         f"tour {doc['tour_length']:.6g}, energy {doc['energy_j']:,.0f} J"
         + (f" -> {args.out}" if args.out else "")
+    )
+    return 0
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from core.runs.replay_html import game_from_run, sample_epochs, write_replay_html
+
+    if args.max_frames < 2:
+        raise CliError(f"--max-frames must be at least 2, got {args.max_frames}")
+    out = Path(args.html)
+    if out.is_dir():
+        raise CliError(f"{out}: is a folder, not a file name")
+    if not out.parent.exists():
+        raise CliError(f"{out.parent}: no such folder for --html")
+    game = game_from_run(args.run_dir, central_time_limit_s=args.central_time_limit)
+    write_replay_html(out, game, max_frames=args.max_frames)
+    frames = len(sample_epochs(game.routes[0].epoch, game.last_epoch, args.max_frames))
+    print(
+        f"{game.name}: {frames} frames (epochs {game.routes[0].epoch} to {game.last_epoch}), "
+        f"{out.stat().st_size / 1e6:,.1f} MB -> {out}"
     )
     return 0
 

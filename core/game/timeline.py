@@ -120,6 +120,11 @@ class Timeline:
         """The newest epoch observed: ``at`` accepts 0..last_epoch."""
         return self._last
 
+    @property
+    def history(self) -> HistoryView | None:
+        """The newest per-epoch history observed (None before any snapshot)."""
+        return self._history
+
     def equilibrium_epochs(self) -> list[int]:
         """The epoch at which each equilibrium (seen by this timeline) was reached, in order."""
         with self._lock:

@@ -10,6 +10,9 @@ A run folder, ``<root>/<YYYYmmdd-HHMMSS>-<algo>-seed<N>/``::
                     ``python -m core export`` reads it); rewritten atomically when the best improves
     checkpoint.pt   the whole game (``core.runs.checkpoint``) at the start, every ``checkpoint_every``
                     epochs and at the end; rewritten atomically
+    routes.jsonl    the best route each time it changes: ``{"epoch", "heads", "order", "tour_length"}``
+                    (node indices and cluster indices), appended with the history; what a replay draws
+                    (``core.runs.replay_html``)
     .lock           held (``flock``) by the process recording the run; the OS drops it when that
                     process dies, even by SIGKILL
 
@@ -55,12 +58,13 @@ except ImportError:  # not POSIX: runs still work, without the guard against two
 
 RUN_FORMAT = "uav-wsn-run"
 RUN_VERSION = 1
-CONFIG, HISTORY, BEST, CHECKPOINT, LOCK = (
+CONFIG, HISTORY, BEST, CHECKPOINT, LOCK, ROUTES = (
     "config.json",
     "history.jsonl",
     "best.json",
     "checkpoint.pt",
     ".lock",
+    "routes.jsonl",
 )
 STATUSES = ("running", "finished", "stopped", "failed")
 DEFAULT_CHECKPOINT_EVERY = 200
@@ -110,6 +114,7 @@ class RunRecorder:
         checkpoint_every: int = DEFAULT_CHECKPOINT_EVERY,
         flush_interval_s: float = 1.0,
         flush_rows: int = 1000,
+        last_route: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         if checkpoint_every < 1:
             raise ValueError(f"checkpoint_every must be an integer >= 1, got {checkpoint_every!r}")
@@ -133,6 +138,9 @@ class RunRecorder:
         self._best_dirty = False
         self._last_flush = time.monotonic()
         self._file = open(run_dir / HISTORY, "ab", buffering=0)  # noqa: SIM115 (open while recording)
+        self._routes_file = open(run_dir / ROUTES, "ab", buffering=0)  # noqa: SIM115 (open while recording)
+        self._last_route = last_route  # (heads, order) of the last line of routes.jsonl
+        self._route_lines: list[tuple[int, str]] = []  # (epoch, line) not written yet
         self._config_lock = threading.Lock()
         self._writer = _BackgroundWriter(f"run-writer {run_dir.name}")
 
@@ -194,6 +202,7 @@ class RunRecorder:
         ``checkpoint`` a first checkpoint. A new or resumed recorder does this first."""
         g = self.game
         self._take(g.history.view(), g.scenario, g.uav, g.best_length)
+        self._note_route(g.epoch, g.best_heads, g.best_order, g.best_length)
         self._best_dirty = True
         if checkpoint:
             self._write_config()  # at once: the folder is a run from now on
@@ -208,6 +217,7 @@ class RunRecorder:
         if self.closed:
             return  # a finished game still publishes when it applies commands
         self._take(snap.history, snap.scenario, snap.uav, snap.best_tour_length)
+        self._note_route(snap.epoch, snap.best_heads, snap.best_order, snap.best_tour_length)
         if snap.error is not None:
             self.close("failed", error=snap.error)
         elif snap.done:
@@ -231,6 +241,25 @@ class RunRecorder:
         if best_length != self._best_written:  # a new best route (by cost: it may be longer)
             self._best_dirty = True
 
+    def _note_route(self, epoch: int, heads: np.ndarray, order: np.ndarray, length: float) -> None:
+        """Keep a routes.jsonl line for the best route if it is not the last one written or pending (two
+        routes at one epoch, after a command: the newer replaces the older)."""
+        last = self._last_route
+        if last is not None and np.array_equal(last[0], heads) and np.array_equal(last[1], order):
+            return
+        self._last_route = (np.array(heads), np.array(order))
+        line = json.dumps(
+            {
+                "epoch": int(epoch),
+                "heads": [int(h) for h in heads],
+                "order": [int(k) for k in order],
+                "tour_length": float(length) if math.isfinite(length) else None,
+            }
+        )
+        if self._route_lines and self._route_lines[-1][0] == int(epoch):
+            self._route_lines.pop()
+        self._route_lines.append((int(epoch), line + "\n"))
+
     # ------------------------------------------------------------------ writing
 
     def flush(self) -> None:
@@ -242,6 +271,11 @@ class RunRecorder:
             self._sources.clear()
             fd = self._file.fileno()
             self._writer.submit("history", lambda: os.fsync(fd))
+        if self._route_lines:
+            self._routes_file.write("".join(line for _, line in self._route_lines).encode("utf-8"))
+            self._route_lines.clear()
+            routes_fd = self._routes_file.fileno()
+            self._writer.submit("routes", lambda: os.fsync(routes_fd))
         if self._best_dirty:
             result = RouteResult.from_game(self.game, instance=self.config["instance"])
             doc = result.with_run(run=self.run_dir.name).to_dict()
@@ -308,6 +342,7 @@ class RunRecorder:
             self.closed = True
             self._writer.close()
             self._file.close()
+            self._routes_file.close()
             release_lock(self._lock)
             self._lock = None
 

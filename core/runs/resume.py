@@ -2,7 +2,8 @@
 
 ``resume_run`` rebuilds the game from the last checkpoint, repairs the history (a torn last line, rows after
 the checkpoint) and records on into the same folder with a ``core.runs.recorder.RunRecorder``;
-``read_config`` and ``read_history`` read a run's config.json and history.jsonl.
+``read_config``, ``read_history`` and ``read_routes`` read a run's config.json, history.jsonl and
+routes.jsonl.
 """
 
 from __future__ import annotations
@@ -16,12 +17,14 @@ from typing import Any
 import numpy as np
 
 from core.game.game import StackelbergGame
+from core.game.timeline import Route
 from core.runs.checkpoint import load_checkpoint, restore_game
 from core.runs.recorder import (
     CHECKPOINT,
     CONFIG,
     DEFAULT_CHECKPOINT_EVERY,
     HISTORY,
+    ROUTES,
     ROW_FIELDS,
     RUN_FORMAT,
     RunError,
@@ -56,6 +59,7 @@ def resume_run(
         done = finished(game)
         game.done = done  # a stopped game (Stop, time limit) trains on
         kept = repair_history(path / HISTORY, game.epoch)
+        routes = repair_routes(path / ROUTES, game.epoch)
         every = int(checkpoint_every or config.get("checkpoint_every") or DEFAULT_CHECKPOINT_EVERY)
         config["checkpoint_every"] = every
         config["resumed"] = [*config.get("resumed", []), {"at": now_iso(), "epoch": game.epoch}]
@@ -70,6 +74,7 @@ def resume_run(
             checkpoint_epoch=game.epoch,
             lock=lock,
             checkpoint_every=every,
+            last_route=(routes[-1].heads, routes[-1].order) if routes else None,
             **options,
         )
     except BaseException:
@@ -111,6 +116,65 @@ def read_history(run_dir: str | Path) -> dict[str, np.ndarray]:
         name: np.array([np.nan if r.get(name) is None else r[name] for r in rows], dtype=float)
         for name in ROW_FIELDS
     }
+
+
+def repair_routes(path: str | Path, upto_epoch: int) -> list[Route]:
+    """Cut ``routes.jsonl`` after its last good line with ``epoch <= upto_epoch`` (the checkpoint's: the
+    resumed game finds the later ones again); return the routes kept."""
+    p = Path(path)
+    if not p.exists():
+        p.touch()
+        return []
+    data = p.read_bytes()
+    routes, end = _good_routes(data, upto_epoch)
+    if end < len(data):
+        with open(p, "r+b") as f:
+            f.truncate(end)
+            f.flush()
+            os.fsync(f.fileno())
+    return routes
+
+
+def read_routes(run_dir: str | Path) -> list[Route]:
+    """The run's best routes (``routes.jsonl``), each from its epoch on, one per epoch (the newest line of an
+    epoch), ignoring a torn end; raises ``RunError`` if the run has no such file (recorded before routes
+    were kept)."""
+    p = Path(run_dir) / ROUTES
+    if not p.exists():
+        raise RunError(
+            f"{Path(run_dir)}: no {ROUTES} (a run recorded before routes were kept cannot be replayed)"
+        )
+    routes, _ = _good_routes(p.read_bytes(), None)
+    by_epoch: dict[int, Route] = {}
+    for r in routes:
+        by_epoch[r.epoch] = r
+    return [by_epoch[e] for e in sorted(by_epoch)]
+
+
+def _good_routes(data: bytes, upto_epoch: int | None) -> tuple[list[Route], int]:
+    """Parse complete route lines from the start of ``data`` (epochs never decreasing); return them and the
+    byte offset after."""
+    routes: list[Route] = []
+    end = 0
+    while True:
+        nl = data.find(b"\n", end)
+        if nl < 0:
+            break
+        try:
+            row = json.loads(data[end:nl])
+            epoch = int(row["epoch"])
+            heads = np.array(row["heads"], dtype=np.int32)
+            order = np.array(row["order"], dtype=np.int32)
+            length = float("nan") if row["tour_length"] is None else float(row["tour_length"])
+        except (ValueError, KeyError, TypeError):
+            break
+        if heads.ndim != 1 or order.shape != heads.shape or (routes and epoch < routes[-1].epoch):
+            break
+        if upto_epoch is not None and epoch > upto_epoch:
+            break
+        routes.append(Route(epoch, heads, order, length))
+        end = nl + 1
+    return routes, end
 
 
 def read_config(run_dir: str | Path) -> dict[str, Any]:
