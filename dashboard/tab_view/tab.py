@@ -78,7 +78,7 @@ class TabView:
             self.settings = ViewSettings(gui, defaults)
         with tabs.comparison:
             self.scene_choice = SceneChoice(gui, self.settings)
-            self.downloads = Downloads(gui, client, shared)
+            self.downloads = Downloads(gui, client, shared, app)
         with tabs.replay:
             self.replay = Replay(gui, client.scene, app)
         with tabs.pick:
