@@ -11,6 +11,7 @@ Shapes are written out: ``(N, 3)`` points, ``(S, 2, 3)`` line segments (start an
 from __future__ import annotations
 
 import colorsys
+import functools
 import math
 from dataclasses import dataclass
 
@@ -551,15 +552,65 @@ SORTIE_COLORS: tuple[tuple[str, tuple[int, int, int]], ...] = (
     ("brown", (140, 80, 30)),
     ("pink", (220, 60, 160)),
     ("olive", (120, 130, 0)),
+    ("navy", (20, 30, 110)),
+    ("sky blue", (90, 175, 235)),
+    ("lime", (120, 200, 40)),
+    ("magenta", (170, 0, 170)),
+    ("slate", (90, 110, 140)),
+    ("tan", (200, 160, 100)),
+    ("dark green", (0, 85, 40)),
+    ("lavender", (175, 145, 235)),
 )
-"""Sortie i is drawn in ``SORTIE_COLORS[i % 8]`` (one sortie: the first, the route's usual blue); the
-names are what the sortie list says."""
+"""The first 16 sorties' colours (one sortie: the first, the route's usual blue); the names are what the
+sortie list says. Later sorties get generated colours (``sortie_color``); none is red or yellow, the
+colours of a sortie over the usable battery."""
+OVER_BATTERY_COLORS = ((230, 0, 0), (255, 200, 0))
+"""A sortie that needs more than the usable battery is drawn in red and yellow dashes (its legs at flight
+height cut into ``OVER_BATTERY_DASHES`` pieces, alternately red and yellow; its climb and descent red)."""
+OVER_BATTERY_DASHES = 4
 DRIVE_COLOR = (150, 150, 150)
 """The ground line between two launch sites, where the UAV is driven from one sortie's site to the next."""
 
 
+@functools.lru_cache(maxsize=4096)
 def sortie_color(index: int) -> tuple[str, tuple[int, int, int]]:
-    return SORTIE_COLORS[index % len(SORTIE_COLORS)]
+    """Sortie ``index``'s name and colour: ``SORTIE_COLORS``, then hues stepped by the golden angle away
+    from red and yellow at three lightnesses, each new colour differing from every earlier one (checked up
+    to sortie 256)."""
+    if index < len(SORTIE_COLORS):
+        return SORTIE_COLORS[index]
+    taken = {c for _, c in SORTIE_COLORS} | set(OVER_BATTERY_COLORS)
+    taken |= {sortie_color(i)[1] for i in range(len(SORTIE_COLORS), index)}
+    step = index - len(SORTIE_COLORS)
+    while True:
+        hue = (70.0 + (step * 137.508) % 260.0) / 360.0  # 70 to 330 degrees: no red, orange or yellow
+        lightness = (0.35, 0.55, 0.45)[step % 3]
+        rgb = tuple(int(round(v * 255)) for v in colorsys.hls_to_rgb(hue, lightness, 0.75))
+        if rgb not in taken:
+            return f"colour {index + 1}", rgb
+        step += 1
+
+
+def sortie_over_battery(plan: SortiePlan) -> list[bool]:
+    """For each sortie of ``plan``: does it need more than the usable battery?"""
+    return [x.energy_j > plan.usable_energy_j for x in plan.sorties]
+
+
+def _dashed(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An over-battery sortie's polyline with each leg at flight height cut into ``OVER_BATTERY_DASHES``
+    pieces, and its segments' colours (the pieces alternately red and yellow, climb and descent red)."""
+    red, yellow = (np.uint8(c) for c in OVER_BATTERY_COLORS)
+    out, colors = [points[:1]], []
+    for a, b in zip(points[:-1], points[1:]):
+        if np.isclose(a[2], b[2]) and not np.allclose(a, b):
+            t = np.linspace(0.0, 1.0, OVER_BATTERY_DASHES + 1)[1:, None]
+            out.append(a + t * (b - a))
+            colors += [red if i % 2 == 0 else yellow for i in range(OVER_BATTERY_DASHES)]
+        else:
+            out.append(b[None, :])
+            colors.append(red)
+    pts = np.vstack(out).astype(np.float32)
+    return pts, np.broadcast_to(np.array(colors, dtype=np.uint8)[:, None, :], (len(colors), 2, 3))
 
 
 def vertex_colors(colors: np.ndarray) -> np.ndarray:
@@ -574,21 +625,28 @@ def sortie_route(
     scenario: Scenario, heads: np.ndarray, order: np.ndarray, plan: SortiePlan, frame: SceneFrame
 ) -> tuple[np.ndarray, np.ndarray]:
     """The route flown as ``plan``'s sorties, one after the other: (P, 3) float32 polyline points and the
-    (P - 1, 2, 3) uint8 colour of each of its segments (sortie i's in ``sortie_color(i)``).
+    (P - 1, 2, 3) uint8 colour of each of its segments (sortie i's in ``sortie_color(i)``; a sortie over
+    the usable battery in red and yellow dashes, ``OVER_BATTERY_COLORS``).
 
     Each sortie is ``route_points`` of its stretch of the order from its site (site, climb, its sinks, back,
     descend); between sorties from two launch sites a ground line in ``DRIVE_COLOR`` joins them. A scenario
     without a base has one sortie, the closed cycle.
     """
     order = np.asarray(order, dtype=np.int64)
+    over = sortie_over_battery(plan)
     if not scenario.has_base or (len(plan.sorties) <= 1 and plan.sorties[0].site == 0):
         points = route_points(scenario, heads, order, frame)
+        if any(over):
+            return _dashed(points)
         return points, np.broadcast_to(np.uint8(sortie_color(0)[1]), (len(points) - 1, 2, 3)).copy()
     parts, colors = [], []
     previous = None
     for i, sortie in enumerate(plan.sorties):
         pts = route_points(scenario, heads, order[sortie.start : sortie.stop], frame, site=sortie.site)
-        own = np.broadcast_to(np.uint8(sortie_color(i)[1]), (len(pts) - 1, 2, 3))
+        if over[i]:
+            pts, own = _dashed(pts)
+        else:
+            own = np.broadcast_to(np.uint8(sortie_color(i)[1]), (len(pts) - 1, 2, 3))
         if previous is None:
             colors.append(own)
         elif previous == sortie.site:  # the previous sortie ended on the ground here, where this one starts
@@ -604,11 +662,13 @@ def sortie_route(
 def route_segment_bound(scenario: Scenario) -> int:
     """The most segments ``sortie_route`` can give for ``scenario``: with a base, K sinks in at most K
     sorties (K + 4 + 3 (S - 1) <= 4 K + 1 points; with launch sites every sortie may start at a new site:
-    K + 4 S <= 5 K points); without one, the closed cycle's K."""
+    K + 4 S <= 5 K points), plus the dashes of sorties over the battery (at most 2 K legs at flight height,
+    each cut into ``OVER_BATTERY_DASHES``); without one, the closed cycle's K legs, dashed."""
     k = max(1, scenario.num_clusters)
+    dashes = OVER_BATTERY_DASHES - 1
     if not scenario.has_base:
-        return k
-    return 5 * k if scenario.num_sites > 1 else 4 * k
+        return k * OVER_BATTERY_DASHES
+    return (5 * k if scenario.num_sites > 1 else 4 * k) + 2 * k * dashes
 
 
 def polyline_segments(points: np.ndarray) -> np.ndarray:

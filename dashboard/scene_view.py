@@ -92,6 +92,8 @@ class SceneView:
         self._route_key: tuple | None = None
         self._plan: tuple[tuple, SortiePlan] | None = None
         """The drawn route's key and sorties (``sorties``)."""
+        self.over_battery = 0
+        """How many of the drawn route's sorties need more than the usable battery (drawn red and yellow)."""
         self._heads_key: tuple | None = None
         self._baseline_key: tuple | None = None
         self._route_points = np.zeros((1, 3), np.float32)
@@ -503,6 +505,7 @@ class SceneView:
             self._route_key = key
             # Drawn as its sorties, each in its own colour (one sortie: the usual blue).
             plan = self.sorties(snapshot, options)
+            self.over_battery = sum(sb.sortie_over_battery(plan))
             points, colors = sb.sortie_route(scenario, heads, order, plan, frame)
             old_length = self._route_length
             self._route_points = points

@@ -10,7 +10,7 @@ from __future__ import annotations
 import viser
 
 from dashboard.legend import LegendEntry, legend_html
-from dashboard.scene import DRIVE_COLOR, SORTIE_COLORS, cluster_palette
+from dashboard.scene import DRIVE_COLOR, OVER_BATTERY_COLORS, SORTIE_COLORS, cluster_palette
 from dashboard.scene_view import (
     BASE_COLOR,
     BASELINE_COLOR,
@@ -42,6 +42,16 @@ ENTRIES: tuple[LegendEntry, ...] = (
     LegendEntry("●", tuple(tuple(int(v) for v in c) for c in cluster_palette(3)), "sensors, by cluster"),
 )
 """The scene's glyphs, in the order the legend lists them."""
+OVER_BATTERY_ENTRY = LegendEntry("┅", OVER_BATTERY_COLORS, "sortie over the usable battery")
+"""Listed after the route's line only while the drawn route has such a sortie."""
+
+
+def entries(over_battery: bool) -> tuple[LegendEntry, ...]:
+    """The legend's entries; with ``over_battery`` the warning line follows the route's."""
+    if not over_battery:
+        return ENTRIES
+    at = next(i for i, e in enumerate(ENTRIES) if e.text.startswith("best route")) + 1
+    return (*ENTRIES[:at], OVER_BATTERY_ENTRY, *ENTRIES[at:])
 
 
 class TabLegend:
@@ -54,7 +64,12 @@ class TabLegend:
 
     def __init__(self, gui: viser.GuiApi, shown: bool = True) -> None:
         self.html: viser.GuiHtmlHandle = gui.add_html(legend_html(ENTRIES), order=-290.0, visible=shown)
+        self.over_battery = False
+        """Whether the legend lists the over-battery sorties' line."""
 
-    def show(self, shown: bool) -> None:
+    def show(self, shown: bool, over_battery: bool = False) -> None:
         if self.html.visible != shown:
             self.html.visible = shown
+        if over_battery != self.over_battery:
+            self.over_battery = over_battery
+            self.html.content = legend_html(entries(over_battery))

@@ -121,7 +121,7 @@ class TabView:
         last = timeline.last_epoch
         self.replay.advance(dt, last)
         options, replaying = self.settings.options, not self.replay.live
-        self.legend.show(options.show_legend)
+        self.legend.show(options.show_legend, self.app.scene.over_battery > 0)
         self.layout.refresh(options.show_legend)
         visibility = layer_visibility(options, replaying, snap.scenario.num_clusters)
         labels = self.labels.refresh(self.app.scene, now)  # those that do not overlap from this camera

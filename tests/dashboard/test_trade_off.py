@@ -8,6 +8,7 @@ import numpy as np
 
 from core.model.radio import sink_candidates
 from core.routing.ledger import ledger
+from dashboard.scene import sortie_over_battery
 from dashboard.texts import format_energy
 from tests.helpers import typed, wait_for
 
@@ -94,4 +95,6 @@ def test_sorties_are_listed_and_drawn_each_in_its_colour(app):
     def drawn_colours() -> int:
         return len(np.unique(app.scene.route_segments[1].reshape(-1, 3), axis=0))
 
-    wait_for(lambda: drawn_colours() >= min(n, 8))
+    # Each sortie within the battery in its own colour; those over it in red and yellow dashes.
+    over = sortie_over_battery(snap.best_sorties)
+    wait_for(lambda: drawn_colours() >= over.count(False) + (2 if any(over) else 0))
