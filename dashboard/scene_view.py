@@ -146,6 +146,11 @@ class SceneView:
     # ------------------------------------------------------------------ static layer (one per deployment)
 
     @property
+    def drawn_plan(self) -> SortiePlan | None:
+        """The sorties of the route drawn now (None before the first route)."""
+        return None if self._plan is None else self._plan[1]
+
+    @property
     def route_segments(self) -> tuple[np.ndarray, np.ndarray]:
         """The route's drawn segments and their (linear) colours, without the node's zero-length padding."""
         n = self._route_drawn

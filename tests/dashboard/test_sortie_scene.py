@@ -76,3 +76,13 @@ def test_a_sortie_over_the_usable_battery_is_drawn_in_red_and_yellow_dashes():
         [sb.route_points(s, heads, order[x.start : x.stop], frame, site=x.site) for x in plan.sorties]
     )
     assert np.isclose(sb.polyline_length(points), sb.polyline_length(plain))
+
+
+def test_the_legend_lists_the_over_battery_line_only_when_asked():
+    from dashboard.tab_view.legend_view import ENTRIES, OVER_BATTERY_ENTRY, entries
+
+    assert OVER_BATTERY_ENTRY not in entries(False) and entries(False) == ENTRIES
+    listed = [e.text for e in entries(True)]
+    assert (
+        listed.index("sortie over the usable battery") == listed.index("best route, a colour per sortie") + 1
+    )
