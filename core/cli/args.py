@@ -86,7 +86,7 @@ def add_wind_options(parser: argparse.ArgumentParser | argparse._ArgumentGroup) 
         metavar="SPEED,FROM_DEG",
         help="fly in a steady wind: speed in m/s and the direction it blows from, degrees clockwise from "
         "north as in weather reports (e.g. 8,270: 8 m/s from the west); every leg is priced at its "
-        "airspeed (docs/model-notes.md, note 32); default: the scenario's own wind, or still air",
+        "airspeed (docs/model-notes.md, note 33); default: the scenario's own wind, or still air",
     )
     group.add_argument(
         "--wind-any",

@@ -1,4 +1,4 @@
-"""Wind: the UAV's power at its airspeed, and leg costs that depend on the direction flown (Model note 32).
+"""Wind: the UAV's power at its airspeed, and leg costs that depend on the direction flown (Model note 33).
 
 The paper's power model (eqs 2-5) is for still air: a leg of length L flown at the ground speed v takes
 L / v seconds at P_hover + P_move(v). In a wind w (the air's velocity over the ground) the UAV flies the same
