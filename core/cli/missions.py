@@ -19,7 +19,15 @@ from pathlib import Path
 
 import numpy as np
 
-from core.cli.args import CliError, add_no_fly_options, battery_uav, percent, positive_float
+from core.cli.args import (
+    CliError,
+    add_no_fly_options,
+    add_wind_options,
+    battery_uav,
+    percent,
+    positive_float,
+    wind_of,
+)
 from core.missions.exporters import EXPORT_FORMATS, format_for, sortie_paths, write_export
 from core.missions.importers import import_regions, import_sensors
 from core.missions.routes import battery_line, load_result, sorties_from_result
@@ -129,6 +137,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(OUT-1.json, OUT-2.json, ...) instead of refusing it; --clusters is shared in proportion",
     )
     add_no_fly_options(p)
+    add_wind_options(p)
     p.set_defaults(handler=run_import)
 
     e = subparsers.add_parser(
@@ -223,6 +232,8 @@ def _summary(scenario, out: Path) -> str:
             f", {len(scenario.no_fly.polygons)} no-fly zone(s) ({int(scenario.in_no_fly.sum())} sensor(s) "
             "inside, never sinks)"
         )
+    if scenario.wind is not None and not scenario.wind.calm:
+        zones += f", wind {scenario.wind.describe()}"
     return (
         f"{scenario.num_sensors} sensors, {scenario.num_clusters} clusters "
         f"(sizes {sizes.min()}-{sizes.max()}), {where}{zones}; wrote {out}"
@@ -241,6 +252,8 @@ def run_import(args: argparse.Namespace) -> int:
         )
         if args.no_fly is not None:
             scenarios = [with_no_fly(s, args.no_fly, args.no_fly_clearance) for s in scenarios]
+        if wind_of(args) is not None:
+            scenarios = [dataclasses.replace(s, wind=wind_of(args)) for s in scenarios]
         outs = [args.out] if len(scenarios) == 1 else sortie_paths(args.out, len(scenarios))
         placed = [_with_sites(scenario, args) for scenario in scenarios]  # all checked before any write
         for (scenario, _), out in zip(placed, outs):
@@ -265,6 +278,8 @@ def run_import(args: argparse.Namespace) -> int:
     )
     if args.no_fly is not None:
         scenario = with_no_fly(scenario, args.no_fly, args.no_fly_clearance)
+    if wind_of(args) is not None:
+        scenario = dataclasses.replace(scenario, wind=wind_of(args))
     scenario, sites = _with_sites(scenario, args)
     scenario.save(args.out)
     print(

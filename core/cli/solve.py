@@ -22,8 +22,9 @@ from core.cli.args import (
 )
 from core.game.events import Snapshot
 from core.missions.zones import with_no_fly
+from core.missions.routes import homing_line, sorties_from_result
 from core.model.radio import sink_candidates
-from core.model.scenario import ScenarioError
+from core.model.scenario import Scenario, ScenarioError
 from core.model.sorties import cluster_reach
 from core.solve import load_instance, solve, torch_threads
 
@@ -233,6 +234,10 @@ def _run(args: argparse.Namespace) -> int:
         + (f" -> {args.out}" if args.out else "")
         + (f" (run {doc['run_dir']})" if doc.get("run_dir") else "")
     )
+    if scenario.has_base and scenario.distance != "explicit" and result.feasible:
+        line = homing_line(sorties_from_result(doc, Scenario.from_dict(doc["scenario"]), uav))
+        if line:
+            print(line)
     if not result.feasible:
         reach = (
             cluster_reach(scenario, uav, sink_candidates(scenario, args.radio_range).mask).message(scenario)
