@@ -2,9 +2,9 @@
 
 It starts the dashboard as a user would (``python run_dashboard.py --port P --host 127.0.0.1 --seed 0``, no
 run folders written), lets it train until the page shows a route and the limbic-vs-central comparison,
-opens the page in headless Chromium at 1440 x 900 (Debian's /usr/bin/chromium through Playwright; never
-``playwright install``), saves the picture and stops the server. A picture over ``--max-kb`` is saved with
-a 256-colour palette instead.
+opens the page in headless Chromium at 1440 x 900 (or ``--size 1280x720``; Debian's /usr/bin/chromium
+through Playwright; never ``playwright install``), saves the picture and stops the server. A picture over
+``--max-kb`` is saved with a 256-colour palette instead.
 """
 
 from __future__ import annotations
@@ -79,13 +79,24 @@ def epoch_in_page(page) -> int:
     return int(found.group(1)) if found else 0
 
 
-def take(url: str, out: Path, min_epochs: int, timeout_s: float) -> None:
+def window_size(text: str) -> tuple[int, int]:
+    """argparse type: WIDTHxHEIGHT in pixels, e.g. 1280x720."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be WIDTHxHEIGHT, e.g. 1280x720; got {text!r}") from None
+    if w < 320 or h < 240:
+        raise argparse.ArgumentTypeError(f"must be at least 320x240, got {text!r}")
+    return w, h
+
+
+def take(url: str, out: Path, min_epochs: int, timeout_s: float, size: tuple[int, int] = (1440, 900)) -> None:
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         try:
-            page = browser.new_page(viewport={"width": 1440, "height": 900})
+            page = browser.new_page(viewport={"width": size[0], "height": size[1]})
             page.set_default_timeout(timeout_s * 1000)
             page.goto(url)
             page.get_by_role("tab", name="UAV").wait_for()  # the control panel is built
@@ -124,10 +135,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--epochs", type=int, default=60, help="epochs to train before the picture (60)")
     parser.add_argument("--timeout", type=float, default=180.0, help="seconds to wait for each step (180)")
     parser.add_argument("--max-kb", type=int, default=480, help="largest picture kept as it is (480 KB)")
+    parser.add_argument(
+        "--size", type=window_size, default=(1440, 900), help="browser window, WIDTHxHEIGHT (1440x900)"
+    )
     args = parser.parse_args(argv)
     proc, url = start_dashboard(args.port, args.timeout)
     try:
-        take(url, args.out, args.epochs, args.timeout)
+        take(url, args.out, args.epochs, args.timeout, args.size)
     finally:
         stop_dashboard(proc)
     shrink(args.out, args.max_kb)
