@@ -437,6 +437,7 @@ class DashboardApp:
                                 self._frame_camera()
                                 self._show_grid(snap.scenario)
                                 self.panel.sync_height(snap.scenario.flight_height_m)
+                                self.panel.sync_wind(snap.scenario.wind)
                             self.scene.set_layer_visibility(view)
                         if self.tabs.shared_uav_shown():  # no page flies it: no pose updates, no redraws
                             # Some page flies it, whatever new pages start with (the shared view's default).

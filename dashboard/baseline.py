@@ -73,8 +73,14 @@ def baseline_energy_j(snapshot, baseline: CentralBaseline) -> float:
     (``RouteObjective.uav_energy``: eq (1) while one flight fits one battery), as the game's is priced."""
     from core.routing.objective import RouteObjective
 
-    objective = RouteObjective(snapshot.scenario, snapshot.uav, snapshot.params)
-    return float(objective.uav_energy(baseline.heads, baseline.order, baseline.tour_length))
+    scenario = snapshot.scenario
+    objective = RouteObjective(scenario, snapshot.uav, snapshot.params)
+    # In a wind the energy is priced from the planning length (``core.model.wind``); the baseline keeps the
+    # ground one, the same in every wind.
+    length = (
+        baseline.tour_length if scenario.air is None else scenario.tour_length(baseline.heads, baseline.order)
+    )
+    return float(objective.uav_energy(baseline.heads, baseline.order, length))
 
 
 class BaselineWorker:

@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 from core.algorithms import GAME_ALGORITHMS, algorithm
-from core.cli.args import OneLineParser, add_game_options
-from core.model.params import GameParams
+from core.cli.args import OneLineParser, add_game_options, add_no_fly_options, add_wind_options, wind_of
+from core.model.params import GameParams, UavParams
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -55,6 +55,8 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "setting (200 sensors, 20 clusters, 7 km x 2 km) generated from --scenario-seed",
     )
     parser.add_argument("--scenario-seed", type=int, default=0, help="seed of the generated default scenario")
+    add_wind_options(parser)
+    add_no_fly_options(parser)
     add_game_options(
         parser,
         GAME_ALGORITHMS,
@@ -81,7 +83,8 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--resume",
         metavar="RUN_DIR",
         help="start by resuming this run folder from its last checkpoint (its own scenario, algorithm "
-        "and parameters; --scenario, --algo, --seed, --epochs and --rounds are then ignored)",
+        "and parameters; --scenario, --wind, --no-fly, --algo, --seed, --epochs and --rounds are then "
+        "ignored)",
     )
     parser.add_argument(
         "--fps",
@@ -122,6 +125,31 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def flown_scenario(scenario, args: argparse.Namespace):
+    """``scenario`` (None: the paper's setting from ``--scenario-seed``) in the wind of ``--wind`` /
+    ``--wind-any`` and around the zones of ``--no-fly``, as ``python -m core solve`` applies them. A wind the
+    default UAV cannot fly in, or a zone file that does not fit, raises ValueError in one line."""
+    import dataclasses
+
+    from core.missions.zones import with_no_fly
+    from core.model.scenario import ScenarioError, paper_scenario
+    from core.model.wind import WindError, in_wind
+
+    if scenario is None:
+        scenario = paper_scenario(args.scenario_seed)
+    if args.no_fly is not None:
+        scenario = with_no_fly(scenario, args.no_fly, args.no_fly_clearance)  # NoFlyFileError names the file
+    wind = wind_of(args)
+    if wind is not None:
+        flag = "--wind-any" if wind.any_direction else "--wind"
+        try:
+            scenario = dataclasses.replace(scenario, wind=wind)
+            in_wind(scenario, UavParams())  # the dashboard's UAV must hold its ground speed in it
+        except (ScenarioError, WindError) as e:
+            raise ValueError(f"{flag}: {e}") from None
+    return scenario
+
+
 def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """Parse the options, start the dashboard and serve until Ctrl-C; returns the exit code (2: bad input)."""
     args = build_parser(prog).parse_args(argv)
@@ -150,6 +178,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
             from core.solve import load_instance
 
             scenario = load_instance(args.scenario)
+        if wind_of(args) is not None or args.no_fly is not None:
+            scenario = flown_scenario(scenario, args)
     except (ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

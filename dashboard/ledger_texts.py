@@ -181,3 +181,48 @@ def sorties_markdown(result: RouteResult, reach: str = "") -> str:
             *(["", reach] if reach else []),
         ]
     )
+
+
+def _wh(j: float) -> str:
+    return f"{j / 3600:,.1f} Wh"
+
+
+def way_home_markdown(routes, scenario) -> str:
+    """The way home of each sortie (``core.missions.homing``): one row per sortie at the sink where the
+    margin is least (what is left there on arrival, the energy of the straight way back with the descent,
+    and the margin), and what is left on landing; a sortie with a sink out of reach is marked with its point
+    of no return; then ``homing_line``'s sentence. '' without a base station (a cycle has no home)."""
+    from core.missions.routes import homing_line
+
+    homed = [r for r in routes if r.homing is not None]
+    if not homed:
+        return ""
+    rows = [
+        "| # | colour | least margin at | left on arrival | energy home | margin | left on landing |",
+        "|--:|:--|:--|--:|--:|--:|--:|",
+    ]
+    for r in homed:
+        h = r.homing
+        bad = h.first_out_of_reach()
+        k = int(np.argmin(h.margin_j)) if bad is None else bad
+        sink = f"sink {k + 1} (C{int(scenario.cluster_ids[r.clusters[k]])})"
+        if h.point_of_no_return is not None:
+            p = h.point_of_no_return
+            before = "before sink 1" if p < 0 else f"at sink {p + 1}"
+            sink = f"**⚠ {sink}: out of reach; point of no return {before}**"
+        rows.append(
+            f"| {r.sortie + 1} | {sortie_color(r.sortie)[0]} | {sink} | {_wh(float(h.left_j[k]))} | "
+            f"{_wh(float(h.return_j[k]))} | {_wh(float(h.margin_j[k]))} | "
+            f"{_wh(h.landing_left_j)} |"
+        )
+    line = homing_line(routes)
+    return "\n".join(
+        [
+            "**The way home** (usable battery; the straight leg back to the site, in the wind, with the "
+            "descent):",
+            "",
+            *rows,
+            "",
+            line[:1].upper() + line[1:] + ".",
+        ]
+    )

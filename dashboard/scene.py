@@ -537,10 +537,45 @@ def route_points(
     sinks = layout[np.asarray(heads, dtype=np.int64)[np.asarray(order, dtype=np.int64)]]
     if scenario.has_base:
         base = scenario.sites[site][None, :]
-        top = frame.lift(np.vstack([base, sinks, base]), h)
+        top = frame.lift(detoured(scenario, np.vstack([base, sinks, base])), h)
         ground = frame.lift(base, 0.0)
         return np.vstack([ground, top, ground]).astype(np.float32)
-    return frame.lift(np.vstack([sinks, sinks[:1]]), h)
+    return frame.lift(detoured(scenario, np.vstack([sinks, sinks[:1]])), h)
+
+
+def leg_path(scenario: Scenario, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(L, 2) the polyline flown from p to q (scenario coordinates): [p, q], or around the scenario's no-fly
+    zones through the corners it bends at (``NoFlyZones.path``, what the exports fly). Kept per leg on the
+    zones: the scene redraws the route at every change of the order, and most legs stay."""
+    zones = scenario.no_fly
+    if zones is None:
+        return np.array([p, q], dtype=float)
+    cache = zones.__dict__.setdefault("_scene_paths", {})
+    key = (np.asarray(p, float).tobytes(), np.asarray(q, float).tobytes())
+    path = cache.get(key)
+    if path is None:
+        if len(cache) >= 65536:
+            cache.clear()
+        path = cache[key] = zones.path(p, q)
+    return path
+
+
+def detoured(scenario: Scenario, stops: np.ndarray) -> np.ndarray:
+    """(M, 2) the polyline through ``stops`` (scenario coordinates) with each leg bent around the scenario's
+    no-fly zones (``leg_path``); ``stops`` itself without zones."""
+    stops = np.asarray(stops, dtype=float)
+    if scenario.no_fly is None or len(stops) < 2:
+        return stops
+    out = [stops[:1]]
+    for p, q in zip(stops[:-1], stops[1:]):
+        out.append(leg_path(scenario, p, q)[1:])
+    return np.vstack(out)
+
+
+def detour_corner_bound(scenario: Scenario) -> int:
+    """The most corners one leg can bend at around the scenario's no-fly zones (0 without zones): a
+    shortest path visits each corner of the visibility graph at most once."""
+    return 0 if scenario.no_fly is None else len(scenario.no_fly.graph_vertices)
 
 
 SORTIE_COLORS: tuple[tuple[str, tuple[int, int, int]], ...] = (
@@ -663,12 +698,15 @@ def route_segment_bound(scenario: Scenario) -> int:
     """The most segments ``sortie_route`` can give for ``scenario``: with a base, K sinks in at most K
     sorties (K + 4 + 3 (S - 1) <= 4 K + 1 points; with launch sites every sortie may start at a new site:
     K + 4 S <= 5 K points), plus the dashes of sorties over the battery (at most 2 K legs at flight height,
-    each cut into ``OVER_BATTERY_DASHES``); without one, the closed cycle's K legs, dashed."""
+    each cut into ``OVER_BATTERY_DASHES``); without one, the closed cycle's K legs, dashed. Around no-fly
+    zones every leg at flight height may bend at each corner of the zones' visibility graph
+    (``detour_corner_bound``), each piece dashed as well."""
     k = max(1, scenario.num_clusters)
     dashes = OVER_BATTERY_DASHES - 1
+    corners = detour_corner_bound(scenario) * OVER_BATTERY_DASHES  # per leg at flight height, dashed
     if not scenario.has_base:
-        return k * OVER_BATTERY_DASHES
-    return (5 * k if scenario.num_sites > 1 else 4 * k) + 2 * k * dashes
+        return k * OVER_BATTERY_DASHES + k * corners
+    return (5 * k if scenario.num_sites > 1 else 4 * k) + 2 * k * dashes + 2 * k * corners
 
 
 def polyline_segments(points: np.ndarray) -> np.ndarray:
@@ -758,3 +796,103 @@ def polyline_pose(points: np.ndarray, distance: float) -> tuple[np.ndarray, floa
 def yaw_quaternion(yaw: float) -> np.ndarray:
     """(4,) wxyz quaternion of a rotation by ``yaw`` radians about +z."""
     return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+
+
+# ---------------------------------------------------------------------------------------------- the air
+
+
+def triangulate(poly: np.ndarray) -> np.ndarray:
+    """(V - 2, 3) triangles (indices into ``poly``) covering a simple (V, 2) polygon, by ear clipping (either
+    orientation)."""
+    p = np.asarray(poly, dtype=float)
+    n = len(p)
+    area = 0.5 * float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+    idx = list(range(n)) if area >= 0 else list(range(n))[::-1]
+
+    def cross(a, b, c) -> float:
+        return (p[b, 0] - p[a, 0]) * (p[c, 1] - p[a, 1]) - (p[b, 1] - p[a, 1]) * (p[c, 0] - p[a, 0])
+
+    out = []
+    guard = 0
+    while len(idx) > 3 and guard < 10 * n * n:
+        guard += 1
+        m = len(idx)
+        for i in range(m):
+            a, b, c = idx[i - 1], idx[i], idx[(i + 1) % m]
+            if cross(a, b, c) <= 0:
+                continue  # a reflex (or flat) corner is no ear
+            inside = any(
+                cross(a, b, v) >= 0 and cross(b, c, v) >= 0 and cross(c, a, v) >= 0
+                for v in idx
+                if v not in (a, b, c)
+            )
+            if not inside:
+                out.append((a, b, c))
+                del idx[i]
+                break
+        else:
+            break  # numerically degenerate: fan the rest
+    for i in range(1, len(idx) - 1):
+        out.append((idx[0], idx[i], idx[i + 1]))
+    return np.array(out, dtype=np.uint32).reshape(-1, 3)
+
+
+def prism_mesh(polygons, frame: SceneFrame, height_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The no-fly zones as prisms from the ground up to ``height_m`` (the flight height, drawn in the frame's
+    exaggeration): (V, 3) float32 vertices and (F, 3) uint32 faces of their walls and tops, one mesh."""
+    verts, faces = [], []
+    base = 0
+    top_z = max(frame.z(height_m), 1e-4)
+    for poly in polygons:
+        xy = frame.xy(np.asarray(poly, dtype=float))
+        n = len(xy)
+        bottom = np.column_stack([xy, np.zeros(n)])
+        top = np.column_stack([xy, np.full(n, top_z)])
+        verts += [bottom, top]
+        i = np.arange(n)
+        j = (i + 1) % n
+        walls = np.concatenate([np.column_stack([i, j, n + j]), np.column_stack([i, n + j, n + i])])
+        faces += [walls + base, triangulate(xy).astype(np.int64) + base + n]
+        base += 2 * n
+    if not verts:
+        return np.zeros((3, 3), np.float32), np.zeros((1, 3), np.uint32)
+    return np.vstack(verts).astype(np.float32), np.vstack(faces).astype(np.uint32)
+
+
+def outline_segments(polygons, frame: SceneFrame, z: float = 0.004) -> np.ndarray:
+    """(S, 2, 3) float32 segments of closed polygon outlines at scene height ``z``."""
+    segs = [
+        closed_loop_segments(np.column_stack([frame.xy(p), np.full(len(p), z)])) for p in polygons if len(p)
+    ]
+    return np.concatenate(segs).astype(np.float32) if segs else np.zeros((1, 2, 3), np.float32)
+
+
+WIND_ARROW_XY = np.array(
+    [(-0.5, -0.07), (0.18, -0.07), (0.18, -0.2), (0.5, 0.0), (0.18, 0.2), (0.18, 0.07), (-0.5, 0.07)]
+)
+"""A flat arrow one unit long pointing along +x, centred on the origin."""
+
+
+def wind_arrow_mesh() -> tuple[np.ndarray, np.ndarray]:
+    """The arrow ``WIND_ARROW_XY`` as a flat mesh (z = 0), to be scaled, turned and placed by its node."""
+    vertices = np.column_stack([WIND_ARROW_XY, np.zeros(len(WIND_ARROW_XY))]).astype(np.float32)
+    return vertices, triangulate(WIND_ARROW_XY)
+
+
+def wind_label(wind) -> str:
+    """'wind 8 m/s from 270°' ('wind up to 8 m/s from any direction')."""
+    return f"wind {wind.describe()}"
+
+
+def wind_arrow_pose(frame: SceneFrame, wind, height_m: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Where the wind arrow goes: its (3,) centre, near the ground's north-east corner at flight height;
+    its (4,) wxyz turn about +z, pointing where the air goes (``Wind.velocity``: east is +x, north +y); its
+    length in scene units (a tenth of the ground's larger side)."""
+    width, depth = frame.size
+    length = 0.1 * max(width, depth)
+    _, _, x1, y1 = frame.extent
+    corner = frame.xy(np.array([[x1, y1]]))[0]
+    centre = np.array([corner[0] - 0.75 * length, corner[1] - 0.6 * length, frame.z(height_m)])
+    vx, vy = wind.velocity
+    yaw = math.atan2(vy, vx) if (vx or vy) else 0.0
+    return centre.astype(np.float32), yaw_quaternion(yaw), float(length)

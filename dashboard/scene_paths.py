@@ -10,6 +10,8 @@ The shared scene (``dashboard.scene_view.SceneView``, every tab; a new tab recei
     /wsn/base, /wsn/base/label, /wsn/sites/<i>, /wsn/sites/<i>/label
     /uav/route, /uav/drops, /uav/model (flying), /uav/parked (waiting at the route's start)
     /baseline/route
+    /air/wind_arrow, /air/wind_label (the wind, hidden in still air), /air/no_fly (the zones' prisms),
+    /air/no_fly_outline (each zone's outline on the ground and the clearance kept around it)
 
 One browser tab's own nodes (``dashboard.tab_view``, in ``client.scene``):
 
@@ -48,6 +50,14 @@ UAV_PARKED = "/uav/parked"
 """The UAV model that waits at the route's start."""
 BASELINE_ROUTE = "/baseline/route"
 """The central-sink route."""
+WIND_ARROW = "/air/wind_arrow"
+"""A flat arrow near the ground's north-east corner at flight height, pointing where the air goes."""
+WIND_LABEL = "/air/wind_label"
+"""'wind 8 m/s from 270°' over the arrow."""
+NO_FLY = "/air/no_fly"
+"""The no-fly zones: translucent prisms from the ground up to the flight height."""
+NO_FLY_OUTLINE = "/air/no_fly_outline"
+"""Each zone's outline on the ground, and the clearance the route keeps around it (thinner)."""
 
 REPLAY_ROUTE = "/tab/replay/route"
 REPLAY_SINKS = "/tab/replay/sinks"

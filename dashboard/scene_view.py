@@ -30,6 +30,13 @@ OFFSET_COLOR = (225, 20, 60)
 BASE_COLOR = (35, 35, 35)
 SITE_COLOR = (107, 79, 42)
 """A launch site's box (brown)."""
+WIND_COLOR = (0, 120, 140)
+"""The wind arrow (dark teal: no sortie, route or zone is drawn in it)."""
+NO_FLY_COLOR = (235, 80, 30)
+"""The no-fly zones' prisms (orange-red, translucent) and outlines."""
+NO_FLY_OPACITY = 0.28
+CLEARANCE_COLOR = (245, 160, 90)
+"""The clearance line around a zone (light orange)."""
 CLUSTER_LABEL_SCALE = 0.7
 LABEL_VIEW_PX = (1040.0, 800.0)
 """The view in which cluster labels are kept apart: the scene's part of a 1440 x 900 page (screen labels
@@ -142,6 +149,10 @@ class SceneView:
         )
         self.uav = self._add_uav(1.0)
         self.uav_parked = self._add_uav(1.0, paths.UAV_PARKED)
+        self.wind_arrow = self.wind_label = self.no_fly = None
+        """The air's nodes (shared scene only): the wind arrow, its label and the no-fly zones' prisms."""
+        self._wind_key: tuple | None = None
+        self._no_fly_key: tuple | None = None
 
     # ------------------------------------------------------------------ static layer (one per deployment)
 
@@ -230,6 +241,89 @@ class SceneView:
         self._draw_sensors(scenario, frame, marker, options)
         self._draw_base(scenario, frame, marker)
         self._draw_sites(scenario, frame, marker)
+        self._wind_key = self._no_fly_key = None
+        self._draw_air(scenario, frame)
+
+    def _draw_air(self, scenario: Scenario, frame: sb.SceneFrame) -> None:
+        """The wind arrow and its label (shown in a wind, ``update`` turns them) and the no-fly zones:
+        prisms up to the flight height, their outlines and the clearance kept around them."""
+        scene = self.scene
+        if self.wind_arrow is None:
+            vertices, faces = sb.wind_arrow_mesh()
+            self.wind_arrow = scene.add_mesh_simple(
+                paths.WIND_ARROW,
+                vertices,
+                faces,
+                color=WIND_COLOR,
+                material="standard",
+                flat_shading=True,
+                side="double",
+                cast_shadow=False,
+                receive_shadow=False,
+                visible=False,
+            )
+            self.wind_label = scene.add_label(
+                paths.WIND_LABEL, "", anchor="bottom-center", font_screen_scale=0.85, visible=False
+            )
+        zones = scenario.no_fly
+        key = None if zones is None else (id(zones), scenario.flight_height_m, id(frame))
+        if key == self._no_fly_key:
+            return
+        self._no_fly_key = key
+        if zones is None:
+            if self.no_fly is not None:
+                self.no_fly.visible = False
+                self.no_fly_outline.visible = False
+            return
+        vertices, faces = sb.prism_mesh(zones.polygons, frame, scenario.flight_height_m)
+        self.no_fly = scene.add_mesh_simple(
+            paths.NO_FLY,
+            vertices,
+            faces,
+            color=NO_FLY_COLOR,
+            opacity=NO_FLY_OPACITY,
+            material="standard",
+            flat_shading=True,
+            side="double",
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        zone = sb.outline_segments(zones.polygons, frame)
+        kept = sb.outline_segments(zones.obstacles, frame) if zones.clearance_m > 0 else zone[:0]
+        colors = np.concatenate(
+            [
+                np.broadcast_to(sb.vertex_colors(np.uint8(NO_FLY_COLOR)), zone.shape),
+                np.broadcast_to(sb.vertex_colors(np.uint8(CLEARANCE_COLOR)), kept.shape),
+            ]
+        ).astype(np.uint8)
+        self.no_fly_outline = scene.add_line_segments(
+            paths.NO_FLY_OUTLINE,
+            np.concatenate([zone, kept]),
+            colors,
+            thickness=2.0,
+            thickness_units="screen",
+        )
+
+    def _turn_wind(self, scenario: Scenario, frame: sb.SceneFrame) -> None:
+        """Point the arrow where the scenario's air goes and say so in its label; both hidden in still air
+        (and the arrow for a wind "from any direction", which has no direction to point)."""
+        wind = scenario.wind
+        key = (wind, scenario.flight_height_m, id(frame))
+        if self.wind_arrow is None or key == self._wind_key:
+            return
+        self._wind_key = key
+        if wind is None or wind.calm:
+            self._set_visible(self.wind_arrow, False)
+            self._set_visible(self.wind_label, False)
+            return
+        centre, wxyz, length = sb.wind_arrow_pose(frame, wind, scenario.flight_height_m)
+        self.wind_arrow.position = centre
+        self.wind_arrow.wxyz = wxyz
+        self.wind_arrow.scale = (length, length, length)
+        self.wind_label.position = centre + np.float32([0.0, 0.3 * length, 0.0])
+        self.wind_label.text = sb.wind_label(wind)
+        self._set_visible(self.wind_arrow, not wind.any_direction)
+        self._set_visible(self.wind_label, True)
 
     def _draw_ground(self, frame: sb.SceneFrame) -> None:
         """The grid (cells and sections in the deployment's unit) under the whole area."""
@@ -503,6 +597,9 @@ class SceneView:
             self.set_scenario(scenario, options)
             rebuilt = True
         frame = self.frame
+        if not self.live_only:
+            self._draw_air(scenario, frame)  # the zones' prisms follow the flight height
+            self._turn_wind(scenario, frame)
         heads, order = self._drawn_route(snapshot, options)
         fleet = (snapshot.uav, snapshot.params.uavs, snapshot.params.objective)
         key = (heads.tobytes(), order.tobytes(), scenario.flight_height_m, options.route, fleet)

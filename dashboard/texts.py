@@ -184,7 +184,7 @@ def best_route_text(s: Snapshot) -> tuple[float, str, str | None]:
     metric = s.scenario.distance == "euclidean"
     plan = best_plan(s)
     if plan is None:
-        flown = s.scenario.flight_length(s.best_heads, s.best_order)
+        flown = s.scenario.ground_flight_length(s.best_heads, s.best_order)  # in a wind: not the planning one
         return float(s.energy(s.best_tour_length)), f"one sortie, {format_length(flown, metric)} flown", None
     n = len(plan.sorties)
     flown = format_length(sum(x.length_m for x in plan.sorties), metric)
@@ -197,6 +197,14 @@ def best_route_text(s: Snapshot) -> tuple[float, str, str | None]:
         "see the Mission tab"
     )
     return plan.energy_j, route, warning if over else None
+
+
+def ground_tour_length(s: Snapshot) -> float:
+    """The best route's tour length over the ground: ``Snapshot.best_tour_length`` is the planning length in
+    a wind (``core.model.wind``), what its energy is priced from, not what a person sees flown."""
+    if s.scenario.air is None:
+        return float(s.best_tour_length)
+    return float(s.scenario.ground_tour_length(s.best_heads, s.best_order))
 
 
 def comparison_markdown(
@@ -215,7 +223,7 @@ def comparison_markdown(
     else:
         central_j = baseline_energy_j(s, baseline)  # over its sorties, as the game's
         central = format_energy(central_j)
-        central_len = format_length(baseline.tour_length, metric)
+        central_len = format_length(s.scenario.ground_tour_length(baseline.heads, baseline.order), metric)
         saving = f"**{energy_conserving_percent(central_j, game_j):+.2f} %**"
     offsets = sink_offsets_m(s.scenario, s.best_heads)
     moved = s.best_heads != s.scenario.central_nodes
@@ -232,7 +240,7 @@ def comparison_markdown(
             "| | Central sinks | Game's sinks |",
             "|:--|--:|--:|",
             f"| Energy E_total | {central} | **{format_energy(game_j)}** |",
-            f"| Tour length | {central_len} | {format_length(s.best_tour_length, metric)} |",
+            f"| Tour length | {central_len} | {format_length(ground_tour_length(s), metric)} |",
             "",
             f"Energy saving of the game's best route: {saving}",
             "",

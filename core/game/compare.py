@@ -240,14 +240,17 @@ def cluster_breakdown(
     ``central_order``: the central-sink route's visiting order (its sinks are ``scenario.central_nodes``);
     ``heads``/``order``: the game's route. Lengths are of the tour from the base; energies are the UAV's
     over the route's sorties (``RouteObjective.uav_energy``: eq (1) while one flight from the base fits one
-    battery, else the exact split, from the launch sites too).
+    battery, else the exact split, from the launch sites too). In a wind (``scenario.air``) the energies are
+    priced from the planning lengths and every length given (moved, saved, the tours) is over the ground.
     """
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
     central = scenario.central_nodes
-    d = scenario.distance_matrix
+    ground = scenario.ground  # itself in still air
+    d = ground.distance_matrix
     game_length = scenario.tour_length(heads, order)
     central_length = scenario.tour_length(central, central_order)
+    game_ground = ground.tour_length(heads, order) if ground is not scenario else game_length
     objective = RouteObjective(scenario, uav, GameParams())
     game_j = float(objective.uav_energy(heads, order, game_length))
     position = np.empty(scenario.num_clusters, dtype=np.int64)
@@ -255,11 +258,12 @@ def cluster_breakdown(
     rows = []
     for c in range(scenario.num_clusters):
         if heads[c] == central[c]:
-            saved = 0.0
+            saved = saved_ground = 0.0
         else:
             back = heads.copy()
             back[c] = central[c]
             saved = scenario.tour_length(back, order) - game_length
+            saved_ground = saved if ground is scenario else ground.tour_length(back, order) - game_ground
         rows.append(
             ClusterRow(
                 cluster=c,
@@ -267,7 +271,7 @@ def cluster_breakdown(
                 central_node=int(scenario.node_ids[central[c]]),
                 sink_node=int(scenario.node_ids[heads[c]]),
                 moved=float(d[central[c], heads[c]]),
-                length_saved=float(saved),
+                length_saved=float(saved_ground),
                 energy_saved_j=(
                     0.0
                     if heads[c] == central[c]
@@ -277,6 +281,8 @@ def cluster_breakdown(
             )
         )
     central_j = float(objective.uav_energy(central, central_order, central_length))
+    if ground is not scenario:
+        central_length, game_length = ground.tour_length(central, central_order), game_ground
     rest = (central_length - game_length) - sum(r.length_saved for r in rows)
     return Breakdown(
         rows=tuple(rows),

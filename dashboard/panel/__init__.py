@@ -99,11 +99,16 @@ class ControlPanel:
     def sync_height(self, height_m: float) -> None:
         self.uav.sync_height(height_m)
 
+    def sync_wind(self, wind) -> None:
+        """Show the game's wind in the UAV tab (a loaded scenario brings its own)."""
+        self.uav.show_wind(wind)
+
     def show_settings(self, settings: GameSettings) -> None:
         """Show a game's run settings (a resumed run brings its own) in the Run and Learning tabs and the
         trade-off fields of the Limbic vs central tab."""
         self.run.show_settings(settings)
         self.learning.show_agents()
+        self.uav.show_wind(settings.scenario.wind)
         self.results.show_game_params(settings.game.radio_range_m, settings.game.sensor_weight)
 
     def refresh_sorties(self, snapshot: Snapshot | None) -> None:

@@ -6,10 +6,11 @@ from __future__ import annotations
 import viser
 
 from core.game.events import Snapshot
+from core.missions.routes import ExportError, sorties_from_result
 from core.model.radio import sink_candidates
 from core.model.sorties import cluster_reach
 from core.results import RouteResult
-from dashboard.ledger_texts import reach_markdown, sorties_markdown
+from dashboard.ledger_texts import reach_markdown, sorties_markdown, way_home_markdown
 from dashboard.panel.controller import Controller
 from dashboard.panel.widgets import Feedback
 
@@ -33,6 +34,8 @@ class MissionTab:
         self.message: viser.GuiMarkdownHandle = gui.add_markdown("")
         self.sorties: viser.GuiMarkdownHandle = gui.add_markdown("**Best route:** none yet")
         """The best route's sorties, in the colours the scene draws them (``refresh``)."""
+        self.way_home: viser.GuiMarkdownHandle = gui.add_markdown("")
+        """Each sortie's way home: the battery left, the energy home and the margin (``refresh``)."""
         self._sorties_key: tuple | None = None
 
     def refresh(self, snap: Snapshot | None) -> None:
@@ -51,6 +54,15 @@ class MissionTab:
         text = sorties_markdown(result, reach)
         if text != self.sorties.content:
             self.sorties.content = text
+        home = ""
+        if snap.scenario.has_base:  # the sorties as the exports fly them, each with its way home
+            try:
+                routes = sorties_from_result(result.to_dict(), snap.scenario, snap.uav)
+                home = way_home_markdown(routes, snap.scenario)
+            except (ExportError, ValueError) as e:
+                home = f"The way home: cannot be worked out ({e})."
+        if home != self.way_home.content:
+            self.way_home.content = home
 
     def _on_export(self, event: viser.GuiEvent) -> None:
         try:

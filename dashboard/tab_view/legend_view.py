@@ -18,8 +18,10 @@ from dashboard.scene_view import (
     CENTRE_SINK_COLOR,
     DROP_COLOR,
     MOVED_SINK_COLOR,
+    NO_FLY_COLOR,
     OFFSET_COLOR,
     SITE_COLOR,
+    WIND_COLOR,
 )
 from dashboard.tab_view.own_live_layer import CURRENT_COLOR
 from dashboard.tab_view.pick_a_sink import PICK_COLOR
@@ -46,12 +48,20 @@ OVER_BATTERY_ENTRY = LegendEntry("┅", OVER_BATTERY_COLORS, "sortie over the us
 """Listed after the route's line only while the drawn route has such a sortie."""
 
 
-def entries(over_battery: bool) -> tuple[LegendEntry, ...]:
-    """The legend's entries; with ``over_battery`` the warning line follows the route's."""
-    if not over_battery:
-        return ENTRIES
-    at = next(i for i, e in enumerate(ENTRIES) if e.text.startswith("best route")) + 1
-    return (*ENTRIES[:at], OVER_BATTERY_ENTRY, *ENTRIES[at:])
+WIND_ENTRY = LegendEntry("→", (WIND_COLOR,), "wind: where the air goes")
+"""Listed while the scenario has a wind (the arrow's label says how strong and from where)."""
+NO_FLY_ENTRY = LegendEntry("■", (NO_FLY_COLOR,), "no-fly zone, up to flight height")
+"""Listed while the scenario has no-fly zones (the route bends around them)."""
+
+
+def entries(over_battery: bool, wind: bool = False, no_fly: bool = False) -> tuple[LegendEntry, ...]:
+    """The legend's entries; with ``over_battery`` the warning line follows the route's; ``wind`` and
+    ``no_fly`` add the air's lines at the end while the scene draws them."""
+    out = ENTRIES
+    if over_battery:
+        at = next(i for i, e in enumerate(ENTRIES) if e.text.startswith("best route")) + 1
+        out = (*ENTRIES[:at], OVER_BATTERY_ENTRY, *ENTRIES[at:])
+    return (*out, *((WIND_ENTRY,) if wind else ()), *((NO_FLY_ENTRY,) if no_fly else ()))
 
 
 class TabLegend:
@@ -66,10 +76,18 @@ class TabLegend:
         self.html: viser.GuiHtmlHandle = gui.add_html(legend_html(ENTRIES), order=-290.0, visible=shown)
         self.over_battery = False
         """Whether the legend lists the over-battery sorties' line."""
+        self.listed: tuple[bool, bool, bool] = (False, False, False)
+        """(over battery, wind, no-fly zones): the conditional lines listed now."""
+        self.count = len(ENTRIES)
+        """How many entries it lists (the top panel's height follows)."""
 
-    def show(self, shown: bool, over_battery: bool = False) -> None:
+    def show(self, shown: bool, over_battery: bool = False, wind: bool = False, no_fly: bool = False) -> None:
         if self.html.visible != shown:
             self.html.visible = shown
-        if over_battery != self.over_battery:
+        listed = (over_battery, wind, no_fly)
+        if listed != self.listed:
+            self.listed = listed
             self.over_battery = over_battery
-            self.html.content = legend_html(entries(over_battery))
+            lines = entries(*listed)
+            self.count = len(lines)
+            self.html.content = legend_html(lines)

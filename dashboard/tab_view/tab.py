@@ -129,7 +129,14 @@ class TabView:
         last = timeline.last_epoch
         self.replay.advance(dt, last)
         options, replaying = self.settings.options, not self.replay.live
-        self.legend.show(options.show_legend, self.app.scene.over_battery > 0)
+        wind = snap.scenario.wind
+        self.legend.show(
+            options.show_legend,
+            self.app.scene.over_battery > 0,
+            wind is not None and not wind.calm,
+            snap.scenario.no_fly is not None,
+        )
+        self.layout.legend_entries = self.legend.count
         self.layout.refresh(options.show_legend)
         visibility = layer_visibility(options, replaying, snap.scenario.num_clusters)
         labels = self.labels.refresh(self.app.scene, now)  # those that do not overlap from this camera
