@@ -40,6 +40,10 @@ def test_help_documents_every_option():
         "--no-uav",
         "--fly-uav",
         "--training-nice",
+        "--wind",
+        "--wind-any",
+        "--no-fly",
+        "--no-fly-clearance",
     ):
         assert re.search(rf"^\s+{option}\b.*\n?.*\S", out, flags=re.MULTILINE), option
     assert "gf-dueling" in out and "gf-dqn" in out and "127.0.0.1" in out and "exposes" in out
