@@ -78,6 +78,8 @@ class ClusterHeadProcessor(DeepQLearner):
         self.learn_steps = 0
         self.env_steps = 0
         self.last_loss = float("nan")
+        self._preferences: tuple[tuple, np.ndarray] | None = None
+        """The last ``preferences()`` and what they were read for (a cache, never checkpointed)."""
 
     # ------------------------------------------------------------------ the game's entry points
 
@@ -106,6 +108,7 @@ class ClusterHeadProcessor(DeepQLearner):
         }
 
     def load_state_dict(self, state: dict) -> None:
+        self._preferences = None
         self._load_learner_state(state)
         self.set_order(np.array(state["order"], dtype=np.int64))
         self.state = np.array(state["state"], dtype=np.int64)
@@ -191,6 +194,24 @@ class ClusterHeadProcessor(DeepQLearner):
         with torch.no_grad():
             q = self.online(self._encode(s[None]))[:, 0]
         return masked_argmax(q, self._valid_t).numpy()
+
+    def preferences(self) -> np.ndarray:
+        """(N,) the Q-value each chooser gives, in the present state (its last joint choice; between CHP
+        phases the sinks the game settled on), to choosing each node of its cluster as the sink; NaN for a
+        node that is not a sink candidate (the radio range).
+
+        One forward pass of the online network for the one state, under ``torch.inference_mode``: it draws
+        no random number and changes no state, so reading it leaves the game's results as they were. Kept
+        until the network learns or the state moves (a NOP phase reads it once)."""
+        key = (self.learn_steps, self.state.tobytes())
+        if self._preferences is None or self._preferences[0] != key:
+            with torch.inference_mode():
+                q = self.online(self._encode(self.state[None]))[:, 0].numpy()  # (K, n_max)
+            out = np.full(self.scenario.num_sensors, np.nan)
+            out[self.member_idx[self.valid]] = q[self.valid]
+            out.flags.writeable = False
+            self._preferences = (key, out)
+        return self._preferences[1]
 
     def ranked_moves(self, heads: np.ndarray, per_chooser: int, limit: int) -> list[tuple[int, int]]:
         """(cluster, node) moves away from ``heads`` (K node indices): each chooser's ``per_chooser`` best

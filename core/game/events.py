@@ -156,6 +156,10 @@ class Snapshot:
     """Training time so far (s), pauses excluded."""
     params: GameParams = field(default_factory=GameParams)
     """The game's parameters."""
+    chp_preferences: np.ndarray | None = None
+    """(N,) the CHP's Q-value for choosing each sensor as its cluster's sink in its present state, NaN for
+    a node that is not a sink candidate (``ClusterHeadProcessor.preferences``); filled only while the game
+    is asked to (``ReportPreferences``) and the algorithm's CHP plays, else None. Read-only."""
 
     def energy(self, tour_length: float | np.ndarray) -> float | np.ndarray:
         """E_total (J) of routes with these horizontal lengths, under the snapshot's UAV and height.
@@ -299,6 +303,14 @@ class PlayOn:
     rounds: int = 1
 
 
+@dataclass(frozen=True)
+class ReportPreferences:
+    """Fill (``on``) or stop filling ``Snapshot.chp_preferences``: a page colours the sink candidates by
+    the CHP's Q-values. Reading them changes nothing in the game."""
+
+    on: bool
+
+
 Command = (
     Pause
     | Resume
@@ -312,4 +324,5 @@ Command = (
     | SetFlightHeight
     | SetSensorWeight
     | PlayOn
+    | ReportPreferences
 )

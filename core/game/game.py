@@ -40,6 +40,7 @@ from core.game.events import (
     HistoryView,
     Pause,
     PlayOn,
+    ReportPreferences,
     Resume,
     SetAgentParam,
     SetEpsilonGrowth,
@@ -195,6 +196,8 @@ class StackelbergGame:
         self.error: str | None = None
         self.notice: str | None = None
         self._pause_at_round_end = False
+        self.report_preferences = False
+        """Fill ``Snapshot.chp_preferences`` (``ReportPreferences``: user-interface state, not saved)."""
         self._running = False
         """True while ``run`` plays (``step`` then honours a Pause applied with its commands)."""
         self._utilities: list[tuple[float, float]] = []
@@ -351,6 +354,7 @@ class StackelbergGame:
             env_steps=self.env_steps,
             wall_s=self._wall,
             params=self.params,
+            chp_preferences=self.chp.preferences() if self.report_preferences and self.chp else None,
         )
 
     def fail(self, message: str) -> None:
@@ -785,6 +789,9 @@ class StackelbergGame:
         if self.chp is not None:
             self.chp.node_cost_m = self.objective.node_cost_m
 
+    def _on_report_preferences(self, cmd: ReportPreferences) -> None:
+        self.report_preferences = bool(cmd.on)
+
     def _on_play_on(self, cmd: PlayOn) -> None:
         rounds = cmd.rounds
         if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
@@ -814,6 +821,7 @@ class StackelbergGame:
         SetFlightHeight: _on_flight_height,
         SetSensorWeight: _on_sensor_weight,
         PlayOn: _on_play_on,
+        ReportPreferences: _on_report_preferences,
     }
     """How the game applies each command (``StackelbergGame.post``): one handler per command type."""
 
