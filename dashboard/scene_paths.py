@@ -14,7 +14,7 @@ The shared scene (``dashboard.scene_view.SceneView``, every tab; a new tab recei
 One browser tab's own nodes (``dashboard.tab_view``, in ``client.scene``):
 
     /tab/replay/route, /tab/replay/sinks, /tab/pick/route, /tab/pick/sinks,
-    /tab/front/route, /tab/front/sinks, /tab/current/route
+    /tab/front/route, /tab/front/sinks, /tab/current/route, /tab/chp_preference
     /tab/live/...: its own copy of the live layer, the shared names under ``OWN_LIVE_PREFIX``
 """
 
@@ -58,6 +58,8 @@ FRONT_SINKS = "/tab/front/sinks"
 """The route of the point a tab shows from the front (Front tab's "Show point")."""
 CURRENT_ROUTE = "/tab/current/route"
 """A tab's thin line of the partners' current route."""
+CHP_PREFERENCE = "/tab/chp_preference"
+"""A tab's sink candidates coloured by the CHP's Q-values (``dashboard.tab_view.preference_view``)."""
 OWN_LIVE_PREFIX = "/tab/live"
 """A tab's own copy of the live layer (``SceneView(live_only=True)``): the shared names under this one."""
 

@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from core.game.events import Command, Snapshot, Stop
+from core.game.events import Command, ReportPreferences, Snapshot, Stop
 from core.game.game import StackelbergGame
 from core.game.timeline import Timeline
 from core.model.params import AgentParams, GameParams, UavParams
@@ -108,6 +108,9 @@ class TrainingThread:
         self.build_error: str | None = None
         """Set when the last ``reset`` could not build its game (the previous snapshot stays shown)."""
         self._ready = threading.Event()
+        self.preferences_wanted = False
+        """Whether the games' snapshots carry the CHP's Q-values (``report_preferences``): this game's and
+        every game built after it."""
         self._requests.put((settings, autostart))
         self._thread = threading.Thread(target=self._main, name="training", daemon=True)
         self._thread.start()
@@ -146,6 +149,12 @@ class TrainingThread:
         if game is not None:
             game.post(command)
         self._wake.set()
+
+    def report_preferences(self, on: bool) -> None:
+        """Have the snapshots carry the CHP's Q-values (``Snapshot.chp_preferences``) or not, from this
+        game on; reading them changes nothing in the game."""
+        self.preferences_wanted = bool(on)
+        self.post(ReportPreferences(self.preferences_wanted))
 
     def start(self) -> None:
         """Begin or resume training; a game that has ended is rebuilt from its settings and started."""
@@ -237,10 +246,13 @@ class TrainingThread:
         game.subscribe(lambda snap: self._store(generation, snap))
         if not autostart:
             game.paused = True  # before the first epoch: the game waits for Resume
+        game.report_preferences = self.preferences_wanted
         first = game.snapshot()
         timeline.observe(first)
         self.timeline = timeline
         self.game = game
+        if game.report_preferences != self.preferences_wanted:  # asked for while it was being built
+            game.post(ReportPreferences(self.preferences_wanted))
         self._store(generation, first)
         self._ready.set()
         while True:

@@ -23,6 +23,9 @@ class ViewOptions:
     fly_uav: bool = False
     """The UAV model flies along the route (True) or waits at its start (False: nothing moves between route
     changes, so a browser without a GPU draws no frames in between)."""
+    chp_preference: bool = False
+    """Colour every sink candidate by its chooser's Q-value for choosing it, scaled within its cluster
+    (``dashboard.preference``)."""
     route: str = "best"
     """"best" (the best route found so far: the one the comparison, the ledger and the exports use),
     "current" (the partners' greedy route now), or "best + current": a tab's "Route drawn", the best route

@@ -10,6 +10,7 @@ from __future__ import annotations
 import viser
 
 from dashboard.legend import LegendEntry, legend_html
+from dashboard.preference import LEGEND_ENTRY as PREFERENCE_ENTRY
 from dashboard.scene import DRIVE_COLOR, OVER_BATTERY_COLORS, SORTIE_COLORS, cluster_palette
 from dashboard.scene_view import (
     BASE_COLOR,
@@ -46,12 +47,14 @@ OVER_BATTERY_ENTRY = LegendEntry("┅", OVER_BATTERY_COLORS, "sortie over the us
 """Listed after the route's line only while the drawn route has such a sortie."""
 
 
-def entries(over_battery: bool) -> tuple[LegendEntry, ...]:
-    """The legend's entries; with ``over_battery`` the warning line follows the route's."""
+def entries(over_battery: bool, preference: bool = False) -> tuple[LegendEntry, ...]:
+    """The legend's entries; with ``over_battery`` the warning line follows the route's; with
+    ``preference`` (the tab colours the sink candidates by the CHP's Q-values) their scale comes last."""
+    out = ENTRIES + ((PREFERENCE_ENTRY,) if preference else ())
     if not over_battery:
-        return ENTRIES
-    at = next(i for i, e in enumerate(ENTRIES) if e.text.startswith("best route")) + 1
-    return (*ENTRIES[:at], OVER_BATTERY_ENTRY, *ENTRIES[at:])
+        return out
+    at = next(i for i, e in enumerate(out) if e.text.startswith("best route")) + 1
+    return (*out[:at], OVER_BATTERY_ENTRY, *out[at:])
 
 
 class TabLegend:
@@ -66,10 +69,12 @@ class TabLegend:
         self.html: viser.GuiHtmlHandle = gui.add_html(legend_html(ENTRIES), order=-290.0, visible=shown)
         self.over_battery = False
         """Whether the legend lists the over-battery sorties' line."""
+        self.preference = False
+        """Whether the legend lists the CHP preference's colour scale."""
 
-    def show(self, shown: bool, over_battery: bool = False) -> None:
+    def show(self, shown: bool, over_battery: bool = False, preference: bool = False) -> None:
         if self.html.visible != shown:
             self.html.visible = shown
-        if over_battery != self.over_battery:
-            self.over_battery = over_battery
-            self.html.content = legend_html(entries(over_battery))
+        if (over_battery, preference) != (self.over_battery, self.preference):
+            self.over_battery, self.preference = over_battery, preference
+            self.html.content = legend_html(entries(over_battery, preference))

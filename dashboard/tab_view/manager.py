@@ -55,6 +55,8 @@ class TabViews:
         )
         self._lock = threading.Lock()
         self._tabs: dict[int, TabView] = {}
+        self._preferences_asked = False
+        """Whether the trainer was last told that some tab colours the candidates by the CHP's Q-values."""
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
 
@@ -127,6 +129,10 @@ class TabViews:
         self.side_by_side.refresh(comparison)
         self.front.refresh(snap, comparison, now)
         connected = self.server.get_clients()
+        wanted = any(v.options.chp_preference for v in self.tabs if v.client.client_id in connected)
+        if wanted != self._preferences_asked:  # the training thread reads the Q-values only while asked
+            self._preferences_asked = wanted
+            self.app.trainer.report_preferences(wanted)
         for view in self.tabs:
             if view.client.client_id not in connected:
                 continue  # closing: its handles are being removed

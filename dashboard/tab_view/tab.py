@@ -21,6 +21,7 @@ from dashboard.tab_view.node_visibility import SharedNodeVisibility
 from dashboard.tab_view.own_live_layer import OwnLiveLayer
 from dashboard.tab_view.per_cluster import PerCluster
 from dashboard.tab_view.pick_a_sink import PickASink
+from dashboard.tab_view.preference_view import PreferenceView
 from dashboard.tab_view.replay import Replay
 from dashboard.tab_view.scene_choice import SceneChoice
 from dashboard.tab_view.side_by_side import SideBySide
@@ -81,6 +82,7 @@ class TabView:
         gui = client.gui
         with tabs.view:  # first in the tab (the shared settings follow)
             self.settings = ViewSettings(gui, defaults)
+            self.preference = PreferenceView(gui, client.scene, order=-54.85)
         with tabs.comparison:
             self.scene_choice = SceneChoice(gui, self.settings)
             self.downloads = Downloads(gui, client, shared, app)
@@ -129,7 +131,10 @@ class TabView:
         last = timeline.last_epoch
         self.replay.advance(dt, last)
         options, replaying = self.settings.options, not self.replay.live
-        self.legend.show(options.show_legend, self.app.scene.over_battery > 0)
+        self.preference.draw(snap, frame, options.chp_preference)
+        self.legend.show(
+            options.show_legend, self.app.scene.over_battery > 0, preference=self.preference.shown
+        )
         self.layout.refresh(options.show_legend)
         visibility = layer_visibility(options, replaying, snap.scenario.num_clusters)
         labels = self.labels.refresh(self.app.scene, now)  # those that do not overlap from this camera

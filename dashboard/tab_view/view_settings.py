@@ -54,6 +54,15 @@ class ViewSettings:
             hint="Unticked, the model waits above the base, where the route starts. A flying model makes "
             "this page redraw all the time: free with a GPU, about a CPU core in a browser without one.",
         )
+        self.chp_preference = self._add_checkbox(
+            gui,
+            "Colour candidate sinks by the CHP's preference",
+            "chp_preference",
+            -54.86,
+            hint="Each sensor that may be its cluster's sink, coloured by the CHP's Q-value for choosing it "
+            "in its present state, from dark purple (least preferred in its cluster) to yellow (most). It "
+            "moves as the CHP learns (this tab only).",
+        )
         self.route_drawn: viser.GuiDropdownHandle[str] = gui.add_dropdown(
             "Route drawn (this tab)", tuple(ROUTE_CHOICES), initial_value="best route so far", order=-54.8
         )
