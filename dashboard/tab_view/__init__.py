@@ -19,6 +19,7 @@ a page without the control token (``dashboard.access``) can use all of it.
     side_by_side.py     SideBySide: the shared figure and breakdown
     front_view.py       FrontSweep (shared: the sweep of W, its figure), FrontPoints (the point a tab shows)
     own_live_layer.py   OwnLiveLayer: the tab's own copy of the live layer, and the current route
+    preference_view.py  PreferenceView: the sink candidates coloured by the CHP's Q-values, in this tab
     node_visibility.py  SharedNodeVisibility: the shared nodes' visibility, sent to this tab alone
     overlays.py         what the overlay nodes share
 
