@@ -10,6 +10,7 @@ from __future__ import annotations
 import viser
 
 from dashboard.legend import LegendEntry, legend_html
+from dashboard.preference import LEGEND_ENTRY as PREFERENCE_ENTRY
 from dashboard.scene import DRIVE_COLOR, OVER_BATTERY_COLORS, SORTIE_COLORS, cluster_palette
 from dashboard.scene_view import (
     BASE_COLOR,
@@ -52,16 +53,38 @@ WIND_ENTRY = LegendEntry("→", (WIND_COLOR,), "wind: where the air goes")
 """Listed while the scenario has a wind (the arrow's label says how strong and from where)."""
 NO_FLY_ENTRY = LegendEntry("■", (NO_FLY_COLOR,), "no-fly zone, up to flight height")
 """Listed while the scenario has no-fly zones (the route bends around them)."""
+WHILE_SITES = ("launch site (brown box)", "UAV driven between sites")
+"""Listed only while the scenario has launch sites."""
+WHILE_REPLAY = ("replayed route (Replay)",)
+"""Listed only while this tab replays an earlier epoch."""
+WHILE_PICK = ("route via picked sinks",)
+"""Listed only while this tab shows a route through picked sinks."""
 
 
-def entries(over_battery: bool, wind: bool = False, no_fly: bool = False) -> tuple[LegendEntry, ...]:
-    """The legend's entries; with ``over_battery`` the warning line follows the route's; ``wind`` and
-    ``no_fly`` add the air's lines at the end while the scene draws them."""
-    out = ENTRIES
+def entries(
+    over_battery: bool,
+    wind: bool = False,
+    no_fly: bool = False,
+    preference: bool = False,
+    sites: bool = True,
+    replay: bool = True,
+    pick: bool = True,
+) -> tuple[LegendEntry, ...]:
+    """The legend's entries: those the scene draws now. With ``over_battery`` the warning line follows the
+    route's; the launch sites' lines with ``sites``, the replayed and picked routes' while this tab shows
+    them; ``wind``, ``no_fly`` and ``preference`` (the sink candidates coloured by the CHP's Q-values) add
+    their lines at the end."""
+    hidden = (() if sites else WHILE_SITES) + (() if replay else WHILE_REPLAY) + (() if pick else WHILE_PICK)
+    out = tuple(e for e in ENTRIES if e.text not in hidden)
     if over_battery:
-        at = next(i for i, e in enumerate(ENTRIES) if e.text.startswith("best route")) + 1
-        out = (*ENTRIES[:at], OVER_BATTERY_ENTRY, *ENTRIES[at:])
-    return (*out, *((WIND_ENTRY,) if wind else ()), *((NO_FLY_ENTRY,) if no_fly else ()))
+        at = next(i for i, e in enumerate(out) if e.text.startswith("best route")) + 1
+        out = (*out[:at], OVER_BATTERY_ENTRY, *out[at:])
+    return (
+        *out,
+        *((WIND_ENTRY,) if wind else ()),
+        *((NO_FLY_ENTRY,) if no_fly else ()),
+        *((PREFERENCE_ENTRY,) if preference else ()),
+    )
 
 
 class TabLegend:
@@ -76,18 +99,30 @@ class TabLegend:
         self.html: viser.GuiHtmlHandle = gui.add_html(legend_html(ENTRIES), order=-290.0, visible=shown)
         self.over_battery = False
         """Whether the legend lists the over-battery sorties' line."""
-        self.listed: tuple[bool, bool, bool] = (False, False, False)
-        """(over battery, wind, no-fly zones): the conditional lines listed now."""
+        self.listed: tuple[bool, ...] | None = None
+        """The flags of ``entries`` listed now (None: all lines, until the first ``show``)."""
+        self.preference = False
+        """Whether the legend lists the CHP preference's colour scale."""
         self.count = len(ENTRIES)
         """How many entries it lists (the top panel's height follows)."""
 
-    def show(self, shown: bool, over_battery: bool = False, wind: bool = False, no_fly: bool = False) -> None:
+    def show(
+        self,
+        shown: bool,
+        over_battery: bool = False,
+        wind: bool = False,
+        no_fly: bool = False,
+        preference: bool = False,
+        sites: bool = True,
+        replay: bool = True,
+        pick: bool = True,
+    ) -> None:
         if self.html.visible != shown:
             self.html.visible = shown
-        listed = (over_battery, wind, no_fly)
+        listed = (over_battery, wind, no_fly, preference, sites, replay, pick)
         if listed != self.listed:
             self.listed = listed
-            self.over_battery = over_battery
+            self.over_battery, self.preference = over_battery, preference
             lines = entries(*listed)
             self.count = len(lines)
             self.html.content = legend_html(lines)

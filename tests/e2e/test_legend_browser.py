@@ -45,11 +45,10 @@ GLYPHS = (
     "drop line down to a sink",
     "central-sink route (grey)",
     "current route (light blue)",
-    "replayed route (Replay)",  # purple
-    "route via picked sinks",  # orange
     "base station",
-    "launch site (brown box)",
 )
+ONLY_WHILE_DRAWN = ("replayed route (Replay)", "route via picked sinks", "launch site (brown box)")
+"""Listed only while this tab replays, shows picked sinks, or the scenario has launch sites."""
 
 
 @pytest.fixture(scope="module")
@@ -73,6 +72,8 @@ def test_the_legend_says_what_each_glyph_is_and_is_readable_over_the_scene(app, 
         text = legend(page)["text"]
         for words in GLYPHS:
             assert words in text, f"the legend does not say {words!r}: {text!r}"
+        for words in ONLY_WHILE_DRAWN:  # live, nothing picked, no launch sites
+            assert words not in text, f"the legend lists {words!r}, which the scene does not draw"
 
 
 def test_a_person_hides_the_legend_in_one_browser_tab_only(app, browser):
