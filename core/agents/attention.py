@@ -297,14 +297,20 @@ def all_starts(batch: int, n: int) -> torch.Tensor:
 
 @torch.inference_mode()
 def policy_tour(
-    policy: AttentionPolicy, points: np.ndarray, augment: bool = True, adapter: nn.Module | None = None
+    policy: AttentionPolicy,
+    points: np.ndarray,
+    augment: bool = True,
+    adapter: nn.Module | None = None,
+    legs: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """The best greedy tour over every first move (and the 8 symmetries when ``augment``), batched.
 
     Args:
         points: (N, 2) with N >= 2; point 0 is the start and end (see ``points_for``).
+        legs: optional (N, N) lengths between the points, from row to column, where legs are not straight
+            or not symmetric (a wind, no-fly zones): the best of the greedy tours is chosen by them.
     Returns:
-        (tour (N-1,) of points 1..N-1, its length in the points' own unit).
+        (tour (N-1,) of points 1..N-1, its length in the points' own unit, or by ``legs``).
     """
     pts = np.asarray(points, dtype=np.float64)
     n = len(pts)
@@ -318,10 +324,16 @@ def policy_tour(
         xy = symmetries(xy)
     enc = policy.encode(xy)
     tours, _ = policy.rollout(enc, all_starts(xy.shape[0], n), greedy=True, adapter=adapter)
-    lengths = tour_lengths(xy, tours)
+    if legs is not None:
+        d = torch.as_tensor(np.asarray(legs, dtype=np.float64))
+        lengths = matrix_tour_lengths(d, tours)
+    else:
+        lengths = tour_lengths(xy, tours)
     best = int(lengths.argmin())
     tour = tours.view(-1, n - 1)[best].numpy().astype(np.int64)
     seq = np.concatenate([[0], tour, [0]])
+    if legs is not None:
+        return tour, float(np.asarray(legs)[seq[:-1], seq[1:]].sum())
     return tour, float(np.linalg.norm(pts[seq[1:]] - pts[seq[:-1]], axis=1).sum())
 
 

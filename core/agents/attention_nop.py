@@ -171,6 +171,11 @@ class AttentionNOP:
             self._offer(np.asarray(order, dtype=np.int64))
 
     @property
+    def _priced_by_matrix(self) -> bool:
+        """Legs are not straight lines at one cost per metre: a wind, or no-fly zones."""
+        return self.scenario.air is not None or getattr(self.scenario, "no_fly", None) is not None
+
+    @property
     def heads(self) -> np.ndarray | None:
         """The phase's sinks (None before the first phase)."""
         return self._heads
@@ -264,7 +269,7 @@ class AttentionNOP:
                 scaled = [normalise(points_for(self.scenario, h)) for h in part]
                 xy = torch.as_tensor(np.stack([x for x, _ in scaled]), dtype=torch.float32)
                 legs = None
-                if self.scenario.air is not None:
+                if self._priced_by_matrix:
                     legs = torch.stack([self._leg_matrix(h, sc) for h, (_, sc) in zip(part, scaled)])
                 enc = self.policy.encode(xy)
                 if n - 1 <= REPLY_STARTS:
@@ -323,8 +328,13 @@ def zero_shot(
     policy = policy if policy is not None else pretrained_policy()
     heads = scenario.central_nodes.copy() if heads is None else np.asarray(heads, dtype=np.int64).copy()
     best = None
+    bent = scenario.air is not None or getattr(scenario, "no_fly", None) is not None
     for r in range(1, max_rounds + 1):
-        tour, _ = policy_tour(policy, points_for(scenario, heads))
+        legs = None
+        if bent:  # the greedy tours are compared as flown (a wind, detours), not as straight lines
+            nodes = point_nodes(scenario, heads)
+            legs = scenario.distance_matrix[np.ix_(nodes, nodes)]
+        tour, _ = policy_tour(policy, points_for(scenario, heads), legs=legs)
         order = order_from_tour(tour, scenario.has_base)
         new_heads = best_heads(scenario, order, candidates=candidates)
         length = scenario.tour_length(new_heads, order)

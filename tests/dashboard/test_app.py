@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from core.model.params import UavParams
+from dashboard.scene import route_segment_bound
 from dashboard.texts import format_rate
 from dashboard.typed import show_number
 from tests.helpers import small_scenario, typed, wait_for
@@ -181,7 +182,9 @@ def test_route_points_change_after_a_few_training_steps(app):
     # own visibility of a replaced node would be lost): see test_tab_views' replay test.
     assert app.scene.route is node
     padding = np.asarray(node.points)[k + 3 :]
-    assert len(padding) == 4 * k - (k + 3) and np.allclose(padding[:, 0], padding[:, 1])
+    bound = route_segment_bound(app.latest.scenario)
+    assert bound >= 4 * k  # room for K sorties and the dashes of those over the battery
+    assert len(padding) == bound - (k + 3) and np.allclose(padding[:, 0], padding[:, 1])
 
 
 def test_flight_height_moves_the_route(app):

@@ -177,3 +177,26 @@ def test_the_game_finds_the_brute_force_optimum_in_a_wind():
     assert objective.cost(result.heads, result.order, result.tour_length) < objective.cost(
         result.heads, reverse, air.tour_length(result.heads, reverse)
     )
+
+
+def test_the_attention_policy_compares_its_greedy_tours_as_flown():
+    from core.agents.attention import point_nodes, points_for, policy_tour
+    from core.agents.attention_nop import pretrained_policy
+
+    s = limbic_scenario(seed=1, clusters=8)
+    policy = pretrained_policy()
+    pts = points_for(s, s.central_nodes)
+    straight = np.linalg.norm(pts[:, None] - pts[None, :], axis=-1)
+    tour, length = policy_tour(policy, pts)
+    same, same_length = policy_tour(policy, pts, legs=straight)  # straight legs: the same choice
+    assert np.array_equal(tour, same) and same_length == pytest.approx(length, rel=1e-6)
+    air = in_wind(dataclasses.replace(s, wind=Wind(9.0, 90.0)), UAV)
+    nodes = point_nodes(air, s.central_nodes)
+    legs = air.distance_matrix[np.ix_(nodes, nodes)]
+    windy, windy_length = policy_tour(policy, pts, legs=legs)
+    seq = np.concatenate([[0], windy, [0]])
+    assert windy_length == pytest.approx(legs[seq[:-1], seq[1:]].sum())
+    back = np.concatenate([[0], tour, [0]])
+    assert (
+        windy_length <= legs[back[:-1], back[1:]].sum() + 1e-6
+    )  # never worse, as flown, than the straight pick
