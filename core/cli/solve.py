@@ -21,8 +21,8 @@ from core.cli.args import (
     wind_of,
 )
 from core.game.events import Snapshot
-from core.missions.zones import with_no_fly
 from core.missions.routes import homing_line, sorties_from_result
+from core.missions.zones import with_no_fly
 from core.model.radio import sink_candidates
 from core.model.scenario import Scenario, ScenarioError
 from core.model.sorties import cluster_reach
