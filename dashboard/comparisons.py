@@ -68,7 +68,9 @@ def compare(snap: Snapshot, baseline: CentralBaseline) -> Comparison:
     s = snap.scenario
     game, central = (snap.best_heads, snap.best_order), (baseline.heads, baseline.order)
     book = ledger(s, snap.uav, snap.params, game, central)
-    breakdown = cluster_breakdown(s, snap.uav, baseline.order, snap.best_heads, snap.best_order)
+    breakdown = cluster_breakdown(
+        s, snap.uav, baseline.order, snap.best_heads, snap.best_order, central_heads=baseline.heads
+    )
     pair = RoutePair(
         s,
         baseline.order,
@@ -79,6 +81,7 @@ def compare(snap: Snapshot, baseline: CentralBaseline) -> Comparison:
         uav=snap.uav,
         uavs=snap.params.uavs,
         objective=snap.params.objective,
+        central_heads=baseline.heads,
     )
     seconds = time.perf_counter() - start
     return Comparison(comparison_key(snap, baseline), baseline, book, breakdown, pair, seconds)

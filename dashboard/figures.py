@@ -46,6 +46,14 @@ class RoutePair:
     """With it, each route is drawn as its sorties (from the base or a launch site; ``split_route``)."""
     uavs: int = 1
     objective: str = "energy"
+    central_heads: np.ndarray | None = None
+    """The central side's sinks (under a radio range each cluster's candidate nearest its centroid,
+    ``CentralBaseline.heads``); None: ``Scenario.central_nodes``."""
+
+    @property
+    def central(self) -> np.ndarray:
+        """The sinks the central-sink route flies through."""
+        return self.scenario.central_nodes if self.central_heads is None else self.central_heads
 
 
 def _scale(scenario: Scenario) -> tuple[float, str]:
@@ -129,7 +137,7 @@ def side_by_side_figure(pair: RoutePair | None) -> FigureJson:
     s = pair.scenario
     div, unit = _scale(s)
     pos = layout_positions(s) / div
-    central = s.central_nodes
+    central = pair.central
     data = []
     for i, (axis, heads, order, color, label, energy) in enumerate(
         (
@@ -254,7 +262,7 @@ def comparison_document(
     pos = layout_positions(s) / div
     pts = pos if not s.has_base else np.vstack([pos, np.asarray(s.sites) / div])
     span = np.ptp(pts, axis=0) + 1e-9
-    central = s.central_nodes
+    central = pair.central
     table_rows = breakdown.sorted("energy_saved_j")[:rows] if breakdown is not None else []
     # Sizes in inches: two maps one above the other at the area's own aspect, a legend row, the table.
     width, map_w = 11.0, 9.6

@@ -234,10 +234,13 @@ def cluster_breakdown(
     central_order: np.ndarray,
     heads: np.ndarray,
     order: np.ndarray,
+    central_heads: np.ndarray | None = None,
 ) -> Breakdown:
     """Per cluster: how far the game's sink moved off the central node and what that saves on its route.
 
-    ``central_order``: the central-sink route's visiting order (its sinks are ``scenario.central_nodes``);
+    ``central_order``: the central-sink route's visiting order; ``central_heads`` its sinks (under a radio
+    range each cluster's candidate nearest its centroid, ``objective.central_candidates``; None:
+    ``scenario.central_nodes``), which a sink put back returns to;
     ``heads``/``order``: the game's route. Lengths are of the tour from the base; energies are the UAV's
     over the route's sorties (``RouteObjective.uav_energy``: eq (1) while one flight from the base fits one
     battery, else the exact split, from the launch sites too). In a wind (``scenario.air``) the energies are
@@ -245,7 +248,7 @@ def cluster_breakdown(
     """
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
-    central = scenario.central_nodes
+    central = scenario.central_nodes if central_heads is None else np.asarray(central_heads, dtype=np.int64)
     ground = scenario.ground  # itself in still air
     d = ground.distance_matrix
     game_length = scenario.tour_length(heads, order)

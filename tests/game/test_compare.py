@@ -129,6 +129,23 @@ def test_breakdown_of_the_central_route_itself_is_all_zero():
     assert b.length_saved == 0 and b.rest_length == 0 and b.energy_saved_j == 0
 
 
+def test_under_a_radio_range_the_central_side_is_the_candidate_nearest_each_centroid():
+    from core.model.radio import sink_candidates
+    from core.routing.objective import central_candidates
+
+    s = limbic_scenario(seed=2, per_cluster=12)
+    need = sink_candidates(s, None).reach_m
+    r = float(max(need[m].min() for m in s.members)) + 1.0  # the smallest range: every cluster has one
+    mask = sink_candidates(s, r).mask
+    central = central_candidates(s, mask)
+    assert not np.array_equal(central, s.central_nodes)  # some central node is out of range
+    order = np.arange(s.num_clusters)
+    b = cluster_breakdown(s, UAV, order, central, order, central_heads=central)
+    assert b.moved_count == 0 and b.rest_length == 0 and b.energy_saved_j == 0  # the same route: nothing
+    assert [r.central_node for r in b.rows] == [int(s.node_ids[h]) for h in central]
+    assert b.central_length == pytest.approx(s.tour_length(central, order))
+
+
 def test_one_moved_sink_in_the_same_order_explains_the_whole_saving():
     s = limbic_scenario(seed=4)
     order = np.random.default_rng(1).permutation(s.num_clusters)
