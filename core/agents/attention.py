@@ -126,13 +126,38 @@ def point_nodes(scenario: Any, heads: np.ndarray) -> np.ndarray:
 
 def points_for(scenario: Any, heads: np.ndarray) -> np.ndarray:
     """The (N, 2) points of the tour through ``heads``: the base station first (N = K + 1), or cluster 0's
-    sink first for a cycle (N = K). Explicit-distance instances have no coordinates (ValueError)."""
+    sink first for a cycle (N = K). Explicit-distance instances have no coordinates (ValueError).
+
+    Around no-fly zones the legs are not straight: the points are then placed where their straight
+    distances best match the detoured ones (``metric_points``), so the policy, which sees positions only,
+    plans for the lengths that are flown."""
     if scenario.distance == "explicit":
         raise ValueError("the attention NOP needs coordinates; an explicit-distance instance has none")
     sinks = scenario.positions[np.asarray(heads, dtype=np.int64)]
-    if scenario.has_base:
-        return np.vstack([scenario.base_station[None, :], sinks])
-    return sinks
+    pts = np.vstack([scenario.base_station[None, :], sinks]) if scenario.has_base else sinks
+    if getattr(scenario, "no_fly", None) is None:
+        return pts
+    nodes = point_nodes(scenario, heads)
+    return metric_points(scenario.ground.distance_matrix[np.ix_(nodes, nodes)], pts)
+
+
+def metric_points(d: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """(N, 2) points whose straight distances best match the (N, N) lengths ``d`` (classical
+    multidimensional scaling of its symmetric part), turned, flipped and moved onto ``near`` (orthogonal
+    Procrustes) so they stay where the real points are. Straight lengths give the real points back."""
+    n = len(d)
+    if n < 3:
+        return np.asarray(near, dtype=float)
+    sq = ((d + d.T) / 2.0) ** 2
+    j = np.eye(n) - 1.0 / n
+    b = -0.5 * j @ sq @ j
+    vals, vecs = np.linalg.eigh(b)
+    top = np.argsort(vals)[::-1][:2]
+    x = vecs[:, top] * np.sqrt(np.clip(vals[top], 0.0, None))
+    target = np.asarray(near, dtype=float)
+    mu = target.mean(axis=0)
+    u, _, vt = np.linalg.svd(x.T @ (target - mu))
+    return x @ (u @ vt) + mu
 
 
 def order_from_tour(tour: np.ndarray, has_base: bool) -> np.ndarray:
