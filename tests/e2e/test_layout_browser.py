@@ -101,8 +101,10 @@ def app():
         yield a
 
 
-@pytest.fixture(params=LAYOUT_VIEWPORTS, ids=[f"{w}x{h}" for w, h in LAYOUT_VIEWPORTS])
+@pytest.fixture(scope="module", params=LAYOUT_VIEWPORTS, ids=[f"{w}x{h}" for w, h in LAYOUT_VIEWPORTS])
 def page(request, app, browser):
+    """One page per window size, shared by the checks at that size (each only reads the layout, and a
+    control tab clicked is the same page a person keeps open)."""
     with dashboard_page(browser, app.url, 90_000, request.param) as p:
         p.get_by_text("Both ledgers (").first.wait_for()  # the central-sink route is known
         close_notifications(p)

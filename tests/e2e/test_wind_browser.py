@@ -73,9 +73,12 @@ def test_a_typed_wind_reaches_the_game_turns_the_arrow_and_keeps_the_ground_dist
         # The arrow is in the page's scene and points east (the air goes away from 270°, the west).
         eventually(lambda: visible(page, paths.WIND_ARROW) is True, timeout=20)
         assert visible(page, paths.WIND_LABEL) is True
-        w, _, _, z = app.scene.wind_arrow.wxyz
-        assert math.degrees(2 * math.atan2(z, w)) == pytest.approx(0.0, abs=1e-6)
-        assert app.scene.wind_label.text == "wind 8 m/s from 270°"
+
+        def heading() -> float:  # the arrow's yaw, degrees from east (the drawing loop turns it next frame)
+            w, _, _, z = app.scene.wind_arrow.wxyz
+            return math.degrees(2 * math.atan2(z, w))
+
+        eventually(lambda: abs(heading()) < 1e-6 and app.scene.wind_label.text == "wind 8 m/s from 270°", 20)
         page.get_by_text("wind: where the air goes").first.wait_for(timeout=20_000)  # the legend's line
         # The status: the same ground distance, the new energy.
         energy = format_energy(float(windy.best_energy_j))
