@@ -7,23 +7,20 @@ import json
 import shutil
 
 import pytest
-import torch
 
 from core.model.params import GameParams
 from core.runs.compare import differing_settings, load_runs
 from dashboard.app import DashboardApp, DashboardConfig
 from dashboard.run_comparison import differences_markdown, energy_overlay_figure, routes_figure
 from dashboard.viser_internals import GuiUpdateMessage
-from tests.helpers import deliver, small_scenario
+from tests.helpers import deliver, one_torch_thread, small_scenario
 from tests.helpers import record_tiny_run as record
 
 
 @pytest.fixture(autouse=True)
 def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+    with one_torch_thread():
+        yield
 
 
 def figure(handle_or_figure) -> dict:

@@ -21,14 +21,6 @@ from core.runs.checkpoint import (
 WALL_CLOCK = {"saved_at", "_wall", "wall_s"}
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def tiny_game(algo: str = "gf-dueling", seed: int = 3) -> StackelbergGame:
     scenario = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed))
     # Small enough to run in seconds, with CHP phases that end by convergence (so the window matters).

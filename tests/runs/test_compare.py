@@ -12,20 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from core.model.params import AgentParams
 from core.runs.compare import differing_settings, load_run, load_runs, run_settings
 from core.runs.recorder import BEST, CONFIG, HISTORY, RunError
 from tests.helpers import record_tiny_run as record
-
-
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 def history_column(run_dir: Path, name: str) -> list:

@@ -28,14 +28,6 @@ from core.runs.replay_html import (
 from core.runs.resume import read_routes, repair_routes
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def tiny_game(seed: int = 5) -> StackelbergGame:
     scenario = generate_scenario(ScenarioParams(num_sensors=40, num_clusters=8), np.random.default_rng(seed))
     params = GameParams(

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from core.cli import main
 from core.game.events import HISTORY_FIELDS, Stop, route_energy
@@ -26,14 +25,6 @@ from core.runs.recorder import BEST, CHECKPOINT, CONFIG, HISTORY, RunError, RunR
 from core.runs.resume import read_config, read_history, repair_history, resume_run
 
 REPO = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
 
 
 def tiny_scenario(seed: int = 5) -> Scenario:
