@@ -101,10 +101,10 @@ def app():
         yield a
 
 
-@pytest.fixture(scope="module", params=LAYOUT_VIEWPORTS, ids=[f"{w}x{h}" for w, h in LAYOUT_VIEWPORTS])
+@pytest.fixture(params=LAYOUT_VIEWPORTS, ids=[f"{w}x{h}" for w, h in LAYOUT_VIEWPORTS])
 def page(request, app, browser):
-    """One page per window size, shared by the checks at that size (each only reads the layout, and a
-    control tab clicked is the same page a person keeps open)."""
+    """A fresh page per check and window size: a page another check has clicked through may have moved
+    its camera, and the axis labels' check reads where the camera put them."""
     with dashboard_page(browser, app.url, 90_000, request.param) as p:
         p.get_by_text("Both ledgers (").first.wait_for()  # the central-sink route is known
         close_notifications(p)
