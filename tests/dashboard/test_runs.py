@@ -109,7 +109,9 @@ def test_a_run_that_cannot_resume_is_refused_and_the_game_runs_on(app, tmp_path)
     assert "no checkpoint" in panel.runs.message.content
     shutil.rmtree(first)
     panel.runs.resume_selected.value = True
-    assert "no such run folder" in panel.runs.message.content
+    # refused by name, or, when the drawing loop has refreshed the listing meanwhile, as no longer listed
+    message = panel.runs.message.content
+    assert "no such run folder" in message or "no run selected" in message, message
     with pytest.raises(ValueError, match="not a run folder"):
         app.resume_run(tmp_path)
     time.sleep(0.3)
