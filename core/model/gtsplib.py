@@ -4,13 +4,19 @@
 A file is a TSPLIB header of ``KEY : VALUE`` lines (``NAME``, ``TYPE : GTSP``, ``DIMENSION``, ``GTSP_SETS``,
 ``EDGE_WEIGHT_TYPE``, ``EDGE_WEIGHT_FORMAT``, ``COMMENT``), then the data sections:
 
-* ``NODE_COORD_SECTION``: one ``id x y`` line per node, ids 1..DIMENSION (``EDGE_WEIGHT_TYPE : EUC_2D``);
+* ``NODE_COORD_SECTION``: one ``id x y`` line per node, ids 1..DIMENSION (``EDGE_WEIGHT_TYPE : EUC_2D`` or
+  ``ATT``, TSPLIB's pseudo-Euclidean distance, see ``att_distances``);
 * ``EDGE_WEIGHT_SECTION``: the weights, as many per line as the writer liked (``EDGE_WEIGHT_TYPE : EXPLICIT``
   with ``EDGE_WEIGHT_FORMAT`` FULL_MATRIX, LOWER_DIAG_ROW, UPPER_DIAG_ROW, LOWER_ROW or UPPER_ROW);
 * ``DISPLAY_DATA_SECTION`` (optional, explicit instances only): ``id x y`` lines used as drawing positions;
 * ``GTSP_SET_SECTION``: each set is ``<set id> <node> ... -1``, possibly wrapped over several lines;
 
 and an optional ``EOF``. The sets must partition the nodes.
+
+The GLNS library's large files keep their TSPLIB source's ``TYPE`` (``TYPE: TSP (M.~Hofmeister)`` in
+207si1032), so a ``TYPE`` whose first word is ``TSP`` is accepted too: the file is still read as a GTSP and
+needs ``GTSP_SETS`` and its sets. Line endings may be CRLF, and a section keyword may end with a colon
+(``GTSP_SET_SECTION:``).
 
 Every problem raises :class:`GtspError` with a one-line message ``<file>:<line>: <problem>`` (or
 ``<file>: <problem>`` where no single line is at fault); no partly built scenario is ever returned.
@@ -22,15 +28,17 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from core.model.scenario import Scenario, ScenarioError
 
 SECTIONS = ("NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION", "DISPLAY_DATA_SECTION", "GTSP_SET_SECTION")
-EDGE_WEIGHT_TYPES = ("EUC_2D", "EXPLICIT")
+EDGE_WEIGHT_TYPES = ("EUC_2D", "ATT", "EXPLICIT")
 EDGE_WEIGHT_FORMATS = ("FULL_MATRIX", "LOWER_DIAG_ROW", "UPPER_DIAG_ROW", "LOWER_ROW", "UPPER_ROW")
-ACCEPTED_TYPES = ("GTSP", "AGTSP")
+ACCEPTED_TYPES = ("GTSP", "AGTSP", "TSP")
+"""First words of an accepted TYPE (TSP: the GLNS library's files keep their TSPLIB source's TYPE)."""
 _KEYWORD = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 KNOWN_OPTIMA: dict[str, int] = {
@@ -51,6 +59,32 @@ KNOWN_OPTIMA: dict[str, int] = {
 }
 """Optimal closed-tour lengths (EUC_2D) of the GTSPLIB instances in shared/instances, by NAME (Fischetti,
 Salazar-Gonzalez & Toth 1997)."""
+
+
+class BestKnown(NamedTuple):
+    """A best known closed-tour length (not proven optimal) and where it was published."""
+
+    length: int
+    source: str
+
+
+_GLNS_BEST = (
+    "GLNS benchmark best known value (stephenlsmith/glns-cpp "
+    "docs/benchmark-2026-09-14/reference.csv @8fb18bf9, the GLNS.jl benchmark spreadsheet; after "
+    "Gutin & Karapetyan 2010, Natural Computing 9, and Smith & Imeson 2017, Computers & Operations "
+    "Research 87)"
+)
+
+BEST_KNOWN: dict[str, BestKnown] = {
+    "107att532": BestKnown(13464, _GLNS_BEST),
+    "157rat783": BestKnown(3262, _GLNS_BEST),
+    "201pr1002": BestKnown(114311, _GLNS_BEST),
+    "207si1032": BestKnown(22306, _GLNS_BEST),
+    "217vm1084": BestKnown(130704, _GLNS_BEST),
+}
+"""Best known (not proven optimal) closed-tour lengths of the large GTSPLIB instances in bench/instances, by
+GTSPLIB name = file stem (207si1032's file says ``NAME: si1032``). Unlike ``KNOWN_OPTIMA`` a solver may beat
+them."""
 
 
 class GtspError(ScenarioError):
@@ -84,9 +118,10 @@ def read_gtsp(path: str | Path) -> Scenario:
         A Scenario with N = DIMENSION nodes (index i is the file's node i + 1; ``node_ids`` keeps the 1-based
         ids), K = GTSP_SETS clusters in the order the sets appear (``cluster_ids`` are the set ids),
         ``base_station=None``, ``flight_height_m=0`` and ``name`` = NAME (the file's stem when absent).
-        EUC_2D files get ``distance="euc_2d"`` and their coordinates as ``positions``; EXPLICIT files get
-        ``distance="explicit"``, the (N, N) weight matrix, and positions from DISPLAY_DATA_SECTION (zeros
-        when the file has none).
+        EUC_2D files get ``distance="euc_2d"`` and their coordinates as ``positions``; ATT files get
+        ``distance="explicit"`` with the ATT weights (``att_distances``) and their coordinates as
+        ``positions``; EXPLICIT files get ``distance="explicit"``, the (N, N) weight matrix, and positions
+        from DISPLAY_DATA_SECTION (zeros when the file has none).
 
     Raises:
         GtspError: the file cannot be read or breaks the format; the message is one line.
@@ -142,6 +177,12 @@ class _Reader:
             if key == "EOF":
                 break
             if key in SECTIONS:
+                if ":" in stripped and stripped.split(":", 1)[1].strip():
+                    raise self._error(
+                        f"unexpected text after {key}: {_clip(stripped.split(':', 1)[1].strip())!r} "
+                        "(the data starts on the next line)",
+                        lineno,
+                    )
                 if key in raw.sections:
                     raise self._error(
                         f"{key} appears twice (first at line {raw.sections[key].start})", lineno
@@ -184,7 +225,7 @@ class _Reader:
 
     def scenario(self) -> Scenario:
         header = self.raw.header
-        if "TYPE" in header and header["TYPE"][0].upper() not in ACCEPTED_TYPES:
+        if "TYPE" in header and (header["TYPE"][0].split() or [""])[0].upper() not in ACCEPTED_TYPES:
             value, lineno = header["TYPE"]
             raise self._error(f"TYPE is {_clip(value)!r}, expected GTSP", lineno)
         n = self._header_int("DIMENSION")
@@ -200,9 +241,11 @@ class _Reader:
             )
 
         explicit: np.ndarray | None = None
-        if weight_type == "EUC_2D":
-            self._section("NODE_COORD_SECTION", "EDGE_WEIGHT_TYPE is EUC_2D")
+        if weight_type in ("EUC_2D", "ATT"):
+            self._section("NODE_COORD_SECTION", f"EDGE_WEIGHT_TYPE is {weight_type}")
             positions = self._coordinates("NODE_COORD_SECTION", n)
+            if weight_type == "ATT":
+                explicit = att_distances(positions)
         else:
             explicit = self._edge_weights(n)
             drawn = [k for k in ("DISPLAY_DATA_SECTION", "NODE_COORD_SECTION") if k in self.raw.sections]
@@ -350,6 +393,16 @@ class _Reader:
         if not 1 <= node <= n:
             raise self._error(f"node id {node} is out of range 1..{n}", lineno)
         return node
+
+
+def att_distances(positions: np.ndarray) -> np.ndarray:
+    """(N, N) TSPLIB ``ATT`` (pseudo-Euclidean) distances between (N, 2) coordinates: r = sqrt((dx^2 +
+    dy^2) / 10), t = nint(r), d = t + 1 if t < r else t (TSPLIB95's documentation; in effect ceil(r))."""
+    xy = np.asarray(positions, dtype=float)
+    delta = xy[:, None, :] - xy[None, :, :]
+    r = np.sqrt((delta**2).sum(axis=-1) / 10.0)
+    t = np.floor(r + 0.5)
+    return np.where(t < r, t + 1.0, t)
 
 
 def _weight_positions(fmt: str, n: int) -> tuple[np.ndarray, np.ndarray]:
