@@ -126,13 +126,15 @@ def point_nodes(scenario: Any, heads: np.ndarray) -> np.ndarray:
 
 def points_for(scenario: Any, heads: np.ndarray) -> np.ndarray:
     """The (N, 2) points of the tour through ``heads``: the base station first (N = K + 1), or cluster 0's
-    sink first for a cycle (N = K). Explicit-distance instances have no coordinates (ValueError).
+    sink first for a cycle (N = K).
 
     Around no-fly zones the legs are not straight: the points are then placed where their straight
     distances best match the detoured ones (``metric_points``), so the policy, which sees positions only,
-    plans for the lengths that are flown."""
+    plans for the lengths that are flown. An explicit-distance instance (GTSPLIB EXPLICIT or ATT; no base
+    station) gets its points the same way from its weights, moved onto its positions where it has any."""
     if scenario.distance == "explicit":
-        raise ValueError("the attention NOP needs coordinates; an explicit-distance instance has none")
+        heads = np.asarray(heads, dtype=np.int64)
+        return metric_points(scenario.distance_matrix[np.ix_(heads, heads)], scenario.positions[heads])
     sinks = scenario.positions[np.asarray(heads, dtype=np.int64)]
     pts = np.vstack([scenario.base_station[None, :], sinks]) if scenario.has_base else sinks
     if getattr(scenario, "no_fly", None) is None:

@@ -39,3 +39,19 @@ def test_around_a_wall_the_points_match_the_detoured_lengths_better_than_the_rea
     placed = points_for(walled, heads)
     assert stress(placed, d) < stress(real, d)
     assert np.array_equal(points_for(s, heads), real)  # open sky: the real points, untouched
+
+
+def test_an_explicit_instance_gets_points_from_its_weights():
+    s = limbic_scenario(seed=3, clusters=8)
+    heads = np.array([m[0] for m in s.members])
+    real = s.positions[heads]  # a cycle through the sinks: no base station
+    d = np.linalg.norm(real[:, None] - real[None, :], axis=-1)
+    full = s.distance_matrix[: s.num_sensors, : s.num_sensors]
+    kw = dict(base_station=None, distance="explicit", explicit_distances=full)
+    with_positions = dataclasses.replace(s, **kw)
+    assert np.allclose(
+        points_for(with_positions, heads), real, atol=1e-6
+    )  # straight weights: the real points
+    blank = dataclasses.replace(s, positions=np.zeros_like(s.positions), **kw)
+    placed = points_for(blank, heads)
+    assert stress(placed, d) < 1e-6 * d.max()  # no coordinates: points that keep the weights
