@@ -57,7 +57,7 @@ from core.game.lookahead import Entry, ReplyLookahead, SinkLookahead, exact_sink
 from core.model.params import AgentParams, GameParams, UavParams
 from core.model.scenario import Scenario
 from core.model.wind import in_wind
-from core.routing.localsearch import double_bridge, improve_order
+from core.routing.localsearch import descend, double_bridge, improve_order
 from core.routing.objective import RouteObjective
 
 Listener = Callable[[Snapshot], None]
@@ -612,6 +612,24 @@ class StackelbergGame:
             better = improve_order(d, order, self.scenario.has_base)
             self._consider(self.heads, better, self.scenario.tour_length(self.heads, better))
 
+    def _move_both(self) -> None:
+        """Where legs bend (no-fly zones, a wind) and the partners use local search: the best route finished
+        by cluster reinsertion, which moves a cluster's place in the order and its sink together, alternated
+        with the two best replies (``descend(..., reinsertion=True)``, Model note 32). Straight still-air legs
+        skip it, so their results stay those of the plain alternation."""
+        s, o = self.scenario, self.objective
+        if not self.params.local_search or (s.no_fly is None and s.air is None):
+            return
+        heads, order, length = descend(
+            s,
+            self.best_heads,
+            self.best_order,
+            candidates=o.mask if o.restricted else None,
+            node_cost=o.node_cost_m,
+            reinsertion=True,
+        )
+        self._consider(heads, order, length)
+
     def _end_round(self) -> None:
         _, _, self.order = self._phase_best
         self.nop_utility = self._utility(self.heads, self.order)
@@ -626,6 +644,8 @@ class StackelbergGame:
             self._pause_at_round_end = False
             self.paused = True
         out_of_budget = self.round + 1 >= self.params.rounds or self.nop_epochs >= self.params.nop_epochs
+        if self.equilibrium or out_of_budget:
+            self._move_both()
         if out_of_budget or (self.equilibrium and not self.params.restart_at_equilibrium):
             self.done = True
             return

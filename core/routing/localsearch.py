@@ -6,6 +6,9 @@ are steepest descent on a cycle of row indices into a distance matrix, each pass
 kind at once with numpy, so a pass over K = 100 clusters costs well under a millisecond. ``best_heads``
 chooses the exact best sink of every cluster for a fixed order (the CHP's side); ``descend`` alternates the
 two to a fixed point, and ``double_bridge`` is the kick the game plays on from after an equilibrium.
+``reinsert_clusters`` moves both at once (a cluster taken out and put back at its cheapest place with its
+cheapest sink); ``descend(..., reinsertion=True)`` adds it to the alternation (Model note 32: played only
+where legs bend, around no-fly zones and in a wind).
 """
 
 from __future__ import annotations
@@ -195,6 +198,59 @@ def best_heads(
     return best
 
 
+def reinsert_clusters(
+    scenario,
+    heads: np.ndarray,
+    order: np.ndarray,
+    candidates: np.ndarray | None = None,
+    node_cost: np.ndarray | None = None,
+    max_moves: int = 10_000,
+) -> tuple[np.ndarray, np.ndarray]:
+    """GTSP cluster reinsertion (the insertion move of Gutin & Karapetyan 2010), steepest descent.
+
+    A move takes one cluster out of the tour and puts it back between the two consecutive stops where it
+    costs least, with the sink (among ``candidates``) that costs least there: the order and that cluster's
+    sink change together, which neither ``improve_order`` (sinks fixed) nor ``best_heads`` (order fixed)
+    can do alone. Legs are priced from row to column of ``Scenario.distance_matrix`` (a wind's planning
+    lengths, detours around zones); ``node_cost`` as in ``best_heads``. Without a base station the cycle's
+    root (``order[0]``) keeps its place. Returns (heads, order), never longer than the route given.
+    """
+    d = scenario.distance_matrix
+    members = scenario.members
+    if candidates is not None:
+        members = [m[candidates[m]] if candidates[m].any() else m for m in members]
+    heads = np.asarray(heads, dtype=np.int64).copy()
+    order = np.asarray(order, dtype=np.int64).copy()
+    offset = 1 if scenario.has_base else 0  # stop index of order[0]: the base station comes first
+    first = 0 if scenario.has_base else 1  # a rooted cycle keeps order[0] first
+    for _ in range(max_moves):
+        stops = heads[order]
+        if scenario.has_base:
+            stops = np.concatenate([[scenario.base_index], stops])
+        best_gain, best_move = 0.0, None
+        for pos in range(first, len(order)):
+            i = pos + offset
+            v, prev, nxt = stops[i], stops[i - 1], stops[(i + 1) % len(stops)]
+            saved = d[prev, v] + d[v, nxt] - d[prev, nxt]
+            rest = np.delete(stops, i)
+            a, b = rest, np.roll(rest, -1)
+            cand = members[order[pos]]
+            added = d[np.ix_(a, cand)] + d[np.ix_(cand, b)].T - d[a, b][:, None]  # (stops left, sinks)
+            if node_cost is not None:
+                added = added + (node_cost[cand] - node_cost[v])[None, :]
+            edge, j = np.unravel_index(int(np.argmin(added)), added.shape)
+            gain = float(added[edge, j] - saved)
+            if gain < best_gain - EPS * max(1.0, abs(saved)):
+                best_gain, best_move = gain, (pos, int(edge), int(cand[j]))
+        if best_move is None:
+            break
+        pos, edge, node = best_move
+        cluster = order[pos]
+        order = np.insert(np.delete(order, pos), edge + 1 - offset, cluster)  # after stop ``edge`` of rest
+        heads[cluster] = node
+    return heads, order
+
+
 def double_bridge(order: np.ndarray, rng: np.random.Generator, fixed_first: bool = False) -> np.ndarray:
     """The classic 4-opt kick A B C D -> A C B D on three random cut points (2-opt cannot undo it)."""
     order = np.asarray(order, dtype=np.int64)
@@ -214,6 +270,7 @@ def descend(
     fixed: dict[int, int] | None = None,
     candidates: np.ndarray | None = None,
     node_cost: np.ndarray | None = None,
+    reinsertion: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Alternate the two best replies (order by ``improve_order``, sinks by ``best_heads``) to a fixed point.
 
@@ -221,6 +278,7 @@ def descend(
     ``fixed`` (cluster -> node index): those sinks stay, the others are chosen (``heads`` should hold them).
     ``candidates`` ((N,) bool): sinks are chosen among these nodes only (``best_heads``). ``node_cost``
     ((N+1,) or (N,), distance units): the cost descended is the tour length plus the chosen sinks' costs.
+    ``reinsertion``: each pass starts with ``reinsert_clusters`` (order and sinks moved together).
     """
     heads = np.asarray(heads, dtype=np.int64)
     order = np.asarray(order, dtype=np.int64)
@@ -231,8 +289,13 @@ def descend(
     length = scenario.tour_length(heads, order)
     value = cost(heads, length)
     while True:
-        new_order = improve_order(scenario.head_distances(heads), order, scenario.has_base)
-        new_heads = heads if fixed_heads else best_heads(scenario, new_order, fixed, candidates, node_cost)
+        start_heads, start_order = heads, order
+        if reinsertion and not fixed_heads and not fixed:
+            start_heads, start_order = reinsert_clusters(scenario, heads, order, candidates, node_cost)
+        new_order = improve_order(scenario.head_distances(start_heads), start_order, scenario.has_base)
+        new_heads = (
+            start_heads if fixed_heads else best_heads(scenario, new_order, fixed, candidates, node_cost)
+        )
         new_length = scenario.tour_length(new_heads, new_order)
         new_value = cost(new_heads, new_length)
         if new_value >= value - EPS * max(1.0, abs(value)):
