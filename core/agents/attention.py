@@ -46,8 +46,15 @@ class PolicyConfig:
     num_heads: int = 8
     num_layers: int = 3
     ff_hidden: int = 512
+    distance_bias: bool = False
+    """Add ``-alpha log2(N) d_ij`` to every attention score and pointer logit (Zhou et al. 2024's
+    instance-conditioned adaptation, ICAM): d_ij is the distance in the unit square and alpha one learnt
+    number per layer and head (0 at the start, so a policy fine-tuned from one without the bias starts as
+    that policy). It lets the attention narrow to a point's neighbourhood as N grows (Model note 35)."""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.distance_bias, bool):
+            raise ValueError(f"distance_bias must be true or false, got {self.distance_bias!r}")
         for name in ("embed_dim", "num_heads", "num_layers", "ff_hidden"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
@@ -190,8 +197,9 @@ class _EncoderLayer(nn.Module):
         self.ff = nn.Sequential(nn.Linear(d, ff), nn.ReLU(), nn.Linear(ff, d))
         self.norm2 = nn.LayerNorm(d)
 
-    def forward(self, h: torch.Tensor) -> torch.Tensor:
-        h = self.norm1(h + self.attn(h, h, h, need_weights=False)[0])
+    def forward(self, h: torch.Tensor, bias: torch.Tensor | None = None) -> torch.Tensor:
+        """``bias``: optional (B * heads, N, N) added to the attention scores."""
+        h = self.norm1(h + self.attn(h, h, h, need_weights=False, attn_mask=bias)[0])
         return self.norm2(h + self.ff(h))
 
 
@@ -204,6 +212,7 @@ class Encoded:
     glimpse_v: torch.Tensor  # (B, H, N, d/H)
     logit_k: torch.Tensor  # (B, N, d)
     fixed_q: torch.Tensor  # (B, 1, d): the graph and start part of the query
+    scaled_d: torch.Tensor | None = None  # (B, N, N) log2(N) x distances, with ``distance_bias``
 
 
 class AttentionPolicy(nn.Module):
@@ -221,6 +230,10 @@ class AttentionPolicy(nn.Module):
         self.project_fixed = nn.Linear(2 * d, d, bias=False)  # [graph mean, start]
         self.project_last = nn.Linear(d, d, bias=False)
         self.project_out = nn.Linear(d, d, bias=False)
+        if self.config.distance_bias:  # one alpha per encoder layer and head, the glimpse's heads, the logit
+            self.alpha_encoder = nn.Parameter(torch.zeros(self.config.num_layers, h))
+            self.alpha_glimpse = nn.Parameter(torch.zeros(h))
+            self.alpha_logit = nn.Parameter(torch.zeros(()))
 
     def encode(self, xy: torch.Tensor) -> Encoded:
         """(B, N, 2) normalised points (point 0 = the start) -> the decoder's cache."""
@@ -228,13 +241,23 @@ class AttentionPolicy(nn.Module):
         flag = torch.zeros(b, n, 1, dtype=xy.dtype, device=xy.device)
         flag[:, 0] = 1.0
         emb = self.embed(torch.cat([xy, flag], dim=-1))
-        for layer in self.layers:
-            emb = layer(emb)
+        scaled_d = None
+        if self.config.distance_bias:
+            scaled_d = math.log2(max(n, 2)) * torch.cdist(xy, xy)
+        for i, layer in enumerate(self.layers):
+            bias = None
+            if scaled_d is not None:
+                heads = self.config.num_heads
+                bias = -(self.alpha_encoder[i].view(1, heads, 1, 1) * scaled_d.unsqueeze(1))
+                bias = bias.reshape(b * heads, n, n)
+            emb = layer(emb, bias)
         d, heads = self.config.embed_dim, self.config.num_heads
         gk, gv, lk = self.project_kv(emb).chunk(3, dim=-1)
         split = lambda t: t.view(b, n, heads, d // heads).transpose(1, 2)  # noqa: E731
         fixed = self.project_fixed(torch.cat([emb.mean(dim=1), emb[:, 0]], dim=-1)).unsqueeze(1)
-        return Encoded(emb=emb, glimpse_k=split(gk), glimpse_v=split(gv), logit_k=lk, fixed_q=fixed)
+        return Encoded(
+            emb=emb, glimpse_k=split(gk), glimpse_v=split(gv), logit_k=lk, fixed_q=fixed, scaled_d=scaled_d
+        )
 
     def logits(
         self, enc: Encoded, last: torch.Tensor, mask: torch.Tensor, adapter: nn.Module | None = None
@@ -245,13 +268,20 @@ class AttentionPolicy(nn.Module):
         d, heads = self.config.embed_dim, self.config.num_heads
         h_last = enc.emb.gather(1, last.unsqueeze(-1).expand(-1, -1, d))
         q = (enc.fixed_q + self.project_last(h_last)).view(b, p, heads, d // heads).transpose(1, 2)
-        glimpse = F.scaled_dot_product_attention(
-            q, enc.glimpse_k, enc.glimpse_v, attn_mask=~mask.unsqueeze(1)
-        )
+        d_last = None
+        if enc.scaled_d is not None:  # (B, P, N): log2(N) x the distances from the last points
+            d_last = enc.scaled_d.gather(1, last.unsqueeze(-1).expand(-1, -1, enc.scaled_d.shape[-1]))
+            attn = -(self.alpha_glimpse.view(1, heads, 1, 1) * d_last.unsqueeze(1))
+            attn = attn.masked_fill(mask.unsqueeze(1), float("-inf"))
+        else:
+            attn = ~mask.unsqueeze(1)
+        glimpse = F.scaled_dot_product_attention(q, enc.glimpse_k, enc.glimpse_v, attn_mask=attn)
         glimpse = self.project_out(glimpse.transpose(1, 2).reshape(b, p, d))
         if adapter is not None:
             glimpse = glimpse + adapter(glimpse)
         u = torch.matmul(glimpse, enc.logit_k.transpose(1, 2)) / math.sqrt(d)
+        if d_last is not None:
+            u = u - self.alpha_logit * d_last
         return (LOGIT_CLIP * torch.tanh(u)).masked_fill(mask, float("-inf"))
 
     def rollout(
@@ -329,6 +359,7 @@ def policy_tour(
     augment: bool = True,
     adapter: nn.Module | None = None,
     legs: np.ndarray | None = None,
+    max_starts: int | None = None,
 ) -> tuple[np.ndarray, float]:
     """The best greedy tour over every first move (and the 8 symmetries when ``augment``), batched.
 
@@ -336,6 +367,8 @@ def policy_tour(
         points: (N, 2) with N >= 2; point 0 is the start and end (see ``points_for``).
         legs: optional (N, N) lengths between the points, from row to column, where legs are not straight
             or not symmetric (a wind, no-fly zones): the best of the greedy tours is chosen by them.
+        max_starts: at most this many first moves, evenly spread over 1..N-1 (default: all of them); the
+            decoding costs starts x N^2.
     Returns:
         (tour (N-1,) of points 1..N-1, its length in the points' own unit, or by ``legs``).
     """
@@ -350,7 +383,11 @@ def policy_tour(
     if augment:
         xy = symmetries(xy)
     enc = policy.encode(xy)
-    tours, _ = policy.rollout(enc, all_starts(xy.shape[0], n), greedy=True, adapter=adapter)
+    first = all_starts(xy.shape[0], n)
+    if max_starts is not None and max_starts < n - 1:
+        pick = torch.linspace(0, n - 2, max(1, max_starts)).round().long().unique()
+        first = first[:, pick].contiguous()
+    tours, _ = policy.rollout(enc, first, greedy=True, adapter=adapter)
     if legs is not None:
         d = torch.as_tensor(np.asarray(legs, dtype=np.float64))
         lengths = matrix_tour_lengths(d, tours)

@@ -328,10 +328,13 @@ def zero_shot(
     policy = policy if policy is not None else pretrained_policy()
     heads = scenario.central_nodes.copy() if heads is None else np.asarray(heads, dtype=np.int64).copy()
     best = None
+    # The greedy tours are compared as flown (a wind, detours) or by the instance's own weights (an
+    # explicit-distance instance, whose points are placed from them), not as straight lines.
     bent = scenario.air is not None or getattr(scenario, "no_fly", None) is not None
+    bent = bent or scenario.distance == "explicit"
     for r in range(1, max_rounds + 1):
         legs = None
-        if bent:  # the greedy tours are compared as flown (a wind, detours), not as straight lines
+        if bent:
             nodes = point_nodes(scenario, heads)
             legs = scenario.distance_matrix[np.ix_(nodes, nodes)]
         tour, _ = policy_tour(policy, points_for(scenario, heads), legs=legs)

@@ -27,6 +27,39 @@ def cluster_range(text: str) -> tuple[int, int]:
     return lo, hi
 
 
+def _curriculum(text: str) -> tuple[int, int]:
+    """argparse type: 'K0:STEPS' with K0 >= 2 and STEPS >= 1."""
+    try:
+        k0, steps = (int(v) for v in text.split(":"))
+    except ValueError:
+        k0 = steps = 0
+    if k0 < 2 or steps < 1:
+        raise argparse.ArgumentTypeError(f"expected K0:STEPS with K0 >= 2 and STEPS >= 1, got {text!r}")
+    return k0, steps
+
+
+def _aspect(text: str) -> float:
+    """argparse type: a depth/width ratio in (0, 1]."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not (0 < v <= 1):
+        raise argparse.ArgumentTypeError(f"expected a ratio in (0, 1], got {text!r}")
+    return v
+
+
+def _k_list(text: str) -> tuple[int, ...]:
+    """argparse type: comma-separated K values, each 2-500."""
+    try:
+        ks = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        ks = ()
+    if not ks or not all(2 <= k <= 500 for k in ks):
+        raise argparse.ArgumentTypeError(f"expected K values 2-500 separated by commas, got {text!r}")
+    return ks
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "pretrain",
@@ -84,6 +117,43 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="cpu",
         help="where to train (default cpu); under torchrun on cuda each process uses cuda:LOCAL_RANK",
     )
+    p.add_argument(
+        "--distance-bias",
+        action="store_true",
+        help="a new run's policy adds -alpha log2(N) x distance to its attention (ICAM; Model note 35); "
+        "with --init the alphas start at 0, so it starts as the weights given",
+    )
+    p.add_argument(
+        "--min-aspect",
+        type=_aspect,
+        default=0.2,
+        metavar="R",
+        help="instances' depth/width is log-uniform in [R, 1] (default 0.2; 0.01 reaches long strips)",
+    )
+    p.add_argument(
+        "--curriculum",
+        type=_curriculum,
+        default=(0, 0),
+        metavar="K0:STEPS",
+        help="the largest K of a step rises from K0 to the range's MAX over the first STEPS steps",
+    )
+    p.add_argument(
+        "--validation-clusters",
+        type=_k_list,
+        default=None,
+        metavar="K,K,...",
+        help="the validation set's K values (default 10,20,30,50,100; per K --validation-per-k instances)",
+    )
+    p.add_argument(
+        "--validation-per-k", type=positive_int, default=8, metavar="N", help="validation instances per K"
+    )
+    p.add_argument(
+        "--validation-starts",
+        type=positive_int,
+        default=None,
+        metavar="P",
+        help="first moves per symmetry of the validation's greedy tours (default: all)",
+    )
     p.add_argument("--threads", type=positive_int, default=1, help="torch threads per process (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=_pretrain)
@@ -120,6 +190,10 @@ def _pretrain(args: argparse.Namespace) -> int:
         validate_every_min=args.validate_every,
         checkpoint_every_min=args.validate_every,
         rollouts_cost=args.rollouts_cost,
+        min_aspect=args.min_aspect,
+        curriculum_from=args.curriculum[0],
+        curriculum_steps=args.curriculum[1],
+        validation_starts=args.validation_starts or 0,
     )
     dist = Distributed.from_environment(args.device)
     try:
@@ -176,6 +250,9 @@ def _run(args: argparse.Namespace, out: Path, config, dist):
             learning_rate=args.lr if args.resume else None,
             init=args.init,
             dist=dist,
+            distance_bias=args.distance_bias,
+            **({"valid_ks": args.validation_clusters} if args.validation_clusters else {}),
+            valid_per_k=args.validation_per_k,
         )
     finally:
         if bar:

@@ -96,6 +96,17 @@ class PretrainConfig:
     batch_multiple: int = 1
     """B is rounded up to a multiple of this (a run on W ranks makes it a multiple of W: each rank decodes
     B / W instances)."""
+    min_aspect: float = 0.2
+    """Instances' depth / width is log-uniform in [min_aspect, 1] (0.01 reaches the long strips of a line
+    of clusters along a road or a pipeline)."""
+    curriculum_from: int = 0
+    """With ``curriculum_steps``: the largest K of a step rises linearly from this to ``max_clusters``
+    over the first ``curriculum_steps`` steps (0: no curriculum)."""
+    curriculum_steps: int = 0
+    curriculum_origin: int = 0
+    """The step the curriculum starts at: a run from ``init`` carries on that run's step count."""
+    validation_starts: int = 0
+    """First moves per symmetry of the validation's greedy tours (0: all; large K needs fewer)."""
 
     def __post_init__(self) -> None:
         if not (2 <= self.min_clusters <= self.max_clusters):
@@ -108,6 +119,21 @@ class PretrainConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        if not (0 < self.min_aspect <= 1):
+            raise ValueError(f"min_aspect must be in (0, 1], got {self.min_aspect!r}")
+        for name in ("curriculum_from", "curriculum_steps", "curriculum_origin", "validation_starts"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+
+    def k_range(self, step: int) -> tuple[int, int]:
+        """The (smallest, largest) K of a step: the curriculum's range at that step."""
+        done = step - self.curriculum_origin
+        if not self.curriculum_steps or done >= self.curriculum_steps:
+            return self.min_clusters, self.max_clusters
+        lo = max(self.min_clusters, min(self.curriculum_from, self.max_clusters))
+        hi = lo + (self.max_clusters - lo) * max(done, 0) / self.curriculum_steps
+        return self.min_clusters, int(round(hi))
 
     def batch_shape(self, k: int) -> tuple[int, int]:
         """(B instances of the global batch, P starts) of a step at K clusters."""
@@ -125,7 +151,7 @@ class PretrainConfig:
 
 
 def sample_scenario(
-    rng: np.random.Generator, k: int, cycle: bool | None = None
+    rng: np.random.Generator, k: int, cycle: bool | None = None, min_aspect: float = 0.2
 ) -> tuple[Scenario, np.ndarray]:
     """A generated WSN deployment with K clusters and a random sink in every cluster: (scenario, heads).
 
@@ -135,7 +161,7 @@ def sample_scenario(
     last (True) or one of the first two (False).
     """
     width = rng.uniform(1000.0, 10000.0)
-    depth = width * math.exp(rng.uniform(math.log(0.2), 0.0))
+    depth = width * math.exp(rng.uniform(math.log(min_aspect), 0.0))
     spread = rng.uniform(0.05, 0.4) * math.sqrt(width * depth / k)
     per = int(rng.integers(3, 11))
     params = ScenarioParams(
@@ -152,11 +178,13 @@ def sample_scenario(
     return sc, heads
 
 
-def sample_points(rng: np.random.Generator, k: int, cycle: bool | None = None) -> np.ndarray:
+def sample_points(
+    rng: np.random.Generator, k: int, cycle: bool | None = None, min_aspect: float = 0.2
+) -> np.ndarray:
     """(N, 2) normalised tour points of one ``sample_scenario`` instance (N = K + 1 with a base, else K)."""
     from core.agents.attention import normalise, points_for
 
-    sc, heads = sample_scenario(rng, k, cycle)
+    sc, heads = sample_scenario(rng, k, cycle, min_aspect)
     return normalise(points_for(sc, heads))[0]
 
 
@@ -196,22 +224,28 @@ class ValidationSet:
 
 
 def validation_instances(
-    seed: int = VALIDATION_SEED, ks: tuple[int, ...] = VALIDATION_KS, per_k: int = VALIDATION_PER_K
+    seed: int = VALIDATION_SEED,
+    ks: tuple[int, ...] = VALIDATION_KS,
+    per_k: int = VALIDATION_PER_K,
+    min_aspect: float = 0.2,
 ) -> list[tuple[Scenario, np.ndarray]]:
     """The fixed validation instances: ``per_k`` of each K, drawn like the training ones, own seed."""
     rng = np.random.default_rng(seed)
-    return [sample_scenario(rng, k) for k in ks for _ in range(per_k)]
+    return [sample_scenario(rng, k, min_aspect=min_aspect) for k in ks for _ in range(per_k)]
 
 
 def build_validation(
-    ks: tuple[int, ...] = VALIDATION_KS, per_k: int = VALIDATION_PER_K, seed: int = VALIDATION_SEED
+    ks: tuple[int, ...] = VALIDATION_KS,
+    per_k: int = VALIDATION_PER_K,
+    seed: int = VALIDATION_SEED,
+    min_aspect: float = 0.2,
 ) -> ValidationSet:
     """Solve the validation instances with the reference (PyVRP through the fixed sinks, 0.03 s a cluster)."""
     from core.agents.attention import points_for
     from core.routing.reference import solve_reference
 
     pts, ref, kk = [], [], []
-    for sc, heads in validation_instances(seed, ks, per_k):
+    for sc, heads in validation_instances(seed, ks, per_k, min_aspect):
         r = solve_reference(sc, heads_allowed=heads, time_limit_s=max(0.3, 0.03 * sc.num_clusters), seed=0)
         pts.append(points_for(sc, heads))
         ref.append(r.tour_length)
@@ -219,10 +253,13 @@ def build_validation(
     return ValidationSet(points=pts, reference=np.array(ref), ks=np.array(kk))
 
 
-def validation_gaps(policy: AttentionPolicy, valid: ValidationSet) -> np.ndarray:
-    """Gap (%) of the policy's greedy multi-start x 8-symmetry tour to the reference, per instance."""
+def validation_gaps(policy: AttentionPolicy, valid: ValidationSet, max_starts: int = 0) -> np.ndarray:
+    """Gap (%) of the policy's greedy multi-start x 8-symmetry tour to the reference, per instance
+    (``max_starts`` first moves, 0: all)."""
     policy.eval()
-    out = np.array([policy_tour(policy, p)[1] / r - 1.0 for p, r in zip(valid.points, valid.reference)])
+    starts = max_starts or None
+    pairs = zip(valid.points, valid.reference)
+    out = np.array([policy_tour(policy, p, max_starts=starts)[1] / r - 1.0 for p, r in pairs])
     return 100.0 * out
 
 
@@ -291,6 +328,7 @@ def draw_batch(
     config: PretrainConfig,
     rank: int = 0,
     world_size: int = 1,
+    step: int = 0,
 ) -> Batch:
     """A step's global batch drawn from the shared generators, and this rank's rows of it.
 
@@ -298,7 +336,7 @@ def draw_batch(
     the noise of all B x P rollouts) and keeps rows ``rank * B / world`` to ``(rank + 1) * B / world``;
     it builds only those instances, each from its own seed, so a rank's rows are those of the whole batch.
     """
-    k = sample_k(rng, config.min_clusters, config.max_clusters)
+    k = sample_k(rng, *config.k_range(step))
     b, p = config.batch_shape(k)
     if b % world_size:
         raise ValueError(f"the global batch ({b}) must be a multiple of the {world_size} ranks")
@@ -314,7 +352,9 @@ def draw_batch(
         first = torch.stack([torch.randperm(n - 1, generator=gen)[:p] + 1 for _ in range(b)])
     noise = torch.rand(b, first.shape[1], max(n - 2, 0), generator=gen)
     rows = slice(rank * b // world_size, (rank + 1) * b // world_size)
-    pts = [sample_points(np.random.default_rng(int(seed)), k, cycle) for seed in seeds[rows]]
+    pts = [
+        sample_points(np.random.default_rng(int(seed)), k, cycle, config.min_aspect) for seed in seeds[rows]
+    ]
     xy = torch.as_tensor(np.stack(pts), dtype=torch.float32)
     mine = xy.shape[0]
     xy = symmetries(xy).view(8, mine, n, 2)[pick[rows], torch.arange(mine)]
@@ -356,10 +396,11 @@ class Trainer:
         self.dist = dist or Distributed()
         self.loss = self.dist.wrap(PomoLoss(policy))
 
-    def step(self) -> dict:
-        """One step; returns {"k", "batch", "starts", "loss", "length"} of this rank's rows."""
+    def step(self, step: int = 0) -> dict:
+        """One step (the ``step``-th: the curriculum's K range); returns {"k", "batch", "starts", "loss",
+        "length"} of this rank's rows."""
         d = self.dist
-        batch = draw_batch(self.rng, self.gen, self.config, d.rank, d.world_size)
+        batch = draw_batch(self.rng, self.gen, self.config, d.rank, d.world_size, step)
         self.policy.train()
         loss, lengths = self.loss(batch.xy.to(d.device), batch.first.to(d.device), batch.noise.to(d.device))
         self.opt.zero_grad(set_to_none=True)
@@ -389,6 +430,7 @@ def pretrain(
     learning_rate: float | None = None,
     init: str | Path | None = None,
     dist: Distributed | None = None,
+    distance_bias: bool = False,
 ) -> TrainState:
     """Train until ``minutes`` of training in all (resumed runs count what they had), validating and
     checkpointing on the way; writes FILE, FILE.ckpt and FILE.valid.npz (see the module docstring).
@@ -400,6 +442,9 @@ def pretrain(
     ``init`` starts a new run (no checkpoint yet) from a weights file (``load_policy``): its model and
     its minutes, step and commands carry on, the optimiser starts afresh (a weights file holds no Adam
     moments) and the instances come from ``config.seed`` (choose a seed the earlier run did not use).
+
+    ``distance_bias``: a new run's policy has ``PolicyConfig.distance_bias`` (from ``init``: its weights,
+    with the bias's alphas at 0, so it starts as that policy).
 
     ``dist``: this process's rank among several (``Distributed.from_environment``; default the single
     process). Every rank calls ``pretrain`` alike; rank 0 alone reads and writes the files and calls
@@ -443,12 +488,19 @@ def pretrain(
 
             weights_doc, init_meta = dist.from_main(read_init)
             policy = policy_from_document(weights_doc, str(init))[0]
+            if distance_bias and not policy.config.distance_bias:  # the learnt alphas start at 0
+                grown = AttentionPolicy(replace(policy.config, distance_bias=True))
+                missing, unexpected = grown.load_state_dict(policy.state_dict(), strict=False)
+                assert not unexpected and all(name.startswith("alpha_") for name in missing)
+                policy = grown
+                meta["distance_bias_from"] = str(init)
             state.minutes = float(init_meta.get("minutes", 0.0))
             state.step = int(init_meta.get("step", 0))
             meta["commands"] = [*init_meta.get("commands", []), command]
             meta["init"] = str(init)
+            config = replace(config, curriculum_origin=state.step)
         else:
-            policy = AttentionPolicy()
+            policy = AttentionPolicy(PolicyConfig(distance_bias=distance_bias))
         policy.to(dist.device)
         opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
         rng = np.random.default_rng(config.seed)
@@ -466,7 +518,7 @@ def pretrain(
         else:
             if say:
                 say(f"solving the validation set with the reference -> {valid_path}")
-            valid = build_validation(valid_ks, valid_per_k)
+            valid = build_validation(valid_ks, valid_per_k, min_aspect=config.min_aspect)
             valid.save(valid_path)
     dist.barrier()
     trainer = Trainer(policy, opt, rng, gen, config, dist)
@@ -486,7 +538,7 @@ def pretrain(
     last_valid = last_ckpt = state.minutes
     while state.minutes < minutes and (max_steps is None or state.step < max_steps):
         t0 = time.perf_counter()
-        info = trainer.step()
+        info = trainer.step(state.step)
         info["loss"], info["length"], seconds = dist.sync_step(
             info["loss"], info["length"], time.perf_counter() - t0
         )
@@ -521,7 +573,7 @@ def _validate(
     log: Callable[[str], None] | None,
 ) -> None:
     """Measure the validation gaps, add them to the learning curve, keep the best weights in ``out``."""
-    gaps = validation_gaps(policy, valid)
+    gaps = validation_gaps(policy, valid, config.validation_starts)
     by_k = {int(k): float(gaps[valid.ks == k].mean()) for k in np.unique(valid.ks)}
     point = {
         "minutes": round(state.minutes, 3),

@@ -17,6 +17,13 @@ from core.cli import main
         (["--minutes", "1", "--rollouts-cost", "0"], "--rollouts-cost"),
         (["--minutes", "1", "--max-steps", "0"], "--max-steps"),
         (["--minutes", "1", "--device", "tpu"], "--device"),
+        (["--minutes", "1", "--min-aspect", "1.5"], "--min-aspect"),
+        (["--minutes", "1", "--min-aspect", "0"], "--min-aspect"),
+        (["--minutes", "1", "--curriculum", "100"], "--curriculum"),
+        (["--minutes", "1", "--curriculum", "1:10"], "--curriculum"),
+        (["--minutes", "1", "--validation-clusters", "20,x"], "--validation-clusters"),
+        (["--minutes", "1", "--validation-clusters", "20,900"], "--validation-clusters"),
+        (["--minutes", "1", "--validation-starts", "0"], "--validation-starts"),
     ],
 )
 def test_bad_options_are_one_line_errors(tmp_path, capsys, argv, needle):
