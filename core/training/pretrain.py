@@ -460,12 +460,12 @@ def pretrain(
         policy = AttentionPolicy(PolicyConfig(**doc["policy_config"]))
         policy.load_state_dict(doc["model"])
         policy.to(dist.device)
-        opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
+        opt = adam(policy, config.learning_rate)
         opt.load_state_dict(doc["optimizer"])
         if learning_rate is not None:
             config = replace(config, learning_rate=learning_rate)
             for group in opt.param_groups:
-                group["lr"] = learning_rate
+                group["lr"] = learning_rate * group.get("lr_scale", 1.0)
         rng = np.random.default_rng()
         rng.bit_generator.state = doc["numpy_rng"]
         gen = torch.Generator()
@@ -502,7 +502,7 @@ def pretrain(
         else:
             policy = AttentionPolicy(PolicyConfig(distance_bias=distance_bias))
         policy.to(dist.device)
-        opt = torch.optim.Adam(policy.parameters(), lr=config.learning_rate)
+        opt = adam(policy, config.learning_rate)
         rng = np.random.default_rng(config.seed)
         gen = torch.Generator()
         gen.manual_seed(config.seed)
@@ -554,6 +554,26 @@ def pretrain(
             checkpoint()
             last_ckpt = state.minutes
     return state
+
+
+ALPHA_LR_SCALE = 100.0
+"""The distance bias's alphas (``PolicyConfig.distance_bias``) learn at this multiple of the learning rate:
+a handful of numbers that must travel from 0 to order 1, where Adam moves a weight by about the learning
+rate a step (at 1e-4, 10,000 steps for 1)."""
+
+
+def adam(policy: AttentionPolicy, learning_rate: float) -> torch.optim.Adam:
+    """Adam over the policy: the alphas of the distance bias in their own group at ``ALPHA_LR_SCALE``."""
+    alphas = [p for name, p in policy.named_parameters() if name.startswith("alpha_")]
+    rest = [p for name, p in policy.named_parameters() if not name.startswith("alpha_")]
+    if not alphas:
+        return torch.optim.Adam(policy.parameters(), lr=learning_rate)
+    return torch.optim.Adam(
+        [
+            {"params": rest, "lr": learning_rate, "lr_scale": 1.0},
+            {"params": alphas, "lr": learning_rate * ALPHA_LR_SCALE, "lr_scale": ALPHA_LR_SCALE},
+        ]
+    )
 
 
 def cpu_copy(policy: AttentionPolicy) -> AttentionPolicy:

@@ -105,3 +105,12 @@ def test_a_biased_run_from_plain_weights_starts_as_them_and_learns_its_alphas(tm
     pretrain(tmp_path / "b.pt", config=config, max_steps=43, **kw)
     model = load_checkpoint(tmp_path / "b.pt.ckpt")["model"]
     assert float(model["alpha_logit"]) != 0.0 and bool(model["alpha_encoder"].abs().sum() > 0)
+
+
+def test_the_alphas_learn_at_their_own_multiple_of_the_learning_rate(plain):
+    from core.training.pretrain import ALPHA_LR_SCALE, adam
+
+    groups = adam(_biased(plain), 1e-4).param_groups
+    assert [g["lr"] for g in groups] == [1e-4, pytest.approx(1e-4 * ALPHA_LR_SCALE)]
+    assert sum(p.numel() for p in groups[1]["params"]) == 3 * 8 + 8 + 1
+    assert len(adam(plain, 1e-4).param_groups) == 1
