@@ -47,6 +47,10 @@ class Algorithm:
     shorter still, and its learners' look-ahead is off, when the local search's own look-ahead finishes the
     CHP's answer)."""
 
+    chp_networks: tuple[str, ...] = ("paper",)
+    """The CHP networks a game of this algorithm may use (``GameParams.chp_network``; Model note 35: the
+    map CHP is gf-attention's only)."""
+
     @property
     def is_rl(self) -> bool:
         return self.kind == "rl"
@@ -66,7 +70,17 @@ class Algorithm:
         defaults = dict(self.game_defaults)
         if changes.get("local_search", GameParams.local_search):
             defaults.update(self.local_search_defaults)
-        return GameParams(**{**defaults, **changes})
+        return self.check_game(GameParams(**{**defaults, **changes}))
+
+    def check_game(self, params: GameParams) -> GameParams:
+        """``params`` if this algorithm can play them, else ValueError in one line (the map CHP)."""
+        if params.chp_network not in self.chp_networks:
+            allowed = ", ".join(a.name for a in ALGORITHMS.values() if params.chp_network in a.chp_networks)
+            raise ValueError(
+                f"chp_network {params.chp_network!r} (--chp {params.chp_network}) is only for {allowed}, "
+                f"not {self.name}"
+            )
+        return params
 
     def nop_defaults(self) -> AgentParams:
         """Table 1's NOP agent for this algorithm (the attention NOP: its fine-tuning defaults)."""
@@ -90,6 +104,7 @@ ALGORITHMS: dict[str, Algorithm] = {
             chp_changes=(("batch_size", 128),),
             game_defaults=(("chp_patience", 20), ("chp_max_epochs", 100), ("reply_lookahead", 4)),
             local_search_defaults=(("chp_max_epochs", 50), ("reply_lookahead", 0)),
+            chp_networks=("paper", "map"),
         ),
         Algorithm("attention", "Attention (zero-shot)", "zero-shot"),
         Algorithm("reference", "Reference (PyVRP)", "reference"),

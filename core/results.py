@@ -29,7 +29,7 @@ The document, in key order::
     sensor_weight, sensor_energy_j, cost_j   metric instances only: the weight W, the sensors' radio
                                 energy of one collection round with these sinks, and energy_j + W x that
     wall_s, epochs
-    chp_epochs ... learning_rate_chp   the training figures (``Training``), for a game's result only
+    chp_epochs ... chp_network  the training figures (``Training``), for a game's result only
     equilibrium                 a Nash equilibrium was reached (at least once)
     run_dir, history            a recorded run's folder; the per-epoch history (both optional)
     uav                         the ``UavParams`` fields
@@ -71,6 +71,9 @@ class Training:
     learning_rate_nop: float
     learning_rate_chp: float | None
     """None: no CHP plays (the baselines)."""
+    chp_network: str | None = "paper"
+    """The CHP's network (``GameParams.chp_network``: "paper" or "map", Model note 35); None: no CHP plays.
+    A document without it is read as "paper"."""
 
 
 _TRAINING_TYPES = {
@@ -264,6 +267,7 @@ class RouteResult:
             restart_at_equilibrium=snap.params.restart_at_equilibrium,
             learning_rate_nop=snap.learning_rate_nop,
             learning_rate_chp=snap.learning_rate_chp if plays_chp else None,
+            chp_network=snap.params.chp_network if plays_chp else None,
         )
         return cls.from_route(
             snap.scenario,
@@ -367,7 +371,10 @@ class RouteResult:
             order = ()
         training = None
         if any(key in doc for key in _TRAINING_TYPES):
-            training = Training(**{key: get.value(key, kind) for key, kind in _TRAINING_TYPES.items()})
+            training = Training(
+                **{key: get.value(key, kind) for key, kind in _TRAINING_TYPES.items()},
+                chp_network=get.value("chp_network", (str, None), "paper"),
+            )
         scenario = doc["scenario"]
         if scenario is not None and not isinstance(scenario, dict):
             raise ValueError(f"{source}: 'scenario' must be an object or null, got {_show(scenario)}")

@@ -154,7 +154,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """Parse the options, start the dashboard and serve until Ctrl-C; returns the exit code (2: bad input)."""
     args = build_parser(prog).parse_args(argv)
     try:
-        game = algorithm(args.algo).game_params(nop_epochs=args.epochs, rounds=args.rounds)
+        game = algorithm(args.algo).game_params(
+            nop_epochs=args.epochs, rounds=args.rounds, chp_network=args.chp
+        )
         if args.port < 0 or args.port > 65535:
             raise ValueError(f"--port must be in 0..65535, got {args.port}")
         if args.fps <= 0:

@@ -46,6 +46,7 @@ DOCUMENT_KEYS = [
     "restart_at_equilibrium",
     "learning_rate_nop",
     "learning_rate_chp",
+    "chp_network",
     "uav",
     "scenario",
 ]

@@ -63,9 +63,7 @@ class ClusterHeadProcessor(DeepQLearner):
         self.node_cost_m = None if node_cost_m is None else np.asarray(node_cost_m, dtype=float)
         self._valid_t = torch.from_numpy(self.valid)
         self._all_valid = bool(self.valid.all())
-        in_dim = self.n_max * (k + 1)
-        self.online = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
-        self.target = BatchedQNetwork(k, in_dim, self.n_max, params.hidden, params.dueling)
+        self.online, self.target = self._build_networks(params)
         self.target.load_state_dict(self.online.state_dict())
         self.optimizer = Adam(self.online.parameters(), lr=params.learning_rate)
         self.set_params(params)
@@ -80,6 +78,17 @@ class ClusterHeadProcessor(DeepQLearner):
         self.last_loss = float("nan")
         self._preferences: tuple[tuple, np.ndarray] | None = None
         """The last ``preferences()`` and what they were read for (a cache, never checkpointed)."""
+
+    def _build_networks(self, params: AgentParams) -> tuple[torch.nn.Module, torch.nn.Module]:
+        """The online and the target network (the target is then given the online one's weights)."""
+        in_dim = self.n_max * (self.k + 1)
+        online = BatchedQNetwork(self.k, in_dim, self.n_max, params.hidden, params.dueling)
+        target = BatchedQNetwork(self.k, in_dim, self.n_max, params.hidden, params.dueling)
+        return online, target
+
+    def _q(self, network: torch.nn.Module, state: np.ndarray) -> torch.Tensor:
+        """(B, K) local positions -> (K, B, n_max) Q-values of every candidate of every chooser."""
+        return network(self._encode(state))
 
     # ------------------------------------------------------------------ the game's entry points
 
@@ -192,7 +201,7 @@ class ClusterHeadProcessor(DeepQLearner):
         """(K,) greedy local choices of every chooser in ``state`` (default: the current state)."""
         s = self.state if state is None else state
         with torch.no_grad():
-            q = self.online(self._encode(s[None]))[:, 0]
+            q = self._q(self.online, s[None])[:, 0]
         return masked_argmax(q, self._valid_t).numpy()
 
     def preferences(self) -> np.ndarray:
@@ -206,7 +215,7 @@ class ClusterHeadProcessor(DeepQLearner):
         key = (self.learn_steps, self.state.tobytes())
         if self._preferences is None or self._preferences[0] != key:
             with torch.inference_mode():
-                q = self.online(self._encode(self.state[None]))[:, 0].numpy()  # (K, n_max)
+                q = self._q(self.online, self.state[None])[:, 0].numpy()  # (K, n_max)
             out = np.full(self.scenario.num_sensors, np.nan)
             out[self.member_idx[self.valid]] = q[self.valid]
             out.flags.writeable = False
@@ -219,7 +228,7 @@ class ClusterHeadProcessor(DeepQLearner):
         over the chooser's present sink, best first; candidates only (the radio range)."""
         state = self.local_index(heads)
         with torch.no_grad():
-            q = self.online(self._encode(state[None]))[:, 0].numpy()  # (K, n_max)
+            q = self._q(self.online, state[None])[:, 0].numpy()  # (K, n_max)
         advantage = np.where(self.valid, q - q[np.arange(self.k), state][:, None], -np.inf)
         advantage[np.arange(self.k), state] = -np.inf
         moves = []

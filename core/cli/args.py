@@ -6,7 +6,7 @@ import argparse
 from collections.abc import Sequence
 
 from core.algorithms import algorithm
-from core.model.params import UavParams
+from core.model.params import CHP_NETWORKS, UavParams
 from core.model.wind import Wind, WindError
 
 
@@ -122,7 +122,8 @@ def add_game_options(
     epochs: int | None = None,
     rounds: int | None = None,
 ) -> None:
-    """``--algo``, ``--seed``, ``--epochs`` and ``--rounds``, as ``solve`` and the dashboard both take them.
+    """``--algo``, ``--seed``, ``--epochs``, ``--rounds`` and ``--chp``, as ``solve`` and the dashboard take
+    them.
 
     Args:
         algos: the ``--algo`` choices.
@@ -146,6 +147,14 @@ def add_game_options(
     for flag, default, what, table_default in budgets:
         shown = table_default if default is None else "%(default)s"
         parser.add_argument(flag, type=positive_int, default=default, help=f"{what} (default: {shown})")
+    parser.add_argument(
+        "--chp",
+        choices=CHP_NETWORKS,
+        default="paper",
+        help="the CHP's network: paper (section 4.1, the default) or map (gf-attention only: one small "
+        "network shared by all clusters that scores each candidate sink from local map features, its size "
+        "independent of K; docs/model-notes.md, note 35)",
+    )
 
 
 def add_no_fly_options(parser: argparse.ArgumentParser) -> None:

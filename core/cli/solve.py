@@ -178,6 +178,7 @@ def _run(args: argparse.Namespace) -> int:
         "objective": args.objective,
         "radio_range_m": args.radio_range,
         "sensor_weight": args.sensor_weight,
+        "chp_network": args.chp,
     }
     uav = battery_uav(args)
     if args.rounds is not None:

@@ -29,6 +29,7 @@ import torch
 from core.agents.attention import order_from_tour, points_for, policy_tour
 from core.agents.attention_nop import AttentionNOP, pretrained_policy, zero_shot
 from core.agents.chp import ClusterHeadProcessor
+from core.agents.map_chp import MapClusterHeadProcessor
 from core.agents.networks import TRAINABLE_WHILE_RUNNING
 from core.agents.nop import NavigationOrderProcessor, TourEnv, power_ratio
 from core.agents.schedule import AnnealedEpsilon
@@ -123,7 +124,7 @@ class StackelbergGame:
         # In a wind every length the game compares is a planning length (core.model.wind).
         scenario = in_wind(scenario, self.uav)
         self.scenario = scenario
-        self.params = game or spec.game_params()
+        self.params = spec.check_game(game or spec.game_params())
         self.chp_params = chp or spec.game_chp()
         self.nop_params = nop or spec.nop_defaults()
         self.rng = np.random.default_rng(seed)
@@ -149,8 +150,9 @@ class StackelbergGame:
         self.order = order
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
+            chp_class = MapClusterHeadProcessor if self.params.chp_network == "map" else ClusterHeadProcessor
             self.chp = (
-                ClusterHeadProcessor(
+                chp_class(
                     scenario,
                     self.chp_params,
                     self.eps_chp,

@@ -237,6 +237,10 @@ def attention_nop_defaults() -> AgentParams:
     return AgentParams(learning_rate=3e-3, epsilon_growth=1.00014, dueling=False, hidden=128)
 
 
+CHP_NETWORKS = ("paper", "map")
+"""``GameParams.chp_network``'s values: the paper's CHP, or the one that sees the map (Model note 35)."""
+
+
 @dataclass(frozen=True)
 class GameParams:
     """The Stackelberg game between the CHP and the NOP (section 4.3)."""
@@ -292,6 +296,11 @@ class GameParams:
     E_total of eq 1 while the route fits one battery). False: the paper's objective, eq (1) for one flight
     whatever the battery (results still report the sorties and the battery used); ``paper_method()``."""
 
+    chp_network: str = "paper"
+    """The CHP's network: 'paper' (section 4.1: K choosers, each reading the global one-hot state) or 'map'
+    (gf-attention only, Model note 35: one small network shared by all clusters that scores each candidate
+    sink from local map features; its size does not grow with K)."""
+
     def __post_init__(self) -> None:
         _positive_int("nop_epochs", self.nop_epochs)
         _positive_int("rounds", self.rounds)
@@ -328,6 +337,7 @@ class GameParams:
         if self.radio_range_m is not None:
             _finite_positive("radio_range_m", self.radio_range_m)
         _finite_nonnegative("sensor_weight", self.sensor_weight)
+        _check(self.chp_network in CHP_NETWORKS, "chp_network", self.chp_network, "'paper' or 'map'")
 
     @classmethod
     def paper_method(cls, **changes: Any) -> GameParams:

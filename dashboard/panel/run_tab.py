@@ -192,6 +192,8 @@ class RunTab:
         game = carry_game(
             old.game, algorithm(old.algo).game_params(local_search=ls), spec.game_params(local_search=ls)
         )
+        if game.chp_network not in spec.chp_networks:  # the map CHP is gf-attention's only (Model note 35)
+            game = dataclasses.replace(game, chp_network="paper")
         self.app.update_settings(algo=algo, chp=chp, nop=nop, game=game)
         for show in self.on_lr_defaults:
             show(float(nop.learning_rate))
