@@ -50,7 +50,7 @@ class PolicyConfig:
     """Add ``-alpha log2(N) d_ij`` to every attention score and pointer logit (Zhou et al. 2024's
     instance-conditioned adaptation, ICAM): d_ij is the distance in the unit square and alpha one learnt
     number per layer and head (0 at the start, so a policy fine-tuned from one without the bias starts as
-    that policy). It lets the attention narrow to a point's neighbourhood as N grows (Model note 35)."""
+    that policy). It lets the attention narrow to a point's neighbourhood as N grows (Model note 36)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.distance_bias, bool):
@@ -342,6 +342,18 @@ def inverse_cdf_sample(probs: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
     n = probs.shape[-1]
     last_possible = n - 1 - (probs > 0).flip(-1).to(torch.int8).argmax(dim=-1)
     return torch.minimum(pick, last_possible)
+
+
+FULL_STARTS = 100
+"""Up to this many first moves (K <= 100 clusters with a base) the greedy multi-start tries them all."""
+
+
+def greedy_starts(n: int) -> int | None:
+    """First moves of the greedy multi-start over N points: all of them (None) up to ``FULL_STARTS``, then
+    fewer, so the decoding's starts x N^2 stays about that of N = 101 with all 100 (at least 16)."""
+    if n - 1 <= FULL_STARTS:
+        return None
+    return max(16, round(FULL_STARTS * ((FULL_STARTS + 1) / n) ** 2))
 
 
 def all_starts(batch: int, n: int) -> torch.Tensor:

@@ -30,6 +30,7 @@ from torch import nn
 from core.agents.attention import (
     AttentionPolicy,
     Encoded,
+    greedy_starts,
     load_policy,
     matrix_tour_lengths,
     normalise,
@@ -250,6 +251,9 @@ class AttentionNOP:
         self._need_phase()
         with torch.inference_mode():
             first = torch.arange(1, self.n_points).expand(8, -1).contiguous()
+            cap = greedy_starts(self.n_points)
+            if cap is not None:  # evenly spread, as ``policy_tour``'s
+                first = first[:, torch.linspace(0, self.n_points - 2, cap).round().long().unique()]
             tours, _ = self.policy.rollout(self._enc, first, greedy=True, adapter=self.adapter)
             lengths = self._lengths(self._xy, tours, self._legs)
             tour = tours.reshape(-1, self.n_points - 1)[int(lengths.argmin())].numpy()
@@ -337,7 +341,8 @@ def zero_shot(
         if bent:
             nodes = point_nodes(scenario, heads)
             legs = scenario.distance_matrix[np.ix_(nodes, nodes)]
-        tour, _ = policy_tour(policy, points_for(scenario, heads), legs=legs)
+        pts = points_for(scenario, heads)
+        tour, _ = policy_tour(policy, pts, legs=legs, max_starts=greedy_starts(len(pts)))
         order = order_from_tour(tour, scenario.has_base)
         new_heads = best_heads(scenario, order, candidates=candidates)
         length = scenario.tour_length(new_heads, order)

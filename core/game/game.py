@@ -26,7 +26,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 import torch
 
-from core.agents.attention import order_from_tour, points_for, policy_tour
+from core.agents.attention import greedy_starts, order_from_tour, points_for, policy_tour
 from core.agents.attention_nop import AttentionNOP, pretrained_policy, zero_shot
 from core.agents.chp import ClusterHeadProcessor
 from core.agents.map_chp import MapClusterHeadProcessor
@@ -677,7 +677,9 @@ class StackelbergGame:
         if self.params.local_search:
             heads, order, length, _ = zero_shot(s, heads=self.heads, candidates=self.objective.mask)
             return heads, order, length
-        order = order_from_tour(policy_tour(pretrained_policy(), points_for(s, self.heads))[0], s.has_base)
+        pts = points_for(s, self.heads)
+        tour = policy_tour(pretrained_policy(), pts, max_starts=greedy_starts(len(pts)))[0]
+        order = order_from_tour(tour, s.has_base)
         return self.heads.copy(), order, s.tour_length(self.heads, order)
 
     def _record(self, partner: int, length: float, greedy_length: float, eps: float, loss: float) -> None:

@@ -114,3 +114,12 @@ def test_the_alphas_learn_at_their_own_multiple_of_the_learning_rate(plain):
     assert [g["lr"] for g in groups] == [1e-4, pytest.approx(1e-4 * ALPHA_LR_SCALE)]
     assert sum(p.numel() for p in groups[1]["params"]) == 3 * 8 + 8 + 1
     assert len(adam(plain, 1e-4).param_groups) == 1
+
+
+def test_the_greedy_multi_start_tries_every_first_move_up_to_100_then_keeps_the_cost():
+    from core.agents.attention import greedy_starts
+
+    assert greedy_starts(21) is None and greedy_starts(101) is None
+    assert greedy_starts(201) == 25 and greedy_starts(501) == 16
+    for n in (150, 201, 251):  # above 16 starts (N > 253) the floor takes over
+        assert greedy_starts(n) * n**2 <= 1.05 * 100 * 101**2
