@@ -58,14 +58,28 @@ REPLY_STARTS = 5
 _POLICIES: dict[str, AttentionPolicy] = {}
 
 
-def weights_path() -> Path:
-    """The policy file the game uses: ``$UAV_WSN_ATTENTION_WEIGHTS`` if set, else the shipped one."""
-    return Path(os.environ.get(WEIGHTS_ENV) or DEFAULT_WEIGHTS)
+LARGE_WEIGHTS = DEFAULT_WEIGHTS.with_name("attention_nop_large.pt")
+"""The shipped policy for large instances: fine-tuned from the default one with the distance bias, on long
+strips and up to 500 clusters (Model note 36)."""
+LARGE_FROM_CLUSTERS = 100
+"""From this many clusters on the game uses ``LARGE_WEIGHTS`` (where the validation set measured it better;
+below it the default weights are kept, and with them every result there)."""
 
 
-def pretrained_policy(path: str | Path | None = None) -> AttentionPolicy:
-    """The shipped (or given) pretrained policy, loaded once per process; ``WeightsError`` if unusable."""
-    p = str(Path(path) if path is not None else weights_path())
+def weights_path(clusters: int | None = None) -> Path:
+    """The policy file the game uses: ``$UAV_WSN_ATTENTION_WEIGHTS`` if set, else the shipped one for
+    ``clusters`` (the large-instance weights from ``LARGE_FROM_CLUSTERS`` on, when they are there)."""
+    if os.environ.get(WEIGHTS_ENV):
+        return Path(os.environ[WEIGHTS_ENV])
+    if clusters is not None and clusters >= LARGE_FROM_CLUSTERS and LARGE_WEIGHTS.is_file():
+        return LARGE_WEIGHTS
+    return DEFAULT_WEIGHTS
+
+
+def pretrained_policy(path: str | Path | None = None, clusters: int | None = None) -> AttentionPolicy:
+    """The shipped pretrained policy (for ``clusters``, ``weights_path``) or the given one, loaded once per
+    process; ``WeightsError`` if unusable."""
+    p = str(Path(path) if path is not None else weights_path(clusters))
     if p not in _POLICIES:
         policy, _ = load_policy(p)
         for param in policy.parameters():
@@ -114,7 +128,7 @@ class AttentionNOP:
         self.params = params
         self.epsilon = epsilon
         self.rng = rng
-        self.policy = policy if policy is not None else pretrained_policy()
+        self.policy = policy if policy is not None else pretrained_policy(clusters=scenario.num_clusters)
         self.k = scenario.num_clusters
         self.n_points = self.k + 1 if scenario.has_base else self.k
         self.adapter = Adapter(self.policy.config.embed_dim)
@@ -329,7 +343,7 @@ def zero_shot(
     sinks) to a fixed point. Returns (heads, order, tour length, rounds)."""
     from core.routing.localsearch import best_heads
 
-    policy = policy if policy is not None else pretrained_policy()
+    policy = policy if policy is not None else pretrained_policy(clusters=scenario.num_clusters)
     heads = scenario.central_nodes.copy() if heads is None else np.asarray(heads, dtype=np.int64).copy()
     best = None
     # The greedy tours are compared as flown (a wind, detours) or by the instance's own weights (an

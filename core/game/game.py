@@ -678,7 +678,8 @@ class StackelbergGame:
             heads, order, length, _ = zero_shot(s, heads=self.heads, candidates=self.objective.mask)
             return heads, order, length
         pts = points_for(s, self.heads)
-        tour = policy_tour(pretrained_policy(), pts, max_starts=greedy_starts(len(pts)))[0]
+        policy = pretrained_policy(clusters=s.num_clusters)
+        tour = policy_tour(policy, pts, max_starts=greedy_starts(len(pts)))[0]
         order = order_from_tour(tour, s.has_base)
         return self.heads.copy(), order, s.tour_length(self.heads, order)
 

@@ -312,3 +312,31 @@ def test_gf_attention_plays_two_clusters(weights, cycle, local_search):
     res = StackelbergGame(sc, "gf-attention", 0, game=params).run()
     assert sorted(res.order.tolist()) == [0, 1] and res.nop_epochs >= 100
     assert res.tour_length == pytest.approx(sc.tour_length(res.heads, res.order))
+
+
+def test_large_instances_get_the_large_weights_unless_a_file_is_named(monkeypatch, tmp_path):
+    monkeypatch.delenv(attention_nop.WEIGHTS_ENV, raising=False)
+    large = tmp_path / "large.pt"
+    monkeypatch.setattr(attention_nop, "LARGE_WEIGHTS", large)
+    at = attention_nop.LARGE_FROM_CLUSTERS
+    assert attention_nop.weights_path(at) == attention_nop.DEFAULT_WEIGHTS  # no large file: the default
+    large.write_bytes(b"")
+    assert attention_nop.weights_path(at) == large
+    assert attention_nop.weights_path(at - 1) == attention_nop.weights_path() == attention_nop.DEFAULT_WEIGHTS
+    monkeypatch.setenv(attention_nop.WEIGHTS_ENV, str(tmp_path / "mine.pt"))
+    assert attention_nop.weights_path(at) == attention_nop.weights_path(5) == tmp_path / "mine.pt"
+
+
+@pytest.mark.slow
+def test_shipped_large_weights_reach_their_stated_gap(monkeypatch):
+    """The large-instance weights load and reach the validation gap their metadata states, on their set."""
+    from core.training.pretrain import ValidationSet, validation_gaps
+
+    path = attention_nop.LARGE_WEIGHTS
+    valid_path = path.with_suffix(".valid.npz")
+    if not path.exists() or not valid_path.exists():
+        pytest.fail(f"shipped weights {path} or their validation set {valid_path} missing")
+    policy, meta = load_policy(path)
+    assert policy.config.distance_bias
+    gaps = validation_gaps(policy, ValidationSet.load(valid_path), meta["config"]["validation_starts"])
+    assert float(gaps.mean()) == pytest.approx(meta["validation_gap_pct"], abs=0.01)
