@@ -8,7 +8,8 @@ and fly from each. ``choose_launch_sites`` picks the fewest such sites, among th
 sortie from some site can visit and come back from within the usable battery:
 
 * a site s *covers* cluster c when site -> the cluster's best-placed candidate -> site, climb, descent and
-  hover included, fits ``UavParams.usable_energy_j`` (the same test as ``core.model.sorties.cluster_reach``);
+  hover included, fits ``UavParams.usable_energy_j`` (the same test as ``core.model.sorties.cluster_reach``),
+  in the wind and around no-fly zones as the flights are priced;
 * the base station and any launch sites the scenario already has are kept;
 * the fewest further sites is a set cover: exact (every combination, smallest first) while the distinct,
   undominated coverage sets allow it, greedy beyond (``exact_limit``). Among covers of that size the one
@@ -30,7 +31,7 @@ from numpy.typing import ArrayLike
 
 from core.model.energy import flight_power
 from core.model.params import UavParams
-from core.model.wind import energy_factor, hover_power_in_wind
+from core.model.wind import energy_factor, hover_power_in_wind, price_detours
 
 
 def site_needs(
@@ -47,6 +48,7 @@ def site_needs(
     j_per_m = flight_power(uav) / uav.speed_mps
     wind = scenario.wind if scenario.wind is not None and not scenario.wind.calm else None
     p_hover = hover_power_in_wind(uav, wind)
+    zones = getattr(scenario, "no_fly", None)
     hold_j = p_hover * scenario.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
     need = np.full((len(pts), scenario.num_clusters), np.inf)
     for c, members in enumerate(scenario.members):
@@ -56,13 +58,19 @@ def site_needs(
             d = np.linalg.norm(to, axis=-1)
             if scenario.distance == "euc_2d":
                 d = np.floor(d + 0.5)
+            if zones is not None:  # around no-fly zones: the detoured lengths, as the flights have them
+                d = zones.lengths(pts, scenario.positions[nodes], d)
+                if scenario.distance == "euc_2d":
+                    d = np.floor(d + 0.5)
             if wind is None:
                 out_and_back = 2.0 * d
             else:  # out and back cost differently in a wind (core.model.wind)
-                out_and_back = d * (
-                    energy_factor(to[..., 0], to[..., 1], uav, wind)
-                    + energy_factor(-to[..., 0], -to[..., 1], uav, wind)
-                )
+                out = d * energy_factor(to[..., 0], to[..., 1], uav, wind)
+                back = d * energy_factor(-to[..., 0], -to[..., 1], uav, wind)
+                if zones is not None:  # a detour priced piece by piece, each way
+                    price_detours(scenario, pts, scenario.positions[nodes], d, out, uav, wind)
+                    price_detours(scenario, scenario.positions[nodes], pts, d.T, back.T, uav, wind)
+                out_and_back = out + back
             need[:, c] = j_per_m * (out_and_back.min(axis=1) + 2.0 * scenario.flight_height_m) + hold_j[c]
     return need
 

@@ -221,14 +221,14 @@ def air_legs(scenario, uav: UavParams, wind: Wind) -> AirLegs:
             "(a slower ground speed or a faster UAV would fly it)"
         )
     if getattr(scenario, "no_fly", None) is not None:  # legs bent around no-fly zones: priced leg by leg
-        _price_detours(scenario, pts, pts, ground[:m, :m], matrix[:m, :m], uav, wind)
+        price_detours(scenario, pts, pts, ground[:m, :m], matrix[:m, :m], uav, wind)
         if len(sites):
-            _price_detours(scenario, sites, scenario.positions, site_d, out, uav, wind)
-            _price_detours(scenario, scenario.positions, sites, site_d.T, back.T, uav, wind)
+            price_detours(scenario, sites, scenario.positions, site_d, out, uav, wind)
+            price_detours(scenario, scenario.positions, sites, site_d.T, back.T, uav, wind)
     return AirLegs(uav, wind, matrix, out, back, worst)
 
 
-def _price_detours(scenario, a, b, ground, planned, uav: UavParams, wind: Wind) -> None:
+def price_detours(scenario, a, b, ground, planned, uav: UavParams, wind: Wind) -> None:
     """Re-price in ``planned`` (in place) the legs a[i] -> b[j] whose ground length is a detour around the
     scenario's no-fly zones: each straight piece of the detour at its own heading (the path is the shortest
     over the ground, ``NoFlyZones.path``, the one the exports fly)."""

@@ -389,3 +389,34 @@ def test_cluster_reach_measures_from_the_nearest_site():
     # two sites, one beside each half of the deployment: every cluster in reach
     both = dataclasses.replace(s, launch_sites=s.positions[[s.members[0][0], s.members[2][0]]])
     assert cluster_reach(both, uav).out_of_reach == ()
+
+
+@pytest.mark.parametrize("wind", [None, "8,270"])
+def test_a_site_is_priced_around_no_fly_zones_as_its_flights_are(wind):
+    """site_needs (what the site choice weighs) equals the need its sorties have once the site is there:
+    detoured around the walls, and in a wind each detour piece at its own heading."""
+    from core.model.nofly import NoFlyZones
+    from core.model.scenario import paper_scenario
+    from core.model.sites import site_needs
+    from core.model.wind import Wind, hover_power_in_wind, in_wind
+
+    walls = NoFlyZones(
+        (np.array([[2000.0, 200.0], [2300.0, 200.0], [2300.0, 1800.0], [2000.0, 1800.0]]),), ("wall",)
+    )
+    sc = dataclasses.replace(paper_scenario(0), no_fly=walls, wind=Wind.parse(wind) if wind else None)
+    uav = UavParams()
+    mask = ~sc.in_no_fly
+    pts = sc.positions[[3, 77, 150]]  # sensors on either side of the wall
+    need = site_needs(sc, uav, pts, mask)
+    with_sites = in_wind(dataclasses.replace(sc, launch_sites=pts), uav)
+    loop = with_sites.site_distances[1:] + with_sites.site_return_distances[1:]
+    hold = sc.cluster_data_volume(uav.data_volume_bits) / uav.transmission_rate_bps
+    j_per_m = flight_power(uav) / uav.speed_mps
+    for c, members in enumerate(sc.members):
+        nodes = members[mask[members]]
+        want = j_per_m * (loop[:, nodes].min(axis=1) + 2 * sc.flight_height_m)
+        want = want + hover_power_in_wind(uav, sc.wind) * hold[c]
+        np.testing.assert_allclose(need[:, c], want, rtol=1e-9)
+    # The wall makes some of those loops longer than the straight ones.
+    straight = site_needs(dataclasses.replace(sc, no_fly=None), uav, pts, mask)
+    assert (need > straight + 1.0).any() and (need >= straight - 1e-6).all()
