@@ -62,8 +62,8 @@ LARGE_WEIGHTS = DEFAULT_WEIGHTS.with_name("attention_nop_large.pt")
 """The shipped policy for large instances: fine-tuned from the default one with the distance bias, on long
 strips and up to 500 clusters (Model note 36)."""
 LARGE_FROM_CLUSTERS = 100
-"""From this many clusters on the game uses ``LARGE_WEIGHTS`` (where the validation set measured it better;
-below it the default weights are kept, and with them every result there)."""
+"""From this many clusters on the game uses ``LARGE_WEIGHTS``; below, the default weights stay, and with them
+every result measured there (Model note 36)."""
 
 
 def weights_path(clusters: int | None = None) -> Path:
