@@ -120,7 +120,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--distance-bias",
         action="store_true",
-        help="a new run's policy adds -alpha log2(N) x distance to its attention (ICAM; Model note 35); "
+        help="a new run's policy adds -alpha log2(N) x distance to its attention (ICAM; Model note 36); "
         "with --init the alphas start at 0, so it starts as the weights given",
     )
     p.add_argument(
