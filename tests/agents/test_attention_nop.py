@@ -15,7 +15,7 @@ from core.game.events import SetAgentParam, SetLearningRate
 from core.game.game import StackelbergGame
 from core.game.lookahead import ReplyLookahead
 from core.model.params import AgentParams, GameParams, ScenarioParams
-from core.model.scenario import generate_scenario
+from core.model.scenario import Scenario, generate_scenario
 from core.routing.localsearch import best_heads
 from core.runs.checkpoint import game_state, load_checkpoint, restore_game, save_checkpoint
 from core.solve import solve
@@ -340,3 +340,29 @@ def test_shipped_large_weights_reach_their_stated_gap(monkeypatch):
     assert policy.config.distance_bias
     gaps = validation_gaps(policy, ValidationSet.load(valid_path), meta["config"]["validation_starts"])
     assert float(gaps.mean()) == pytest.approx(meta["validation_gap_pct"], abs=0.01)
+
+
+def test_a_game_at_100_clusters_plays_the_large_policy(monkeypatch):
+    """The NOP, the zero-shot plan and the game's first route all pick their weights by the cluster count."""
+    from core.agents.attention_nop import LARGE_FROM_CLUSTERS, LARGE_WEIGHTS
+
+    monkeypatch.delenv(attention_nop.WEIGHTS_ENV, raising=False)
+    if not LARGE_WEIGHTS.exists():
+        pytest.fail(f"shipped weights {LARGE_WEIGHTS} missing")
+    rng = np.random.default_rng(0)
+    k = LARGE_FROM_CLUSTERS
+    s = Scenario(
+        positions=np.repeat(rng.uniform(0, 30_000, (k, 2)), 3, axis=0) + rng.normal(0, 50, (3 * k, 2)),
+        cluster=np.repeat(np.arange(k), 3),
+        node_ids=np.arange(3 * k),
+        cluster_ids=np.arange(k),
+        base_station=np.array([0.0, 0.0]),
+        flight_height_m=100.0,
+    )
+    nop = AttentionNOP(s, AgentParams(learning_rate=3e-3), AnnealedEpsilon(0.9, 1.0, 1), None)
+    assert nop.policy.config.distance_bias
+    assert not AttentionNOP(
+        scenario(4), AgentParams(), AnnealedEpsilon(0.9, 1.0, 1), None
+    ).policy.config.distance_bias
+    _, order, _, _ = zero_shot(s, max_rounds=1)
+    assert sorted(order) == list(range(k))
