@@ -98,11 +98,12 @@ def solve(
         )
 
     if spec.kind == "zero-shot":
-        from core.agents.attention_nop import zero_shot
+        from core.agents.attention_nop import zero_shot, zero_shot_rounds
         from core.routing.objective import RouteObjective
 
         mask = RouteObjective(scenario, uav, game).mask
-        heads, order, length, _ = zero_shot(scenario, candidates=mask)
+        rounds = zero_shot_rounds(scenario.num_clusters)
+        heads, order, length, _ = zero_shot(scenario, candidates=mask, max_rounds=rounds)
         return route(heads, order, length)
     if not spec.is_rl:
         heads, order, length = reference_route(scenario, uav, game, time_limit_s or 10.0, seed)

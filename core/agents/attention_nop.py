@@ -66,6 +66,18 @@ LARGE_FROM_CLUSTERS = 100
 every result measured there (Model note 36)."""
 
 
+ZERO_SHOT_ROUNDS = 20
+ZERO_SHOT_ROUNDS_LARGE = 2
+"""Rounds of ``--algo attention``'s alternation from ``LARGE_FROM_CLUSTERS`` on: each round is a greedy
+multi-start x 8 decode (about 0.5 s at 100-200 clusters, 2 s at 500), and past the second the tour shortened
+by 0.00-0.07 % on the validation instances (Model note 36)."""
+
+
+def zero_shot_rounds(clusters: int) -> int:
+    """The most rounds ``--algo attention`` alternates at ``clusters`` clusters (``zero_shot``'s rounds)."""
+    return ZERO_SHOT_ROUNDS_LARGE if clusters >= LARGE_FROM_CLUSTERS else ZERO_SHOT_ROUNDS
+
+
 def weights_path(clusters: int | None = None) -> Path:
     """The policy file the game uses: ``$UAV_WSN_ATTENTION_WEIGHTS`` if set, else the shipped one for
     ``clusters`` (the large-instance weights from ``LARGE_FROM_CLUSTERS`` on, when they are there)."""
@@ -334,7 +346,7 @@ class AttentionNOP:
 def zero_shot(
     scenario,
     policy: AttentionPolicy | None = None,
-    max_rounds: int = 20,
+    max_rounds: int = ZERO_SHOT_ROUNDS,
     heads: np.ndarray | None = None,
     candidates: np.ndarray | None = None,
 ):

@@ -366,3 +366,18 @@ def test_a_game_at_100_clusters_plays_the_large_policy(monkeypatch):
     ).policy.config.distance_bias
     _, order, _, _ = zero_shot(s, max_rounds=1)
     assert sorted(order) == list(range(k))
+
+
+def test_the_zero_shot_plan_alternates_two_rounds_from_100_clusters_on(monkeypatch):
+    seen = []
+    real = attention_nop.zero_shot
+
+    def spy(scenario, **kw):
+        seen.append(kw["max_rounds"])
+        return real(scenario, **kw)
+
+    monkeypatch.setattr(attention_nop, "zero_shot", spy)
+    solve(scenario(4), "attention")
+    assert seen == [attention_nop.ZERO_SHOT_ROUNDS]
+    assert attention_nop.zero_shot_rounds(attention_nop.LARGE_FROM_CLUSTERS) == 2
+    assert attention_nop.zero_shot_rounds(attention_nop.LARGE_FROM_CLUSTERS - 1) == 20
