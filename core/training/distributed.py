@@ -14,6 +14,7 @@ so that the decisions taken on the minutes (validate, checkpoint, stop) are the 
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -84,8 +85,14 @@ class Distributed:
         return cls(rank=rank, world_size=world, local_rank=local_rank, device=dev, joined=True)
 
     def close(self) -> None:
-        """Leave the process group (nothing to do for the single process)."""
+        """Leave the process group (nothing to do for the single process). Every rank first waits for the
+        others at a barrier: rank 0 may still be writing the last checkpoint, and a rank that tore down its
+        gloo connections then while rank 0 held them aborted ("terminate called without an active
+        exception") on a loaded machine."""
         if self.joined and dist.is_initialized():
+            if self.world_size > 1:
+                with contextlib.suppress(RuntimeError):  # a peer already gone (it failed): leave anyway
+                    dist.barrier()
             dist.destroy_process_group()
         self.joined = False
 
