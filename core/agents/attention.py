@@ -356,9 +356,13 @@ def greedy_starts(n: int) -> int | None:
     return max(16, round(FULL_STARTS * ((FULL_STARTS + 1) / n) ** 2))
 
 
-def all_starts(batch: int, n: int) -> torch.Tensor:
-    """(B, N-1) first moves 1..N-1 for every instance: POMO's multi-start."""
-    return torch.arange(1, n).expand(batch, -1).contiguous()
+def all_starts(batch: int, n: int, max_starts: int | None = None) -> torch.Tensor:
+    """(B, N-1) first moves 1..N-1 for every instance: POMO's multi-start; with ``max_starts`` below N-1,
+    that many of them, evenly spread over 1..N-1."""
+    first = torch.arange(1, n).expand(batch, -1)
+    if max_starts is not None and max_starts < n - 1:
+        first = first[:, torch.linspace(0, n - 2, max(1, max_starts)).round().long().unique()]
+    return first.contiguous()
 
 
 # --------------------------------------------------------------------------------------------- inference
@@ -395,10 +399,7 @@ def policy_tour(
     if augment:
         xy = symmetries(xy)
     enc = policy.encode(xy)
-    first = all_starts(xy.shape[0], n)
-    if max_starts is not None and max_starts < n - 1:
-        pick = torch.linspace(0, n - 2, max(1, max_starts)).round().long().unique()
-        first = first[:, pick].contiguous()
+    first = all_starts(xy.shape[0], n, max_starts)
     tours, _ = policy.rollout(enc, first, greedy=True, adapter=adapter)
     if legs is not None:
         d = torch.as_tensor(np.asarray(legs, dtype=np.float64))

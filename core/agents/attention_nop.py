@@ -30,6 +30,7 @@ from torch import nn
 from core.agents.attention import (
     AttentionPolicy,
     Encoded,
+    all_starts,
     greedy_starts,
     load_policy,
     matrix_tour_lengths,
@@ -276,10 +277,7 @@ class AttentionNOP:
         """(K,) the fine-tuned policy's best greedy tour over every first move and the 8 symmetries."""
         self._need_phase()
         with torch.inference_mode():
-            first = torch.arange(1, self.n_points).expand(8, -1).contiguous()
-            cap = greedy_starts(self.n_points)
-            if cap is not None:  # evenly spread, as ``policy_tour``'s
-                first = first[:, torch.linspace(0, self.n_points - 2, cap).round().long().unique()]
+            first = all_starts(8, self.n_points, greedy_starts(self.n_points))
             tours, _ = self.policy.rollout(self._enc, first, greedy=True, adapter=self.adapter)
             lengths = self._lengths(self._xy, tours, self._legs)
             tour = tours.reshape(-1, self.n_points - 1)[int(lengths.argmin())].numpy()

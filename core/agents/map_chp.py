@@ -20,7 +20,6 @@ from torch import nn
 
 from core.agents.chp import ClusterHeadProcessor
 from core.agents.networks import masked_argmax, masked_max
-from core.agents.schedule import AnnealedEpsilon
 from core.model.params import AgentParams
 from core.model.scenario import Scenario
 
@@ -88,29 +87,9 @@ class MapClusterHeadProcessor(ClusterHeadProcessor):
     transitions drawn lends up to ``CHOOSER_SAMPLES // batch_size`` of its K choosers (all K while
     ``K x batch_size`` fits), so a step costs the same at any K."""
 
-    def __init__(
-        self,
-        scenario: Scenario,
-        params: AgentParams,
-        epsilon: AnnealedEpsilon,
-        rng: np.random.Generator,
-        double_q: bool = False,
-        all_actions: bool = True,
-        candidates: np.ndarray | None = None,
-        node_cost_m: np.ndarray | None = None,
-        initial_heads: np.ndarray | None = None,
-    ) -> None:
-        super().__init__(
-            scenario,
-            params,
-            epsilon,
-            rng,
-            double_q,
-            all_actions,
-            candidates=candidates,
-            node_cost_m=node_cost_m,
-            initial_heads=initial_heads,
-        )
+    def __init__(self, scenario: Scenario, *args, **kwargs) -> None:
+        """The paper CHP's arguments (``ClusterHeadProcessor``); the network is ``_build_networks``'."""
+        super().__init__(scenario, *args, **kwargs)
         self._points = self._map_points(scenario)
         self._centroids = np.stack([scenario.positions[idx].mean(axis=0) for idx in scenario.members])
         central = self.local_index(scenario.central_nodes)
