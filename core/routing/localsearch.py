@@ -214,6 +214,10 @@ def reinsert_clusters(
     can do alone. Legs are priced from row to column of ``Scenario.distance_matrix`` (a wind's planning
     lengths, detours around zones); ``node_cost`` as in ``best_heads``. Without a base station the cycle's
     root (``order[0]``) keeps its place. Returns (heads, order), never longer than the route given.
+
+    What inserting cluster c's sinks into the leg leaving each stop costs is kept in a (clusters, stops,
+    sinks) table; a move changes three legs, so only their three columns are priced again. Among equal
+    moves the first in tour order wins, as when each cluster's places are scanned in turn.
     """
     d = scenario.distance_matrix
     members = scenario.members
@@ -221,33 +225,75 @@ def reinsert_clusters(
         members = [m[candidates[m]] if candidates[m].any() else m for m in members]
     heads = np.asarray(heads, dtype=np.int64).copy()
     order = np.asarray(order, dtype=np.int64).copy()
-    offset = 1 if scenario.has_base else 0  # stop index of order[0]: the base station comes first
-    first = 0 if scenario.has_base else 1  # a rooted cycle keeps order[0] first
+    k = len(order)
+    base = scenario.has_base
+    first = 0 if base else 1  # a rooted cycle keeps order[0] first
+    n_stops = k + int(base)
+    if k - first < 1 or n_stops < 3:
+        return heads, order
+    width = max(len(m) for m in members)
+    cand = np.zeros((k, width), dtype=np.int64)  # each cluster's sinks, padded
+    pad = np.ones((k, width), dtype=bool)
+    for c, m in enumerate(members):
+        cand[c, : len(m)], pad[c, : len(m)] = m, False
+    # A stop is a cluster 0..K-1 or the base station K; its leg runs to the next stop of the tour.
+    ident = np.concatenate([[k], order]) if base else order.copy()
+    node = np.append(heads, scenario.base_index if base else -1)
+
+    def legs_from(u: np.ndarray) -> np.ndarray:
+        """(K, len(u), sinks): inserting each cluster's sinks into the legs leaving stops ``u``."""
+        pos = where[u]
+        a, b = node[u], node[ident[(pos + 1) % n_stops]]
+        into = d[a[None, :, None], cand[:, None, :]] + d[cand[:, None, :], b[None, :, None]]
+        return into - d[a, b][None, :, None]
+
+    where = np.full(k + 1, n_stops, dtype=np.int64)  # the base has no stop in a cycle
+    where[ident] = np.arange(n_stops)
+    table = np.full((k, k + 1, width), np.inf)
+    table[:, ident] = legs_from(ident)
+    moving = order[first:]  # the clusters that may move, in tour order
+    rows = np.arange(len(moving))
     for _ in range(max_moves):
-        stops = heads[order]
-        if scenario.has_base:
-            stops = np.concatenate([[scenario.base_index], stops])
-        best_gain, best_move = 0.0, None
-        for pos in range(first, len(order)):
-            i = pos + offset
-            v, prev, nxt = stops[i], stops[i - 1], stops[(i + 1) % len(stops)]
-            saved = d[prev, v] + d[v, nxt] - d[prev, nxt]
-            rest = np.delete(stops, i)
-            a, b = rest, np.roll(rest, -1)
-            cand = members[order[pos]]
-            added = d[np.ix_(a, cand)] + d[np.ix_(cand, b)].T - d[a, b][:, None]  # (stops left, sinks)
-            if node_cost is not None:
-                added = added + (node_cost[cand] - node_cost[v])[None, :]
-            edge, j = np.unravel_index(int(np.argmin(added)), added.shape)
-            gain = float(added[edge, j] - saved)
-            if gain < best_gain - EPS * max(1.0, abs(saved)):
-                best_gain, best_move = gain, (pos, int(edge), int(cand[j]))
-        if best_move is None:
+        i = where[moving]
+        v, prev, nxt = node[moving], node[ident[i - 1]], node[ident[(i + 1) % n_stops]]
+        saved = d[prev, v] + d[v, nxt] - d[prev, nxt]
+        cs = cand[moving]
+        merged = d[prev[:, None], cs] + d[cs, nxt[:, None]] - d[prev, nxt][:, None]  # back where it was
+        added = table[moving].copy()  # (movers, stops, sinks)
+        added[rows, ident[i - 1]] = merged
+        added[rows, moving] = np.inf  # the leg leaving the cluster itself is gone with it
+        if node_cost is not None:
+            added = added + (node_cost[cs] - node_cost[v][:, None])[:, None, :]
+        added[np.broadcast_to(pad[moving][:, None, :], added.shape)] = np.inf
+        low = added.min(axis=(1, 2))
+        # the first of the lowest in tour order (stop position, then sink), as a scan of places would find
+        places = (where[:, None] * width + np.arange(width))[None]
+        rank = np.where(added == low[:, None, None], places, np.inf)
+        flat = rank.reshape(len(moving), -1).min(axis=1).astype(np.int64)
+        best_gain, best = 0.0, None
+        for r in range(len(moving)):  # the first of the best, with the tolerance of each cluster's own saving
+            gain = float(low[r] - saved[r])
+            if gain < best_gain - EPS * max(1.0, abs(float(saved[r]))):
+                best_gain, best = gain, r
+        if best is None:
             break
-        pos, edge, node = best_move
-        cluster = order[pos]
-        order = np.insert(np.delete(order, pos), edge + 1 - offset, cluster)  # after stop ``edge`` of rest
-        heads[cluster] = node
+        cluster = int(moving[best])
+        at, j = divmod(int(flat[best]), width)  # insert after the stop now at position ``at``
+        pred = int(ident[where[cluster] - 1])
+        after = int(ident[at])
+        if after == pred:  # back where it was (with another sink)
+            new_ident = ident
+        else:
+            rest = np.delete(ident, where[cluster])
+            spot = int(np.flatnonzero(rest == after)[0])
+            new_ident = np.insert(rest, spot + 1, cluster)
+        ident = new_ident
+        node[cluster] = heads[cluster] = int(cand[cluster, j])
+        where[ident] = np.arange(n_stops)
+        changed = np.unique([pred, after, cluster])
+        table[:, changed] = legs_from(changed)
+        order = ident[1:] if base else ident.copy()
+        moving = order[first:]
     return heads, order
 
 

@@ -125,3 +125,62 @@ def test_in_still_open_air_the_game_does_not_play_the_move():
     game = _game_at(s, heads, order)
     game._move_both()
     assert np.array_equal(game.best_order, order) and np.array_equal(game.best_heads, heads)
+
+
+def _scan_reinsertion(s, heads, order, candidates=None, node_cost=None):
+    """The move one cluster at a time: each cluster's places in the tour without it, scanned in turn."""
+    d, members = s.distance_matrix, s.members
+    if candidates is not None:
+        members = [m[candidates[m]] if candidates[m].any() else m for m in members]
+    heads, order = heads.copy(), order.copy()
+    offset, first = (1, 0) if s.has_base else (0, 1)
+    while True:
+        stops = heads[order]
+        if s.has_base:
+            stops = np.concatenate([[s.base_index], stops])
+        best_gain, best_move = 0.0, None
+        for pos in range(first, len(order)):
+            i = pos + offset
+            v, prev, nxt = stops[i], stops[i - 1], stops[(i + 1) % len(stops)]
+            saved = d[prev, v] + d[v, nxt] - d[prev, nxt]
+            rest = np.delete(stops, i)
+            a, b = rest, np.roll(rest, -1)
+            cand = members[order[pos]]
+            added = d[np.ix_(a, cand)] + d[np.ix_(cand, b)].T - d[a, b][:, None]
+            if node_cost is not None:
+                added = added + (node_cost[cand] - node_cost[v])[None, :]
+            edge, j = np.unravel_index(int(np.argmin(added)), added.shape)
+            gain = float(added[edge, j] - saved)
+            if gain < best_gain - 1e-9 * max(1.0, abs(saved)):
+                best_gain, best_move = gain, (pos, int(edge), int(cand[j]))
+        if best_move is None:
+            return heads, order
+        pos, edge, node = best_move
+        cluster = order[pos]
+        order = np.insert(np.delete(order, pos), edge + 1 - offset, cluster)
+        heads[cluster] = node
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("kind", ["walls", "wind", "cycle", "open"])
+def test_the_priced_table_makes_the_moves_a_scan_of_every_place_makes(seed, kind):
+    """The pass that keeps every insertion's price in a table (three columns re-priced per move) picks
+    the same moves, ties included, as scanning each cluster's places one cluster at a time."""
+    rng = np.random.default_rng(200 + seed)
+    k = 7 if kind == "walls" else 11
+    if kind == "walls":
+        s = next(_buildable(seed))
+    elif kind == "wind":
+        s = in_wind(_walled(seed, k=k, per=4, wind=Wind(8.0, 270.0)), UavParams())
+    else:
+        s = _walled(seed, k=k, per=4, base=kind == "open")
+    mask = ~s.in_no_fly if kind == "walls" else rng.random(s.num_sensors) < 0.7
+    order = rng.permutation(k)
+    if not s.has_base:
+        order = np.concatenate([[0], rng.permutation(np.arange(1, k))])
+    heads = np.array([rng.choice(m[mask[m]]) if mask[m].any() else m[0] for m in s.members])
+    node_cost = rng.uniform(0, 60, s.num_sensors + 1) if seed % 2 else None
+    for candidates in (None, mask):
+        want = _scan_reinsertion(s, heads, order, candidates, node_cost)
+        got = reinsert_clusters(s, heads, order, candidates, node_cost)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
