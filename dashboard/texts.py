@@ -105,11 +105,17 @@ def status_markdown(
     eps_now = s.epsilon_chp if s.partner == "CHP" else s.epsilon_nop
     best_j, route, over_battery = best_route_text(s)
     lines += [
-        f"Game round: **{s.round + 1}** · training: **{s.partner}** ({ALGORITHM_LABELS.get(s.algo, s.algo)})",
+        f"Game round: **{s.round + 1}** · training: **{s.partner}** ({ALGORITHM_LABELS.get(s.algo, s.algo)}"
+        + (", the CHP that sees the map)" if s.params.chp_network == "map" else ")"),
         f"Epoch: **{s.epoch}** (CHP {s.chp_epochs} · NOP {s.nop_epochs} / {s.nop_epoch_budget})",
         f"ε now: **{eps_now:.3f}** (CHP {s.epsilon_chp:.3f} · NOP {s.epsilon_nop:.3f})",
         f"Best energy: **{format_energy(best_j)}** ({route}) · current {format_energy(current_energy_j(s))}",
         *([over_battery] if over_battery else []),
+        *(
+            [f"Finish: kick **{s.finish[0] + 1}** of {s.finish[1]} (local search after the budget)"]
+            if s.finish
+            else []
+        ),
         f"Nash equilibrium: **{'reached' if s.equilibrium else 'not yet'}**"
         + (
             f" ({s.equilibria}; playing on from a perturbed copy)"

@@ -156,6 +156,9 @@ class Snapshot:
     """Training time so far (s), pauses excluded."""
     params: GameParams = field(default_factory=GameParams)
     """The game's parameters."""
+    finish: tuple[int, int] | None = None
+    """(kicks done, kicks) while the game's finish plays after its budget (Model note 37: an iterated local
+    search from 100 clusters on; no epochs), else None."""
     chp_preferences: np.ndarray | None = None
     """(N,) the CHP's Q-value for choosing each sensor as its cluster's sink in its present state, NaN for
     a node that is not a sink candidate (``ClusterHeadProcessor.preferences``); filled only while the game

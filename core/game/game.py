@@ -26,8 +26,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 import torch
 
-from core.agents.attention import greedy_starts, order_from_tour, points_for, policy_tour
-from core.agents.attention_nop import AttentionNOP, pretrained_policy, zero_shot
+from core.agents.attention_nop import LARGE_FROM_CLUSTERS, AttentionNOP, zero_shot
 from core.agents.chp import ClusterHeadProcessor
 from core.agents.map_chp import MapClusterHeadProcessor
 from core.agents.networks import TRAINABLE_WHILE_RUNNING
@@ -60,6 +59,22 @@ from core.model.scenario import Scenario
 from core.model.wind import in_wind
 from core.routing.localsearch import descend, double_bridge, improve_order
 from core.routing.objective import RouteObjective
+
+FINISH_FROM_CLUSTERS = LARGE_FROM_CLUSTERS
+"""From this many clusters on, a game with local search ends with its finish (``finish_kicks``, Model note
+37): cluster reinsertion in still air too, then an iterated local search."""
+FINISH_KICKS_PER_CLUSTER = 2
+"""The finish's double-bridge kicks per cluster (chosen on validation instances, Model note 37) ..."""
+FINISH_MAX_KICKS = 400
+"""... and at most this many (a kick's descent costs about K^2: 0.1 s at 120 clusters, 0.25 s at 200)."""
+
+
+def finish_kicks(clusters: int) -> int:
+    """The kicks of a game's finish at ``clusters`` clusters: none below ``FINISH_FROM_CLUSTERS``."""
+    if clusters < FINISH_FROM_CLUSTERS:
+        return 0
+    return min(FINISH_KICKS_PER_CLUSTER * clusters, FINISH_MAX_KICKS)
+
 
 Listener = Callable[[Snapshot], None]
 
@@ -216,6 +231,8 @@ class StackelbergGame:
         self._candidates: dict[str, tuple[float, np.ndarray]] = {}
         """CHP sink sets seen in the phase (hex of the heads -> (length, heads)), for the look-ahead."""
         self._phase_epochs = 0
+        self.finish_left: int | None = None
+        """Kicks left in the game's finish while it plays (``_finish_step``); None before (and after) it."""
         self._begin_round()
 
     # ------------------------------------------------------------------ public API
@@ -250,7 +267,9 @@ class StackelbergGame:
             return True
         if self._t0 is None:
             self._t0 = time.perf_counter() - self._wall
-        if self.phase == "CHP" and isinstance(self.lookahead, ReplyLookahead):
+        if self.finish_left is not None:
+            self._finish_step()  # no epoch: one kick of the finish per call (a Pause between)
+        elif self.phase == "CHP" and isinstance(self.lookahead, ReplyLookahead):
             self._lookahead_step()  # no epoch: the learners' look-ahead, one step per call (a Pause between)
         elif self.phase == "CHP" and isinstance(self.lookahead, SinkLookahead):
             self._anticipate_step()  # no epoch: the local search's look-ahead, a share per call
@@ -356,6 +375,12 @@ class StackelbergGame:
             env_steps=self.env_steps,
             wall_s=self._wall,
             params=self.params,
+            finish=None
+            if self.finish_left is None
+            else (
+                finish_kicks(self.scenario.num_clusters) - self.finish_left,
+                finish_kicks(self.scenario.num_clusters),
+            ),
             chp_preferences=self.chp.preferences() if self.report_preferences and self.chp else None,
         )
 
@@ -402,6 +427,7 @@ class StackelbergGame:
                 _copied(self.lookahead.state_dict()) if isinstance(self.lookahead, SinkLookahead) else None
             ),
             "utilities": self._utilities,
+            "finish_left": self.finish_left,
             "wall_s": self._wall,
             "rng": self.rng.bit_generator.state,
             "eps_chp": self.eps_chp.state_dict(),
@@ -450,6 +476,7 @@ class StackelbergGame:
             else None
         )
         self._utilities = copy(state["utilities"])
+        self.finish_left = state.get("finish_left")  # absent before the finish
         self._wall = state["wall_s"]
         self.rng.bit_generator.state = state["rng"]  # the learners share this generator object
         self.eps_chp.load_state_dict(state["eps_chp"])
@@ -615,22 +642,41 @@ class StackelbergGame:
             self._consider(self.heads, better, self.scenario.tour_length(self.heads, better))
 
     def _move_both(self) -> None:
-        """Where legs bend (no-fly zones, a wind) and the partners use local search: the best route finished
-        by cluster reinsertion, which moves a cluster's place in the order and its sink together, alternated
-        with the two best replies (``descend(..., reinsertion=True)``, Model note 32). Straight still-air legs
-        skip it, so their results stay those of the plain alternation."""
-        s, o = self.scenario, self.objective
-        if not self.params.local_search or (s.no_fly is None and s.air is None):
+        """Where legs bend (no-fly zones, a wind), or from ``FINISH_FROM_CLUSTERS`` clusters on, and the
+        partners use local search: the best route finished by cluster reinsertion, which moves a cluster's
+        place in the order and its sink together, alternated with the two best replies (``descend(...,
+        reinsertion=True)``, Model notes 32 and 37). Straight still-air legs below that size skip it, so
+        their results stay those of the plain alternation."""
+        s = self.scenario
+        bent = s.no_fly is not None or s.air is not None
+        if not self.params.local_search or not (bent or finish_kicks(s.num_clusters)):
             return
+        self._descend_both(self.best_heads, self.best_order)
+
+    def _descend_both(self, heads: np.ndarray, order: np.ndarray) -> None:
+        """``descend`` with reinsertion from (heads, order), among the radio-range candidates; the result
+        is considered as the best route."""
+        o = self.objective
         heads, order, length = descend(
-            s,
-            self.best_heads,
-            self.best_order,
+            self.scenario,
+            heads,
+            order,
             candidates=o.mask if o.restricted else None,
             node_cost=o.node_cost_m,
             reinsertion=True,
         )
         self._consider(heads, order, length)
+
+    def _finish_step(self) -> None:
+        """One kick of the finish (Model note 37): the best route's order kicked by a double bridge and
+        descended with reinsertion; the shorter route is kept. The game is done after the last kick."""
+        self._descend_both(
+            self.best_heads, double_bridge(self.best_order, self.rng, fixed_first=not self.scenario.has_base)
+        )
+        self.finish_left -= 1
+        if self.finish_left <= 0:
+            self.finish_left = None
+            self.done = True
 
     def _end_round(self) -> None:
         _, _, self.order = self._phase_best
@@ -649,7 +695,11 @@ class StackelbergGame:
         if self.equilibrium or out_of_budget:
             self._move_both()
         if out_of_budget or (self.equilibrium and not self.params.restart_at_equilibrium):
-            self.done = True
+            kicks = finish_kicks(self.scenario.num_clusters) if self.params.local_search else 0
+            if kicks:
+                self.finish_left = kicks  # the next calls of ``step`` play it, then the game is done
+            else:
+                self.done = True
             return
         self._next_round()
 
@@ -670,18 +720,11 @@ class StackelbergGame:
         return 1.0 / self.objective.cost(heads, order, self.scenario.tour_length(heads, order))
 
     def _zero_shot_route(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """The attention NOP's plan with no training, where the CHP's first phase starts: with local search,
-        its order alternated with the exact best sinks among the candidates (``zero_shot``); without, its
-        order through the central sinks (the learners alone)."""
-        s = self.scenario
-        if self.params.local_search:
-            heads, order, length, _ = zero_shot(s, heads=self.heads, candidates=self.objective.mask)
-            return heads, order, length
-        pts = points_for(s, self.heads)
-        policy = pretrained_policy(clusters=s.num_clusters)
-        tour = policy_tour(policy, pts, max_starts=greedy_starts(len(pts)))[0]
-        order = order_from_tour(tour, s.has_base)
-        return self.heads.copy(), order, s.tour_length(self.heads, order)
+        """The attention NOP's plan with no training, where the CHP's first phase starts (with or without
+        local search): its order alternated with the exact best sinks among the candidates (``zero_shot``),
+        so what the game's learning adds is what it finds beyond the zero-shot plan."""
+        heads, order, length, _ = zero_shot(self.scenario, heads=self.heads, candidates=self.objective.mask)
+        return heads, order, length
 
     def _record(self, partner: int, length: float, greedy_length: float, eps: float, loss: float) -> None:
         self.epoch += 1

@@ -213,7 +213,8 @@ def test_ranked_moves_are_each_choosers_best_other_candidates():
 
 def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch):
     """With the shipped policy the look-ahead never worsens a CHP phase's answer, improves some, and the
-    learners alone end shorter than without it (scenario seed 3: 10,538 m against 11,044 m when built)."""
+    learners alone end shorter than without it (scenario seed 3: 10,538 m against 10,556 m, both from the
+    zero-shot plan; 11,044 m when the learners alone started from the central sinks)."""
     monkeypatch.delenv(attention_nop.WEIGHTS_ENV, raising=False)
     s = scenario(10, seed=3)
     seen = []
@@ -237,7 +238,7 @@ def test_the_learners_look_ahead_escapes_the_alternating_equilibrium(monkeypatch
     games.append(StackelbergGame(s, "gf-attention", 1, game=tiny_params(local_search=False)))
     alone = games[-1].run()
     assert seen == []  # reply_lookahead 0: off
-    assert ahead.tour_length < 0.98 * alone.tour_length
+    assert ahead.tour_length < alone.tour_length - 10.0
     # with local search the local search's own look-ahead plays instead
     games.append(StackelbergGame(s, "gf-attention", 1, game=tiny_params(reply_lookahead=4)))
     games[-1].run(max_epochs=60)
@@ -381,3 +382,17 @@ def test_the_zero_shot_plan_alternates_two_rounds_from_100_clusters_on(monkeypat
     assert seen == [attention_nop.ZERO_SHOT_ROUNDS]
     assert attention_nop.zero_shot_rounds(attention_nop.LARGE_FROM_CLUSTERS) == 2
     assert attention_nop.zero_shot_rounds(attention_nop.LARGE_FROM_CLUSTERS - 1) == 20
+
+
+@pytest.mark.parametrize("local_search", [False, True])
+def test_both_modes_start_from_the_zero_shot_plan_and_never_end_above_it(local_search):
+    """The learners alone (no local search) start where zero-shot ends, as the default game does, so what
+    their learning adds is what they find beyond it."""
+    s = scenario(10, seed=3)
+    game = StackelbergGame(s, "gf-attention", 1, game=tiny_params(local_search=local_search))
+    heads, order, length, _ = zero_shot(s, heads=s.central_nodes, candidates=game.objective.mask)
+    assert game.best_length == length
+    np.testing.assert_array_equal(game.best_heads, heads)
+    np.testing.assert_array_equal(game.best_order, order)
+    np.testing.assert_array_equal(game.order, order)
+    assert game.run().tour_length <= length
