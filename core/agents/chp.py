@@ -18,6 +18,25 @@ from core.agents.schedule import AnnealedEpsilon
 from core.model.params import AgentParams
 from core.model.scenario import Scenario
 
+MAX_FIRST_LAYER_WEIGHTS = 100_000_000
+"""The most first-layer weights the paper's CHP is built with (K choosers x n_max (K + 1) inputs x hidden):
+about 2 GB with the target network and Adam. At 217 clusters of up to 31 nodes (217vm1084) it is 94 M;
+at 500 clusters of 10 sensors 160 M, which took over 5 CPU-minutes and 5 GB to build."""
+
+
+def check_paper_size(scenario: Scenario, hidden: int) -> None:
+    """ValueError in one line where the paper CHP's first layers (K choosers x n_max (K + 1) inputs x
+    ``hidden``) would hold more than ``MAX_FIRST_LAYER_WEIGHTS`` weights."""
+    k, n_max = scenario.num_clusters, int(scenario.cluster_sizes.max())
+    weights = k * n_max * (k + 1) * hidden
+    if weights > MAX_FIRST_LAYER_WEIGHTS:
+        raise ValueError(
+            f"the paper's CHP at {k} clusters of up to {n_max} sensors would hold {weights / 1e6:.0f} M "
+            f"first-layer weights (over {MAX_FIRST_LAYER_WEIGHTS / 1e6:.0f} M, about "
+            f"{weights * 20 / 2**30:.1f} GB with its target and Adam); gf-attention with --chp map plays a "
+            "CHP whose size does not grow with K"
+        )
+
 
 class ClusterHeadProcessor(DeepQLearner):
     """K deep Q-learners (DQN or Dueling) stepping together; one forward pass serves all K choosers."""
@@ -80,7 +99,11 @@ class ClusterHeadProcessor(DeepQLearner):
         """The last ``preferences()`` and what they were read for (a cache, never checkpointed)."""
 
     def _build_networks(self, params: AgentParams) -> tuple[torch.nn.Module, torch.nn.Module]:
-        """The online and the target network (the target is then given the online one's weights)."""
+        """The online and the target network (the target is then given the online one's weights).
+
+        ValueError in one line, before anything is allocated, over ``MAX_FIRST_LAYER_WEIGHTS``
+        (``check_paper_size``)."""
+        check_paper_size(self.scenario, params.hidden)
         in_dim = self.n_max * (self.k + 1)
         online = BatchedQNetwork(self.k, in_dim, self.n_max, params.hidden, params.dueling)
         target = BatchedQNetwork(self.k, in_dim, self.n_max, params.hidden, params.dueling)

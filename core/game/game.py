@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from core.agents.attention_nop import LARGE_FROM_CLUSTERS, AttentionNOP, zero_shot
-from core.agents.chp import ClusterHeadProcessor
+from core.agents.chp import ClusterHeadProcessor, check_paper_size
 from core.agents.map_chp import MapClusterHeadProcessor
 from core.agents.networks import TRAINABLE_WHILE_RUNNING
 from core.agents.nop import NavigationOrderProcessor, TourEnv, power_ratio
@@ -150,6 +150,8 @@ class StackelbergGame:
         self.eps_chp = AnnealedEpsilon(self.chp_params.epsilon_start, self.chp_params.epsilon_growth, r)
         self.eps_nop = AnnealedEpsilon(self.nop_params.epsilon_start, self.nop_params.epsilon_growth, r)
         # Battery sorties, fleet, radio range and sensor weight: what a route costs (core.routing.objective).
+        if self.plays_chp and self.params.chp_network == "paper":
+            check_paper_size(scenario, self.chp_params.hidden)  # before anything large is built
         self.objective = RouteObjective(scenario, self.uav, self.params)
         self.heads = self.objective.central.copy()
         start_route = None

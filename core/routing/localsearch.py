@@ -7,8 +7,9 @@ kind at once with numpy, so a pass over K = 100 clusters costs well under a mill
 chooses the exact best sink of every cluster for a fixed order (the CHP's side); ``descend`` alternates the
 two to a fixed point, and ``double_bridge`` is the kick the game plays on from after an equilibrium.
 ``reinsert_clusters`` moves both at once (a cluster taken out and put back at its cheapest place with its
-cheapest sink); ``descend(..., reinsertion=True)`` adds it to the alternation (Model note 32: played only
-where legs bend, around no-fly zones and in a wind).
+cheapest sink); ``descend(..., reinsertion=True)`` adds it to the alternation (Model note 32: played where
+legs bend, around no-fly zones and in a wind; note 37: from 100 clusters on, with the kicks of a game's
+finish, in still air too).
 """
 
 from __future__ import annotations

@@ -158,3 +158,22 @@ def test_solve_takes_chp_map_for_gf_attention_and_refuses_it_for_gf_dueling(tmp_
     p = _cli("solve", str(path), "--algo", "gf-dueling", "--chp", "map", *common)
     assert p.returncode == 2
     assert p.stderr.strip().count("\n") == 0 and "only for gf-attention" in p.stderr
+
+
+def test_a_paper_chp_too_large_to_build_is_refused_in_one_line_before_anything_is_built():
+    """At 500 clusters of 10 sensors the paper CHP's first layers would hold 160 M weights (5 GB and over
+    5 CPU-minutes to build): refused at once, naming the CHP that does build there; 217vm1084's 94 M build."""
+    import time
+
+    from core.agents.chp import check_paper_size
+    from core.model.gtsplib import read_gtsp
+    from core.model.params import ScenarioParams
+    from core.model.scenario import generate_scenario
+    from tests.helpers import REPO
+
+    big = generate_scenario(ScenarioParams(num_sensors=5000, num_clusters=500), np.random.default_rng(0))
+    t0 = time.process_time()
+    with pytest.raises(ValueError, match=r"^the paper's CHP at 500 clusters .* --chp map") as e:
+        StackelbergGame(big, "gf-attention", 0)
+    assert "\n" not in str(e.value) and time.process_time() - t0 < 30
+    check_paper_size(read_gtsp(REPO / "bench" / "instances" / "217vm1084.gtsp"), 64)
