@@ -86,7 +86,9 @@ def test_the_kicks_shorten_routes_the_descent_alone_leaves(small_finish):
 
 
 def test_the_learners_alone_have_no_finish(small_finish):
-    seen = _play(StackelbergGame(_scenario(), "gf-dueling", 0, game=dataclasses.replace(PARAMS, local_search=False)))
+    seen = _play(
+        StackelbergGame(_scenario(), "gf-dueling", 0, game=dataclasses.replace(PARAMS, local_search=False))
+    )
     assert all(finish is None for _, finish, _, _ in seen)
 
 
