@@ -42,8 +42,9 @@ class ProgressBar:
         if snap.nop_epochs > self._last:
             self._bar.update(snap.nop_epochs - self._last)
             self._last = snap.nop_epochs
+        where = f"finish kick {snap.finish[0] + 1}/{snap.finish[1]}" if snap.finish else f"{snap.partner}"
         self._bar.set_postfix_str(
-            f"round {snap.round} {snap.partner} best {snap.best_energy_j:,.0f} J", refresh=False
+            f"round {snap.round} {where} best {snap.best_energy_j:,.0f} J", refresh=snap.finish is not None
         )
 
     def close(self) -> None:
