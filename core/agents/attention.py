@@ -215,6 +215,57 @@ class Encoded:
     scaled_d: torch.Tensor | None = None  # (B, N, N) log2(N) x distances, with ``distance_bias``
 
 
+@dataclass
+class _DecodeBuffers:
+    """What one rollout's inference decoding (``AttentionPolicy._inference_logits``) keeps from step to step.
+
+    Masking by a boolean tensor (``masked_fill``) is tens of times slower on the CPU than adding a tensor
+    of the same size, so the visited points are also kept as numbers: ``blocked`` is +inf at a visited
+    point and +0 elsewhere, and ``x - blocked`` is the masked fill's result for every finite x (x - (+0) is
+    x, signed zeros included; x - inf is -inf). Without the distance bias the glimpse takes ``closed``: -inf
+    and +0, the additive mask the boolean one stands for in ``scaled_dot_product_attention``, as such.
+
+    With the bias, the glimpse's additive mask, -alpha_h log2(N) d(last, j) for a free point j and -inf for
+    a visited one, is a step's largest tensor, (B, H, P, N): it is written into ``attn``, allocated once,
+    by one product. (-a) d is -(a d) bit for bit (rounding to nearest is symmetric under negation), and
+    where every alpha_h is positive (``infinite_mask``) the mask goes into the distances first: d + blocked
+    is d at a free point (distances are never -0) and +inf at a visited one, in (B, P, N) rows H times
+    smaller, and (-alpha_h) inf is the -inf the masked fill writes. A zero or negative alpha_h would give NaN
+    or +inf there, so such a policy is masked after the product, as ``logits`` does.
+    """
+
+    visited: torch.Tensor  # (B, P, N) bool: True = not allowed (updated in place by ``visit``)
+    blocked: torch.Tensor  # (B, P, N): +inf where visited, +0 elsewhere
+    row0: torch.Tensor  # (B, 1): b x N, where instance b's rows begin in its (B N, ...) flattened points
+    closed: torch.Tensor | None = None  # (B, 1, P, N): -inf where visited, +0 elsewhere (no distance bias)
+    neg_alpha: torch.Tensor | None = None  # (1, H, 1, 1): -alpha of the glimpse's heads
+    infinite_mask: bool = False
+    attn: torch.Tensor | None = None  # (B, H, P, N): the glimpse's mask, rewritten at every step
+
+    @classmethod
+    def create(cls, policy: AttentionPolicy, enc: Encoded, visited: torch.Tensor) -> _DecodeBuffers:
+        """The buffers for decoding from ``visited`` (the start and the first moves), which they keep."""
+        b, p, n = visited.shape
+        dtype, device = enc.emb.dtype, enc.emb.device
+        zeros = torch.zeros(b, p, n, dtype=dtype, device=device)
+        blocked = zeros.masked_fill(visited, math.inf)
+        row0 = torch.arange(0, b * n, n, device=device).unsqueeze(1)
+        if enc.scaled_d is None:
+            return cls(visited, blocked, row0, closed=zeros.masked_fill_(visited, -math.inf).unsqueeze(1))
+        heads = policy.config.num_heads
+        alpha = policy.alpha_glimpse
+        attn = torch.empty(b, heads, p, n, dtype=dtype, device=device)
+        return cls(visited, blocked, row0, None, -alpha.view(1, heads, 1, 1), bool((alpha > 0).all()), attn)
+
+    def visit(self, points: torch.Tensor) -> None:
+        """Mark the (B, P) points visited."""
+        index = points.unsqueeze(-1)
+        self.visited.scatter_(2, index, True)
+        self.blocked.scatter_(2, index, math.inf)
+        if self.closed is not None:
+            self.closed.squeeze(1).scatter_(2, index, -math.inf)
+
+
 class AttentionPolicy(nn.Module):
     """Encoder-decoder pointer network over N points with point 0 as the fixed start and end."""
 
@@ -244,11 +295,16 @@ class AttentionPolicy(nn.Module):
         scaled_d = None
         if self.config.distance_bias:
             scaled_d = math.log2(max(n, 2)) * torch.cdist(xy, xy)
+        buffer = None
         for i, layer in enumerate(self.layers):
             bias = None
             if scaled_d is not None:
                 heads = self.config.num_heads
-                bias = -(self.alpha_encoder[i].view(1, heads, 1, 1) * scaled_d.unsqueeze(1))
+                alpha = self.alpha_encoder[i].view(1, heads, 1, 1)
+                if torch.is_grad_enabled():
+                    bias = -(alpha * scaled_d.unsqueeze(1))
+                else:  # (-a) d is -(a d) bit for bit (``_DecodeBuffers``): one pass, one buffer
+                    bias = buffer = torch.mul(-alpha, scaled_d.unsqueeze(1), out=buffer)
                 bias = bias.reshape(b * heads, n, n)
             emb = layer(emb, bias)
         d, heads = self.config.embed_dim, self.config.num_heads
@@ -284,6 +340,44 @@ class AttentionPolicy(nn.Module):
             u = u - self.alpha_logit * d_last
         return (LOGIT_CLIP * torch.tanh(u)).masked_fill(mask, float("-inf"))
 
+    def _inference_logits(
+        self, enc: Encoded, last: torch.Tensor, adapter: nn.Module | None, buffers: _DecodeBuffers
+    ) -> torch.Tensor:
+        """``logits``' numbers, bit for bit, with autograd off and the mask kept in ``buffers``.
+
+        The same operations on the same operands in the same layouts, less the copies and the boolean
+        masking: rows are taken by ``index_select`` (``gather``'s gradient adds up differently, so
+        ``logits`` keeps it), the glimpse's mask is written into one buffer per rollout and the elementwise
+        steps run in place (``_DecodeBuffers``). The inference decoding spends its time here. Matrix
+        products keep their shapes: BLAS rounds a row of a product with few rows differently, so nothing
+        is computed once for all N points and gathered instead (``project_last`` of the embeddings)."""
+        b, p = last.shape
+        n = enc.emb.shape[1]
+        d, heads = self.config.embed_dim, self.config.num_heads
+        rows = (last + buffers.row0).view(-1)
+        h_last = enc.emb.reshape(b * n, d).index_select(0, rows).view(b, p, d)
+        q = (enc.fixed_q + self.project_last(h_last)).view(b, p, heads, d // heads).transpose(1, 2)
+        d_logit = None
+        if enc.scaled_d is not None:
+            d_last = enc.scaled_d.reshape(b * n, n).index_select(0, rows).view(b, p, n)
+            d_logit = self.alpha_logit * d_last  # before the mask: tanh is twice as slow with infinities in u
+            if buffers.infinite_mask:
+                masked = d_last.add_(buffers.blocked).unsqueeze(1)
+                attn = torch.mul(buffers.neg_alpha, masked, out=buffers.attn)
+            else:
+                attn = torch.mul(buffers.neg_alpha, d_last.unsqueeze(1), out=buffers.attn)
+                attn.masked_fill_(buffers.visited.unsqueeze(1), float("-inf"))
+        else:
+            attn = buffers.closed
+        glimpse = F.scaled_dot_product_attention(q, enc.glimpse_k, enc.glimpse_v, attn_mask=attn)
+        glimpse = self.project_out(glimpse.transpose(1, 2).reshape(b, p, d))
+        if adapter is not None:
+            glimpse = glimpse + adapter(glimpse)
+        u = torch.matmul(glimpse, enc.logit_k.transpose(1, 2)).div_(math.sqrt(d))
+        if d_logit is not None:
+            u.sub_(d_logit)
+        return u.tanh_().mul_(LOGIT_CLIP).sub_(buffers.blocked)
+
     def rollout(
         self,
         enc: Encoded,
@@ -309,15 +403,23 @@ class AttentionPolicy(nn.Module):
         n = enc.emb.shape[1]
         if noise is not None and tuple(noise.shape) != (b, p, max(n - 2, 0)):
             raise ValueError(f"noise must have shape {(b, p, max(n - 2, 0))}, got {tuple(noise.shape)}")
+        # Without autograd (inference, the greedy tours) the same numbers come faster (``_inference_logits``)
+        # and the mask is updated in place; with it, ``logits`` (whose backward keeps every step's mask).
+        fast = not torch.is_grad_enabled()
         visited = torch.zeros(b, p, n, dtype=torch.bool, device=first.device)
         visited[:, :, 0] = True
         visited = visited.scatter(2, first.unsqueeze(-1), True)
+        buffers = _DecodeBuffers.create(self, enc, visited) if fast else None
         last = first
         steps = [first]
         logp = torch.zeros(b, p, dtype=enc.emb.dtype, device=first.device)
         for t in range(1, n - 1):
-            logits = self.logits(enc, last, visited, adapter)
-            lp = torch.log_softmax(logits / temperature, dim=-1)
+            if fast:
+                logits = self._inference_logits(enc, last, adapter, buffers)
+            else:
+                logits = self.logits(enc, last, visited, adapter)
+            # x / 1 is x exactly: temperature 1 (greedy, and the policy's own distribution) skips a pass
+            lp = torch.log_softmax(logits if temperature == 1.0 else logits / temperature, dim=-1)
             if actions is not None:
                 a = actions[:, :, t]
             elif greedy:
@@ -327,7 +429,10 @@ class AttentionPolicy(nn.Module):
             else:
                 a = torch.multinomial(lp.exp().view(b * p, n), 1, generator=generator).view(b, p)
             logp = logp + lp.gather(2, a.unsqueeze(-1)).squeeze(-1)
-            visited = visited.scatter(2, a.unsqueeze(-1), True)
+            if fast:
+                buffers.visit(a)
+            else:
+                visited = visited.scatter(2, a.unsqueeze(-1), True)
             last = a
             steps.append(a)
         return torch.stack(steps, dim=2), logp

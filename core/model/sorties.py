@@ -233,6 +233,8 @@ def _deal(times: list[float], uavs: int) -> list[int]:
     Returns the UAV of each sortie (0-based, non-decreasing).
     """
     n = len(times)
+    if uavs == 1:  # one run holds every sortie: the table below would find that in n^2 / 2 steps
+        return [0] * n
     cum = np.concatenate([[0.0], np.cumsum(times)])
     f = np.full((uavs + 1, n + 1), np.inf)
     arg = np.zeros((uavs + 1, n + 1), dtype=np.int64)

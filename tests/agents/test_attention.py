@@ -55,6 +55,62 @@ def test_sampled_tours_never_revisit_and_masked_moves_have_zero_probability(poli
             assert torch.isfinite(logits[~visited]).all()
 
 
+@pytest.mark.parametrize("n", [13, 30])  # cdist: direct distances up to 25 points, products above
+@pytest.mark.parametrize("alphas", ["none", "positive", "mixed"])
+def test_decoding_without_autograd_gives_the_numbers_of_the_differentiable_one(n, alphas):
+    """Without autograd ``rollout`` decodes with ``_inference_logits`` (buffers, in-place steps, the mask as
+    numbers) and ``encode`` writes the distance bias into one buffer: an optimisation only, so the tours
+    and log-probabilities equal those of the differentiable path bit for bit, greedy, sampled (either way)
+    and teacher-forced, with an adapter too. "mixed" alphas (zero, negative) take the masked fill after the
+    product; coincident points give zero distances."""
+    from core.agents.attention_nop import Adapter
+
+    torch.manual_seed(1)
+    policy = AttentionPolicy(PolicyConfig(distance_bias=alphas != "none")).eval()
+    if alphas != "none":
+        with torch.no_grad():
+            policy.alpha_encoder.uniform_(-0.5, 1.5)
+            policy.alpha_glimpse.uniform_(0.1, 2.0)
+            policy.alpha_logit.fill_(0.7)
+            if alphas == "mixed":
+                policy.alpha_glimpse[::3] = -0.4
+                policy.alpha_glimpse[1] = 0.0
+                policy.alpha_logit.fill_(0.0)
+    for param in policy.parameters():  # frozen as in the game: a mask needing a gradient takes another kernel
+        param.requires_grad_(False)
+    adapter = Adapter(policy.config.embed_dim)
+    torch.nn.init.normal_(adapter.down.weight, std=0.1)
+    gen = torch.Generator().manual_seed(2)
+    xy = torch.rand(3, n, 2, generator=gen)
+    xy[:, 5] = xy[:, 4]
+    first = all_starts(3, n, 6)
+    noise = torch.rand(3, first.shape[1], n - 2, generator=gen)
+
+    enc = policy.encode(xy)
+    with torch.no_grad():
+        fast_enc = policy.encode(xy)
+    for name in ("emb", "glimpse_k", "glimpse_v", "logit_k", "fixed_q"):
+        assert torch.equal(getattr(fast_enc, name), getattr(enc, name).detach()), name
+    enc = fast_enc
+
+    def decode(grad: bool, **kw):
+        with torch.set_grad_enabled(grad):
+            tours, logp = policy.rollout(enc, first, generator=torch.Generator().manual_seed(3), **kw)
+        return tours, logp.detach()
+
+    greedy = decode(True, greedy=True)[0]
+    for kw in (
+        dict(greedy=True),
+        dict(greedy=True, adapter=adapter),
+        dict(temperature=2.0, noise=noise),
+        dict(temperature=0.5, adapter=adapter),
+        dict(actions=greedy, temperature=1.0),
+    ):
+        tours, logp = decode(True, **kw)
+        fast_tours, fast_logp = decode(False, **kw)
+        assert torch.equal(fast_tours, tours) and torch.equal(fast_logp, logp), kw
+
+
 def test_tour_lengths_match_numpy():
     rng = np.random.default_rng(3)
     pts = rng.random((7, 2))
