@@ -12,7 +12,8 @@ Report set (never used to choose a setting): ``bench_core.wsn_instance(seed, K, 
 instance: PyVRP with ``--ref-time`` seconds (default 60) and the descent of Model note 17, cached in
 ``--ref-cache`` with any shorter tour a run of this script has found (its length and who found it), so a
 gap can be negative only against a reference that was later beaten. One torch thread; ``cpu s`` is the
-solve's process time.
+solve's process time, the median of ``--repeat`` solves (``first cpu s``: the first, which in a fresh
+process also loads the weights, as one ``python -m core solve`` does).
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ def main() -> None:
     ap.add_argument("--ref-cache", type=Path, default=Path("large_refs.json"), help="JSON of the best known")
     ap.add_argument("--same-time", action="store_true", help="also PyVRP given the solve's wall time")
     ap.add_argument("--chp", choices=("paper", "map"), default=None, help="gf-attention's CHP network")
+    ap.add_argument("--repeat", type=int, default=1, help="solves per instance: cpu s is their median")
     args = ap.parse_args()
     cache = json.loads(args.ref_cache.read_text()) if args.ref_cache.exists() else {}
     torch_threads(1)
@@ -67,7 +69,7 @@ def main() -> None:
     game = algorithm(algo).game_params(battery_sorties=False, **overrides) if algo != "attention" else None
     label = algo + (" (learners alone)" if args.part == "learners" else "")
     head = ["K", "seed", label, "best known", "gap %"]
-    head += ["wall s", "cpu s"] + (["PyVRP same time", "its gap %"] if args.same_time else [])
+    head += ["wall s", "cpu s", "first cpu s"] + (["PyVRP same time", "its gap %"] if args.same_time else [])
     print(row(*head))
     print(row(*["---"] * len(head)))
     gaps: dict[int, list[float]] = {}
@@ -76,9 +78,13 @@ def main() -> None:
             s = wsn_instance(seed, k, False)
             best = reference(cache, s, seed, args.ref_time)
             args.ref_cache.write_text(json.dumps(cache, indent=1))
-            c0, t0 = time.process_time(), time.perf_counter()
-            res = solve(s, algo, seed, game=game)
-            cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+            cpus = []
+            for _ in range(args.repeat):  # the same route each time (seeded): only the time differs
+                c0, t0 = time.process_time(), time.perf_counter()
+                res = solve(s, algo, seed, game=game)
+                cpus.append(time.process_time() - c0)
+                wall = time.perf_counter() - t0
+            cpu = statistics.median(cpus)
             extra = []
             if args.same_time:
                 same = solve_reference(s, time_limit_s=wall, seed=seed).tour_length
@@ -91,7 +97,7 @@ def main() -> None:
                 cache[f"{s.name}|{seed}"] = {"length": res.tour_length, "by": f"{algo} {args.part}"}
             args.ref_cache.write_text(json.dumps(cache, indent=1))
             cells = [k, seed, f"{res.tour_length:.0f}", f"{best['length']:.0f} ({best['by']})", f"{gap:.2f}"]
-            print(row(*cells, f"{wall:.1f}", f"{cpu:.1f}", *extra), flush=True)
+            print(row(*cells, f"{wall:.1f}", f"{cpu:.2f}", f"{cpus[0]:.2f}", *extra), flush=True)
     print()
     for k, g in gaps.items():
         print(f"K = {k}: median gap {statistics.median(g):.2f} % (max {max(g):.2f} %) over {len(g)}")
