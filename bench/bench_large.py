@@ -1,19 +1,21 @@
 """The learned planner at 100, 200 and 500 clusters against its targets: zero-shot, the learners alone, the
 default game, and PyVRP given the default game's time.
 
-    python bench/bench_large.py --part zero-shot                  # --algo attention, K = 100 200 500 (fast)
+    python bench/bench_large.py --part zero-shot --repeat 3      # --algo attention, K = 100 200 500 (fast)
     python bench/bench_large.py --part learners --clusters 100 200  # gf-attention --no-local-search
-    python bench/bench_large.py --part default --clusters 100 200   # gf-attention with local search
-    python bench/bench_large.py --part default --clusters 200 --same-time   # and PyVRP given its time
+    python bench/bench_large.py --part default --clusters 100 200 --seeds 0 --same-time   # and PyVRP
+    python bench/bench_large.py --part default --clusters 500 --seeds 0 --chp map        # over an hour
 
 Report set (never used to choose a setting): ``bench_core.wsn_instance(seed, K, False)`` for seeds 0-1
 (``--seeds``), strips of 7 km x 2 km scaled with K, 10 sensors per cluster, one flight
 (``battery_sorties=False``: the references are single tours). The yardstick is the best tour known for each
-instance: PyVRP with ``--ref-time`` seconds (default 60) and the descent of Model note 17, cached in
-``--ref-cache`` with any shorter tour a run of this script has found (its length and who found it), so a
-gap can be negative only against a reference that was later beaten. One torch thread; ``cpu s`` is the
-solve's process time, the median of ``--repeat`` solves (``first cpu s``: the first, which in a fresh
-process also loads the weights, as one ``python -m core solve`` does).
+instance: PyVRP with ``--ref-time`` seconds (default 60) and the descent of Model note 17, kept in
+``--ref-cache`` (default bench/large_refs.json, the values the figures in bench/README.md were measured
+against) with any shorter tour a run of this script finds (its length and who found it), so a gap can be
+negative only against a value that was later beaten. Two runs at once must not share one cache file.
+
+One torch thread. ``cpu s`` is the solve's process time, the median of ``--repeat`` solves; ``first cpu s``
+is the first, which in a fresh process also loads the weights, as one ``python -m core solve`` does.
 """
 
 from __future__ import annotations
@@ -56,7 +58,12 @@ def main() -> None:
     ap.add_argument("--clusters", type=int, nargs="+", default=[100, 200, 500])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     ap.add_argument("--ref-time", type=float, default=60.0, help="PyVRP seconds per reference (default 60)")
-    ap.add_argument("--ref-cache", type=Path, default=Path("large_refs.json"), help="JSON of the best known")
+    ap.add_argument(
+        "--ref-cache",
+        type=Path,
+        default=Path(__file__).with_name("large_refs.json"),
+        help="JSON of the best known",
+    )
     ap.add_argument("--same-time", action="store_true", help="also PyVRP given the solve's wall time")
     ap.add_argument("--chp", choices=("paper", "map"), default=None, help="gf-attention's CHP network")
     ap.add_argument("--repeat", type=int, default=1, help="solves per instance: cpu s is their median")
