@@ -217,8 +217,9 @@ def reinsert_clusters(
     root (``order[0]``) keeps its place. Returns (heads, order), never longer than the route given.
 
     What inserting cluster c's sinks into the leg leaving each stop costs is kept in a (clusters, stops,
-    sinks) table; a move changes three legs, so only their three columns are priced again. Among equal
-    moves the first in tour order wins, as when each cluster's places are scanned in turn.
+    sinks) table (without ``node_cost``, only each leg's cheapest sink: (clusters, stops)); a move changes
+    three legs, so only their three columns are priced again. Among equal moves the first in tour order
+    wins, as when each cluster's places are scanned in turn.
     """
     d = scenario.distance_matrix
     members = scenario.members
@@ -250,27 +251,48 @@ def reinsert_clusters(
 
     where = np.full(k + 1, n_stops, dtype=np.int64)  # the base has no stop in a cycle
     where[ident] = np.arange(n_stops)
-    table = np.full((k, k + 1, width), np.inf)
-    table[:, ident] = legs_from(ident)
     moving = order[first:]  # the clusters that may move, in tour order
     rows = np.arange(len(moving))
+    if node_cost is None:  # a leg's cheapest sink per cluster suffices: (clusters, stops), not x sinks
+        cheap = np.full((k, k + 1), np.inf)
+        sink = np.zeros((k, k + 1), dtype=np.int64)
+
+        def reprice(u: np.ndarray) -> None:
+            legs = np.where(pad[:, None, :], np.inf, legs_from(u))
+            j = legs.argmin(axis=2)
+            sink[:, u], cheap[:, u] = j, np.take_along_axis(legs, j[..., None], axis=2)[..., 0]
+    else:
+        table = np.full((k, k + 1, width), np.inf)
+
+        def reprice(u: np.ndarray) -> None:
+            table[:, u] = legs_from(u)
+
+    reprice(ident)
     for _ in range(max_moves):
         i = where[moving]
         v, prev, nxt = node[moving], node[ident[i - 1]], node[ident[(i + 1) % n_stops]]
         saved = d[prev, v] + d[v, nxt] - d[prev, nxt]
         cs = cand[moving]
         merged = d[prev[:, None], cs] + d[cs, nxt[:, None]] - d[prev, nxt][:, None]  # back where it was
-        added = table[moving].copy()  # (movers, stops, sinks)
-        added[rows, ident[i - 1]] = merged
-        added[rows, moving] = np.inf  # the leg leaving the cluster itself is gone with it
-        if node_cost is not None:
+        if node_cost is None:
+            merged = np.where(pad[moving], np.inf, merged)
+            merged_sink = merged.argmin(axis=1)
+            added = cheap[moving]  # (movers, stops): a copy
+            added[rows, ident[i - 1]] = merged[rows, merged_sink]
+            added[rows, moving] = np.inf  # the leg leaving the cluster itself is gone with it
+            low = added.min(axis=1)
+            # the first of the lowest in tour order (the leg's sink: its first cheapest), as a scan finds
+            at_all = np.where(added == low[:, None], where[None, :], n_stops).min(axis=1)
+        else:
+            added = table[moving].copy()  # (movers, stops, sinks)
+            added[rows, ident[i - 1]] = merged
+            added[rows, moving] = np.inf
             added = added + (node_cost[cs] - node_cost[v][:, None])[:, None, :]
-        added[np.broadcast_to(pad[moving][:, None, :], added.shape)] = np.inf
-        low = added.min(axis=(1, 2))
-        # the first of the lowest in tour order (stop position, then sink), as a scan of places would find
-        places = (where[:, None] * width + np.arange(width))[None]
-        rank = np.where(added == low[:, None, None], places, np.inf)
-        flat = rank.reshape(len(moving), -1).min(axis=1).astype(np.int64)
+            added[np.broadcast_to(pad[moving][:, None, :], added.shape)] = np.inf
+            low = added.min(axis=(1, 2))
+            places = (where[:, None] * width + np.arange(width))[None]
+            rank = np.where(added == low[:, None, None], places, np.inf)
+            flat = rank.reshape(len(moving), -1).min(axis=1).astype(np.int64)
         best_gain, best = 0.0, None
         for r in range(len(moving)):  # the first of the best, with the tolerance of each cluster's own saving
             gain = float(low[r] - saved[r])
@@ -279,9 +301,14 @@ def reinsert_clusters(
         if best is None:
             break
         cluster = int(moving[best])
-        at, j = divmod(int(flat[best]), width)  # insert after the stop now at position ``at``
         pred = int(ident[where[cluster] - 1])
-        after = int(ident[at])
+        if node_cost is None:
+            at = int(at_all[best])  # insert after the stop now at position ``at``
+            after = int(ident[at])
+            j = int(merged_sink[best]) if after == pred else int(sink[cluster, after])
+        else:
+            at, j = divmod(int(flat[best]), width)
+            after = int(ident[at])
         if after == pred:  # back where it was (with another sink)
             new_ident = ident
         else:
@@ -291,8 +318,7 @@ def reinsert_clusters(
         ident = new_ident
         node[cluster] = heads[cluster] = int(cand[cluster, j])
         where[ident] = np.arange(n_stops)
-        changed = np.unique([pred, after, cluster])
-        table[:, changed] = legs_from(changed)
+        reprice(np.unique([pred, after, cluster]))
         order = ident[1:] if base else ident.copy()
         moving = order[first:]
     return heads, order
