@@ -44,7 +44,6 @@ def test_status_names_round_partner_epoch_epsilon_best_energy_equilibrium_and_sp
     assert "Nash equilibrium: **reached**" in status_markdown(dataclasses.replace(snap, equilibrium=True))
 
 
-
 def test_status_shows_the_finish_and_names_the_map_chp(game):
     snap = game.snapshot()
     assert "Finish" not in status_markdown(snap) and "sees the map" not in status_markdown(snap)
@@ -52,6 +51,7 @@ def test_status_shows_the_finish_and_names_the_map_chp(game):
     assert "Finish: kick **5** of 214" in text
     mapped = dataclasses.replace(snap, params=dataclasses.replace(snap.params, chp_network="map"))
     assert "the CHP that sees the map)" in status_markdown(mapped)
+
 
 def test_status_shows_errors_and_refused_commands(game):
     snap = dataclasses.replace(
