@@ -66,7 +66,8 @@ FINISH_FROM_CLUSTERS = LARGE_FROM_CLUSTERS
 FINISH_KICKS_PER_CLUSTER = 2
 """The finish's double-bridge kicks per cluster (chosen on validation instances, Model note 37) ..."""
 FINISH_MAX_KICKS = 400
-"""... and at most this many (a kick's descent costs about K^2: 0.1 s at 120 clusters, 0.25 s at 200)."""
+"""... and at most this many (a kick's descent costs about K^2: 2-opt and Or-opt over every stop, then
+cluster reinsertion; about 0.5 s a kick at 500 clusters)."""
 
 
 def finish_kicks(clusters: int) -> int:
@@ -340,6 +341,7 @@ class StackelbergGame:
             rate = (self.env_steps - steps) / (now - t)
             self._rate = (now, self.env_steps, rate)
         chp_lr = (self.chp.params if self.chp else self.chp_params).learning_rate
+        kicks = finish_kicks(self.scenario.num_clusters)
         return Snapshot(
             scenario=self.scenario,
             uav=self.uav,
@@ -377,12 +379,7 @@ class StackelbergGame:
             env_steps=self.env_steps,
             wall_s=self._wall,
             params=self.params,
-            finish=None
-            if self.finish_left is None
-            else (
-                finish_kicks(self.scenario.num_clusters) - self.finish_left,
-                finish_kicks(self.scenario.num_clusters),
-            ),
+            finish=None if self.finish_left is None else (kicks - self.finish_left, kicks),
             chp_preferences=self.chp.preferences() if self.report_preferences and self.chp else None,
         )
 

@@ -261,7 +261,7 @@ def reinsert_clusters(
             legs = np.where(pad[:, None, :], np.inf, legs_from(u))
             j = legs.argmin(axis=2)
             sink[:, u], cheap[:, u] = j, np.take_along_axis(legs, j[..., None], axis=2)[..., 0]
-    else:
+    else:  # each sink's own sensor cost, less the present sink's, is added per pass, as the scan adds it
         table = np.full((k, k + 1, width), np.inf)
 
         def reprice(u: np.ndarray) -> None:
@@ -309,13 +309,9 @@ def reinsert_clusters(
         else:
             at, j = divmod(int(flat[best]), width)
             after = int(ident[at])
-        if after == pred:  # back where it was (with another sink)
-            new_ident = ident
-        else:
+        if after != pred:  # else back where it was, with another sink
             rest = np.delete(ident, where[cluster])
-            spot = int(np.flatnonzero(rest == after)[0])
-            new_ident = np.insert(rest, spot + 1, cluster)
-        ident = new_ident
+            ident = np.insert(rest, int(np.flatnonzero(rest == after)[0]) + 1, cluster)
         node[cluster] = heads[cluster] = int(cand[cluster, j])
         where[ident] = np.arange(n_stops)
         reprice(np.unique([pred, after, cluster]))
